@@ -1,0 +1,34 @@
+# The two commands of the README: `make demo` (set up, then serve the demo data)
+# and `make test` (set up, then run the whole test suite).  Set-up is one venv.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+# PyTorch wheels this project is tested with (CPU or CUDA, pip picks).
+TORCH_PACKAGES ?= torch==2.14.1 torchvision==0.29.1
+STAMP := $(VENV)/.installed
+
+.PHONY: install demo serve test bench lint clean
+
+$(STAMP): pyproject.toml Makefile
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet $(TORCH_PACKAGES)
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: install
+	$(BIN)/latte demo
+
+test: install
+	$(BIN)/pytest
+
+bench: install
+	$(BIN)/python bench/run_all.py
+
+lint: install
+	$(BIN)/ruff check latte app tests bench
+
+clean:
+	rm -rf $(VENV) demo_data demo_annotations .pytest_cache

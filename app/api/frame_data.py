@@ -1,0 +1,69 @@
+"""Per-frame data: points and ground as binary buffers, the camera image, one-click boxes."""
+
+from __future__ import annotations
+
+import uuid
+
+from flask import Blueprint, Response, jsonify, send_file
+
+from app.api.requests import json_object, require
+from app.errors import ApiError
+from app.state import get_state
+from latte.annotation import BoxAnnotation, ValidationError, parse_point
+from latte.labels.classes import CLASSES
+from latte.oneclick import one_click
+
+bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
+IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
+
+
+def _binary(payload: bytes, count: int) -> Response:
+    response = Response(payload, mimetype="application/octet-stream")
+    response.headers["X-Point-Count"] = str(count)
+    response.headers["Cache-Control"] = "no-cache"
+    return response
+
+
+@bp.get("/points")
+def points(seq: str, frame: str):
+    """Little-endian float32, N x 4 ``[x, y, z, reflectance]``, LiDAR frame."""
+    state = get_state()
+    loaded = state.frames.get(state.dataset.frame(seq, frame))
+    return _binary(loaded.points_bytes, len(loaded.points))
+
+
+@bp.get("/ground")
+def ground(seq: str, frame: str):
+    """uint8, N: 1 where the point is ground."""
+    state = get_state()
+    loaded = state.frames.get(state.dataset.frame(seq, frame))
+    return _binary(loaded.ground_bytes, len(loaded.ground))
+
+
+@bp.get("/image")
+def image(seq: str, frame: str):
+    ref = get_state().dataset.frame(seq, frame)
+    if ref.image is None:
+        raise ApiError(404, "not_found", f"frame {seq}/{frame} has no camera image")
+    if not ref.image.is_file():
+        raise ApiError(422, "unreadable_frame", f"camera image {ref.image} is missing")
+    return send_file(ref.image, mimetype=IMAGE_TYPES.get(ref.image.suffix.lower(), "application/octet-stream"))
+
+
+@bp.post("/oneclick")
+def oneclick(seq: str, frame: str):
+    """``{point: [x, y, z], label?}`` -> ``{box, point_indices, shape_class}``; 422 when no object is there."""
+    state = get_state()
+    ref = state.dataset.frame(seq, frame)
+    data = json_object()
+    point = parse_point(require(data, "point"))
+    label = data.get("label")
+    if label is not None and label not in CLASSES:
+        raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
+    result = one_click(state.frames.get(ref).index, point, label=label)
+    box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=result.box, label=label, source="oneclick")
+    return jsonify({
+        "box": box.to_json(),
+        "point_indices": result.point_indices.tolist(),
+        "shape_class": result.shape_class,
+    })

@@ -1,0 +1,34 @@
+"""Request parsing shared by the views: a JSON object body or a clear 400."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from flask import request
+
+from app.errors import ApiError
+
+
+def _reject_constant(name: str) -> None:
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def json_object() -> dict[str, Any]:
+    """Return the request body as a JSON object; NaN and Infinity literals are refused."""
+    if not request.is_json:
+        raise ApiError(400, "bad_request", "send a JSON body with Content-Type: application/json")
+    raw = request.get_data(cache=True)
+    try:
+        data = json.loads(raw, parse_constant=_reject_constant)
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ApiError(400, "bad_request", f"malformed JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ApiError(400, "bad_request", f"the body must be a JSON object, got {type(data).__name__}")
+    return data
+
+
+def require(data: dict[str, Any], key: str) -> Any:
+    if key not in data:
+        raise ApiError(400, "bad_request", f"missing field {key!r}")
+    return data[key]

@@ -1,0 +1,138 @@
+"""Annotated boxes as the store, the API and the page share them, with strict validation.
+
+A box in JSON: ``{id, track_id, label, center: [x, y, z], size: [l, w, h], yaw,
+source, verified, attributes}`` in the LiDAR frame (see ``latte.geometry``).
+Parsing never trusts its input: every field is type-checked, numbers must be
+finite, and an error names the field and what was allowed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from latte.geometry import Box3D
+from latte.labels.classes import CLASSES
+
+SOURCES = ("oneclick", "tracked", "fusion", "manual", "imported")
+BOX_KEYS = ("id", "track_id", "label", "center", "size", "yaw", "source", "verified", "attributes")
+_ID = re.compile(r"^[A-Za-z0-9_.:-]{1,64}$")
+MAX_ATTRIBUTES_BYTES = 4096
+MAX_BOXES = 2000
+
+
+class ValidationError(ValueError):
+    """Request or file content that does not match the box schema."""
+
+
+def _finite_vector(value: Any, name: str, positive: bool = False) -> tuple[float, float, float]:
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise ValidationError(f"{name} must be a list of 3 numbers, got {value!r:.80}")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ValidationError(f"{name} must hold finite numbers, got {v!r}")
+        if positive and v <= 0:
+            raise ValidationError(f"{name} must be positive, got {v!r}")
+        out.append(float(v))
+    return out[0], out[1], out[2]
+
+
+def parse_point(value: Any, name: str = "point") -> tuple[float, float, float]:
+    """Validate a JSON ``[x, y, z]`` of finite numbers."""
+    return _finite_vector(value, name)
+
+
+@dataclass(frozen=True)
+class BoxAnnotation:
+    """One annotated box: geometry plus who made it and what it is."""
+
+    id: str
+    box: Box3D
+    label: str | None = None
+    track_id: int | None = None
+    source: str = "manual"
+    verified: bool = False
+    attributes: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_json(cls, data: Any) -> BoxAnnotation:
+        """Parse and validate a JSON box; raise :class:`ValidationError` naming the bad field."""
+        if not isinstance(data, dict):
+            raise ValidationError(f"a box must be a JSON object, got {type(data).__name__}")
+        unknown = sorted(set(data) - set(BOX_KEYS))
+        if unknown:
+            raise ValidationError(f"unknown box field(s) {unknown}; allowed: {list(BOX_KEYS)}")
+        for key in ("id", "center", "size", "yaw"):
+            if key not in data:
+                raise ValidationError(f"box is missing {key!r}")
+        box_id = data["id"]
+        if not isinstance(box_id, str) or not _ID.match(box_id):
+            raise ValidationError(f"box id must be 1-64 characters of A-Z a-z 0-9 _ . : -, got {box_id!r:.80}")
+        label = data.get("label")
+        if label is not None and label not in CLASSES:
+            raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
+        track_id = data.get("track_id")
+        if track_id is not None and (isinstance(track_id, bool) or not isinstance(track_id, int) or track_id < 0):
+            raise ValidationError(f"track_id must be a non-negative integer or null, got {track_id!r:.40}")
+        source = data.get("source", "manual")
+        if source not in SOURCES:
+            raise ValidationError(f"source {source!r:.40} is not one of {list(SOURCES)}")
+        verified = data.get("verified", False)
+        if not isinstance(verified, bool):
+            raise ValidationError(f"verified must be true or false, got {verified!r:.40}")
+        attributes = data.get("attributes", {})
+        if not isinstance(attributes, dict):
+            raise ValidationError("attributes must be a JSON object")
+        try:
+            encoded = json.dumps(attributes, allow_nan=False)
+        except (TypeError, ValueError) as exc:
+            raise ValidationError(f"attributes must be plain finite JSON: {exc}") from None
+        if len(encoded) > MAX_ATTRIBUTES_BYTES:
+            raise ValidationError(f"attributes take {len(encoded)} bytes; at most {MAX_ATTRIBUTES_BYTES}")
+        yaw = data["yaw"]
+        if isinstance(yaw, bool) or not isinstance(yaw, int | float) or not math.isfinite(yaw):
+            raise ValidationError(f"yaw must be a finite number, got {yaw!r:.40}")
+        box = Box3D(
+            center=_finite_vector(data["center"], "center"),
+            size=_finite_vector(data["size"], "size", positive=True),
+            yaw=float(yaw),
+        )
+        return cls(id=box_id, box=box, label=label, track_id=track_id, source=source,
+                   verified=verified, attributes=attributes)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the JSON form (plain Python types)."""
+        return {
+            "id": self.id,
+            "track_id": self.track_id,
+            "label": self.label,
+            "center": list(self.box.center),
+            "size": list(self.box.size),
+            "yaw": self.box.yaw,
+            "source": self.source,
+            "verified": self.verified,
+            "attributes": self.attributes,
+        }
+
+
+def parse_boxes(data: Any) -> list[BoxAnnotation]:
+    """Validate a JSON list of boxes with unique ids."""
+    if not isinstance(data, list):
+        raise ValidationError(f"boxes must be a list, got {type(data).__name__}")
+    if len(data) > MAX_BOXES:
+        raise ValidationError(f"{len(data)} boxes in one frame; at most {MAX_BOXES}")
+    boxes = []
+    for i, item in enumerate(data):
+        try:
+            boxes.append(BoxAnnotation.from_json(item))
+        except ValidationError as exc:
+            raise ValidationError(f"boxes[{i}]: {exc}") from None
+    ids = [b.id for b in boxes]
+    if len(set(ids)) != len(ids):
+        dup = sorted({i for i in ids if ids.count(i) > 1})
+        raise ValidationError(f"box ids must be unique in a frame; repeated: {dup}")
+    return boxes

@@ -1,0 +1,154 @@
+"""KITTI camera-LiDAR calibration and projection of LiDAR points to pixels.
+
+Frames (each written once, here):
+
+* velo: Velodyne LiDAR, x forward, y left, z up (metres).
+* cam: the reference camera 0, x right, y down, z forward.
+* rect: camera 0 after rectification (``R0_rect``); KITTI labels live here.
+* image: pixels of the left colour camera (camera 2), u right, v down.
+
+``T_cam_velo`` (4, 4) takes homogeneous velo points to cam, ``R0_rect`` (3, 3)
+takes cam to rect, and ``P2`` (3, 4) projects rect points to image pixels.
+Two file formats are read: the object benchmark's ``calib/<frame>.txt`` and the
+raw recordings' ``calib_cam_to_cam.txt`` + ``calib_velo_to_cam.txt``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+class CalibrationError(ValueError):
+    """A calibration file is missing, unreadable or lacks a needed matrix."""
+
+
+def read_calib_file(path: Path) -> dict[str, np.ndarray]:
+    """Read a KITTI ``key: v1 v2 ...`` file into float64 arrays, skipping text values."""
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise CalibrationError(f"cannot read calibration file {path}: {exc.strerror}") from exc
+    values: dict[str, np.ndarray] = {}
+    for line in text.splitlines():
+        key, sep, rest = line.partition(":")
+        if not sep:
+            continue
+        try:
+            values[key.strip()] = np.array([float(v) for v in rest.split()], dtype=np.float64)
+        except ValueError:
+            continue  # calib_time and other non-numeric fields
+    return values
+
+
+def _matrix(values: dict[str, np.ndarray], key: str, shape: tuple[int, int], path: Path) -> np.ndarray:
+    if key not in values:
+        raise CalibrationError(f"{path}: no {key!r} entry (found {sorted(values)})")
+    flat = values[key]
+    if flat.size != shape[0] * shape[1]:
+        raise CalibrationError(f"{path}: {key!r} has {flat.size} values, expected {shape[0] * shape[1]}")
+    return flat.reshape(shape)
+
+
+def _homogeneous(rt: np.ndarray) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :] = rt
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """Frozen KITTI calibration: ``P2`` (3, 4), ``R0_rect`` (3, 3), ``T_cam_velo`` (4, 4)."""
+
+    P2: np.ndarray
+    R0_rect: np.ndarray
+    T_cam_velo: np.ndarray
+    image_size: tuple[int, int] | None = None  # (width, height) when the file says
+
+    def __post_init__(self) -> None:
+        for name, shape in (("P2", (3, 4)), ("R0_rect", (3, 3)), ("T_cam_velo", (4, 4))):
+            array = np.array(getattr(self, name), dtype=np.float64)
+            if array.shape != shape or not np.all(np.isfinite(array)):
+                raise CalibrationError(f"{name} must be a finite {shape} matrix, got shape {array.shape}")
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+
+    @classmethod
+    def from_object_file(cls, path: Path) -> Calibration:
+        """Load the object benchmark format (``P2``, ``R0_rect``, ``Tr_velo_to_cam``)."""
+        values = read_calib_file(path)
+        return cls(
+            P2=_matrix(values, "P2", (3, 4), path),
+            R0_rect=_matrix(values, "R0_rect", (3, 3), path),
+            T_cam_velo=_homogeneous(_matrix(values, "Tr_velo_to_cam", (3, 4), path)),
+        )
+
+    @classmethod
+    def from_raw_files(cls, cam_to_cam: Path, velo_to_cam: Path) -> Calibration:
+        """Load the raw format (``P_rect_02``, ``R_rect_00``; ``R``, ``T``)."""
+        cam = read_calib_file(cam_to_cam)
+        velo = read_calib_file(velo_to_cam)
+        rt = np.hstack([_matrix(velo, "R", (3, 3), velo_to_cam), _matrix(velo, "T", (3, 1), velo_to_cam)])
+        size = None
+        if "S_rect_02" in cam and cam["S_rect_02"].size == 2:
+            size = (int(round(cam["S_rect_02"][0])), int(round(cam["S_rect_02"][1])))
+        return cls(
+            P2=_matrix(cam, "P_rect_02", (3, 4), cam_to_cam),
+            R0_rect=_matrix(cam, "R_rect_00", (3, 3), cam_to_cam),
+            T_cam_velo=_homogeneous(rt),
+            image_size=size,
+        )
+
+    @property
+    def T_rect_velo(self) -> np.ndarray:
+        """Return the (4, 4) transform from velo to the rectified camera frame."""
+        r = np.eye(4)
+        r[:3, :3] = self.R0_rect
+        return r @ self.T_cam_velo
+
+    @property
+    def T_velo_rect(self) -> np.ndarray:
+        """Return the (4, 4) transform from the rectified camera frame to velo."""
+        return np.linalg.inv(self.T_rect_velo)
+
+    def velo_to_rect(self, xyz: np.ndarray) -> np.ndarray:
+        """Map (N, 3) velo points to (N, 3) rectified camera coordinates (float64)."""
+        xyz = np.asarray(xyz, dtype=np.float64)[:, :3]
+        t = self.T_rect_velo
+        return xyz @ t[:3, :3].T + t[:3, 3]
+
+    def rect_to_velo(self, xyz: np.ndarray) -> np.ndarray:
+        """Map (N, 3) rectified camera points to (N, 3) velo coordinates (float64)."""
+        xyz = np.asarray(xyz, dtype=np.float64)[:, :3]
+        t = self.T_velo_rect
+        return xyz @ t[:3, :3].T + t[:3, 3]
+
+    def project_rect(self, xyz_rect: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Project (N, 3) rect points; return pixels (N, 2) and depth (N,) along the optical axis.
+
+        Pixels of points at or behind the camera (depth <= 0) are NaN.
+        """
+        xyz_rect = np.asarray(xyz_rect, dtype=np.float64)
+        homo = xyz_rect @ self.P2[:, :3].T + self.P2[:, 3]
+        depth = homo[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            uv = homo[:, :2] / depth[:, None]
+        uv[depth <= 1e-6] = np.nan
+        return uv, xyz_rect[:, 2]
+
+    def project_velo(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Project (N, 3+) velo points to image pixels (N, 2) and camera depth (N,)."""
+        return self.project_rect(self.velo_to_rect(xyz))
+
+    def in_image(self, uv: np.ndarray, depth: np.ndarray, width: int, height: int) -> np.ndarray:
+        """Return an (N,) bool mask of projections in front of the camera and inside the image."""
+        with np.errstate(invalid="ignore"):
+            return (
+                (depth > 0)
+                & (uv[:, 0] >= 0)
+                & (uv[:, 0] < width)
+                & (uv[:, 1] >= 0)
+                & (uv[:, 1] < height)
+            )

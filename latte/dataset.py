@@ -1,0 +1,251 @@
+"""Discover KITTI-style recordings on disk and load their frames by id.
+
+Three layouts are recognised anywhere under the data folder:
+
+* ``kitti_object``: a folder (``training/``, ``testing/``) with ``velodyne/*.bin``
+  and per-frame ``calib/*.txt``, ``image_2/*.png``, optional ``label_2/*.txt``.
+* ``kitti_raw``: a ``<drive>_sync`` folder with ``velodyne_points/data/*.bin``,
+  ``image_02/data/*.png``, optional ``oxts/data/*.txt``, and the date folder's
+  ``calib_cam_to_cam.txt`` + ``calib_velo_to_cam.txt`` beside it.  The synthetic
+  demo data is written in this layout.
+* ``latte``: the seed tool's ``<drive>/bin_data/*.bin`` + ``<drive>/image/*.png``,
+  with raw-format calibration files in ``<drive>/calib/`` or a ``calib/`` folder
+  next to the drive.
+
+Ids: a sequence id is a readable slug of its folder names, unique within the
+data folder; a frame id is the file stem (``000123``).  Request values are only
+ever looked up in this index, never joined into paths.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from latte.calibration import Calibration, CalibrationError
+
+_SAFE_ID = re.compile(r"^[A-Za-z0-9_.-]+$")
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+RAW_CALIB = ("calib_cam_to_cam.txt", "calib_velo_to_cam.txt")
+
+
+class DatasetError(ValueError):
+    """A frame's file is missing, truncated or unreadable; the message names the file."""
+
+
+class UnknownIdError(KeyError):
+    """A sequence or frame id is not in the dataset index."""
+
+    def __str__(self) -> str:  # KeyError quotes its argument; keep the sentence readable
+        return str(self.args[0])
+
+
+@dataclass(frozen=True)
+class FrameRef:
+    """Where one frame's files are; ``None`` where the recording has no such file."""
+
+    sequence_id: str
+    frame_id: str
+    index: int
+    velodyne: Path
+    image: Path | None
+    calib: tuple[Path, ...]
+    calib_format: str  # "object" (one file) or "raw" (cam_to_cam, velo_to_cam)
+    label: Path | None = None
+    oxts: Path | None = None
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """One recording: an ordered tuple of frames sharing a layout."""
+
+    id: str
+    layout: str
+    root: Path
+    frames: tuple[FrameRef, ...]
+
+    @property
+    def frame_ids(self) -> list[str]:
+        return [f.frame_id for f in self.frames]
+
+    @property
+    def has_images(self) -> bool:
+        return any(f.image is not None for f in self.frames)
+
+    @property
+    def has_calibration(self) -> bool:
+        return any(f.calib for f in self.frames)
+
+    def frame(self, frame_id: str) -> FrameRef:
+        """Return the frame with this id or raise :class:`UnknownIdError`."""
+        for ref in self.frames:
+            if ref.frame_id == frame_id:
+                return ref
+        raise UnknownIdError(f"sequence {self.id!r} has no frame {frame_id!r}")
+
+
+def load_points(path: Path) -> np.ndarray:
+    """Read a KITTI ``.bin`` scan into an (N, 4) float32 array [x, y, z, reflectance], LiDAR frame.
+
+    Raises :class:`DatasetError` naming the file when it cannot be read, when its
+    size is not a multiple of 16 bytes (4 float32 per point) or when it holds
+    non-finite coordinates.
+    """
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise DatasetError(f"cannot read point cloud {path}: {exc.strerror or exc}") from exc
+    if len(data) % 16:
+        raise DatasetError(
+            f"point cloud {path} is truncated or not a KITTI scan: "
+            f"{len(data)} bytes is not a multiple of 16 (4 float32 per point)"
+        )
+    points = np.frombuffer(data, dtype="<f4").reshape(-1, 4)
+    if not np.all(np.isfinite(points[:, :3])):
+        bad = int(np.count_nonzero(~np.isfinite(points[:, :3]).all(axis=1)))
+        raise DatasetError(f"point cloud {path} has {bad} points with NaN or infinite coordinates")
+    return points
+
+
+def load_calibration(ref: FrameRef) -> Calibration:
+    """Return the frame's calibration or raise :class:`CalibrationError` naming the file."""
+    if not ref.calib:
+        raise CalibrationError(f"frame {ref.sequence_id}/{ref.frame_id} has no calibration file")
+    if ref.calib_format == "object":
+        return Calibration.from_object_file(ref.calib[0])
+    return Calibration.from_raw_files(*ref.calib)
+
+
+def _stems(folder: Path, suffixes: tuple[str, ...]) -> dict[str, Path]:
+    if not folder.is_dir():
+        return {}
+    out = {}
+    for entry in sorted(folder.iterdir()):
+        if entry.suffix.lower() in suffixes and entry.is_file() and _SAFE_ID.match(entry.stem):
+            out.setdefault(entry.stem, entry)
+    return out
+
+
+def _raw_calib(folder: Path) -> tuple[Path, ...]:
+    paths = tuple(folder / name for name in RAW_CALIB)
+    return paths if all(p.is_file() for p in paths) else ()
+
+
+def _object_sequence(folder: Path) -> list[dict]:
+    images = _stems(folder / "image_2", IMAGE_SUFFIXES)
+    calibs = _stems(folder / "calib", (".txt",))
+    labels = _stems(folder / "label_2", (".txt",))
+    return [
+        dict(frame_id=stem, velodyne=path, image=images.get(stem),
+             calib=(calibs[stem],) if stem in calibs else (), calib_format="object",
+             label=labels.get(stem))
+        for stem, path in _stems(folder / "velodyne", (".bin",)).items()
+    ]
+
+
+def _raw_sequence(folder: Path) -> list[dict]:
+    images = _stems(folder / "image_02" / "data", IMAGE_SUFFIXES)
+    oxts = _stems(folder / "oxts" / "data", (".txt",))
+    calib = _raw_calib(folder.parent)
+    return [
+        dict(frame_id=stem, velodyne=path, image=images.get(stem), calib=calib,
+             calib_format="raw", oxts=oxts.get(stem))
+        for stem, path in _stems(folder / "velodyne_points" / "data", (".bin",)).items()
+    ]
+
+
+def _latte_sequence(folder: Path) -> list[dict]:
+    images = _stems(folder / "image", IMAGE_SUFFIXES)
+    calib = _raw_calib(folder / "calib") or _raw_calib(folder.parent / "calib") or _raw_calib(folder)
+    return [
+        dict(frame_id=stem, velodyne=path, image=images.get(stem), calib=calib, calib_format="raw")
+        for stem, path in _stems(folder / "bin_data", (".bin",)).items()
+    ]
+
+
+def _layout_of(folder: Path) -> str | None:
+    if (folder / "velodyne").is_dir() and ((folder / "calib").is_dir() or (folder / "image_2").is_dir()):
+        return "kitti_object"
+    if (folder / "velodyne_points" / "data").is_dir():
+        return "kitti_raw"
+    if (folder / "bin_data").is_dir():
+        return "latte"
+    return None
+
+
+_READERS = {"kitti_object": _object_sequence, "kitti_raw": _raw_sequence, "latte": _latte_sequence}
+
+
+def _slug(parts: list[str]) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", "-".join(parts)).strip("-.") or "sequence"
+
+
+def _readable_parts(folder: Path, layout: str) -> list[str]:
+    # "training" alone says little; name object sets after the folder holding them.
+    if layout == "kitti_object":
+        return [folder.parent.name, folder.name]
+    return [folder.name]
+
+
+def _unique_ids(found: list[tuple[Path, str]], root: Path) -> list[str]:
+    """Name each sequence by its folder; prefix ancestors only where names collide."""
+    ids = [_slug(_readable_parts(folder, layout)) for folder, layout in found]
+    depth = 1
+    while len(set(ids)) < len(ids) and depth < 32:
+        counts = {i: ids.count(i) for i in ids}
+        for k, (folder, layout) in enumerate(found):
+            if counts[ids[k]] > 1:
+                rel = folder.resolve().relative_to(root.resolve()).parts if folder != root else ()
+                ancestors = list(rel[:-1])[-depth:]
+                ids[k] = _slug(ancestors + _readable_parts(folder, layout))
+        depth += 1
+    return ids
+
+
+class Dataset:
+    """The index of every sequence found under a data folder."""
+
+    def __init__(self, root: Path, sequences: list[Sequence]):
+        self.root = root
+        self.sequences: dict[str, Sequence] = {s.id: s for s in sequences}
+
+    @classmethod
+    def discover(cls, root: Path | str) -> Dataset:
+        """Walk ``root`` (one sequence or a folder of many) and index every sequence found."""
+        root = Path(root)
+        if not root.is_dir():
+            raise DatasetError(f"data folder {root} does not exist or is not a folder")
+        found: list[tuple[Path, str]] = []
+        for dirpath, dirnames, _ in os.walk(root):
+            folder = Path(dirpath)
+            layout = _layout_of(folder)
+            if layout is not None:
+                found.append((folder, layout))
+                dirnames[:] = []  # a sequence's own sub-folders hold no further sequences
+            else:
+                dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
+        found.sort(key=lambda item: str(item[0]))
+        sequences = []
+        for seq_id, (folder, layout) in zip(_unique_ids(found, root), found):
+            frames = tuple(
+                FrameRef(sequence_id=seq_id, index=i, **fields)
+                for i, fields in enumerate(_READERS[layout](folder))
+            )
+            if frames:
+                sequences.append(Sequence(id=seq_id, layout=layout, root=folder, frames=frames))
+        return cls(root, sequences)
+
+    def sequence(self, sequence_id: str) -> Sequence:
+        """Return the sequence with this id or raise :class:`UnknownIdError`."""
+        try:
+            return self.sequences[sequence_id]
+        except KeyError:
+            raise UnknownIdError(f"no sequence {sequence_id!r} in {self.root}") from None
+
+    def frame(self, sequence_id: str, frame_id: str) -> FrameRef:
+        """Return the frame with these ids or raise :class:`UnknownIdError`."""
+        return self.sequence(sequence_id).frame(frame_id)

@@ -1,0 +1,106 @@
+"""Oriented 3D boxes in the LiDAR frame: corners, point membership and IoU.
+
+Frame: KITTI Velodyne, x forward, y left, z up, metres.  A box has its
+``center`` at the geometric centre, ``size`` = (length, width, height) with
+length along the heading, and ``yaw`` in radians about +z from +x, wrapped to
+(-pi, pi].  This is the only box representation in the library; camera-frame
+KITTI labels are converted at the file-format edge (``latte.labels``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import Polygon
+
+
+def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
+    """Wrap radians to (-pi, pi]."""
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2 * np.pi)
+    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+@dataclass(frozen=True)
+class Box3D:
+    """An oriented box: centre (3,), size (l, w, h) and yaw about +z, LiDAR frame."""
+
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+    yaw: float
+
+    def __post_init__(self) -> None:
+        center = tuple(float(v) for v in self.center)
+        size = tuple(float(v) for v in self.size)
+        if len(center) != 3 or len(size) != 3:
+            raise ValueError(f"center and size need 3 values, got {center!r} and {size!r}")
+        if not all(math.isfinite(v) for v in (*center, *size, float(self.yaw))):
+            raise ValueError(f"box values must be finite, got center={center} size={size} yaw={self.yaw}")
+        if min(size) <= 0:
+            raise ValueError(f"box size must be positive, got {size}")
+        object.__setattr__(self, "center", center)
+        object.__setattr__(self, "size", size)
+        object.__setattr__(self, "yaw", wrap_angle(float(self.yaw)))
+
+    @property
+    def bottom_z(self) -> float:
+        return self.center[2] - self.size[2] / 2
+
+    @property
+    def top_z(self) -> float:
+        return self.center[2] + self.size[2] / 2
+
+    def rotation(self) -> np.ndarray:
+        """Return the (3, 3) rotation taking box coordinates to the LiDAR frame."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def bev_corners(self) -> np.ndarray:
+        """Return the (4, 2) footprint corners, counter-clockwise, LiDAR x-y."""
+        l, w, _ = self.size
+        local = np.array([[l, w], [-l, w], [-l, -w], [l, -w]]) / 2
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rot = np.array([[c, -s], [s, c]])
+        return local @ rot.T + np.asarray(self.center[:2])
+
+    def corners(self) -> np.ndarray:
+        """Return the (8, 3) corners: the four bottom ones, then the four top ones."""
+        bev = self.bev_corners()
+        bottom = np.column_stack([bev, np.full(4, self.bottom_z)])
+        top = np.column_stack([bev, np.full(4, self.top_z)])
+        return np.vstack([bottom, top])
+
+    def to_local(self, xyz: np.ndarray) -> np.ndarray:
+        """Express (N, 3) LiDAR points in box coordinates (origin at the centre)."""
+        return (np.asarray(xyz)[:, :3] - np.asarray(self.center)) @ self.rotation()
+
+    def contains(self, xyz: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Return an (N,) bool mask of the points inside the box grown by ``margin`` m."""
+        local = self.to_local(xyz)
+        half = np.asarray(self.size) / 2 + margin
+        return np.all(np.abs(local) <= half, axis=1)
+
+    def volume(self) -> float:
+        return self.size[0] * self.size[1] * self.size[2]
+
+
+def _footprint(box: Box3D) -> Polygon:
+    return Polygon(box.bev_corners())
+
+
+def bev_iou(a: Box3D, b: Box3D) -> float:
+    """Return the bird's-eye-view IoU of two boxes' footprints."""
+    pa, pb = _footprint(a), _footprint(b)
+    inter = pa.intersection(pb).area
+    union = pa.area + pb.area - inter
+    return float(inter / union) if union > 0 else 0.0
+
+
+def iou_3d(a: Box3D, b: Box3D) -> float:
+    """Return the 3D IoU of two boxes rotated about z only."""
+    inter_area = _footprint(a).intersection(_footprint(b)).area
+    dz = min(a.top_z, b.top_z) - max(a.bottom_z, b.bottom_z)
+    inter = inter_area * max(dz, 0.0)
+    union = a.volume() + b.volume() - inter
+    return float(inter / union) if union > 0 else 0.0

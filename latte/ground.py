@@ -1,0 +1,222 @@
+"""Ground removal: the seed's iterative covariance/SVD plane fit, per range segment.
+
+The seed's algorithm, vectorised: take the points below the mean height as the
+first sample, fit a plane through the sample (its normal is the singular vector
+of the smallest singular value of the sample's covariance), re-sample the points
+within a distance threshold of that plane, and repeat until the plane stops
+changing or ``max_iterations`` is reached.  The ground is modelled "as a segment
+of planes": after one plane for the whole scan, each range ring x azimuth sector
+fits its own plane, starting from the points near the global one, so sloped and
+uneven roads keep a tight threshold.  A segment whose plane is too steep, too far
+from the global plane or too sparsely supported falls back to the global plane.
+All segments iterate together: their covariances come from one weighted
+``bincount`` pass per iteration, and a batched symmetric eigen-decomposition of
+the (S, 3, 3) covariances gives the normals (for a symmetric positive
+semi-definite matrix that is the same vector the seed's SVD gives).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GroundConfig:
+    """Ground removal settings; :data:`SEED_GROUND_CONFIG` holds the seed's own values."""
+
+    fit_threshold: float = 0.25  # m: points this close to a plane are re-sampled for its next fit
+    ground_threshold: float = 0.15  # m: points lower than this above their plane are ground
+    max_iterations: int = 25
+    tolerance: float = 1e-2  # stop when no plane's normal or offset moves more than this
+    ring_edges: tuple[float, ...] = (10.0, 20.0, 30.0, 45.0)  # m, xy range boundaries between rings
+    sectors: int = 4  # azimuth sectors per ring
+    max_tilt_deg: float = 15.0  # steeper segment planes are rejected (walls, car sides)
+    max_offset: float = 0.6  # m: a ring's plane this far from the one inside it is rejected
+    min_segment_points: int = 30  # fewer supporting points and the segment uses the global plane
+    max_fit_points: int = 5000  # planes are fitted on an evenly strided sample this big at most
+
+    def __post_init__(self) -> None:
+        if self.sectors < 1 or self.max_iterations < 1:
+            raise ValueError(f"sectors and max_iterations must be >= 1, got {self.sectors}, {self.max_iterations}")
+        if self.n_segments > 255:
+            raise ValueError(f"at most 255 ground segments, got {self.n_segments}")
+        if list(self.ring_edges) != sorted(self.ring_edges):
+            raise ValueError(f"ring_edges must increase, got {self.ring_edges}")
+
+    @property
+    def n_segments(self) -> int:
+        return (len(self.ring_edges) + 1) * self.sectors
+
+
+# The seed's values: one plane, 25 iterations, 0.5 m for re-sampling and removal.
+SEED_GROUND_CONFIG = GroundConfig(
+    fit_threshold=0.5, ground_threshold=0.5, tolerance=0.0, ring_edges=(), sectors=1,
+    max_tilt_deg=90.0, max_offset=math.inf, min_segment_points=3,
+)
+
+
+@dataclass(frozen=True, eq=False)
+class GroundModel:
+    """Fitted ground planes ``n . p + d = 0`` (unit normals pointing up), one per segment.
+
+    ``coefficients`` is (S, 4) float64 ``[nx, ny, nz, d]``; ``fitted`` (S,) says
+    which segments have a plane of their own (the rest hold the global plane).
+    """
+
+    config: GroundConfig
+    coefficients: np.ndarray
+    fitted: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+
+    def segment_of(self, xy: np.ndarray) -> np.ndarray:
+        """Return the segment index (N,) uint8 of each (N, 2+) LiDAR-frame position."""
+        x, y = xy[:, 0], xy[:, 1]
+        r2 = x * x + y * y
+        ring = np.zeros(len(xy), dtype=np.uint8)
+        for edge in self.config.ring_edges:
+            ring += (r2 > edge * edge).view(np.uint8)
+        if self.config.sectors == 1:
+            return ring
+        scale = xy.dtype.type(self.config.sectors / (2 * np.pi))
+        sector = ((np.arctan2(y, x) + xy.dtype.type(np.pi)) * scale).astype(np.uint8)
+        np.minimum(sector, self.config.sectors - 1, out=sector)
+        ring *= self.config.sectors
+        ring += sector
+        return ring
+
+    def height(self, xyz: np.ndarray) -> np.ndarray:
+        """Return each (N, 3+) point's signed height (N,) above its segment's plane (dtype of xyz)."""
+        a, b, c, d = self.coefficients.astype(xyz.dtype).T  # 1-D tables: fast np.take gathers
+        if len(a) == 1:
+            return xyz[:, 0] * a[0] + xyz[:, 1] * b[0] + xyz[:, 2] * c[0] + d[0]
+        seg = self.segment_of(xyz)
+        h = xyz[:, 0] * np.take(a, seg)
+        h += xyz[:, 1] * np.take(b, seg)
+        h += xyz[:, 2] * np.take(c, seg)
+        h += np.take(d, seg)
+        return h
+
+    def ground_z(self, xy: np.ndarray) -> np.ndarray:
+        """Return the ground's z (N,) under (N, 2+) LiDAR-frame positions (float64)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        coef = self.coefficients[self.segment_of(xy)]
+        return -(coef[:, 0] * xy[:, 0] + coef[:, 1] * xy[:, 1] + coef[:, 3]) / coef[:, 2]
+
+
+def fit_planes(
+    xyz: np.ndarray, segment: np.ndarray, n_segments: int, sample: np.ndarray, config: GroundConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fit one plane per segment by the seed's iteration, all segments at once.
+
+    ``xyz`` (N, 3) float64 points, ``segment`` (N,) ids in [0, n_segments), ``sample``
+    (N,) bool initial sample.  Returns (S, 4) coefficients ``[n, d]`` (NaN where a
+    segment never had 3 sample points) and the (S,) support count of the last sample.
+    """
+    coef = np.full((n_segments, 4), np.nan)
+    support = np.zeros(n_segments)
+    x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    # Columns: 1, x, y, z, xx, xy, xz, yy, yz, zz; a one-hot (S, N) matrix sums them per segment.
+    products = np.column_stack([np.ones(len(xyz)), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
+    one_hot = (segment[None, :] == np.arange(n_segments)[:, None]).astype(np.float64)
+    upper = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+    for _ in range(config.max_iterations):
+        sums = (one_hot * sample) @ products
+        n = sums[:, 0]
+        ok = n >= 3
+        if not ok.any():
+            break
+        mean = sums[ok, 1:4] / n[ok, None]
+        m2 = sums[ok, 4:] / n[ok, None]
+        cov = np.empty((len(mean), 3, 3))
+        for k, (i, j) in enumerate(upper):
+            cov[:, i, j] = cov[:, j, i] = m2[:, k] - mean[:, i] * mean[:, j]
+        _, vectors = np.linalg.eigh(cov)
+        normal = vectors[:, :, 0] * np.where(vectors[:, 2:3, 0] < 0, -1.0, 1.0)
+        new = np.full_like(coef, np.nan)
+        new[ok, :3] = normal
+        new[ok, 3] = -np.einsum("ij,ij->i", normal, mean)
+        moved = np.max(np.abs(new[ok] - coef[ok])) if np.isfinite(coef[ok]).all() else np.inf
+        coef, support = new, n
+        if moved <= config.tolerance:
+            break
+        a, b, c, d = coef.T
+        h = x * np.take(a, segment) + y * np.take(b, segment) + z * np.take(c, segment) + np.take(d, segment)
+        sample = np.abs(h) < config.fit_threshold
+    return coef, support
+
+
+def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> GroundModel:
+    """Fit the ground planes of an (N, 3+) LiDAR-frame scan.
+
+    The global plane comes from the seed's iteration on the whole scan; it is the
+    fallback of the innermost ring, whose sectors start as the seed does (points
+    below their mean height).  Rings are then fitted from the sensor outward,
+    every sector starting from the points near the plane of the same sector one
+    ring in: the ground is continuous, so a road that falls or climbs away is
+    followed step by step.
+    """
+    step = max(1, len(points) // config.max_fit_points)
+    xyz = np.asarray(points[::step, :3], dtype=np.float64)
+    n_seg = config.n_segments
+    flat = np.array([[0.0, 0.0, 1.0, -(float(xyz[:, 2].min()) if len(xyz) else 0.0)]])
+    if len(xyz) < 3:
+        return GroundModel(config, np.repeat(flat, n_seg, axis=0), np.zeros(n_seg, bool))
+    coarse = xyz[::4] if len(xyz) >= 4 * config.min_segment_points else xyz  # one plane needs fewer
+    below_mean = coarse[:, 2] < coarse[:, 2].mean()
+    global_coef, _ = fit_planes(coarse, np.zeros(len(coarse), np.intp), 1, below_mean, config)
+    if not np.isfinite(global_coef).all():
+        global_coef = flat
+    if n_seg == 1:
+        return GroundModel(config, global_coef, np.ones(1, bool))
+    coef = np.repeat(global_coef, n_seg, axis=0)
+    fitted = np.zeros(n_seg, dtype=bool)
+    segment = GroundModel(config, coef).segment_of(xyz).astype(np.intp)
+    sectors = config.sectors
+    min_nz = math.cos(math.radians(config.max_tilt_deg))
+    for ring in range(len(config.ring_edges) + 1):
+        first = ring * sectors
+        in_ring = (segment >= first) & (segment < first + sectors)
+        pts, local = xyz[in_ring], segment[in_ring] - first
+        inner = coef[first - sectors:first] if ring else np.repeat(global_coef, sectors, axis=0)
+        if ring == 0:
+            # The seed's start, per sector: the points below the sector's mean height.
+            counts = np.maximum(np.bincount(local, minlength=sectors), 1)
+            sample = pts[:, 2] < (np.bincount(local, pts[:, 2], minlength=sectors) / counts)[local]
+        else:
+            # Ground is the lowest surface: below the inner plane counts, above only a little.
+            h_inner = _height_rows(inner[local], pts)
+            sample = (h_inner > -config.max_offset) & (h_inner < config.fit_threshold)
+        ring_coef, support = fit_planes(pts, local, sectors, sample, config)
+        ok = np.isfinite(ring_coef).all(axis=1) & (support >= config.min_segment_points)
+        ok &= ring_coef[:, 2] >= min_nz
+        # The new plane must stay near the inner one over the ring's own points.
+        safe = np.where(ok[:, None], ring_coef, inner)
+        dz = np.abs(_z_rows(safe[local], pts) - _z_rows(inner[local], pts))
+        counts = np.bincount(local, minlength=sectors)
+        mean_dz = np.bincount(local, dz, minlength=sectors) / np.maximum(counts, 1)
+        if ring:  # the innermost ring answers to no inner plane: the global one may be worse
+            ok &= mean_dz <= config.max_offset
+        coef[first:first + sectors] = np.where(ok[:, None], ring_coef, inner)
+        fitted[first:first + sectors] = ok
+    return GroundModel(config, coef, fitted)
+
+
+def _height_rows(c: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+    return c[:, 0] * xyz[:, 0] + c[:, 1] * xyz[:, 1] + c[:, 2] * xyz[:, 2] + c[:, 3]
+
+
+def _z_rows(c: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+    return -(c[:, 0] * xyz[:, 0] + c[:, 1] * xyz[:, 1] + c[:, 3]) / c[:, 2]
+
+
+def segment_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> tuple[np.ndarray, GroundModel]:
+    """Label the ground of an (N, 3+) LiDAR-frame scan.
+
+    Returns an (N,) bool mask (True = ground: lower than ``ground_threshold`` above
+    its segment's plane, so points below the plane count too) and the fitted model.
+    """
+    model = fit_ground(points, config)
+    xyz = np.asarray(points[:, :3], dtype=np.float32)
+    return model.height(xyz) < config.ground_threshold, model

@@ -1,0 +1,1 @@
+"""Label classes, the keyword table, and label file formats (KITTI, JSON)."""

@@ -1,0 +1,365 @@
+"""One-click boxes: grow the clicked point's cluster, then fit a tight oriented box.
+
+Clustering has DBSCAN semantics restricted to the clicked object: a point is a
+core point when at least ``min_samples`` non-ground points (itself included) lie
+within ``eps`` of it; the cluster grows outward from the seed through core points
+only, picking up the border points they reach.  ``eps`` widens with range because
+the beams spread (HDL-64E rings are ~0.4 degrees apart).
+
+The box's yaw comes from LATTE's search over 90 angles in [0, pi/2) with the
+variance criterion of the L-shape fit (Zhang et al., 2017), measured against the
+faces that look towards the sensor: a LiDAR sees only an object's near side, so
+the far faces carry no points.  The footprint is the points' extent in that
+orientation; where it is shorter than the class's size prior, it is grown away
+from the sensor, keeping the visible faces where the points put them.  The
+height runs from the local ground plane to the highest point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from latte.geometry import Box3D, wrap_angle
+from latte.ground import GroundModel
+
+# Median KITTI sizes (length, width, height) in metres, used to complete partial views.
+SIZE_PRIORS: dict[str, tuple[float, float, float]] = {
+    "Car": (3.9, 1.6, 1.56),
+    "Van": (5.1, 1.9, 2.2),
+    "Truck": (10.0, 2.6, 3.4),
+    "Pedestrian": (0.8, 0.6, 1.73),
+    "Person_sitting": (0.8, 0.6, 1.27),
+    "Cyclist": (1.76, 0.6, 1.73),
+    "Tram": (16.0, 2.5, 3.5),
+}
+
+
+class NoObjectError(ValueError):
+    """The click found no object: ground, empty space, or too few points."""
+
+
+@dataclass(frozen=True)
+class OneClickConfig:
+    """Clustering and box fitting settings (defaults measured on the KITTI object frames)."""
+
+    eps: float = 0.3  # m: neighbourhood radius near the sensor
+    eps_per_metre: float = 0.02  # the radius grows to this fraction of the range
+    min_samples: int = 4  # neighbours (self included) that make a core point
+    z_scale: float = 0.5  # heights count this much in the neighbourhood: beams are far apart vertically
+    min_height_ratio: float = 0.75  # a cluster lower than this share of its prior's height gets the prior's
+    merge_margin: float = 0.5  # m: a vehicle cluster this much over its prior has merged with clutter...
+    window_yaws: int = 36  # ...and keeps the best prior-sized footprint among these headings,
+    window_step: float = 0.2  # m, these positions,
+    window_margin: float = 0.3  # m: scored by its points less those in a band this wide around it,
+    window_penalty: float = 2.0  # each band point counting this much
+    sparse_ratio: float = 0.6  # a vehicle cluster shorter than this share of its prior is a sparse view...
+    gather_margin: float = 0.2  # ...and gathers the points in its prior-sized footprint grown by this (m)
+    gather_min_height: float = 0.25  # m above the ground plane, so ground residue is not gathered
+    pick_radius: float = 0.6  # m: the click must be this close to a point
+    min_points: int = 5  # smaller clusters are noise, not objects
+    max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
+    max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
+    yaw_steps: int = 90
+    size_priors: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(SIZE_PRIORS))
+
+
+@dataclass(frozen=True)
+class OneClickResult:
+    """A fitted box, the frame indices (K,) of its cluster's points, and the class guessed for its prior."""
+
+    box: Box3D
+    point_indices: np.ndarray
+    shape_class: str | None
+
+
+class FrameIndex:
+    """A frame's points with its ground labels and spatial indices, built once per frame.
+
+    ``points`` (N, 4) float32 LiDAR frame; ``ground`` (N,) bool; ``ground_model`` the planes.
+    """
+
+    def __init__(
+        self, points: np.ndarray, ground: np.ndarray, ground_model: GroundModel, config: OneClickConfig | None = None
+    ):
+        z_scale = (config or OneClickConfig()).z_scale
+        self.points = points
+        self.ground = ground
+        self.ground_model = ground_model
+        self.all_tree = cKDTree(points[:, :3])
+        self.object_indices = np.flatnonzero(~ground)
+        self.object_xyz = np.asarray(points[self.object_indices, :3], dtype=np.float64)
+        self.z_scale = z_scale
+        self.object_tree = cKDTree(self.object_xyz * np.array([1.0, 1.0, z_scale]))
+        self.object_range = np.hypot(self.object_xyz[:, 0], self.object_xyz[:, 1])
+        # Position of each frame point in the object arrays (-1 for ground points).
+        self.object_position = np.full(len(points), -1, dtype=np.int64)
+        self.object_position[self.object_indices] = np.arange(len(self.object_indices))
+
+    def tree_xyz(self, positions: np.ndarray) -> np.ndarray:
+        """Return object points at ``positions`` in the clustering metric (z scaled)."""
+        return self.object_xyz[positions] * np.array([1.0, 1.0, self.z_scale])
+
+    def near(self, xyz: np.ndarray, radius: float) -> np.ndarray:
+        """Return the object-array positions of the points within ``radius`` of (3,) ``xyz`` (z scaled)."""
+        query = np.asarray(xyz, dtype=np.float64) * np.array([1.0, 1.0, self.z_scale])
+        return np.asarray(self.object_tree.query_ball_point(query, radius), dtype=np.intp)
+
+
+def _core_mask(index: FrameIndex, positions: np.ndarray, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
+    counts = index.object_tree.query_ball_point(index.tree_xyz(positions), radius[positions], return_length=True)
+    return np.asarray(counts) >= config.min_samples
+
+
+def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.ndarray:
+    """Return the object-array positions (K,) of the seed's cluster, DBSCAN semantics.
+
+    ``seed`` is a position in ``index.object_xyz``.  A seed that is not itself a
+    core point joins the cluster of the nearest core point within ``pick_radius``
+    (a click lands on an object's stray point as often as on its surface).
+    Raises :class:`NoObjectError` when there is no core point that near.
+    """
+    xyz, tree = index.object_xyz, index.object_tree
+    radius = np.maximum(config.eps, config.eps_per_metre * index.object_range)
+    start = seed
+    if not _core_mask(index, np.array([seed]), radius, config)[0]:
+        near = index.near(xyz[seed], config.pick_radius + radius[seed])
+        cores = near[_core_mask(index, near, radius, config)] if len(near) else near
+        if len(cores) == 0:
+            raise NoObjectError(
+                f"only {len(near)} point(s) near the click and none has {config.min_samples} neighbours "
+                f"within {radius[seed]:.2f} m: no object there"
+            )
+        start = int(cores[np.argmin(np.linalg.norm(xyz[cores] - xyz[seed], axis=1))])
+    in_cluster = np.zeros(len(xyz), dtype=bool)
+    in_cluster[[seed, start]] = True
+    frontier = np.array([start])
+    lo, hi = xyz[start, :2].copy(), xyz[start, :2].copy()
+    reached = np.zeros(len(xyz), dtype=bool)
+    total = 2
+    while len(frontier):
+        neighbours = tree.query_ball_point(index.tree_xyz(frontier), radius[frontier], return_sorted=False)
+        core = [n for n in neighbours if len(n) >= config.min_samples]
+        if not core:
+            break
+        reached[np.concatenate(core)] = True  # marking beats np.unique on long neighbour lists
+        reached &= ~in_cluster
+        frontier = np.flatnonzero(reached)
+        reached[frontier] = False
+        in_cluster[frontier] = True
+        total += len(frontier)
+        if total > config.max_points:
+            raise NoObjectError(
+                f"the cluster has more than {config.max_points} points: a building or vegetation, not an object"
+            )
+        if len(frontier):
+            lo = np.minimum(lo, xyz[frontier, :2].min(axis=0))
+            hi = np.maximum(hi, xyz[frontier, :2].max(axis=0))
+            if (hi - lo).max() > config.max_extent:
+                # Stop early: growing a whole building or hedge row costs seconds.
+                raise NoObjectError(
+                    f"the cluster spans more than {config.max_extent:.0f} m: a building or vegetation, not an object"
+                )
+    return np.flatnonzero(in_cluster)
+
+
+def _near_faces(c: np.ndarray, sensor: np.ndarray) -> np.ndarray:
+    """For (A, N) coordinates along A axes, return (A,) the extreme face nearer the sensor (A,)."""
+    lo, hi = c.min(axis=1), c.max(axis=1)
+    return np.where(np.abs(lo - sensor) <= np.abs(hi - sensor), lo, hi)
+
+
+def fit_yaw(xy: np.ndarray, steps: int = 90, sensor: tuple[float, float] = (0.0, 0.0)) -> float:
+    """Return the footprint orientation in [0, pi/2) of (N, 2) points by the L-shape variance criterion.
+
+    Each point is assigned to the nearer of the two sensor-facing faces at each
+    candidate angle; the angle whose two assignments have the least summed
+    variance of point-to-face distance wins.
+    """
+    theta = np.arange(steps) * (np.pi / 2 / steps)
+    e1 = np.stack([np.cos(theta), np.sin(theta)])  # (2, A)
+    e2 = np.stack([-np.sin(theta), np.cos(theta)])
+    c1, c2 = (xy @ e1).T, (xy @ e2).T  # (A, N)
+    s = np.asarray(sensor)
+    d1 = np.abs(c1 - _near_faces(c1, s @ e1)[:, None])
+    d2 = np.abs(c2 - _near_faces(c2, s @ e2)[:, None])
+    on1 = d1 <= d2
+    cost = _masked_var(d1, on1) + _masked_var(d2, ~on1)
+    return float(theta[int(np.argmin(cost))])
+
+
+def _masked_var(d: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    n = mask.sum(axis=1)
+    safe = np.maximum(n, 1)
+    mean = (d * mask).sum(axis=1) / safe
+    var = (d * d * mask).sum(axis=1) / safe - mean**2
+    return np.where(n > 0, var, 0.0)
+
+
+def guess_shape_class(length: float, width: float, height: float) -> str | None:
+    """Guess which size prior fits a cluster's observed extent (metres), or None for no prior.
+
+    ``length`` and ``width`` are the longer and shorter footprint extents.
+    """
+    if height < 0.5 or length > 6.0:
+        return None  # kerbs and clutter; trucks, buses, trams are too varied for a prior
+    if length <= 1.2 and width <= 1.2:
+        return "Pedestrian" if height >= 1.0 else None
+    if 1.2 <= length <= 2.2 and width <= 0.5 and height >= 1.6:
+        return "Cyclist"
+    return "Car"
+
+
+def fit_box(
+    xyz: np.ndarray,
+    ground_z: float,
+    config: OneClickConfig = OneClickConfig(),
+    label: str | None = None,
+    sensor: tuple[float, float] = (0.0, 0.0),
+) -> tuple[Box3D, str | None]:
+    """Fit an oriented box to (N, 3) cluster points; return it and the class whose prior shaped it.
+
+    ``label`` forces that class's size prior; otherwise one is guessed from the
+    observed extent.  ``ground_z`` is the local ground height under the cluster.
+    """
+    xy = xyz[:, :2]
+    theta = fit_yaw(xy, config.yaw_steps, sensor)
+    axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
+    c = xy @ axes.T  # (N, 2) coordinates along the two axes
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    extent = hi - lo
+    s = axes @ np.asarray(sensor)
+    zmin, top = float(xyz[:, 2].min()), float(xyz[:, 2].max())
+    bottom = min(zmin, max(ground_z, zmin - 0.6))
+    height = max(top - bottom, 0.05)
+    long_axis = int(np.argmax(extent))
+    shape = label if label is not None else guess_shape_class(extent.max(), extent.min(), height)
+    prior = config.size_priors.get(shape) if shape is not None else None
+    if prior is not None and extent.max() <= prior[1] + 0.5 and prior[0] > prior[1] + 0.5:
+        # Only one face's worth is seen (a car from behind or in front): which axis
+        # is the length cannot be told from the points, and the face seen is the
+        # one across the line of sight, so the length runs along it.
+        centre_dir = (lo + hi) / 2 - s
+        long_axis = int(np.argmax(np.abs(centre_dir)))
+    if prior is not None:
+        if height < config.min_height_ratio * prior[2]:
+            height = prior[2]  # the top was not seen: glass lets the beams through
+        target = np.empty(2)
+        target[long_axis], target[1 - long_axis] = prior[0], prior[1]
+        for k in range(2):
+            if extent[k] < target[k]:
+                grow = target[k] - extent[k]
+                if abs(lo[k] - s[k]) <= abs(hi[k] - s[k]):
+                    hi[k] += grow  # the near face is lo: grow away from the sensor
+                else:
+                    lo[k] -= grow
+    extent = np.maximum(hi - lo, 0.05)
+    centre_xy = ((lo + hi) / 2) @ axes
+    yaw = theta if long_axis == 0 else theta + math.pi / 2
+    box = Box3D(
+        center=(float(centre_xy[0]), float(centre_xy[1]), bottom + height / 2),
+        size=(float(extent[long_axis]), float(extent[1 - long_axis]), height),
+        yaw=wrap_angle(yaw),
+    )
+    return box, shape
+
+
+def one_click(
+    index: FrameIndex, click: np.ndarray, config: OneClickConfig = OneClickConfig(), label: str | None = None
+) -> OneClickResult:
+    """Fit a box to the object under a clicked LiDAR-frame point (3,).
+
+    Raises :class:`NoObjectError` with a readable reason when there is no object:
+    the click is far from every point, on the ground, or on a lone point.
+    """
+    click = np.asarray(click, dtype=np.float64).reshape(3)
+    if len(index.points) == 0:
+        raise NoObjectError("the frame has no points")
+    distance, nearest = index.all_tree.query(click)
+    if distance > config.pick_radius:
+        raise NoObjectError(f"no point within {config.pick_radius} m of the click (nearest is {distance:.2f} m away)")
+    if index.ground[nearest]:
+        raise NoObjectError("the clicked point is ground: click a point of the object itself")
+    seed = int(index.object_position[nearest])
+    members = grow_cluster(index, seed, config)
+    if len(members) < config.min_points:
+        raise NoObjectError(f"only {len(members)} points in the cluster: too few for an object")
+    box, shape, observed = _fit_members(index, members, config, label)
+    prior = config.size_priors.get(shape) if shape in VEHICLES else None
+    if prior is not None and (observed[0] > prior[0] + config.merge_margin or observed[1] > prior[1] + config.merge_margin):
+        # Merged with a wall, a hedge or a neighbour: keep the points of the
+        # prior-sized footprint around the click that has free space around it.
+        inside = best_window(index.object_xyz[members], index.object_xyz[seed], prior[:2], config)
+        if config.min_points <= np.count_nonzero(inside) < len(members):
+            members = members[inside]
+            box, shape, observed = _fit_members(index, members, config, label)
+    elif prior is not None and observed[0] < config.sparse_ratio * prior[0]:
+        # A sparse view (far, grazing, behind glass): other parts of the object are
+        # separate clusters; take the points in a prior-sized footprint around it.
+        centre = index.object_xyz[members].mean(axis=0)
+        window = Box3D(
+            center=(centre[0], centre[1], box.center[2]),
+            size=(prior[0] + 2 * config.gather_margin, prior[1] + 2 * config.gather_margin, box.size[2] + 0.2),
+            yaw=box.yaw,
+        )
+        near = index.near(centre, float(np.hypot(*window.size[:2])) / 2 + window.size[2])
+        if len(near):
+            pts = index.object_xyz[near]
+            above = pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height
+            gathered = near[window.contains(pts) & above]
+            union = np.union1d(members, gathered)
+            if len(union) > len(members):
+                members = union
+                box, shape, observed = _fit_members(index, members, config, label)
+    return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
+
+
+VEHICLES = ("Car", "Van")
+
+
+def best_window(
+    xyz: np.ndarray, seed: np.ndarray, size: tuple[float, float], config: OneClickConfig
+) -> np.ndarray:
+    """Return the (N,) mask of points in the best prior-sized footprint holding the seed.
+
+    Footprints of ``size`` (length, width) are tried over ``window_yaws`` headings
+    in [0, pi) and positions on a ``window_step`` grid that keep the seed inside;
+    each scores its points minus ``window_penalty`` times the points in a
+    ``window_margin`` band around it, since an object stands in free space.
+    """
+    yaws = np.arange(config.window_yaws) * (np.pi / config.window_yaws)
+    half = np.asarray(size) / 2
+    offs_l = np.arange(-half[0], half[0] + 1e-9, config.window_step)
+    offs_w = np.arange(-half[1], half[1] + 1e-9, config.window_step)
+    rel = xyz[:, :2] - seed[:2]
+    best, best_score = None, -np.inf
+    for yaw in yaws:
+        c, s = math.cos(yaw), math.sin(yaw)
+        u = rel @ np.array([c, s])  # along the length
+        v = rel @ np.array([-s, c])
+        du = np.abs(u[None, :] - offs_l[:, None])  # (L, N): distance from each window centre
+        dv = np.abs(v[None, :] - offs_w[:, None])  # (W, N)
+        in_u, in_v = du <= half[0], dv <= half[1]
+        near_u, near_v = du <= half[0] + config.window_margin, dv <= half[1] + config.window_margin
+        inside = in_u.astype(np.float64) @ in_v.T.astype(np.float64)  # (L, W) counts
+        band = near_u.astype(np.float64) @ near_v.T.astype(np.float64) - inside
+        score = inside - config.window_penalty * band
+        k = np.unravel_index(int(np.argmax(score)), score.shape)
+        if score[k] > best_score:
+            best_score, best = score[k], in_u[k[0]] & in_v[k[1]]
+    return best
+
+
+def _fit_members(
+    index: FrameIndex, members: np.ndarray, config: OneClickConfig, label: str | None
+) -> tuple[Box3D, str | None, tuple[float, float]]:
+    xyz = index.object_xyz[members]
+    centre = xyz[:, :2].mean(axis=0, keepdims=True)
+    ground_z = float(index.ground_model.ground_z(centre)[0])
+    box, shape = fit_box(xyz, ground_z, config, label)
+    local = box.to_local(xyz)
+    observed = np.ptp(local[:, :2], axis=0)
+    return box, shape, (float(observed[0]), float(observed[1]))

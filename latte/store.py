@@ -1,0 +1,171 @@
+"""The annotation store: one JSON file per frame, atomic writes, revisions, history.
+
+Layout under the annotations folder (never inside the data folder, so read-only
+datasets work)::
+
+    <sequence id>/<frame id>.json            {sequence, frame, revision, boxes}
+    <sequence id>/history/<frame id>.jsonl   every saved revision, appended
+
+A save names the revision it edits; when that is not the current one the save
+fails with :class:`ConflictError` and writes nothing.  Writes go to a temporary
+file that is fsynced and renamed over the old one, so a crash mid-save leaves the
+previous revision intact.  A file that does not parse is reported, never
+silently overwritten.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from latte.annotation import BoxAnnotation, ValidationError, parse_boxes
+
+_SAFE = re.compile(r"^[A-Za-z0-9_.-]+$")
+
+
+class StoreError(RuntimeError):
+    """The store cannot do what was asked."""
+
+
+class ConflictError(StoreError):
+    """A save named a revision that is no longer the current one."""
+
+    def __init__(self, sequence: str, frame: str, given: int, current: int):
+        super().__init__(
+            f"{sequence}/{frame} is at revision {current}, but the save edits revision {given}: "
+            "someone saved in between; reload to see their changes"
+        )
+        self.current = current
+
+
+class CorruptAnnotationError(StoreError):
+    """An annotation file on disk does not parse; it is left untouched."""
+
+
+@dataclass(frozen=True)
+class FrameAnnotation:
+    """A frame's saved boxes at one revision (0: nothing saved yet)."""
+
+    sequence: str
+    frame: str
+    revision: int
+    boxes: tuple[BoxAnnotation, ...]
+
+    def to_json(self) -> dict:
+        return {
+            "sequence": self.sequence,
+            "frame": self.frame,
+            "revision": self.revision,
+            "boxes": [b.to_json() for b in self.boxes],
+        }
+
+
+def _check_id(value: str, what: str) -> str:
+    if not isinstance(value, str) or not _SAFE.match(value) or value in (".", ".."):
+        raise StoreError(f"{what} id {value!r} is not a safe name")
+    return value
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a fsynced temporary file and a rename."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+class AnnotationStore:
+    """Reads and writes frame annotations under ``root``; safe across threads of one process."""
+
+    def __init__(self, root: Path | str):
+        self.root = Path(root)
+        self._lock = threading.Lock()
+
+    def _path(self, sequence: str, frame: str) -> Path:
+        return self.root / _check_id(sequence, "sequence") / f"{_check_id(frame, 'frame')}.json"
+
+    def _history_path(self, sequence: str, frame: str) -> Path:
+        return self.root / sequence / "history" / f"{frame}.jsonl"
+
+    def _read(self, sequence: str, frame: str) -> FrameAnnotation:
+        path = self._path(sequence, frame)
+        try:
+            raw = path.read_bytes()
+        except FileNotFoundError:
+            return FrameAnnotation(sequence, frame, 0, ())
+        except OSError as exc:
+            raise StoreError(f"cannot read {path}: {exc.strerror}") from exc
+        try:
+            data = json.loads(raw)
+            if not isinstance(data, dict) or not isinstance(data.get("revision"), int):
+                raise ValidationError("no integer 'revision'")
+            if data.get("sequence") != sequence or data.get("frame") != frame:
+                raise ValidationError(f"it names {data.get('sequence')}/{data.get('frame')}")
+            boxes = parse_boxes(data.get("boxes"))
+        except (ValueError, ValidationError) as exc:
+            raise CorruptAnnotationError(
+                f"annotation file {path} is corrupt ({exc}); it was left untouched: "
+                "restore it from its history file or move it away"
+            ) from None
+        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes))
+
+    def load(self, sequence: str, frame: str) -> FrameAnnotation:
+        """Return the frame's current annotation (revision 0 and no boxes when none is saved)."""
+        with self._lock:
+            return self._read(sequence, frame)
+
+    def save(self, sequence: str, frame: str, revision: int, boxes: list[BoxAnnotation]) -> FrameAnnotation:
+        """Save ``boxes`` as the revision after ``revision``; raise :class:`ConflictError` if stale."""
+        with self._lock:
+            current = self._read(sequence, frame)
+            if revision != current.revision:
+                raise ConflictError(sequence, frame, revision, current.revision)
+            new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes))
+            path = self._path(sequence, frame)
+            history = self._history_path(sequence, frame)
+            history.parent.mkdir(parents=True, exist_ok=True)
+            record = dict(new.to_json(), saved_at=time.time())
+            # History first: a crash between the two writes leaves a revision in the
+            # log that the frame file does not show yet, never the other way round.
+            with open(history, "ab") as log:
+                log.write(json.dumps(record, allow_nan=False).encode() + b"\n")
+                log.flush()
+                os.fsync(log.fileno())
+            atomic_write(path, json.dumps(new.to_json(), indent=1, allow_nan=False).encode())
+            return new
+
+    def revisions(self, sequence: str) -> dict[str, int]:
+        """Return ``{frame id: revision}`` of every saved frame of a sequence."""
+        folder = self.root / _check_id(sequence, "sequence")
+        out = {}
+        if folder.is_dir():
+            for path in folder.glob("*.json"):
+                try:
+                    out[path.stem] = int(json.loads(path.read_bytes())["revision"])
+                except (ValueError, KeyError, TypeError, OSError):
+                    out[path.stem] = -1  # present but unreadable: the page marks it
+        return out
+
+    def history(self, sequence: str, frame: str) -> list[dict]:
+        """Return every saved revision of a frame, oldest first."""
+        path = self._history_path(_check_id(sequence, "sequence"), _check_id(frame, "frame"))
+        if not path.exists():
+            return []
+        return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]

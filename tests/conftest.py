@@ -1,0 +1,50 @@
+"""Shared fixtures: real KITTI data (skipped with a reason when absent), synthetic data, the app."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from latte.synthetic import make_sequence, write_raw_sequence
+
+REPO = Path(__file__).resolve().parents[1]
+KITTI_DATA = Path(os.environ.get("LATTE_KITTI_DATA", REPO.parent / "shared" / "data"))
+
+
+@pytest.fixture(scope="session")
+def kitti_data() -> Path:
+    """The real KITTI frames beside the project (``LATTE_KITTI_DATA`` overrides)."""
+    if not (KITTI_DATA / "kitti" / "object" / "training" / "velodyne").is_dir():
+        pytest.skip(f"real KITTI data not found at {KITTI_DATA} (set LATTE_KITTI_DATA)")
+    return KITTI_DATA
+
+
+@pytest.fixture(scope="session")
+def kitti_object(kitti_data: Path) -> Path:
+    return kitti_data / "kitti" / "object" / "training"
+
+
+@pytest.fixture(scope="session")
+def synthetic_root(tmp_path_factory) -> Path:
+    """A 3-frame synthetic recording in the KITTI raw layout, with truth files."""
+    root = tmp_path_factory.mktemp("synthetic")
+    write_raw_sequence(make_sequence(seed=11, n_frames=3), root, date="2000_01_01", drive=3)
+    return root
+
+
+SYN_SEQ = "2000_01_01_drive_0003_sync"
+
+
+@pytest.fixture()
+def app(synthetic_root: Path, tmp_path: Path):
+    from app import create_app
+
+    return create_app({"DATA_DIR": str(synthetic_root), "ANNOTATIONS_DIR": str(tmp_path / "annotations"),
+                       "TESTING": True})
+
+
+@pytest.fixture()
+def client(app):
+    return app.test_client()

@@ -1,0 +1,98 @@
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from latte.dataset import Dataset, load_calibration, load_points
+from latte.ground import SEED_GROUND_CONFIG, GroundConfig, fit_ground, segment_ground
+from latte.labels.kitti import object_to_box, read_label_file
+from latte.synthetic import make_scene
+
+
+def _f1(pred: np.ndarray, truth: np.ndarray) -> float:
+    tp = np.count_nonzero(pred & truth)
+    return 2 * tp / (np.count_nonzero(pred) + np.count_nonzero(truth))
+
+
+def test_flat_plane_is_recovered_exactly():
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-30, 30, size=(20000, 2))
+    ground = np.column_stack([xy, np.full(len(xy), -1.7)])
+    boxes = np.column_stack([rng.uniform(5, 8, size=(2000, 2)), rng.uniform(-1.2, 0.0, 2000)])
+    pts = np.vstack([ground, boxes]).astype(np.float32)
+    mask, model = segment_ground(pts, replace(GroundConfig(), ring_edges=(), sectors=1))
+    assert np.allclose(model.coefficients[0], [0, 0, 1, 1.7], atol=1e-4)
+    assert mask[:20000].all() and not mask[20000:].any()
+
+
+@pytest.mark.parametrize(
+    "name, rise",
+    [("climbs ahead", lambda x, r: np.clip(x - 15, 0, None) * 0.04),
+     ("falls all round", lambda x, r: -np.clip(r - 20, 0, None) * 0.03),
+     ("bowl", lambda x, r: np.clip(r - 20, 0, None) * 0.03)],
+)
+def test_segments_follow_roads_one_plane_cannot(name, rise):
+    rng = np.random.default_rng(1)
+    r = rng.uniform(3, 60, 60000)  # denser near the sensor, as a LiDAR is
+    a = rng.uniform(-np.pi, np.pi, len(r))
+    x, y = r * np.cos(a), r * np.sin(a)
+    z = -1.7 + rise(x, r) + rng.normal(0, 0.02, len(r))
+    pts = np.column_stack([x, y, z]).astype(np.float32)
+    single, _ = segment_ground(pts, replace(GroundConfig(), ring_edges=(), sectors=1))
+    segmented, _ = segment_ground(pts)
+    assert segmented.mean() > 0.95, name
+    assert single.mean() < 0.8, name
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_synthetic_ground_f1(seed):
+    scene = make_scene(seed)
+    mask, _ = segment_ground(scene.points)
+    assert _f1(mask, scene.ground_truth) >= 0.97
+
+
+def test_seed_values_run_and_remove_more():
+    scene = make_scene(0)
+    default, _ = segment_ground(scene.points)
+    seed, _ = segment_ground(scene.points, SEED_GROUND_CONFIG)
+    assert seed.sum() > default.sum()  # 0.5 m removes object bottoms too
+    assert _f1(seed, scene.ground_truth) < _f1(default, scene.ground_truth)
+
+
+def test_degenerate_inputs():
+    empty = np.zeros((0, 4), np.float32)
+    mask, _ = segment_ground(empty)
+    assert mask.shape == (0,)
+    few = np.array([[1, 2, 3, 0], [2, 3, 4, 0]], np.float32)
+    assert segment_ground(few)[0].shape == (2,)
+    with pytest.raises(ValueError, match="ring_edges"):
+        GroundConfig(ring_edges=(20.0, 10.0))
+
+
+def test_real_frames_keep_object_points(kitti_object):
+    """>= 98 % of label-box points more than 0.3 m above the box bottom stay non-ground."""
+    seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
+    kept = total = 0
+    errors = []
+    for ref in seq.frames:
+        points = load_points(ref.velodyne)
+        calib = load_calibration(ref)
+        mask, model = segment_ground(points)
+        assert 0.3 < mask.mean() < 0.7  # KITTI scans are about half ground
+        for obj in read_label_file(ref.label):
+            if obj.is_dontcare:
+                continue
+            box = object_to_box(obj, calib)
+            inside = box.contains(points) & (points[:, 2] > box.bottom_z + 0.3)
+            total += inside.sum()
+            kept += (inside & ~mask).sum()
+            errors.append(abs(model.ground_z(np.array([box.center[:2]]))[0] - box.bottom_z))
+    assert kept / total >= 0.98
+    assert np.mean(errors) < 0.15  # the planes pass under the labelled boxes' bottoms
+
+
+def test_fit_uses_a_bounded_sample():
+    scene = make_scene(5)
+    model = fit_ground(scene.points, replace(GroundConfig(), max_fit_points=2000))
+    mask = model.height(scene.points[:, :3]) < 0.15
+    assert _f1(mask, scene.ground_truth) >= 0.95
