@@ -37,7 +37,7 @@ def _serve(data: Path, annotations: Path, host: str, port: int) -> int:
     return 0
 
 
-def make_demo_data(folder: Path, frames: int = 10, seed: int = 7) -> Path:
+def make_demo_data(folder: Path, frames: int = 10, seed: int = 1) -> Path:
     """Write the synthetic demo sequence under ``folder`` unless it is already there."""
     from latte.synthetic import make_sequence, write_raw_sequence
 
@@ -52,7 +52,9 @@ def make_demo_data(folder: Path, frames: int = 10, seed: int = 7) -> Path:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="latte", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="latte", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     serve = sub.add_parser("serve", help="serve recordings for annotation",

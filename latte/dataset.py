@@ -230,7 +230,7 @@ class Dataset:
                 dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
         found.sort(key=lambda item: str(item[0]))
         sequences = []
-        for seq_id, (folder, layout) in zip(_unique_ids(found, root), found):
+        for seq_id, (folder, layout) in zip(_unique_ids(found, root), found, strict=True):
             frames = tuple(
                 FrameRef(sequence_id=seq_id, index=i, **fields)
                 for i, fields in enumerate(_READERS[layout](folder))

@@ -17,8 +17,9 @@ from shapely.geometry import Polygon
 
 
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
-    """Wrap radians to (-pi, pi]."""
-    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2 * np.pi)
+    """Wrap radians to (-pi, pi]; angles already there come back unchanged, bit for bit."""
+    a = np.asarray(angle, dtype=np.float64)
+    wrapped = np.where((a > -np.pi) & (a <= np.pi), a, np.pi - np.mod(np.pi - a, 2 * np.pi))
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 
 

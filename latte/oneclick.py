@@ -60,6 +60,8 @@ class OneClickConfig:
     gather_margin: float = 0.2  # ...and gathers the points in its prior-sized footprint grown by this (m)
     gather_min_height: float = 0.25  # m above the ground plane, so ground residue is not gathered
     pick_radius: float = 0.6  # m: the click must be this close to a point
+    snap_radius: float = 1.5  # m: a click on a stray point joins the nearest core point this close
+    max_restarts: int = 4  # clusters too small to be objects tried before giving up
     min_points: int = 5  # smaller clusters are noise, not objects
     max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
     max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
@@ -114,32 +116,15 @@ def _core_mask(index: FrameIndex, positions: np.ndarray, radius: np.ndarray, con
     return np.asarray(counts) >= config.min_samples
 
 
-def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.ndarray:
-    """Return the object-array positions (K,) of the seed's cluster, DBSCAN semantics.
-
-    ``seed`` is a position in ``index.object_xyz``.  A seed that is not itself a
-    core point joins the cluster of the nearest core point within ``pick_radius``
-    (a click lands on an object's stray point as often as on its surface).
-    Raises :class:`NoObjectError` when there is no core point that near.
-    """
+def _grow(index: FrameIndex, start: int, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
+    """Return the boolean membership (M,) of the DBSCAN cluster grown from core point ``start``."""
     xyz, tree = index.object_xyz, index.object_tree
-    radius = np.maximum(config.eps, config.eps_per_metre * index.object_range)
-    start = seed
-    if not _core_mask(index, np.array([seed]), radius, config)[0]:
-        near = index.near(xyz[seed], config.pick_radius + radius[seed])
-        cores = near[_core_mask(index, near, radius, config)] if len(near) else near
-        if len(cores) == 0:
-            raise NoObjectError(
-                f"only {len(near)} point(s) near the click and none has {config.min_samples} neighbours "
-                f"within {radius[seed]:.2f} m: no object there"
-            )
-        start = int(cores[np.argmin(np.linalg.norm(xyz[cores] - xyz[seed], axis=1))])
     in_cluster = np.zeros(len(xyz), dtype=bool)
-    in_cluster[[seed, start]] = True
+    in_cluster[start] = True
     frontier = np.array([start])
-    lo, hi = xyz[start, :2].copy(), xyz[start, :2].copy()
     reached = np.zeros(len(xyz), dtype=bool)
-    total = 2
+    lo, hi = xyz[start, :2].copy(), xyz[start, :2].copy()
+    total = 1
     while len(frontier):
         neighbours = tree.query_ball_point(index.tree_xyz(frontier), radius[frontier], return_sorted=False)
         core = [n for n in neighbours if len(n) >= config.min_samples]
@@ -163,7 +148,43 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
                 raise NoObjectError(
                     f"the cluster spans more than {config.max_extent:.0f} m: a building or vegetation, not an object"
                 )
-    return np.flatnonzero(in_cluster)
+    return in_cluster
+
+
+def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.ndarray:
+    """Return the object-array positions (K,) of the seed's cluster, DBSCAN semantics.
+
+    ``seed`` is a position in ``index.object_xyz``.  A seed that is not itself a
+    core point, or whose cluster is too small to be an object (a wheel, a mirror),
+    starts over from the nearest core point within ``snap_radius`` outside what
+    was tried: a click lands on such stray parts as often as on the surface.
+    Raises :class:`NoObjectError` when no object is found that near.
+    """
+    xyz = index.object_xyz
+    radius = np.maximum(config.eps, config.eps_per_metre * index.object_range)
+    near = index.near(xyz[seed], config.snap_radius)
+    cores = near[_core_mask(index, near, radius, config)] if len(near) else near
+    cores = cores[np.argsort(np.linalg.norm(xyz[cores] - xyz[seed], axis=1))]
+    if len(cores) == 0:
+        raise NoObjectError(
+            f"only {len(near)} point(s) within {config.snap_radius} m of the click and none has "
+            f"{config.min_samples} neighbours within {radius[seed]:.2f} m: no object there"
+        )
+    if _core_mask(index, np.array([seed]), radius, config)[0]:
+        cores = np.concatenate([[seed], cores[cores != seed]])
+    tried = np.zeros(len(xyz), dtype=bool)
+    best = np.array([seed])
+    for start in cores[: config.max_restarts + 1]:
+        if tried[start]:
+            continue
+        members = _grow(index, int(start), radius, config)
+        if np.count_nonzero(members) >= config.min_points:
+            members[seed] = True
+            return np.flatnonzero(members)
+        tried |= members
+        if np.count_nonzero(members) > len(best):
+            best = np.flatnonzero(members)
+    return best
 
 
 def _near_faces(c: np.ndarray, sensor: np.ndarray) -> np.ndarray:
@@ -206,11 +227,11 @@ def guess_shape_class(length: float, width: float, height: float) -> str | None:
     """
     if height < 0.5 or length > 6.0:
         return None  # kerbs and clutter; trucks, buses, trams are too varied for a prior
-    if length <= 1.2 and width <= 1.2:
-        return "Pedestrian" if height >= 1.0 else None
-    if 1.2 <= length <= 2.2 and width <= 0.5 and height >= 1.6:
+    if length <= 1.2 and width <= 1.2 and height >= 1.45:
+        return "Pedestrian"  # lower small clusters are mostly vehicles seen in part
+    if 1.2 <= length <= 2.2 and width <= 0.8 and height >= 1.6:
         return "Cyclist"
-    return "Car"
+    return "Van" if height >= 1.85 else "Car"
 
 
 def fit_box(
@@ -289,7 +310,8 @@ def one_click(
         raise NoObjectError(f"only {len(members)} points in the cluster: too few for an object")
     box, shape, observed = _fit_members(index, members, config, label)
     prior = config.size_priors.get(shape) if shape in VEHICLES else None
-    if prior is not None and (observed[0] > prior[0] + config.merge_margin or observed[1] > prior[1] + config.merge_margin):
+    too_big = prior is not None and max(observed[0] - prior[0], observed[1] - prior[1]) > config.merge_margin
+    if too_big:
         # Merged with a wall, a hedge or a neighbour: keep the points of the
         # prior-sized footprint around the click that has free space around it.
         inside = best_window(index.object_xyz[members], index.object_xyz[seed], prior[:2], config)
@@ -299,21 +321,21 @@ def one_click(
     elif prior is not None and observed[0] < config.sparse_ratio * prior[0]:
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters; take the points in a prior-sized footprint around it.
+        # Which way the object runs is unsure from so few points: try both.
         centre = index.object_xyz[members].mean(axis=0)
-        window = Box3D(
-            center=(centre[0], centre[1], box.center[2]),
-            size=(prior[0] + 2 * config.gather_margin, prior[1] + 2 * config.gather_margin, box.size[2] + 0.2),
-            yaw=box.yaw,
-        )
-        near = index.near(centre, float(np.hypot(*window.size[:2])) / 2 + window.size[2])
-        if len(near):
-            pts = index.object_xyz[near]
-            above = pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height
-            gathered = near[window.contains(pts) & above]
-            union = np.union1d(members, gathered)
-            if len(union) > len(members):
-                members = union
-                box, shape, observed = _fit_members(index, members, config, label)
+        size = (prior[0] + 2 * config.gather_margin, prior[1] + 2 * config.gather_margin, box.size[2] + 0.2)
+        near = index.near(centre, float(np.hypot(*size[:2])) / 2 + size[2])
+        pts = index.object_xyz[near]
+        above = pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height
+        best = members
+        for yaw in (box.yaw, box.yaw + math.pi / 2):
+            window = Box3D((centre[0], centre[1], box.center[2]), size, yaw)
+            union = np.union1d(members, near[window.contains(pts) & above])
+            if len(union) > len(best):
+                best = union
+        if len(best) > len(members):
+            members = best
+            box, shape, observed = _fit_members(index, members, config, label)
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
 
 

@@ -312,7 +312,9 @@ def make_sequence(seed: int = 0, n_frames: int = 10, n_objects: int = 8, dt: flo
     ground = GroundShape(slope=(float(rng.uniform(-0.015, 0.015)), float(rng.uniform(-0.01, 0.01))))
     objects = random_objects(rng, ground, n_objects)
     motions = _motions(objects, rng)
-    state = {o.id: (o.box.center[0], o.box.center[1], o.box.yaw, motions[o.id].speed) for o in objects if o.id in motions}
+    state = {
+        o.id: (o.box.center[0], o.box.center[1], o.box.yaw, motions[o.id].speed) for o in objects if o.id in motions
+    }
     scenes = []
     for _ in range(n_frames):
         scenes.append(render_scene(objects, rng, lidar, ground))

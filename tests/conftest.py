@@ -30,7 +30,7 @@ def kitti_object(kitti_data: Path) -> Path:
 def synthetic_root(tmp_path_factory) -> Path:
     """A 3-frame synthetic recording in the KITTI raw layout, with truth files."""
     root = tmp_path_factory.mktemp("synthetic")
-    write_raw_sequence(make_sequence(seed=11, n_frames=3), root, date="2000_01_01", drive=3)
+    write_raw_sequence(make_sequence(seed=1, n_frames=3), root, date="2000_01_01", drive=3)
     return root
 
 

@@ -54,7 +54,8 @@ def test_ids_are_stable_whatever_folder_is_named(three_layouts):
     whole = Dataset.discover(three_layouts)
     one = Dataset.discover(three_layouts / "raw" / "2011_09_26" / "2011_09_26_drive_0001_sync")
     assert list(one.sequences) == ["2011_09_26_drive_0001_sync"]
-    assert one.sequences["2011_09_26_drive_0001_sync"].frame_ids == whole.sequence("2011_09_26_drive_0001_sync").frame_ids
+    name = "2011_09_26_drive_0001_sync"
+    assert one.sequences[name].frame_ids == whole.sequence(name).frame_ids
 
 
 def test_colliding_names_get_parent_prefixes(tmp_path):

@@ -1,0 +1,148 @@
+import json
+
+import numpy as np
+import pytest
+from conftest import SYN_SEQ
+
+FRAME = "0000000000"
+BASE = f"/api/frames/{SYN_SEQ}/{FRAME}"
+
+
+def _truth(root, frame=FRAME):
+    drive = root / "2000_01_01" / SYN_SEQ
+    return json.loads((drive / "truth" / f"{frame}.json").read_text())["objects"]
+
+
+def test_sequences_lists_the_recording(client):
+    data = client.get("/api/sequences").get_json()
+    [seq] = data["sequences"]
+    assert seq["id"] == SYN_SEQ and seq["layout"] == "kitti_raw"
+    assert seq["frames"] == ["0000000000", "0000000001", "0000000002"]
+    assert seq["has_images"] and seq["has_calibration"] and seq["revisions"] == {}
+
+
+def test_points_are_the_file_bytes(client, synthetic_root):
+    r = client.get(f"{BASE}/points")
+    assert r.status_code == 200 and r.mimetype == "application/octet-stream"
+    raw = (synthetic_root / "2000_01_01" / SYN_SEQ / "velodyne_points" / "data" / f"{FRAME}.bin").read_bytes()
+    assert r.data == raw
+    assert int(r.headers["X-Point-Count"]) == len(raw) // 16
+
+
+def test_ground_mask_matches_points(client):
+    n = int(client.get(f"{BASE}/points").headers["X-Point-Count"])
+    mask = np.frombuffer(client.get(f"{BASE}/ground").data, dtype=np.uint8)
+    assert len(mask) == n and set(np.unique(mask)) == {0, 1}
+    assert 0.3 < mask.mean() < 0.9
+
+
+def test_image_route(client):
+    r = client.get(f"{BASE}/image")
+    assert r.status_code == 200 and r.mimetype == "image/png" and r.data[:4] == b"\x89PNG"
+    r.close()
+
+
+def test_oneclick_on_a_car_matches_its_truth(client, synthetic_root):
+    from latte.geometry import Box3D, bev_iou
+
+    points = np.frombuffer(client.get(f"{BASE}/points").data, dtype="<f4").reshape(-1, 4)
+    ground = np.frombuffer(client.get(f"{BASE}/ground").data, dtype=np.uint8).astype(bool)
+    ids = np.load(synthetic_root / "2000_01_01" / SYN_SEQ / "truth" / f"{FRAME}_point_ids.npy")
+    cars = [o for o in _truth(synthetic_root) if o["label"] == "Car"]
+    car = max(cars, key=lambda o: np.count_nonzero(ids == o["id"]))
+    assert np.count_nonzero(ids == car["id"]) > 200
+    mine = np.flatnonzero((ids == car["id"]) & ~ground)
+    r = client.post(f"{BASE}/oneclick", json={"point": points[mine[len(mine) // 2], :3].tolist()})
+    assert r.status_code == 200, r.get_json()
+    body = r.get_json()
+    box = Box3D(body["box"]["center"], body["box"]["size"], body["box"]["yaw"])
+    truth = Box3D(car["center"], car["size"], car["yaw"])
+    assert bev_iou(box, truth) > 0.7
+    assert body["box"]["source"] == "oneclick" and body["box"]["verified"] is False
+    assert set(body["point_indices"]) <= set(np.flatnonzero(ids == car["id"]).tolist())
+
+
+def test_oneclick_on_empty_space_is_422(client):
+    r = client.post(f"{BASE}/oneclick", json={"point": [0.0, 0.0, 40.0]})
+    assert r.status_code == 422 and r.get_json()["error"] == "no_object"
+
+
+@pytest.mark.parametrize(
+    "body, content_type, message",
+    [
+        ("{not json", "application/json", "malformed JSON"),
+        ('{"point": [NaN, 0, 0]}', "application/json", "NaN"),
+        ('{"point": [1, 2]}', "application/json", "list of 3"),
+        ('{"point": [1, "a", 2]}', "application/json", "finite numbers"),
+        ('{"dot": [1, 2, 3]}', "application/json", "missing field 'point'"),
+        ("[1, 2, 3]", "application/json", "JSON object"),
+        ('{"point": [1, 2, 3]}', "text/plain", "Content-Type"),
+        ('{"point": [1, 2, 3], "label": "Spaceship"}', "application/json", "not one of"),
+    ],
+)
+def test_bad_oneclick_requests_are_400(client, body, content_type, message):
+    r = client.post(f"{BASE}/oneclick", data=body, content_type=content_type)
+    assert r.status_code == 400
+    assert message in r.get_json()["detail"]
+
+
+@pytest.mark.parametrize("url", [
+    f"/api/frames/nope/{FRAME}/points",
+    f"/api/frames/{SYN_SEQ}/9999999999/points",
+    f"/api/frames/{SYN_SEQ}/..%2F..%2Fetc/points",
+    f"/api/frames/{SYN_SEQ}/9999999999/annotation",
+])
+def test_unknown_ids_are_404_json(client, url):
+    r = client.get(url)
+    assert r.status_code == 404 and r.is_json and r.get_json()["error"] == "not_found"
+
+
+def test_oversized_body_is_413(client):
+    r = client.put(f"{BASE}/annotation", data=b"{" + b" " * (3 * 1024 * 1024) + b"}", content_type="application/json")
+    assert r.status_code == 413 and r.is_json
+
+
+def test_annotation_round_trip_and_conflict(client, tmp_path):
+    assert client.get(f"{BASE}/annotation").get_json()["revision"] == 0
+    box = {"id": "b1", "track_id": 1, "label": "Car", "center": [10, 2, -0.9], "size": [4, 1.7, 1.5],
+           "yaw": 0.1, "source": "oneclick", "verified": True, "attributes": {}}
+    r = client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": [box]})
+    assert r.status_code == 200 and r.get_json()["revision"] == 1
+    got = client.get(f"{BASE}/annotation").get_json()
+    assert got["boxes"] == [box] and got["revision"] == 1
+    stale = client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": []})
+    assert stale.status_code == 409 and stale.get_json()["revision"] == 1
+    assert client.get(f"{BASE}/annotation").get_json()["boxes"] == [box]  # the stale save changed nothing
+    revisions = client.get("/api/sequences").get_json()["sequences"][0]["revisions"]
+    assert revisions == {FRAME: 1}
+
+
+@pytest.mark.parametrize("payload, message", [
+    ({"boxes": []}, "missing field 'revision'"),
+    ({"revision": "1", "boxes": []}, "revision must be"),
+    ({"revision": 0, "boxes": {}}, "boxes must be a list"),
+    ({"revision": 0, "boxes": [{"id": "x", "center": [0, 0, 0], "size": [1, 1, 0], "yaw": 0}]}, "positive"),
+])
+def test_bad_saves_change_nothing(client, payload, message):
+    r = client.put(f"{BASE}/annotation", json=payload)
+    assert r.status_code == 400 and message in r.get_json()["detail"]
+    assert client.get(f"{BASE}/annotation").get_json()["revision"] == 0
+
+
+def test_truncated_scan_is_a_clear_error_not_a_crash(tmp_path):
+    from app import create_app
+
+    drive = tmp_path / "data" / "d_sync" / "velodyne_points" / "data"
+    drive.mkdir(parents=True)
+    (drive / "000000.bin").write_bytes(b"\0" * 20)
+    np.zeros((50, 4), "<f4").tofile(drive / "000001.bin")
+    client = create_app({"DATA_DIR": str(tmp_path / "data"), "ANNOTATIONS_DIR": str(tmp_path / "a")}).test_client()
+    r = client.get("/api/frames/d_sync/000000/points")
+    assert r.status_code == 422 and "not a multiple of 16" in r.get_json()["detail"]
+    assert client.get("/api/frames/d_sync/000001/points").status_code == 200  # the rest still works
+    assert client.get("/api/frames/d_sync/000001/image").status_code == 404  # no camera in this recording
+
+
+def test_index_page_is_served(client):
+    r = client.get("/")
+    assert r.status_code == 200 and b"latte" in r.data
