@@ -72,15 +72,17 @@ class GroundModel:
 
     def segment_of(self, xy: np.ndarray) -> np.ndarray:
         """Return the segment index (N,) uint8 of each (N, 2+) LiDAR-frame position."""
-        x, y = xy[:, 0], xy[:, 1]
+        return self._segment(xy[:, 0], xy[:, 1])
+
+    def _segment(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         r2 = x * x + y * y
-        ring = np.zeros(len(xy), dtype=np.uint8)
+        ring = np.zeros(len(x), dtype=np.uint8)
         for edge in self.config.ring_edges:
             ring += (r2 > edge * edge).view(np.uint8)
         if self.config.sectors == 1:
             return ring
-        scale = xy.dtype.type(self.config.sectors / (2 * np.pi))
-        sector = ((np.arctan2(y, x) + xy.dtype.type(np.pi)) * scale).astype(np.uint8)
+        scale = x.dtype.type(self.config.sectors / (2 * np.pi))
+        sector = ((np.arctan2(y, x) + x.dtype.type(np.pi)) * scale).astype(np.uint8)
         np.minimum(sector, self.config.sectors - 1, out=sector)
         ring *= self.config.sectors
         ring += sector
@@ -88,13 +90,15 @@ class GroundModel:
 
     def height(self, xyz: np.ndarray) -> np.ndarray:
         """Return each (N, 3+) point's signed height (N,) above its segment's plane (dtype of xyz)."""
+        # One transposed copy makes every column contiguous: the arithmetic below runs twice as fast.
+        x, y, z = np.ascontiguousarray(xyz[:, :3].T)
         a, b, c, d = self.coefficients.astype(xyz.dtype).T  # 1-D tables: fast np.take gathers
         if len(a) == 1:
-            return xyz[:, 0] * a[0] + xyz[:, 1] * b[0] + xyz[:, 2] * c[0] + d[0]
-        seg = self.segment_of(xyz)
-        h = xyz[:, 0] * np.take(a, seg)
-        h += xyz[:, 1] * np.take(b, seg)
-        h += xyz[:, 2] * np.take(c, seg)
+            return x * a[0] + y * b[0] + z * c[0] + d[0]
+        seg = self._segment(x, y)
+        h = x * np.take(a, seg)
+        h += y * np.take(b, seg)
+        h += z * np.take(c, seg)
         h += np.take(d, seg)
         return h
 
@@ -103,6 +107,10 @@ class GroundModel:
         xy = np.asarray(xy, dtype=np.float64)
         coef = self.coefficients[self.segment_of(xy)]
         return -(coef[:, 0] * xy[:, 0] + coef[:, 1] * xy[:, 1] + coef[:, 3]) / coef[:, 2]
+
+
+# Where each entry of a 3 x 3 covariance sits among the summed products 1, x, y, z, xx, xy, xz, yy, yz, zz.
+_COV_INDEX = np.array([4, 5, 6, 5, 7, 8, 6, 8, 9])
 
 
 def fit_planes(
@@ -117,10 +125,11 @@ def fit_planes(
     coef = np.full((n_segments, 4), np.nan)
     support = np.zeros(n_segments)
     x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    homogeneous = np.column_stack([x, y, z, np.ones(len(xyz))])
     # Columns: 1, x, y, z, xx, xy, xz, yy, yz, zz; a one-hot (S, N) matrix sums them per segment.
     products = np.column_stack([np.ones(len(xyz)), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
     one_hot = (segment[None, :] == np.arange(n_segments)[:, None]).astype(np.float64)
-    upper = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+    first = True
     for _ in range(config.max_iterations):
         sums = (one_hot * sample) @ products
         n = sums[:, 0]
@@ -128,21 +137,17 @@ def fit_planes(
         if not ok.any():
             break
         mean = sums[ok, 1:4] / n[ok, None]
-        m2 = sums[ok, 4:] / n[ok, None]
-        cov = np.empty((len(mean), 3, 3))
-        for k, (i, j) in enumerate(upper):
-            cov[:, i, j] = cov[:, j, i] = m2[:, k] - mean[:, i] * mean[:, j]
+        cov = (sums[ok][:, _COV_INDEX] / n[ok, None]).reshape(-1, 3, 3) - mean[:, :, None] * mean[:, None, :]
         _, vectors = np.linalg.eigh(cov)
         normal = vectors[:, :, 0] * np.where(vectors[:, 2:3, 0] < 0, -1.0, 1.0)
         new = np.full_like(coef, np.nan)
         new[ok, :3] = normal
         new[ok, 3] = -np.einsum("ij,ij->i", normal, mean)
-        moved = np.max(np.abs(new[ok] - coef[ok])) if np.isfinite(coef[ok]).all() else np.inf
-        coef, support = new, n
+        moved = np.inf if first or not np.isfinite(coef[ok]).all() else np.abs(new[ok] - coef[ok]).max()
+        coef, support, first = new, n, False
         if moved <= config.tolerance:
             break
-        a, b, c, d = coef.T
-        h = x * np.take(a, segment) + y * np.take(b, segment) + z * np.take(c, segment) + np.take(d, segment)
+        h = np.einsum("ij,ij->i", homogeneous, coef[segment])
         sample = np.abs(h) < config.fit_threshold
     return coef, support
 

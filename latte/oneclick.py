@@ -46,7 +46,7 @@ class NoObjectError(ValueError):
 class OneClickConfig:
     """Clustering and box fitting settings (defaults measured on the KITTI object frames)."""
 
-    eps: float = 0.3  # m: neighbourhood radius near the sensor
+    eps: float = 0.15  # m: neighbourhood radius near the sensor, where points are dense
     eps_per_metre: float = 0.02  # the radius grows to this fraction of the range
     min_samples: int = 4  # neighbours (self included) that make a core point
     z_scale: float = 0.5  # heights count this much in the neighbourhood: beams are far apart vertically

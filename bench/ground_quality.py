@@ -1,0 +1,65 @@
+"""Ground removal quality: why the defaults are what they are.
+
+    python bench/ground_quality.py
+
+Real KITTI object frames: share of label-box points more than 0.3 m above the box
+bottom kept as non-ground (must be >= 98 %), share of the scan called ground, and
+how far the fitted plane passes from the labelled box bottoms.  Synthetic scenes:
+ground F1 against exact truth (must be >= 0.97).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from common import real_frames
+
+from latte.dataset import load_calibration, load_points
+from latte.ground import SEED_GROUND_CONFIG, GroundConfig, segment_ground
+from latte.labels.kitti import object_to_box, read_label_file
+from latte.synthetic import make_scene
+
+CONFIGS = {
+    "default": GroundConfig(),
+    "seed (1 plane, 0.5 m)": SEED_GROUND_CONFIG,
+    "1 plane, default thresholds": replace(GroundConfig(), ring_edges=(), sectors=1),
+    "ground_threshold 0.20": replace(GroundConfig(), ground_threshold=0.20),
+    "ground_threshold 0.25": replace(GroundConfig(), ground_threshold=0.25),
+    "fit_threshold 0.20": replace(GroundConfig(), fit_threshold=0.20),
+    "rings 12/25/40": replace(GroundConfig(), ring_edges=(12.0, 25.0, 40.0)),
+    "8 sectors": replace(GroundConfig(), sectors=8),
+}
+
+
+def main() -> None:
+    frames = []
+    for _, ref in real_frames():
+        if ref.label is not None:
+            calib = load_calibration(ref)
+            boxes = [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare]
+            frames.append((load_points(ref.velodyne), boxes))
+    scenes = [make_scene(seed) for seed in range(6)]
+    print(f"{'config':<30}{'kept>0.3m':>10}{'ground':>8}{'|plane-bottom|':>16}{'synthetic F1':>14}")
+    for name, config in CONFIGS.items():
+        kept = total = 0
+        share, errors = [], []
+        for points, boxes in frames:
+            mask, model = segment_ground(points, config)
+            share.append(mask.mean())
+            for box in boxes:
+                inside = box.contains(points) & (points[:, 2] > box.bottom_z + 0.3)
+                total += inside.sum()
+                kept += (inside & ~mask).sum()
+                errors.append(abs(model.ground_z(np.array([box.center[:2]]))[0] - box.bottom_z))
+        f1 = []
+        for scene in scenes:
+            mask, _ = segment_ground(scene.points, config)
+            tp = np.count_nonzero(mask & scene.ground_truth)
+            f1.append(2 * tp / (mask.sum() + scene.ground_truth.sum()))
+        real = f"{kept / total:>10.4f}{np.mean(share):>8.3f}{np.mean(errors):>10.3f} m   " if frames else " " * 34
+        print(f"{name:<30}{real}{np.mean(f1):>10.4f}")
+
+
+if __name__ == "__main__":
+    main()

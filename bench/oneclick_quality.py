@@ -1,0 +1,87 @@
+"""One-click quality on the real KITTI object labels (and on synthetic truth).
+
+    python bench/oneclick_quality.py [--verbose]
+
+Protocol (the foundation issue's): for each label box, click the non-ground point
+nearest its centre; compare the fitted box with the label converted to the LiDAR
+frame.  Rows: class (Cars split at 50 points), count, mean BEV IoU, mean 3D IoU.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from common import real_frames
+
+from latte.dataset import load_calibration, load_points
+from latte.geometry import bev_iou, iou_3d
+from latte.ground import segment_ground
+from latte.labels.kitti import object_to_box, read_label_file
+from latte.oneclick import FrameIndex, NoObjectError, one_click
+from latte.synthetic import make_scene
+
+
+def _evaluate(index, boxes_by_class, verbose: bool, where: str) -> dict[str, list[tuple[float, float]]]:
+    rows: dict[str, list[tuple[float, float]]] = {}
+    for key, box, n in boxes_by_class:
+        click = index.object_xyz[np.argmin(np.linalg.norm(index.object_xyz - np.asarray(box.center), axis=1))]
+        try:
+            fitted = one_click(index, click).box
+            scores = (bev_iou(fitted, box), iou_3d(fitted, box))
+            note = f"size {np.round(fitted.size, 2)} yaw {fitted.yaw:+.2f}"
+        except NoObjectError as exc:
+            scores, note = (0.0, 0.0), f"refused: {exc}"
+        rows.setdefault(key, []).append(scores)
+        if verbose:
+            print(f"  {where:>18} {key:<14} {n:5d} pts  bev {scores[0]:.2f}  3d {scores[1]:.2f}  "
+                  f"truth size {np.round(box.size, 2)} yaw {box.yaw:+.2f}; {note}")
+    return rows
+
+
+def _print(title: str, rows: dict[str, list[tuple[float, float]]]) -> None:
+    print(title)
+    print(f"  {'class':<16}{'n':>4}{'BEV IoU':>10}{'3D IoU':>10}")
+    for key in sorted(rows):
+        v = np.array(rows[key])
+        print(f"  {key:<16}{len(v):>4}{v[:, 0].mean():>10.3f}{v[:, 1].mean():>10.3f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--verbose", action="store_true", help="print every box")
+    args = parser.parse_args()
+    rows: dict[str, list] = {}
+    for seq, ref in real_frames():
+        if ref.label is None:
+            continue
+        points = load_points(ref.velodyne)
+        calib = load_calibration(ref)
+        ground, model = segment_ground(points)
+        index = FrameIndex(points, ground, model)
+        boxes = []
+        for obj in read_label_file(ref.label):
+            if obj.is_dontcare:
+                continue
+            box = object_to_box(obj, calib)
+            n = int(np.count_nonzero(box.contains(points)))
+            key = ("Car >= 50 pts" if n >= 50 else "Car < 50 pts") if obj.type == "Car" else obj.type
+            boxes.append((key, box, n))
+        for key, scores in _evaluate(index, boxes, args.verbose, f"{seq.id}/{ref.frame_id}").items():
+            rows.setdefault(key, []).extend(scores)
+    if rows:
+        _print("one-click on real KITTI object labels (targets for Cars >= 50 pts: BEV 0.75, 3D 0.60)", rows)
+    syn: dict[str, list] = {}
+    for seed in range(6):
+        scene = make_scene(seed)
+        ground, model = segment_ground(scene.points)
+        index = FrameIndex(scene.points, ground, model)
+        boxes = [(o.label, o.box, int(np.count_nonzero(scene.point_ids == o.id)))
+                 for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= 30]
+        for key, scores in _evaluate(index, boxes, args.verbose, f"synthetic seed {seed}").items():
+            syn.setdefault(key, []).extend(scores)
+    _print("one-click on synthetic scenes, seeds 0-5, objects with >= 30 points", syn)
+
+
+if __name__ == "__main__":
+    main()
