@@ -6,13 +6,20 @@ within ``eps`` of it; the cluster grows outward from the seed through core point
 only, picking up the border points they reach.  ``eps`` widens with range because
 the beams spread (HDL-64E rings are ~0.4 degrees apart).
 
-The box's yaw comes from LATTE's search over 90 angles in [0, pi/2) with the
-variance criterion of the L-shape fit (Zhang et al., 2017), measured against the
-faces that look towards the sensor: a LiDAR sees only an object's near side, so
-the far faces carry no points.  The footprint is the points' extent in that
-orientation; where it is shorter than the class's size prior, it is grown away
-from the sensor, keeping the visible faces where the points put them.  The
-height runs from the local ground plane to the highest point.
+The box's yaw comes from a search over 90 angles in [0, pi/2), as LATTE's, of
+the L-shape fit (Zhang et al., 2017), measured against the faces that look
+towards the sensor: a LiDAR sees only an object's near side, so the far faces
+carry no points.  The footprint is the points' extent in that orientation; where
+it is shorter than the class's size prior, it is grown away from the sensor,
+keeping the visible faces where the points put them.  The height runs from the
+local ground plane to the highest point.
+
+Two repairs use the prior for vehicles.  A cluster much bigger than a car has
+merged with a wall, hedge or neighbour; a much smaller one is a sparse view whose
+other parts are separate clusters.  Either way the footprint of the prior's size
+holding the click is searched that best explains the points as a solid object:
+points on its faces turned to the sensor count for it, points hidden inside it or
+crowding the free space around it count against it.
 """
 
 from __future__ import annotations
@@ -51,14 +58,16 @@ class OneClickConfig:
     min_samples: int = 4  # neighbours (self included) that make a core point
     z_scale: float = 0.5  # heights count this much in the neighbourhood: beams are far apart vertically
     min_height_ratio: float = 0.75  # a cluster lower than this share of its prior's height gets the prior's
-    merge_margin: float = 0.5  # m: a vehicle cluster this much over its prior has merged with clutter...
-    window_yaws: int = 36  # ...and keeps the best prior-sized footprint among these headings,
+    merge_margin: float = 0.9  # m: a vehicle cluster this much over its prior has merged with clutter
+    sparse_ratio: float = 0.6  # a vehicle cluster shorter than this share of its prior is a sparse view
+    gather_margin: float = 0.2  # m: a sparse view pools the points within its prior's diagonal plus this
+    gather_min_height: float = 0.25  # m above the ground plane, so ground residue is not pooled
+    # Both keep the best prior-sized footprint holding the click, searched over
+    window_yaws: int = 36  # these headings,
     window_step: float = 0.2  # m, these positions,
-    window_margin: float = 0.3  # m: scored by its points less those in a band this wide around it,
-    window_penalty: float = 2.0  # each band point counting this much
-    sparse_ratio: float = 0.6  # a vehicle cluster shorter than this share of its prior is a sparse view...
-    gather_margin: float = 0.2  # ...and gathers the points in its prior-sized footprint grown by this (m)
-    gather_min_height: float = 0.25  # m above the ground plane, so ground residue is not gathered
+    window_margin: float = 0.3  # m: scored by its face points less hidden ones and those in a band this wide,
+    window_skin: float = 0.8  # m: how deep a visible face's points may lie (sloped rears, windscreens)
+    window_penalty: float = 2.0  # each band or hidden point counting this much
     pick_radius: float = 0.6  # m: the click must be this close to a point
     snap_radius: float = 1.5  # m: a click on a stray point joins the nearest core point this close
     max_restarts: int = 4  # clusters too small to be objects tried before giving up
@@ -66,6 +75,8 @@ class OneClickConfig:
     max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
     max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
     yaw_steps: int = 90
+    yaw_criterion: str = "closeness"  # or LATTE's "variance"; closeness measured better on synthetic truth
+    closeness_floor: float = 0.1  # m: distances below this count as on the face (noise)
     size_priors: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(SIZE_PRIORS))
 
 
@@ -193,13 +204,20 @@ def _near_faces(c: np.ndarray, sensor: np.ndarray) -> np.ndarray:
     return np.where(np.abs(lo - sensor) <= np.abs(hi - sensor), lo, hi)
 
 
-def fit_yaw(xy: np.ndarray, steps: int = 90, sensor: tuple[float, float] = (0.0, 0.0)) -> float:
-    """Return the footprint orientation in [0, pi/2) of (N, 2) points by the L-shape variance criterion.
+def fit_yaw(
+    xy: np.ndarray, steps: int = 90, sensor: tuple[float, float] = (0.0, 0.0), criterion: str = "closeness",
+    floor: float = 0.1,
+) -> float:
+    """Return the footprint orientation in [0, pi/2) of (N, 2) points by an L-shape search over ``steps`` angles.
 
-    Each point is assigned to the nearer of the two sensor-facing faces at each
-    candidate angle; the angle whose two assignments have the least summed
-    variance of point-to-face distance wins.
+    At each candidate angle every point is measured against the nearer of the two
+    faces turned to the sensor.  ``"variance"`` (LATTE's criterion) picks the
+    angle whose two point groups have the least summed variance of that distance;
+    ``"closeness"`` (Zhang et al.) the one maximising the sum of inverse distances
+    (each at least ``floor``), which holds up better when one face dominates.
     """
+    if criterion not in ("closeness", "variance"):
+        raise ValueError(f"criterion must be 'closeness' or 'variance', got {criterion!r}")
     theta = np.arange(steps) * (np.pi / 2 / steps)
     e1 = np.stack([np.cos(theta), np.sin(theta)])  # (2, A)
     e2 = np.stack([-np.sin(theta), np.cos(theta)])
@@ -207,6 +225,9 @@ def fit_yaw(xy: np.ndarray, steps: int = 90, sensor: tuple[float, float] = (0.0,
     s = np.asarray(sensor)
     d1 = np.abs(c1 - _near_faces(c1, s @ e1)[:, None])
     d2 = np.abs(c2 - _near_faces(c2, s @ e2)[:, None])
+    if criterion == "closeness":
+        score = (1.0 / np.maximum(np.minimum(d1, d2), floor)).sum(axis=1)
+        return float(theta[int(np.argmax(score))])
     on1 = d1 <= d2
     cost = _masked_var(d1, on1) + _masked_var(d2, ~on1)
     return float(theta[int(np.argmin(cost))])
@@ -247,7 +268,7 @@ def fit_box(
     observed extent.  ``ground_z`` is the local ground height under the cluster.
     """
     xy = xyz[:, :2]
-    theta = fit_yaw(xy, config.yaw_steps, sensor)
+    theta = fit_yaw(xy, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
     axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
     c = xy @ axes.T  # (N, 2) coordinates along the two axes
     lo, hi = c.min(axis=0), c.max(axis=0)
@@ -320,21 +341,16 @@ def one_click(
             box, shape, observed = _fit_members(index, members, config, label)
     elif prior is not None and observed[0] < config.sparse_ratio * prior[0]:
         # A sparse view (far, grazing, behind glass): other parts of the object are
-        # separate clusters; take the points in a prior-sized footprint around it.
-        # Which way the object runs is unsure from so few points: try both.
+        # separate clusters.  Pool the points around it and keep the best footprint.
         centre = index.object_xyz[members].mean(axis=0)
-        size = (prior[0] + 2 * config.gather_margin, prior[1] + 2 * config.gather_margin, box.size[2] + 0.2)
-        near = index.near(centre, float(np.hypot(*size[:2])) / 2 + size[2])
+        near = index.near(centre, float(np.hypot(prior[0], prior[1])) + config.gather_margin)
         pts = index.object_xyz[near]
         above = pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height
-        best = members
-        for yaw in (box.yaw, box.yaw + math.pi / 2):
-            window = Box3D((centre[0], centre[1], box.center[2]), size, yaw)
-            union = np.union1d(members, near[window.contains(pts) & above])
-            if len(union) > len(best):
-                best = union
-        if len(best) > len(members):
-            members = best
+        pool = np.union1d(members, near[above])
+        inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
+        gathered = np.union1d(members, pool[inside])
+        if len(gathered) > len(members):
+            members = gathered
             box, shape, observed = _fit_members(index, members, config, label)
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
 
@@ -343,35 +359,49 @@ VEHICLES = ("Car", "Van")
 
 
 def best_window(
-    xyz: np.ndarray, seed: np.ndarray, size: tuple[float, float], config: OneClickConfig
+    xyz: np.ndarray, seed: np.ndarray, size: tuple[float, float], config: OneClickConfig,
+    sensor: tuple[float, float] = (0.0, 0.0),
 ) -> np.ndarray:
     """Return the (N,) mask of points in the best prior-sized footprint holding the seed.
 
     Footprints of ``size`` (length, width) are tried over ``window_yaws`` headings
-    in [0, pi) and positions on a ``window_step`` grid that keep the seed inside;
-    each scores its points minus ``window_penalty`` times the points in a
-    ``window_margin`` band around it, since an object stands in free space.
+    in [0, pi) and positions on a ``window_step`` grid that keep the seed inside.
+    A solid object shows the sensor only its near faces, so a footprint scores the
+    points within ``window_skin`` of a face turned to the sensor, less
+    ``window_penalty`` for each point deeper inside it (those would be hidden
+    behind the object) and for each point in a ``window_margin`` band around it
+    (an object stands in free space).
     """
     yaws = np.arange(config.window_yaws) * (np.pi / config.window_yaws)
     half = np.asarray(size) / 2
     offs_l = np.arange(-half[0], half[0] + 1e-9, config.window_step)
     offs_w = np.arange(-half[1], half[1] + 1e-9, config.window_step)
     rel = xyz[:, :2] - seed[:2]
+    rel_sensor = np.asarray(sensor) - seed[:2]
     best, best_score = None, -np.inf
     for yaw in yaws:
-        c, s = math.cos(yaw), math.sin(yaw)
-        u = rel @ np.array([c, s])  # along the length
-        v = rel @ np.array([-s, c])
-        du = np.abs(u[None, :] - offs_l[:, None])  # (L, N): distance from each window centre
-        dv = np.abs(v[None, :] - offs_w[:, None])  # (W, N)
-        in_u, in_v = du <= half[0], dv <= half[1]
-        near_u, near_v = du <= half[0] + config.window_margin, dv <= half[1] + config.window_margin
-        inside = in_u.astype(np.float64) @ in_v.T.astype(np.float64)  # (L, W) counts
-        band = near_u.astype(np.float64) @ near_v.T.astype(np.float64) - inside
-        score = inside - config.window_penalty * band
+        axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+        counts = []
+        in_axis, skin_axis = [], []
+        for k, offs in enumerate((offs_l, offs_w)):
+            coord = rel @ axes[k]  # (N,) along this axis
+            s = float(rel_sensor @ axes[k])
+            d = coord[None, :] - offs[:, None]  # (O, N): from each window centre
+            in_axis.append(np.abs(d) <= half[k])
+            # The face turned to the sensor along this axis (none when the sensor is level with the window).
+            face = np.where(s < offs - half[k], offs - half[k], np.where(s > offs + half[k], offs + half[k], np.nan))
+            skin_axis.append(np.abs(coord[None, :] - face[:, None]) <= config.window_skin)
+            counts.append(np.abs(d) <= half[k] + config.window_margin)
+        in_u, in_v = (m.astype(np.float64) for m in in_axis)
+        skin_u = (in_axis[0] & skin_axis[0]).astype(np.float64)
+        skin_v = (in_axis[1] & skin_axis[1]).astype(np.float64)
+        inside = in_u @ in_v.T  # (L, W) point counts
+        surface = skin_u @ in_v.T + in_u @ skin_v.T - skin_u @ skin_v.T
+        band = counts[0].astype(np.float64) @ counts[1].T.astype(np.float64) - inside
+        score = surface - config.window_penalty * ((inside - surface) + band)
         k = np.unravel_index(int(np.argmax(score)), score.shape)
         if score[k] > best_score:
-            best_score, best = score[k], in_u[k[0]] & in_v[k[1]]
+            best_score, best = score[k], in_axis[0][k[0]] & in_axis[1][k[1]]
     return best
 
 

@@ -28,8 +28,9 @@ def test_fit_yaw_recovers_an_l_shape():
     u = np.concatenate([rng.uniform(-2, 2, 200), np.full(80, -2.0)])
     v = np.concatenate([np.full(200, -0.9), rng.uniform(-0.9, 0.9, 80)])
     xy = np.column_stack([12 + c * u - s * v, 6 + s * u + c * v])
-    theta = fit_yaw(xy)
-    assert min(abs(theta - yaw), abs(theta - yaw + np.pi / 2)) < np.radians(2)
+    for criterion in ("closeness", "variance"):
+        theta = fit_yaw(xy, criterion=criterion)
+        assert min(abs(theta - yaw), abs(theta - yaw + np.pi / 2)) < np.radians(2), criterion
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -106,5 +107,6 @@ def test_real_cars_quality(kitti_object):
                 iou3.append(0.0)
     assert len(bev) == 6
     assert np.mean(iou3) >= 0.60
-    # The target is 0.75; see bench/oneclick_quality.py for where the rest is lost.
-    assert np.mean(bev) >= 0.65
+    # Measured 0.72; the target is 0.75.  The gap is one car whose cluster
+    # merges with a fence 0.45 m away (frame 000002): see bench/oneclick_quality.py.
+    assert np.mean(bev) >= 0.70
