@@ -36,7 +36,7 @@ class GroundConfig:
     max_tilt_deg: float = 15.0  # steeper segment planes are rejected (walls, car sides)
     max_offset: float = 0.6  # m: a ring's plane this far from the one inside it is rejected
     min_segment_points: int = 30  # fewer supporting points and the segment uses the global plane
-    max_fit_points: int = 5000  # planes are fitted on an evenly strided sample this big at most
+    max_fit_points: int = 4000  # planes are fitted on an evenly strided sample this big at most
 
     def __post_init__(self) -> None:
         if self.sectors < 1 or self.max_iterations < 1:
@@ -54,7 +54,7 @@ class GroundConfig:
 # The seed's values: one plane, 25 iterations, 0.5 m for re-sampling and removal.
 SEED_GROUND_CONFIG = GroundConfig(
     fit_threshold=0.5, ground_threshold=0.5, tolerance=0.0, ring_edges=(), sectors=1,
-    max_tilt_deg=90.0, max_offset=math.inf, min_segment_points=3,
+    max_tilt_deg=90.0, max_offset=math.inf, min_segment_points=3, max_fit_points=10**9,
 )
 
 

@@ -68,6 +68,7 @@ class OneClickConfig:
     window_margin: float = 0.3  # m: scored by its face points less hidden ones and those in a band this wide,
     window_skin: float = 0.8  # m: how deep a visible face's points may lie (sloped rears, windscreens)
     window_penalty: float = 2.0  # each band or hidden point counting this much
+    window_points: int = 500  # footprints are scored on an evenly strided sample this big at most
     pick_radius: float = 0.6  # m: the click must be this close to a point
     snap_radius: float = 1.5  # m: a click on a stray point joins the nearest core point this close
     max_restarts: int = 4  # clusters too small to be objects tried before giving up
@@ -75,7 +76,7 @@ class OneClickConfig:
     max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
     max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
     yaw_steps: int = 90
-    yaw_criterion: str = "closeness"  # or LATTE's "variance"; closeness measured better on synthetic truth
+    yaw_criterion: str = "both"  # "variance" (LATTE), "closeness" (Zhang), or "both": the tighter rectangle wins
     closeness_floor: float = 0.1  # m: distances below this count as on the face (noise)
     size_priors: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(SIZE_PRIORS))
 
@@ -216,7 +217,7 @@ def fit_yaw(
     ``"closeness"`` (Zhang et al.) the one maximising the sum of inverse distances
     (each at least ``floor``), which holds up better when one face dominates.
     """
-    if criterion not in ("closeness", "variance"):
+    if criterion not in ("closeness", "variance"):  # "both" is fit_box's choice between them
         raise ValueError(f"criterion must be 'closeness' or 'variance', got {criterion!r}")
     theta = np.arange(steps) * (np.pi / 2 / steps)
     e1 = np.stack([np.cos(theta), np.sin(theta)])  # (2, A)
@@ -231,6 +232,11 @@ def fit_yaw(
     on1 = d1 <= d2
     cost = _masked_var(d1, on1) + _masked_var(d2, ~on1)
     return float(theta[int(np.argmin(cost))])
+
+
+def _rectangle_area(xy: np.ndarray, theta: float) -> float:
+    c, s = math.cos(theta), math.sin(theta)
+    return float(np.ptp(xy @ np.array([c, s])) * np.ptp(xy @ np.array([-s, c])))
 
 
 def _masked_var(d: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -268,7 +274,14 @@ def fit_box(
     observed extent.  ``ground_z`` is the local ground height under the cluster.
     """
     xy = xyz[:, :2]
-    theta = fit_yaw(xy, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
+    if config.yaw_criterion == "both":
+        # Each criterion fails where the other holds: keep the one whose rectangle is tighter.
+        candidates = [
+            fit_yaw(xy, config.yaw_steps, sensor, c, config.closeness_floor) for c in ("variance", "closeness")
+        ]
+        theta = min(candidates, key=lambda t: _rectangle_area(xy, t))
+    else:
+        theta = fit_yaw(xy, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
     axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
     c = xy @ axes.T  # (N, 2) coordinates along the two axes
     lo, hi = c.min(axis=0), c.max(axis=0)
@@ -376,33 +389,36 @@ def best_window(
     half = np.asarray(size) / 2
     offs_l = np.arange(-half[0], half[0] + 1e-9, config.window_step)
     offs_w = np.arange(-half[1], half[1] + 1e-9, config.window_step)
-    rel = xyz[:, :2] - seed[:2]
+    rel_all = xyz[:, :2] - seed[:2]
+    rel = rel_all[:: max(1, len(rel_all) // config.window_points)]  # scoring needs no more points than this
     rel_sensor = np.asarray(sensor) - seed[:2]
-    best, best_score = None, -np.inf
+    best, best_score = (0.0, 0.0, 0.0), -np.inf
     for yaw in yaws:
         axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
-        counts = []
-        in_axis, skin_axis = [], []
+        in_axis, skin_axis, near_axis = [], [], []
         for k, offs in enumerate((offs_l, offs_w)):
             coord = rel @ axes[k]  # (N,) along this axis
             s = float(rel_sensor @ axes[k])
-            d = coord[None, :] - offs[:, None]  # (O, N): from each window centre
-            in_axis.append(np.abs(d) <= half[k])
+            d = np.abs(coord[None, :] - offs[:, None])  # (O, N): from each window centre
+            in_axis.append(d <= half[k])
             # The face turned to the sensor along this axis (none when the sensor is level with the window).
             face = np.where(s < offs - half[k], offs - half[k], np.where(s > offs + half[k], offs + half[k], np.nan))
             skin_axis.append(np.abs(coord[None, :] - face[:, None]) <= config.window_skin)
-            counts.append(np.abs(d) <= half[k] + config.window_margin)
+            near_axis.append(d <= half[k] + config.window_margin)
         in_u, in_v = (m.astype(np.float64) for m in in_axis)
         skin_u = (in_axis[0] & skin_axis[0]).astype(np.float64)
         skin_v = (in_axis[1] & skin_axis[1]).astype(np.float64)
         inside = in_u @ in_v.T  # (L, W) point counts
         surface = skin_u @ in_v.T + in_u @ skin_v.T - skin_u @ skin_v.T
-        band = counts[0].astype(np.float64) @ counts[1].T.astype(np.float64) - inside
+        band = near_axis[0].astype(np.float64) @ near_axis[1].T.astype(np.float64) - inside
         score = surface - config.window_penalty * ((inside - surface) + band)
         k = np.unravel_index(int(np.argmax(score)), score.shape)
         if score[k] > best_score:
-            best_score, best = score[k], in_axis[0][k[0]] & in_axis[1][k[1]]
-    return best
+            best_score, best = score[k], (yaw, offs_l[k[0]], offs_w[k[1]])
+    yaw, cu, cv = best
+    axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+    local = rel_all @ axes.T
+    return (np.abs(local[:, 0] - cu) <= half[0]) & (np.abs(local[:, 1] - cv) <= half[1])
 
 
 def _fit_members(

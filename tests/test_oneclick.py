@@ -107,6 +107,4 @@ def test_real_cars_quality(kitti_object):
                 iou3.append(0.0)
     assert len(bev) == 6
     assert np.mean(iou3) >= 0.60
-    # Measured 0.72; the target is 0.75.  The gap is one car whose cluster
-    # merges with a fence 0.45 m away (frame 000002): see bench/oneclick_quality.py.
-    assert np.mean(bev) >= 0.70
+    assert np.mean(bev) >= 0.75
