@@ -20,6 +20,18 @@ class ApiError(Exception):
         self.status, self.error, self.detail = status, error, detail
 
 
+# Library errors and what they mean to a client.
+STATUS: dict[type[Exception], tuple[int, str]] = {
+    ValidationError: (400, "bad_request"),
+    UnknownIdError: (404, "not_found"),
+    ConflictError: (409, "conflict"),
+    NoObjectError: (422, "no_object"),
+    DatasetError: (422, "unreadable_frame"),
+    CalibrationError: (422, "no_calibration"),
+    CorruptAnnotationError: (500, "corrupt_annotation"),
+}
+
+
 def _reply(status: int, error: str, detail: str, **extra):
     response = jsonify({"error": error, "detail": detail, **extra})
     response.status_code = status
@@ -31,33 +43,13 @@ def init_app(app: Flask) -> None:
     def api_error(exc: ApiError):
         return _reply(exc.status, exc.error, exc.detail)
 
-    @app.errorhandler(ValidationError)
-    def bad_input(exc: ValidationError):
-        return _reply(400, "bad_request", str(exc))
+    def library_error(exc: Exception):
+        status, error = next(v for t, v in STATUS.items() if isinstance(exc, t))
+        extra = {"revision": exc.current} if isinstance(exc, ConflictError) else {}
+        return _reply(status, error, str(exc), **extra)
 
-    @app.errorhandler(UnknownIdError)
-    def unknown_id(exc: UnknownIdError):
-        return _reply(404, "not_found", str(exc))
-
-    @app.errorhandler(ConflictError)
-    def conflict(exc: ConflictError):
-        return _reply(409, "conflict", str(exc), revision=exc.current)
-
-    @app.errorhandler(NoObjectError)
-    def no_object(exc: NoObjectError):
-        return _reply(422, "no_object", str(exc))
-
-    @app.errorhandler(DatasetError)
-    def bad_data(exc: DatasetError):
-        return _reply(422, "unreadable_frame", str(exc))
-
-    @app.errorhandler(CalibrationError)
-    def bad_calibration(exc: CalibrationError):
-        return _reply(422, "no_calibration", str(exc))
-
-    @app.errorhandler(CorruptAnnotationError)
-    def corrupt(exc: CorruptAnnotationError):
-        return _reply(500, "corrupt_annotation", str(exc))
+    for exc_type in STATUS:
+        app.register_error_handler(exc_type, library_error)
 
     @app.errorhandler(HTTPException)
     def http_error(exc: HTTPException):
