@@ -8,6 +8,7 @@ from werkzeug.exceptions import HTTPException
 from latte.annotation import ValidationError
 from latte.calibration import CalibrationError
 from latte.dataset import DatasetError, UnknownIdError
+from latte.exchange import ExchangeError
 from latte.oneclick import NoObjectError
 from latte.store import ConflictError, CorruptAnnotationError
 
@@ -23,6 +24,7 @@ class ApiError(Exception):
 # Library errors and what they mean to a client.
 STATUS: dict[type[Exception], tuple[int, str]] = {
     ValidationError: (400, "bad_request"),
+    ExchangeError: (400, "bad_request"),
     UnknownIdError: (404, "not_found"),
     ConflictError: (409, "conflict"),
     NoObjectError: (422, "no_object"),

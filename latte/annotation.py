@@ -119,6 +119,30 @@ class BoxAnnotation:
         }
 
 
+MAX_REGIONS = 500
+
+
+def parse_regions(data: Any) -> list[tuple[float, float, float, float]]:
+    """Validate a JSON list of DontCare image regions ``[left, top, right, bottom]`` (pixels)."""
+    if not isinstance(data, list):
+        raise ValidationError(f"dontcare must be a list of [left, top, right, bottom], got {type(data).__name__}")
+    if len(data) > MAX_REGIONS:
+        raise ValidationError(f"{len(data)} DontCare regions in one frame; at most {MAX_REGIONS}")
+    regions = []
+    for i, item in enumerate(data):
+        if not isinstance(item, list) or len(item) != 4:
+            raise ValidationError(f"dontcare[{i}] must be [left, top, right, bottom]")
+        values = []
+        for v in item:
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValidationError(f"dontcare[{i}] must hold finite numbers, got {v!r:.40}")
+            values.append(float(v))
+        if values[2] < values[0] or values[3] < values[1]:
+            raise ValidationError(f"dontcare[{i}] has right < left or bottom < top: {values}")
+        regions.append((values[0], values[1], values[2], values[3]))
+    return regions
+
+
 def parse_boxes(data: Any) -> list[BoxAnnotation]:
     """Validate a JSON list of boxes with unique ids."""
     if not isinstance(data, list):

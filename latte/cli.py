@@ -5,6 +5,8 @@ Examples::
     latte serve --data ~/kitti/raw/2011_09_26 --annotations ~/labels
     latte serve --data ../shared/data            # every recording found under the folder
     latte demo                                   # make demo_data/ if missing, then serve it
+    latte export --data ../shared/data --annotations labels --format kitti --out export/
+    latte import --data ../shared/data --annotations labels --sequence object-training --format kitti
 
 The server binds to 127.0.0.1 unless ``--host`` says otherwise.
 """
@@ -51,6 +53,41 @@ def make_demo_data(folder: Path, frames: int = 10, seed: int = 1) -> Path:
     return folder
 
 
+def _export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[str] | None) -> int:
+    from latte.dataset import Dataset
+    from latte.exchange import export_sequence
+    from latte.store import AnnotationStore, atomic_write
+
+    dataset = Dataset.discover(data)
+    store = AnnotationStore(annotations)
+    wanted = sequences or list(dataset.sequences)
+    written = 0
+    for seq_id in wanted:
+        result = export_sequence(dataset, store, seq_id, fmt)
+        for name, payload in result.files.items():
+            path = out / seq_id / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write(path, payload)
+            written += 1
+        for note in result.notes:
+            print(f"  not written: {note}")
+        print(f"{seq_id}: {len(result.files)} file(s), {len(result.notes)} box(es) left out")
+    print(f"{written} file(s) under {out.resolve()}")
+    return 0
+
+
+def _import(data: Path, annotations: Path, fmt: str, sequence: str, labels: Path | None, force: bool) -> int:
+    from latte.dataset import Dataset
+    from latte.exchange import import_sequence
+    from latte.store import AnnotationStore
+
+    result = import_sequence(Dataset.discover(data), AnnotationStore(annotations), sequence, fmt, labels, force)
+    for note in result.notes:
+        print(f"  {note}")
+    print(f"{sequence}: imported {len(result.imported)} frame(s) into {annotations.resolve()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="latte", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -72,6 +109,30 @@ def build_parser() -> argparse.ArgumentParser:
                       help="where annotations are saved (default: ./demo_annotations)")
     demo.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
     demo.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
+
+    formats = ("kitti", "kitti_tracking", "json")
+    export = sub.add_parser("export", help="write saved annotations as label files",
+                            description="Write the saved annotations of each sequence under OUT/<sequence>/: "
+                                        "kitti (label_2/<frame>.txt), kitti_tracking (label_02/<sequence>.txt) "
+                                        "or json (the tool's own, lossless). Boxes without a label are reported, "
+                                        "not written.")
+    export.add_argument("--data", type=Path, required=True, help="the recordings")
+    export.add_argument("--annotations", type=Path, default=Path("annotations"), help="saved annotations")
+    export.add_argument("--format", choices=formats, default="kitti")
+    export.add_argument("--out", type=Path, required=True, help="folder to write into")
+    export.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
+
+    imp = sub.add_parser("import", help="start a sequence's annotations from existing labels",
+                         description="Import KITTI label_2 files, a KITTI tracking label_02 file or a json export "
+                                     "as the starting annotations of a sequence. Frames with saved work are "
+                                     "left alone unless --force (the old revision stays in the history).")
+    imp.add_argument("--data", type=Path, required=True, help="the recordings")
+    imp.add_argument("--annotations", type=Path, default=Path("annotations"), help="saved annotations")
+    imp.add_argument("--sequence", required=True, help="the sequence id to import into")
+    imp.add_argument("--format", choices=formats, default="kitti")
+    imp.add_argument("--labels", type=Path,
+                     help="label_2 folder, label_02 file or json file (default for kitti: the recording's label_2)")
+    imp.add_argument("--force", action="store_true", help="import over frames that have saved work")
     return parser
 
 
@@ -81,7 +142,17 @@ def main(argv: list[str] | None = None) -> int:
         return _serve(args.data, args.annotations, args.host, args.port)
     if args.command == "demo":
         return _serve(make_demo_data(args.dir), args.annotations, args.host, args.port)
-    return 2
+    from latte.dataset import DatasetError, UnknownIdError
+    from latte.exchange import ExchangeError
+    from latte.store import StoreError
+
+    try:
+        if args.command == "export":
+            return _export(args.data, args.annotations, args.format, args.out, args.sequence)
+        return _import(args.data, args.annotations, args.format, args.sequence, args.labels, args.force)
+    except (DatasetError, UnknownIdError, ExchangeError, StoreError, ValueError, OSError) as exc:
+        print(f"latte {args.command}: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

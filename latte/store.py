@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from latte.annotation import BoxAnnotation, ValidationError, parse_boxes
+from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
 
 _SAFE = re.compile(r"^[A-Za-z0-9_.-]+$")
 
@@ -50,12 +50,17 @@ class CorruptAnnotationError(StoreError):
 
 @dataclass(frozen=True)
 class FrameAnnotation:
-    """A frame's saved boxes at one revision (0: nothing saved yet)."""
+    """A frame's saved boxes at one revision (0: nothing saved yet).
+
+    ``dontcare`` holds KITTI's DontCare image regions ``(left, top, right, bottom)``
+    in pixels: areas whose objects nobody labelled, kept so exports keep them.
+    """
 
     sequence: str
     frame: str
     revision: int
     boxes: tuple[BoxAnnotation, ...]
+    dontcare: tuple[tuple[float, float, float, float], ...] = ()
 
     def to_json(self) -> dict:
         return {
@@ -63,6 +68,7 @@ class FrameAnnotation:
             "frame": self.frame,
             "revision": self.revision,
             "boxes": [b.to_json() for b in self.boxes],
+            "dontcare": [list(r) for r in self.dontcare],
         }
 
 
@@ -119,25 +125,33 @@ class AnnotationStore:
             if data.get("sequence") != sequence or data.get("frame") != frame:
                 raise ValidationError(f"it names {data.get('sequence')}/{data.get('frame')}")
             boxes = parse_boxes(data.get("boxes"))
+            dontcare = parse_regions(data.get("dontcare", []))
         except (ValueError, ValidationError) as exc:
             raise CorruptAnnotationError(
                 f"annotation file {path} is corrupt ({exc}); it was left untouched: "
                 "restore it from its history file or move it away"
             ) from None
-        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes))
+        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes), tuple(dontcare))
 
     def load(self, sequence: str, frame: str) -> FrameAnnotation:
         """Return the frame's current annotation (revision 0 and no boxes when none is saved)."""
         with self._lock:
             return self._read(sequence, frame)
 
-    def save(self, sequence: str, frame: str, revision: int, boxes: list[BoxAnnotation]) -> FrameAnnotation:
-        """Save ``boxes`` as the revision after ``revision``; raise :class:`ConflictError` if stale."""
+    def save(
+        self, sequence: str, frame: str, revision: int, boxes: list[BoxAnnotation],
+        dontcare: list[tuple[float, float, float, float]] | None = None,
+    ) -> FrameAnnotation:
+        """Save ``boxes`` as the revision after ``revision``; raise :class:`ConflictError` if stale.
+
+        ``dontcare`` replaces the frame's DontCare regions; ``None`` keeps the saved ones.
+        """
         with self._lock:
             current = self._read(sequence, frame)
             if revision != current.revision:
                 raise ConflictError(sequence, frame, revision, current.revision)
-            new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes))
+            regions = current.dontcare if dontcare is None else tuple(tuple(r) for r in dontcare)
+            new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes), regions)
             path = self._path(sequence, frame)
             history = self._history_path(sequence, frame)
             history.parent.mkdir(parents=True, exist_ok=True)

@@ -1,10 +1,15 @@
-"""``GET /api/sequences``: what recordings there are and how far their annotation is."""
+"""Sequences: what recordings there are, how far their annotation is, and their export."""
 
 from __future__ import annotations
 
-from flask import Blueprint, jsonify
+import io
+import zipfile
 
+from flask import Blueprint, Response, jsonify, request
+
+from app.errors import ApiError
 from app.state import get_state
+from latte.exchange import FORMATS, export_sequence
 
 bp = Blueprint("sequences", __name__, url_prefix="/api")
 
@@ -23,3 +28,27 @@ def list_sequences():
             "revisions": state.store.revisions(seq.id),
         })
     return jsonify({"sequences": out})
+
+
+@bp.get("/sequences/<seq>/export")
+def export(seq: str):
+    """``?format=kitti|kitti_tracking|json``: the sequence's saved labels as a zip download.
+
+    What was not written (boxes without a label, outside the camera) is listed in
+    ``export_notes.txt`` inside the zip and in the ``X-Export-Notes`` header (a count).
+    """
+    state = get_state()
+    fmt = request.args.get("format", "kitti")
+    if fmt not in FORMATS:
+        raise ApiError(400, "bad_request", f"unknown format {fmt!r:.40}; choose one of {', '.join(FORMATS)}")
+    result = export_sequence(state.dataset, state.store, seq, fmt)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in sorted(result.files.items()):
+            archive.writestr(name, data)
+        if result.notes:
+            archive.writestr("export_notes.txt", "\n".join(result.notes) + "\n")
+    response = Response(buffer.getvalue(), mimetype="application/zip")
+    response.headers["Content-Disposition"] = f'attachment; filename="{seq}-{fmt}.zip"'
+    response.headers["X-Export-Notes"] = str(len(result.notes))
+    return response

@@ -92,11 +92,61 @@ def box_to_object(
 
 def format_label_line(obj: KittiObject) -> str:
     """Format one KITTI label line (the inverse of :func:`parse_label_line`)."""
+    return " ".join([obj.type, *_geometry_fields(obj, f"{obj.truncated:.2f}")])
+
+
+def _geometry_fields(obj: KittiObject, truncated: str) -> list[str]:
+    """The fields after the type; 3D values with 4 decimals (KITTI's own files have 2)."""
     fields = [
-        obj.type, f"{obj.truncated:.2f}", str(int(obj.occluded)), f"{obj.alpha:.2f}",
-        *(f"{v:.2f}" for v in obj.bbox), *(f"{v:.2f}" for v in obj.dimensions),
-        *(f"{v:.2f}" for v in obj.location), f"{obj.rotation_y:.2f}",
+        truncated, str(int(obj.occluded)), f"{obj.alpha:.4f}",
+        *(f"{v:.2f}" for v in obj.bbox), *(f"{v:.4f}" for v in obj.dimensions),
+        *(f"{v:.4f}" for v in obj.location), f"{obj.rotation_y:.4f}",
     ]
     if obj.score is not None:
         fields.append(f"{obj.score:.4f}")
-    return " ".join(fields)
+    return fields
+
+
+# Box3D.corners() order: bottom 0-3 then top 4-7 around the footprint.
+BOX_EDGES = ((0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7))
+NEAR_PLANE = 0.1  # m in front of the camera: corners nearer than this are clipped
+
+
+def project_box_2d(
+    box: Box3D, calib: Calibration, image_size: tuple[int, int]
+) -> tuple[tuple[float, float, float, float], float] | None:
+    """Project a LiDAR-frame box into the image: its clipped 2D box and its truncation.
+
+    The 2D box bounds the projections of the box's corners, with the edges that
+    cross the camera's near plane cut there, then clipped to the ``(width, height)``
+    image.  Truncation is the share of the unclipped 2D box's area outside the
+    image (0 = fully inside).  Returns None when no part is in front of the camera
+    or inside the image.
+    """
+    rect = calib.velo_to_rect(box.corners())
+    points = [rect[i] for i in range(8) if rect[i, 2] >= NEAR_PLANE]
+    for i, j in BOX_EDGES:
+        zi, zj = rect[i, 2], rect[j, 2]
+        if (zi - NEAR_PLANE) * (zj - NEAR_PLANE) < 0:
+            t = (NEAR_PLANE - zi) / (zj - zi)
+            points.append(rect[i] + t * (rect[j] - rect[i]))
+    if not points:
+        return None
+    uv, _ = calib.project_rect(np.array(points))
+    left, top = uv.min(axis=0)
+    right, bottom = uv.max(axis=0)
+    width, height = image_size
+    cl, ct = max(left, 0.0), max(top, 0.0)
+    cr, cb = min(right, width - 1.0), min(bottom, height - 1.0)
+    if cr <= cl or cb <= ct:
+        return None
+    full = max((right - left) * (bottom - top), 1e-9)
+    truncation = float(np.clip(1.0 - (cr - cl) * (cb - ct) / full, 0.0, 1.0))
+    return (float(cl), float(ct), float(cr), float(cb)), truncation
+
+
+def dontcare_object(region: tuple[float, float, float, float]) -> KittiObject:
+    """Return KITTI's DontCare line for an image region (left, top, right, bottom)."""
+    return KittiObject(
+        "DontCare", -1.0, -1, -10.0, tuple(region), (-1.0, -1.0, -1.0), (-1000.0, -1000.0, -1000.0), -10.0
+    )

@@ -1,0 +1,269 @@
+"""Export saved annotations to label files, and import existing labels as a start.
+
+Formats: ``kitti`` (object ``label_2/<frame>.txt``, camera frame through each
+frame's calibration), ``kitti_tracking`` (``label_02/<sequence>.txt`` with frame
+and track ids) and ``json`` (the store's own format, lossless).
+
+What only a human can know (the hand-drawn 2D box, truncation, occlusion) is
+kept from an import in the box's ``attributes["kitti"]`` together with the box
+it belonged to; an export writes those values back while the box is unchanged,
+and computes the 2D box and truncation by projection otherwise.  Boxes without a
+label, or outside the camera's view for the object format, are reported and not
+written: no class is ever made up.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
+from latte.calibration import Calibration
+from latte.dataset import Dataset, FrameRef, Sequence, load_calibration
+from latte.geometry import Box3D
+from latte.labels.classes import CLASSES
+from latte.labels.kitti import (
+    KittiObject,
+    box_to_object,
+    dontcare_object,
+    format_label_line,
+    object_to_box,
+    project_box_2d,
+    read_label_file,
+)
+from latte.labels.tracking import TrackedObject, format_tracking_line, read_tracking_file, truncation_level
+from latte.store import AnnotationStore
+
+FORMATS = ("kitti", "kitti_tracking", "json")
+JSON_FORMAT = "latte-annotations"
+DEFAULT_IMAGE_SIZE = (1242, 375)
+
+
+class ExchangeError(ValueError):
+    """An export or import that cannot be done as asked; the message says why."""
+
+
+@dataclass
+class ExportResult:
+    """The files of an export (relative path -> bytes) and what was left out, and why."""
+
+    files: dict[str, bytes] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class ImportResult:
+    """Frames imported, and frames or lines left alone with the reason."""
+
+    imported: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def _check_format(fmt: str) -> None:
+    if fmt not in FORMATS:
+        raise ExchangeError(f"unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
+
+
+def _geometry(box: Box3D) -> list[float]:
+    return [*box.center, *box.size, box.yaw]
+
+
+def _image_size(ref: FrameRef, calib: Calibration) -> tuple[int, int]:
+    if ref.image is not None:
+        try:
+            with Image.open(ref.image) as image:
+                return image.size
+        except OSError:
+            pass
+    return calib.image_size or DEFAULT_IMAGE_SIZE
+
+
+def _human_fields(box: BoxAnnotation) -> dict | None:
+    """The imported human-only fields, if the box still is the box they were drawn for."""
+    kitti = box.attributes.get("kitti")
+    if not isinstance(kitti, dict) or "geometry" not in kitti:
+        return None
+    if not np.allclose(kitti["geometry"], _geometry(box.box), atol=1e-6):
+        return None
+    return kitti
+
+
+def to_kitti_object(box: BoxAnnotation, calib: Calibration, image_size: tuple[int, int]) -> KittiObject | str:
+    """Convert a saved box to a KITTI object, or return why it cannot be written."""
+    if box.label is None:
+        return f"box {box.id} has no label: not written (label it, then export again)"
+    human = _human_fields(box)
+    projected = project_box_2d(box.box, calib, image_size)
+    if human is not None:
+        bbox, truncated = tuple(human["bbox"]), float(human["truncated"])
+    elif projected is None:
+        return f"box {box.id} ({box.label}) is outside the camera's view: KITTI object labels cover the image"
+    else:
+        bbox, truncated = projected
+    kitti = box.attributes.get("kitti")
+    occluded = int(kitti.get("occluded", 0)) if isinstance(kitti, dict) else 0  # a human's call, kept
+    obj = box_to_object(box.box, calib, box.label, bbox=bbox, truncated=truncated, occluded=occluded)
+    if human is not None and "alpha" in human:
+        # The label's own alpha was computed before its values were rounded to 2 decimals.
+        obj = KittiObject(**{**obj.__dict__, "alpha": float(human["alpha"])})
+    return obj
+
+
+def _saved_frames(store: AnnotationStore, seq: Sequence):
+    for ref in seq.frames:
+        ann = store.load(seq.id, ref.frame_id)
+        if ann.revision > 0:
+            yield ref, ann
+
+
+def _text(lines: list[str]) -> bytes:
+    return ("\n".join(lines) + "\n" if lines else "").encode()
+
+
+def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, fmt: str) -> ExportResult:
+    """Export a sequence's saved frames in ``fmt``; frames never saved are left out."""
+    _check_format(fmt)
+    seq = dataset.sequence(sequence_id)
+    saved = list(_saved_frames(store, seq))
+    result = ExportResult()
+    if fmt == "json":
+        frames = {ref.frame_id: {"revision": ann.revision, "boxes": [b.to_json() for b in ann.boxes],
+                                 "dontcare": [list(r) for r in ann.dontcare]} for ref, ann in saved}
+        doc = {"format": JSON_FORMAT, "version": 1, "sequence": seq.id, "frames": frames}
+        result.files[f"{seq.id}.json"] = json.dumps(doc, indent=1, allow_nan=False).encode()
+        return result
+    tracks = [b.track_id for _, ann in saved for b in ann.boxes if b.track_id is not None]
+    next_track = max(tracks, default=-1) + 1
+    tracking_lines: list[str] = []
+    for ref, ann in saved:
+        calib = load_calibration(ref)
+        size = _image_size(ref, calib)
+        objects: list[tuple[int, KittiObject]] = []  # (track id, object with truncation as tracking writes it)
+        for box in ann.boxes:
+            obj = to_kitti_object(box, calib, size)
+            if isinstance(obj, str):
+                result.notes.append(f"{seq.id}/{ref.frame_id}: {obj}")
+                continue
+            track = box.track_id
+            if track is None and fmt == "kitti_tracking":
+                track, next_track = next_track, next_track + 1
+                result.notes.append(f"{seq.id}/{ref.frame_id}: box {box.id} had no track id; written as track {track}")
+            if fmt == "kitti_tracking" and "level" not in (_human_fields(box) or {}):
+                obj = KittiObject(**{**obj.__dict__, "truncated": float(truncation_level(obj.truncated))})
+            objects.append((track, obj))
+        objects += [(-1, dontcare_object(region)) for region in ann.dontcare]
+        if fmt == "kitti":
+            result.files[f"label_2/{ref.frame_id}.txt"] = _text([format_label_line(o) for _, o in objects])
+        else:
+            number = _frame_number(seq, ref)
+            tracking_lines += [format_tracking_line(TrackedObject(number, t, o)) for t, o in objects]
+    if fmt == "kitti_tracking":
+        result.files[f"label_02/{seq.id}.txt"] = _text(tracking_lines)
+    return result
+
+
+def _frame_number(seq: Sequence, ref: FrameRef) -> int:
+    """KITTI tracking numbers frames by their file names where those are numbers."""
+    return int(ref.frame_id) if all(f.frame_id.isdigit() for f in seq.frames) else ref.index
+
+
+def _imported_box(box_id: str, obj: KittiObject, calib: Calibration, track_id: int | None,
+                  level: bool = False) -> tuple[BoxAnnotation, str | None]:
+    box = object_to_box(obj, calib)
+    label = obj.type if obj.type in CLASSES else None
+    kitti = {"bbox": list(obj.bbox), "truncated": obj.truncated, "occluded": obj.occluded, "alpha": obj.alpha,
+             "geometry": _geometry(box)}
+    if level:
+        kitti["level"] = True  # truncated holds KITTI tracking's integer level
+    note = None if label else f"type {obj.type!r} is not a class; box {box_id} imported without a label"
+    return BoxAnnotation(id=box_id, box=box, label=label, track_id=track_id, source="imported",
+                         attributes={"kitti": kitti}), note
+
+
+def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: list[BoxAnnotation],
+                   regions: list, force: bool, result: ImportResult) -> None:
+    current = store.load(seq.id, frame_id)
+    if current.revision > 0 and not force:
+        result.notes.append(f"{seq.id}/{frame_id}: has saved work (revision {current.revision}); "
+                            "left alone (--force imports over it, keeping it in the history)")
+        return
+    store.save(seq.id, frame_id, current.revision, boxes, regions)
+    result.imported.append(frame_id)
+
+
+def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, fmt: str,
+                    source: Path | None = None, force: bool = False) -> ImportResult:
+    """Import labels into a sequence's annotations.
+
+    ``source``: for ``kitti`` a ``label_2`` folder (default: the recording's own
+    ``label_2``), for ``kitti_tracking`` a ``label_02/<sequence>.txt`` file, for
+    ``json`` an exported file.  Frames with saved work are skipped unless ``force``.
+    """
+    _check_format(fmt)
+    seq = dataset.sequence(sequence_id)
+    result = ImportResult()
+    if fmt == "kitti":
+        for ref in seq.frames:
+            path = Path(source) / f"{ref.frame_id}.txt" if source is not None else ref.label
+            if path is None or not path.is_file():
+                continue
+            calib = load_calibration(ref)
+            boxes, regions = [], []
+            for k, obj in enumerate(read_label_file(path)):
+                if obj.is_dontcare:
+                    regions.append(obj.bbox)
+                    continue
+                box, note = _imported_box(f"{ref.frame_id}-{k}", obj, calib, None)
+                boxes.append(box)
+                if note:
+                    result.notes.append(f"{seq.id}/{ref.frame_id}: {note}")
+            _save_imported(store, seq, ref.frame_id, boxes, regions, force, result)
+        if not result.imported and not result.notes:
+            raise ExchangeError(f"no KITTI label files for the frames of {seq.id} in {source or 'the recording'}")
+        return result
+    if source is None:
+        raise ExchangeError(f"importing {fmt} needs the file to read")
+    if fmt == "kitti_tracking":
+        by_number = {_frame_number(seq, ref): ref for ref in seq.frames}
+        grouped: dict[int, list[TrackedObject]] = {}
+        for item in read_tracking_file(source):
+            grouped.setdefault(item.frame, []).append(item)
+        for number, items in sorted(grouped.items()):
+            ref = by_number.get(number)
+            if ref is None:
+                result.notes.append(f"frame {number} of {source} is not in {seq.id}: skipped")
+                continue
+            calib = load_calibration(ref)
+            boxes, regions = [], []
+            for k, item in enumerate(items):
+                if item.object.is_dontcare:
+                    regions.append(item.object.bbox)
+                    continue
+                box, note = _imported_box(f"{ref.frame_id}-{k}", item.object, calib, item.track_id, level=True)
+                boxes.append(box)
+                if note:
+                    result.notes.append(f"{seq.id}/{ref.frame_id}: {note}")
+            _save_imported(store, seq, ref.frame_id, boxes, regions, force, result)
+        return result
+    try:
+        doc = json.loads(Path(source).read_text())
+    except (OSError, ValueError) as exc:
+        raise ExchangeError(f"cannot read {source}: {exc}") from None
+    if not isinstance(doc, dict) or doc.get("format") != JSON_FORMAT or not isinstance(doc.get("frames"), dict):
+        raise ExchangeError(f"{source} is not a latte annotations export (format {JSON_FORMAT!r})")
+    known = set(seq.frame_ids)
+    for frame_id, frame in sorted(doc["frames"].items()):
+        if frame_id not in known:
+            result.notes.append(f"frame {frame_id!r} is not in {seq.id}: skipped")
+            continue
+        try:
+            boxes = parse_boxes(frame.get("boxes"))
+            regions = parse_regions(frame.get("dontcare", []))
+        except (ValidationError, AttributeError) as exc:
+            raise ExchangeError(f"{source}: frame {frame_id}: {exc}") from None
+        _save_imported(store, seq, frame_id, boxes, regions, force, result)
+    return result

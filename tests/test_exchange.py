@@ -1,0 +1,216 @@
+import io
+import json
+import zipfile
+
+import numpy as np
+import pytest
+from conftest import SYN_SEQ
+
+from latte.annotation import BoxAnnotation
+from latte.cli import main as cli_main
+from latte.dataset import Dataset, load_calibration, load_points
+from latte.exchange import ExchangeError, export_sequence, import_sequence
+from latte.geometry import Box3D, bev_iou
+from latte.ground import segment_ground
+from latte.labels.kitti import object_to_box, parse_label_line, project_box_2d, read_label_file
+from latte.labels.tracking import parse_tracking_line
+from latte.oneclick import FrameIndex, one_click
+from latte.store import AnnotationStore
+
+
+def _iou_2d(a, b):
+    iw = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    ih = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = iw * ih
+    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
+
+
+@pytest.fixture()
+def kitti_round_trip(kitti_object, tmp_path):
+    dataset = Dataset.discover(kitti_object)
+    store = AnnotationStore(tmp_path / "ann")
+    imported = import_sequence(dataset, store, "object-training", "kitti")
+    assert len(imported.imported) == 8
+    return dataset, store, export_sequence(dataset, store, "object-training", "kitti")
+
+
+def test_kitti_import_then_export_reproduces_every_field(kitti_object, kitti_round_trip):
+    _, _, exported = kitti_round_trip
+    assert exported.notes == []
+    for name, payload in exported.files.items():
+        original = read_label_file(kitti_object / name)
+        again = [parse_label_line(line) for line in payload.decode().splitlines()]
+        key = lambda o: (o.type == "DontCare", o.bbox)  # noqa: E731  DontCare lines come last in exports
+        assert len(again) == len(original), name
+        for a, b in zip(sorted(original, key=key), sorted(again, key=key), strict=True):
+            assert a.type == b.type and a.occluded == b.occluded
+            assert a.truncated == pytest.approx(b.truncated, abs=0.01)
+            assert a.alpha == pytest.approx(b.alpha, abs=0.01)
+            assert a.rotation_y == pytest.approx(b.rotation_y, abs=0.01)
+            assert np.allclose(a.bbox, b.bbox, atol=0.01)
+            assert np.allclose(a.dimensions, b.dimensions, atol=0.01)
+            assert np.allclose(a.location, b.location, atol=0.01)
+
+
+def test_dontcare_regions_survive(kitti_object, kitti_round_trip):
+    _, store, exported = kitti_round_trip
+    original = [o.bbox for o in read_label_file(kitti_object / "label_2" / "000001.txt") if o.is_dontcare]
+    assert len(store.load("object-training", "000001").dontcare) == len(original) == 4
+    again = [parse_label_line(line) for line in exported.files["label_2/000001.txt"].decode().splitlines()]
+    assert [o.bbox for o in again if o.is_dontcare] == original
+
+
+def test_projected_2d_boxes_match_the_hand_drawn_ones(kitti_object):
+    """A low overlap would mean the calibration path is wrong (measured mean IoU: 0.970)."""
+    dataset = Dataset.discover(kitti_object)
+    ious = []
+    for ref in dataset.sequence("object-training").frames:
+        calib = load_calibration(ref)
+        for obj in read_label_file(ref.label):
+            if not obj.is_dontcare:
+                bbox, truncation = project_box_2d(object_to_box(obj, calib), calib, (1242, 375))
+                ious.append(_iou_2d(bbox, obj.bbox))
+    assert np.mean(ious) > 0.95 and min(ious) > 0.75
+
+
+def test_moved_box_gets_a_projected_2d_box(kitti_round_trip):
+    dataset, store, _ = kitti_round_trip
+    ann = store.load("object-training", "000001")
+    truck = next(b for b in ann.boxes if b.label == "Truck")
+    moved = BoxAnnotation(truck.id, Box3D(truck.box.center, truck.box.size, truck.box.yaw + 0.2), truck.label,
+                          attributes=truck.attributes)
+    store.save("object-training", "000001", ann.revision, [moved])
+    line = export_sequence(dataset, store, "object-training", "kitti").files["label_2/000001.txt"].decode()
+    obj = parse_label_line(line.splitlines()[0])
+    original = (599.41, 156.40, 629.75, 189.25)
+    assert obj.bbox != original and _iou_2d(obj.bbox, original) > 0.3  # recomputed, still the same truck
+
+
+def test_one_click_box_exports_and_reads_back_exactly(kitti_object, tmp_path):
+    dataset = Dataset.discover(kitti_object)
+    ref = dataset.frame("object-training", "000003")
+    points = load_points(ref.velodyne)
+    ground, model = segment_ground(points)
+    calib = load_calibration(ref)
+    car = object_to_box(read_label_file(ref.label)[0], calib)
+    index = FrameIndex(points, ground, model)
+    fitted = one_click(index, index.object_xyz[np.argmin(np.linalg.norm(index.object_xyz - car.center, axis=1))]).box
+    store = AnnotationStore(tmp_path)
+    store.save("object-training", "000003", 0, [BoxAnnotation("c1", fitted, "Car", source="oneclick")])
+    line = export_sequence(dataset, store, "object-training", "kitti").files["label_2/000003.txt"].decode()
+    back = object_to_box(parse_label_line(line.splitlines()[0]), calib)
+    assert np.allclose(back.center, fitted.center, atol=1e-3)
+    assert np.allclose(back.size, fitted.size, atol=1e-3)
+    assert abs(np.angle(np.exp(1j * (back.yaw - fitted.yaw)))) < 1e-3
+
+
+def test_unlabelled_and_out_of_view_boxes_are_reported_not_written(kitti_object, tmp_path):
+    dataset = Dataset.discover(kitti_object)
+    store = AnnotationStore(tmp_path)
+    boxes = [
+        BoxAnnotation("a", Box3D((12, 0, -0.9), (4, 1.7, 1.5), 0), None),
+        BoxAnnotation("b", Box3D((-12, 0, -0.9), (4, 1.7, 1.5), 0), "Car"),  # behind the camera
+        BoxAnnotation("c", Box3D((15, 1, -0.9), (4, 1.7, 1.5), 0), "Van"),
+    ]
+    store.save("object-training", "000000", 0, boxes)
+    result = export_sequence(dataset, store, "object-training", "kitti")
+    lines = result.files["label_2/000000.txt"].decode().splitlines()
+    assert [line.split()[0] for line in lines] == ["Van"]
+    assert len(result.notes) == 2
+    assert "box a has no label" in result.notes[0] and "outside the camera" in result.notes[1]
+
+
+def test_import_never_overwrites_saved_work_without_force(kitti_object, tmp_path):
+    dataset = Dataset.discover(kitti_object)
+    store = AnnotationStore(tmp_path)
+    mine = BoxAnnotation("mine", Box3D((10, 0, -1), (4, 2, 1.5), 0), "Car")
+    store.save("object-training", "000002", 0, [mine])
+    result = import_sequence(dataset, store, "object-training", "kitti")
+    assert "000002" not in result.imported and any("has saved work" in n for n in result.notes)
+    assert store.load("object-training", "000002").boxes == (mine,)
+    import_sequence(dataset, store, "object-training", "kitti", force=True)
+    assert store.load("object-training", "000002").revision == 2
+    assert store.history("object-training", "000002")[0]["boxes"][0]["id"] == "mine"  # kept in the history
+
+
+def _synthetic_with_tracks(synthetic_root, tmp_path):
+    dataset = Dataset.discover(synthetic_root)
+    store = AnnotationStore(tmp_path / "ann")
+    seq = dataset.sequence(SYN_SEQ)
+    for ref in seq.frames:
+        truth = json.loads((seq.root / "truth" / f"{ref.frame_id}.json").read_text())["objects"]
+        boxes = [BoxAnnotation(f"t{o['track_id']}", Box3D(o["center"], o["size"], o["yaw"]), o["label"],
+                               track_id=o["track_id"], source="manual")
+                 for o in truth if o["track_id"] is not None]
+        store.save(SYN_SEQ, ref.frame_id, 0, boxes, [(10.0, 20.0, 30.0, 40.0)])
+    return dataset, store
+
+
+@pytest.mark.parametrize("fmt", ["kitti_tracking", "json"])
+def test_round_trips_keep_track_ids(synthetic_root, tmp_path, fmt):
+    dataset, store = _synthetic_with_tracks(synthetic_root, tmp_path)
+    exported = export_sequence(dataset, store, SYN_SEQ, fmt)
+    [(name, payload)] = exported.files.items()
+    source = tmp_path / name.replace("/", "_")
+    source.write_bytes(payload)
+    fresh = AnnotationStore(tmp_path / "fresh")
+    result = import_sequence(dataset, fresh, SYN_SEQ, fmt, source)
+    assert len(result.imported) == 3
+    for frame in dataset.sequence(SYN_SEQ).frame_ids:
+        before = store.load(SYN_SEQ, frame)
+        after = fresh.load(SYN_SEQ, frame)
+        assert after.dontcare == before.dontcare
+        written = {b.track_id: b for b in before.boxes if fmt == "json" or _in_view(dataset, frame, b)}
+        got = {b.track_id: b for b in after.boxes}
+        assert set(got) == set(written)
+        for track, box in got.items():
+            assert box.label == written[track].label
+            assert bev_iou(box.box, written[track].box) > 0.99
+
+
+def _in_view(dataset, frame, box):
+    ref = dataset.frame(SYN_SEQ, frame)
+    return project_box_2d(box.box, load_calibration(ref), (1242, 375)) is not None
+
+
+def test_tracking_file_format(synthetic_root, tmp_path):
+    dataset, store = _synthetic_with_tracks(synthetic_root, tmp_path)
+    text = export_sequence(dataset, store, SYN_SEQ, "kitti_tracking").files[f"label_02/{SYN_SEQ}.txt"].decode()
+    items = [parse_tracking_line(line) for line in text.splitlines()]
+    assert {i.frame for i in items} == {0, 1, 2}
+    assert all(i.track_id == -1 for i in items if i.object.is_dontcare)
+    assert all(i.object.truncated in (0.0, 1.0, 2.0) for i in items if not i.object.is_dontcare)
+
+
+def test_bad_requests(kitti_object, tmp_path):
+    dataset = Dataset.discover(kitti_object)
+    store = AnnotationStore(tmp_path)
+    with pytest.raises(ExchangeError, match="unknown format"):
+        export_sequence(dataset, store, "object-training", "csv")
+    with pytest.raises(ExchangeError, match="needs the file"):
+        import_sequence(dataset, store, "object-training", "json")
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "something else"}')
+    with pytest.raises(ExchangeError, match="not a latte annotations export"):
+        import_sequence(dataset, store, "object-training", "json", bad)
+
+
+def test_export_route_is_a_zip(client):
+    box = {"id": "b1", "label": "Car", "center": [12, 1, -0.9], "size": [4, 1.7, 1.5], "yaw": 0.1, "track_id": 4}
+    client.put(f"/api/frames/{SYN_SEQ}/0000000001/annotation", json={"revision": 0, "boxes": [box]})
+    r = client.get(f"/api/sequences/{SYN_SEQ}/export?format=kitti_tracking")
+    assert r.status_code == 200 and r.mimetype == "application/zip"
+    archive = zipfile.ZipFile(io.BytesIO(r.data))
+    [line] = archive.read(f"label_02/{SYN_SEQ}.txt").decode().splitlines()
+    assert line.startswith("1 4 Car ")
+    assert client.get(f"/api/sequences/{SYN_SEQ}/export?format=xml").status_code == 400
+    assert client.get("/api/sequences/nope/export?format=kitti").status_code == 404
+
+
+def test_cli_import_and_export(kitti_object, tmp_path, capsys):
+    args = ["--data", str(kitti_object), "--annotations", str(tmp_path / "ann")]
+    assert cli_main(["import", *args, "--sequence", "object-training"]) == 0
+    assert cli_main(["export", *args, "--format", "kitti", "--out", str(tmp_path / "out")]) == 0
+    assert len(list((tmp_path / "out" / "object-training" / "label_2").glob("*.txt"))) == 8
+    assert cli_main(["import", *args, "--sequence", "missing"]) == 2
+    assert "no sequence 'missing'" in capsys.readouterr().err
