@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from flask import Flask, render_template
+from flask import Flask
 
 from latte.dataset import Dataset
 from latte.store import AnnotationStore
@@ -16,13 +16,15 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
 
     Settings: ``DATA_DIR`` (required: a sequence or a folder of them),
     ``ANNOTATIONS_DIR`` (default ``./annotations``), ``FRAME_CACHE_SIZE`` (frames
-    kept loaded, default 8), ``MAX_CONTENT_LENGTH`` (request body limit, 2 MiB).
+    kept loaded, default 8), ``MAX_CONTENT_LENGTH`` (request body limit, 2 MiB),
+    ``NODE_MODULES`` (where ``npm ci`` put three.js; default: beside ``app/``).
     """
     app = Flask(__name__)
     app.config.from_mapping(
         ANNOTATIONS_DIR="annotations",
         FRAME_CACHE_SIZE=8,
         MAX_CONTENT_LENGTH=2 * 1024 * 1024,
+        NODE_MODULES=str(Path(__file__).resolve().parents[1] / "node_modules"),
     )
     if config:
         app.config.from_mapping(config)
@@ -30,7 +32,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
     from app import errors, frames, state
-    from app.api import annotations, frame_data, sequences
+    from app.api import annotations, frame_data, page, sequences
 
     app.extensions["latte"] = state.LatteState(
         dataset=Dataset.discover(Path(app.config["DATA_DIR"])),
@@ -42,9 +44,5 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     app.register_blueprint(sequences.bp)
     app.register_blueprint(frame_data.bp)
     app.register_blueprint(annotations.bp)
-
-    @app.get("/")
-    def index() -> str:
-        return render_template("index.html")
-
+    app.register_blueprint(page.bp)
     return app

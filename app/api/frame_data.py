@@ -10,6 +10,7 @@ from app.api.requests import json_object, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation, ValidationError, parse_point
+from latte.dataset import load_calibration
 from latte.labels.classes import CLASSES
 from latte.oneclick import one_click
 
@@ -48,6 +49,20 @@ def image(seq: str, frame: str):
     if not ref.image.is_file():
         raise ApiError(422, "unreadable_frame", f"camera image {ref.image} is missing")
     return send_file(ref.image, mimetype=IMAGE_TYPES.get(ref.image.suffix.lower(), "application/octet-stream"))
+
+
+@bp.get("/calibration")
+def calibration(seq: str, frame: str):
+    """The frame's ``P2`` (3x4), ``R0_rect`` (3x3), ``T_cam_velo`` (4x4) and image size, for drawing boxes."""
+    ref = get_state().dataset.frame(seq, frame)
+    calib = load_calibration(ref)
+    return jsonify({
+        "P2": calib.P2.tolist(),
+        "R0_rect": calib.R0_rect.tolist(),
+        "T_cam_velo": calib.T_cam_velo.tolist(),
+        "T_rect_velo": calib.T_rect_velo.tolist(),
+        "image_size": list(calib.image_size) if calib.image_size else None,
+    })
 
 
 @bp.post("/oneclick")

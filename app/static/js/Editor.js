@@ -1,0 +1,140 @@
+// The page's one state object: the frame shown, its points and boxes, the selection.
+// Panels subscribe to its events; every change to boxes goes through a command.
+
+import { ConflictError } from './api.js';
+import { History } from './History.js';
+
+export class Editor extends EventTarget {
+  constructor(api) {
+    super();
+    this.api = api;
+    this.sequences = [];
+    this.seq = null;
+    this.frame = null;
+    this.points = null; // Float32Array, N x 4
+    this.ground = null; // Uint8Array, N
+    this.calibration = null;
+    this.boxes = [];
+    this.selectedId = null;
+    this.revision = 0;
+    this.dirty = false;
+    this.conflict = null;
+    this.busy = false;
+    this.history = new History(this);
+  }
+
+  emit(type, detail = {}) { this.dispatchEvent(new CustomEvent(type, { detail })); }
+
+  box(id) { return this.boxes.find((b) => b.id === id) || null; }
+  get selected() { return this.box(this.selectedId); }
+  get sequence() { return this.sequences.find((s) => s.id === this.seq) || null; }
+
+  execute(command) { this.history.execute(command); }
+  undo() { if (this.history.undo()) this.markDirty(); }
+  redo() { if (this.history.redo()) this.markDirty(); }
+
+  // Raw mutations, called by commands only.
+  insertBox(box, index = this.boxes.length) {
+    this.boxes.splice(index, 0, box);
+    this.markDirty();
+  }
+
+  deleteBox(id) {
+    this.boxes = this.boxes.filter((b) => b.id !== id);
+    if (this.selectedId === id) this.select(null);
+    this.markDirty();
+  }
+
+  replaceBox(box) {
+    const i = this.boxes.findIndex((b) => b.id === box.id);
+    if (i >= 0) this.boxes[i] = box;
+    this.markDirty();
+  }
+
+  markDirty() {
+    this.dirty = true;
+    this.emit('boxesChanged');
+    this.emit('dirtyChanged');
+  }
+
+  select(id) {
+    if (this.selectedId === id) return;
+    this.selectedId = id;
+    this.emit('selectionChanged');
+  }
+
+  async loadSequences() {
+    this.sequences = (await this.api.sequences()).sequences;
+    this.emit('sequencesChanged');
+  }
+
+  // Switching frames saves the current one first; a failed save keeps the user here.
+  async open(seq, frame) {
+    if (this.dirty && !(await this.save())) return false;
+    this.busy = true;
+    this.emit('loading', { seq, frame });
+    const [points, ground, annotation, calibration] = await Promise.all([
+      this.api.points(seq, frame),
+      this.api.ground(seq, frame),
+      this.api.annotation(seq, frame),
+      this.api.calibration(seq, frame).catch(() => null),
+    ]);
+    this.seq = seq;
+    this.frame = frame;
+    this.points = points;
+    this.ground = ground;
+    this.calibration = calibration;
+    this.boxes = annotation.boxes;
+    this.revision = annotation.revision;
+    this.selectedId = null;
+    this.dirty = false;
+    this.conflict = null;
+    this.busy = false;
+    this.history.clear();
+    this.emit('frameLoaded');
+    this.emit('boxesChanged');
+    this.emit('selectionChanged');
+    this.emit('dirtyChanged');
+    return true;
+  }
+
+  // Returns true when saved.  A stale revision keeps every edit and says so.
+  async save() {
+    if (!this.seq) return true;
+    try {
+      const saved = await this.api.save(this.seq, this.frame, this.revision, this.boxes);
+      this.revision = saved.revision;
+      this.dirty = false;
+      this.conflict = null;
+      const seq = this.sequence;
+      if (seq) seq.revisions[this.frame] = saved.revision;
+      this.emit('saved');
+      this.emit('dirtyChanged');
+      return true;
+    } catch (error) {
+      if (!(error instanceof ConflictError)) throw error;
+      this.conflict = error;
+      this.emit('conflict', { error });
+      return false;
+    }
+  }
+
+  // After a conflict: save these edits over the newer revision, on the user's say.
+  async overwrite() {
+    if (!this.conflict) return false;
+    this.revision = this.conflict.revision;
+    return this.save();
+  }
+
+  // After a conflict: drop these edits and load what was saved.
+  async reloadSaved() {
+    this.dirty = false;
+    return this.open(this.seq, this.frame);
+  }
+
+  neighbour(step) {
+    const frames = this.sequence ? this.sequence.frames : [];
+    const i = frames.indexOf(this.frame) + step;
+    return i >= 0 && i < frames.length ? frames[i] : null;
+  }
+}

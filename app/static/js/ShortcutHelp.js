@@ -1,0 +1,38 @@
+// The `?` overlay: every keyboard shortcut of the page.
+
+export const SHORTCUTS = [
+  ['a + click', 'one-click box on the object under the cursor'],
+  ['click a box', 'select it'],
+  ['drag a handle', 'resize a face (red: length, green: width, blue: height), rotate (yellow), move (white)'],
+  ['arrow keys', 'move the selected box 0.1 m (Shift: 0.5 m) in x / y'],
+  ['Q / E', 'rotate the selected box 1° (Shift: 5°)'],
+  ['R / F', 'longer / shorter (0.05 m)'],
+  ['T / G', 'wider / narrower'],
+  ['Y / H', 'taller / lower'],
+  ['Delete', 'delete the selected box'],
+  ['Ctrl+Z / Ctrl+Shift+Z', 'undo / redo'],
+  ['Ctrl+S', 'save this frame'],
+  ['N / B (or PageDown / PageUp)', 'next / previous frame (saves first)'],
+  ['Z', 'frame the selected box in the view'],
+  ['X', 'show or hide the ground points'],
+  ['C', 'colour by height or reflectance'],
+  ['Escape', 'clear the selection, close this help'],
+  ['?', 'this help'],
+];
+
+export class ShortcutHelp {
+  constructor(element) {
+    this.element = element;
+    const list = element.querySelector('dl');
+    for (const [keys, what] of SHORTCUTS) {
+      const dt = document.createElement('dt');
+      dt.textContent = keys;
+      const dd = document.createElement('dd');
+      dd.textContent = what;
+      list.append(dt, dd);
+    }
+    element.addEventListener('click', () => this.toggle(false));
+  }
+
+  toggle(show = this.element.hidden) { this.element.hidden = !show; }
+}

@@ -1,0 +1,208 @@
+// The 3D view: points from the binary route in one BufferGeometry, boxes, picking and
+// handle drags.  It renders on demand (controls 'change', data updates), never in a loop.
+
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/OrbitControls.js';
+import { BoxLayer } from './BoxLayer.js';
+
+const PICK_PIXELS = 8;
+
+function heightColour(t, out, i) {
+  // Blue (low) through green to red (high).
+  const u = Math.min(1, Math.max(0, t));
+  out[i] = Math.min(1, Math.max(0, 1.5 - Math.abs(4 * u - 3)));
+  out[i + 1] = Math.min(1, Math.max(0, 1.5 - Math.abs(4 * u - 2)));
+  out[i + 2] = Math.min(1, Math.max(0, 1.5 - Math.abs(4 * u - 1)));
+}
+
+export class Viewer extends EventTarget {
+  constructor(container) {
+    super();
+    this.container = container;
+    this.renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(window.devicePixelRatio);
+    container.appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(0x111318);
+    this.camera = new THREE.PerspectiveCamera(60, 1, 0.1, 1000);
+    this.camera.up.set(0, 0, 1);
+    this.camera.position.set(-15, 0, 12);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.set(10, 0, 0);
+    this.controls.addEventListener('change', () => this.requestRender());
+    this.material = new THREE.PointsMaterial({ size: 2, sizeAttenuation: false, vertexColors: true });
+    this.cloud = null;
+    this.boxes = new BoxLayer();
+    this.scene.add(this.boxes.group);
+    this.scene.add(new THREE.GridHelper(100, 20, 0x333333, 0x222222).rotateX(Math.PI / 2));
+    this.colourMode = 'height';
+    this.showGround = true;
+    this.renderCount = 0;
+    this.pending = false;
+    this.drag = null;
+    new ResizeObserver(() => this.resize()).observe(container);
+    this.resize();
+    const canvas = this.renderer.domElement;
+    canvas.addEventListener('pointerdown', (e) => this.onPointerDown(e));
+    canvas.addEventListener('pointermove', (e) => this.onPointerMove(e));
+    canvas.addEventListener('pointerup', (e) => this.onPointerUp(e));
+  }
+
+  resize() {
+    const { clientWidth: w, clientHeight: h } = this.container;
+    if (!w || !h) return;
+    this.renderer.setSize(w, h);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.requestRender();
+  }
+
+  requestRender() {
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => {
+      this.pending = false;
+      this.renderer.render(this.scene, this.camera);
+      this.renderCount += 1;
+      this.dispatchEvent(new CustomEvent('rendered'));
+    });
+  }
+
+  // points: Float32Array N x 4 used as it is (no copy); ground: Uint8Array N.
+  setPoints(points, ground) {
+    if (this.cloud) {
+      this.scene.remove(this.cloud);
+      this.cloud.geometry.dispose();
+    }
+    this.points = points;
+    this.ground = ground;
+    const geometry = new THREE.BufferGeometry();
+    const interleaved = new THREE.InterleavedBuffer(points, 4);
+    geometry.setAttribute('position', new THREE.InterleavedBufferAttribute(interleaved, 3, 0));
+    geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array((points.length / 4) * 3), 3));
+    this.cloud = new THREE.Points(geometry, this.material);
+    this.cloud.frustumCulled = false;
+    this.scene.add(this.cloud);
+    this.recolour();
+  }
+
+  get count() { return this.points ? this.points.length / 4 : 0; }
+
+  setColourMode(mode) { this.colourMode = mode; this.recolour(); }
+
+  setShowGround(show) { this.showGround = show; this.recolour(); }
+
+  recolour() {
+    if (!this.cloud) return;
+    const colours = this.cloud.geometry.attributes.color.array;
+    const p = this.points;
+    const g = this.ground;
+    const n = this.count;
+    const visible = [];
+    for (let k = 0; k < n; k += 1) {
+      const i = 3 * k;
+      if (this.colourMode === 'reflectance') {
+        const r = p[4 * k + 3];
+        colours[i] = colours[i + 1] = colours[i + 2] = 0.25 + 0.75 * r;
+      } else {
+        heightColour((p[4 * k + 2] + 2.5) / 4, colours, i);
+      }
+      if (g && g[k]) {
+        colours[i] *= 0.3; colours[i + 1] *= 0.3; colours[i + 2] *= 0.3;
+        if (!this.showGround) continue;
+      }
+      if (!this.showGround) visible.push(k);
+    }
+    const geometry = this.cloud.geometry;
+    geometry.setIndex(this.showGround ? null : visible);
+    geometry.attributes.color.needsUpdate = true;
+    this.requestRender();
+  }
+
+  setBoxes(boxes, selectedId) {
+    this.boxes.update(boxes, selectedId);
+    this.requestRender();
+  }
+
+  // Put the camera behind and above a box, looking at it.
+  frameBox(box) {
+    const [x, y, z] = box.center;
+    const distance = Math.max(6, Math.max(...box.size) * 2.5);
+    const heading = new THREE.Vector3(Math.cos(box.yaw), Math.sin(box.yaw), 0);
+    this.controls.target.set(x, y, z);
+    this.camera.position.set(x - heading.x * distance, y - heading.y * distance, z + distance * 0.7);
+    this.controls.update();
+    this.requestRender();
+  }
+
+  projectToScreen(xyz) {
+    const v = new THREE.Vector3(...xyz).project(this.camera);
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    return { x: rect.left + ((v.x + 1) / 2) * rect.width, y: rect.top + ((1 - v.y) / 2) * rect.height };
+  }
+
+  // The point under the cursor: nearest on screen within a few pixels, nearest the camera first.
+  pickPoint(clientX, clientY) {
+    if (!this.points) return null;
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    const m = new THREE.Matrix4().multiplyMatrices(this.camera.projectionMatrix, this.camera.matrixWorldInverse).elements;
+    const p = this.points;
+    const px = clientX - rect.left;
+    const py = clientY - rect.top;
+    let best = -1;
+    let bestDepth = Infinity;
+    for (let k = 0, n = this.count; k < n; k += 1) {
+      if (!this.showGround && this.ground && this.ground[k]) continue;
+      const x = p[4 * k]; const y = p[4 * k + 1]; const z = p[4 * k + 2];
+      const w = m[3] * x + m[7] * y + m[11] * z + m[15];
+      if (w <= 0) continue;
+      const sx = ((m[0] * x + m[4] * y + m[8] * z + m[12]) / w + 1) * 0.5 * rect.width;
+      const sy = (1 - (m[1] * x + m[5] * y + m[9] * z + m[13]) / w) * 0.5 * rect.height;
+      if (Math.abs(sx - px) > PICK_PIXELS || Math.abs(sy - py) > PICK_PIXELS) continue;
+      if (w < bestDepth) { bestDepth = w; best = k; }
+    }
+    if (best < 0) return null;
+    return { index: best, point: [p[4 * best], p[4 * best + 1], p[4 * best + 2]] };
+  }
+
+  ray(event) {
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    const ndc = new THREE.Vector2(((event.clientX - rect.left) / rect.width) * 2 - 1,
+      -((event.clientY - rect.top) / rect.height) * 2 + 1);
+    const raycaster = new THREE.Raycaster();
+    raycaster.setFromCamera(ndc, this.camera);
+    return raycaster;
+  }
+
+  onPointerDown(event) {
+    if (event.button !== 0) return;
+    this.downAt = { x: event.clientX, y: event.clientY };
+    const hit = this.ray(event).intersectObjects(this.boxes.handles.children, false)[0];
+    if (!hit) return;
+    this.drag = { handle: hit.object.userData.handle, boxId: hit.object.userData.boxId, id: performance.now() };
+    this.controls.enabled = false;
+    this.renderer.domElement.setPointerCapture(event.pointerId);
+    this.dispatchEvent(new CustomEvent('dragstart', { detail: this.drag }));
+    event.stopPropagation();
+  }
+
+  onPointerMove(event) {
+    if (!this.drag) return;
+    this.dispatchEvent(new CustomEvent('drag', { detail: { ...this.drag, ray: this.ray(event).ray } }));
+  }
+
+  onPointerUp(event) {
+    if (this.drag) {
+      this.controls.enabled = true;
+      this.dispatchEvent(new CustomEvent('dragend', { detail: this.drag }));
+      this.drag = null;
+      return;
+    }
+    const moved = this.downAt && Math.hypot(event.clientX - this.downAt.x, event.clientY - this.downAt.y) > 4;
+    if (event.button !== 0 || moved) return;
+    const boxHit = this.ray(event).intersectObjects(this.boxes.pickables, false)[0];
+    this.dispatchEvent(new CustomEvent('pointclick', {
+      detail: { clientX: event.clientX, clientY: event.clientY, boxId: boxHit ? boxHit.object.userData.boxId : null },
+    }));
+  }
+}

@@ -1,0 +1,73 @@
+// The only module that calls fetch: every request of the page goes through Api.
+
+export class ApiError extends Error {
+  constructor(status, error, detail) {
+    super(detail || error || `HTTP ${status}`);
+    this.status = status;
+    this.error = error;
+  }
+}
+
+export class ConflictError extends ApiError {
+  constructor(detail, revision) {
+    super(409, 'conflict', detail);
+    this.revision = revision;
+  }
+}
+
+const enc = encodeURIComponent;
+
+export class Api {
+  frameUrl(seq, frame, what) {
+    return `/api/frames/${enc(seq)}/${enc(frame)}/${what}`;
+  }
+
+  async request(url, options = {}) {
+    const response = await fetch(url, options);
+    if (response.ok) return response;
+    let body = {};
+    try { body = await response.json(); } catch { /* not JSON: keep the status */ }
+    if (response.status === 409) throw new ConflictError(body.detail, body.revision);
+    throw new ApiError(response.status, body.error, body.detail);
+  }
+
+  async json(url, options) {
+    return (await this.request(url, options)).json();
+  }
+
+  send(method, url, body) {
+    return this.json(url, {
+      method,
+      headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify(body),
+    });
+  }
+
+  sequences() { return this.json('/api/sequences'); }
+
+  // N x 4 float32 [x, y, z, reflectance], straight from the response bytes.
+  async points(seq, frame) {
+    const response = await this.request(this.frameUrl(seq, frame, 'points'));
+    return new Float32Array(await response.arrayBuffer());
+  }
+
+  async ground(seq, frame) {
+    const response = await this.request(this.frameUrl(seq, frame, 'ground'));
+    return new Uint8Array(await response.arrayBuffer());
+  }
+
+  imageUrl(seq, frame) { return this.frameUrl(seq, frame, 'image'); }
+  calibration(seq, frame) { return this.json(this.frameUrl(seq, frame, 'calibration')); }
+  annotation(seq, frame) { return this.json(this.frameUrl(seq, frame, 'annotation')); }
+
+  oneclick(seq, frame, point, label = null) {
+    return this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, label });
+  }
+
+  save(seq, frame, revision, boxes) {
+    return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), { revision, boxes });
+  }
+
+  segmentation(seq, frame) { return this.send('POST', this.frameUrl(seq, frame, 'segmentation'), {}); }
+  label(seq, frame, box) { return this.send('POST', this.frameUrl(seq, frame, 'label'), { box }); }
+}

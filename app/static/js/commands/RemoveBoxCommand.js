@@ -1,0 +1,17 @@
+export class RemoveBoxCommand {
+  constructor(editor, id) {
+    this.editor = editor;
+    this.box = structuredClone(editor.box(id));
+    this.index = editor.boxes.findIndex((b) => b.id === id);
+    this.name = 'Delete box';
+  }
+
+  execute() { this.editor.deleteBox(this.box.id); }
+
+  undo() {
+    this.editor.insertBox(structuredClone(this.box), this.index);
+    this.editor.select(this.box.id);
+  }
+
+  toJSON() { return { type: 'RemoveBoxCommand', box: this.box }; }
+}

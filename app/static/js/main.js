@@ -1,0 +1,208 @@
+// Wires the page: state, views, panels, keyboard and mouse.  No logic of its own beyond that.
+
+import { Api, ApiError } from './api.js';
+import { BoxDragger } from './BoxDragger.js';
+import { BoxForm } from './BoxForm.js';
+import { CameraPanel } from './CameraPanel.js';
+import { AddBoxCommand } from './commands/AddBoxCommand.js';
+import { RemoveBoxCommand } from './commands/RemoveBoxCommand.js';
+import { SetBoxCommand } from './commands/SetBoxCommand.js';
+import { Editor } from './Editor.js';
+import { FramePanel } from './FramePanel.js';
+import { ObjectTable } from './ObjectTable.js';
+import { ShortcutHelp } from './ShortcutHelp.js';
+import { SideViews } from './SideViews.js';
+import { Viewer } from './Viewer.js';
+
+const $ = (selector) => document.querySelector(selector);
+const timings = { start: performance.now() };
+const api = new Api();
+const editor = new Editor(api);
+const viewer = new Viewer($('#viewer'));
+const help = new ShortcutHelp($('#help'));
+new ObjectTable($('#objects'), editor, viewer);
+new CameraPanel($('#camera'), editor);
+new SideViews($('#sideviews'), editor, viewer);
+new BoxForm($('#boxform'), editor);
+const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
+window.latte = { editor, viewer, timings };
+
+let statusTimer = null;
+function status(text, kind = 'info', ms = 4000) {
+  const el = $('#status');
+  el.textContent = text;
+  el.className = kind;
+  clearTimeout(statusTimer);
+  if (ms) statusTimer = setTimeout(() => { el.textContent = ''; el.className = ''; }, ms);
+}
+
+function showConflict(error) {
+  $('#conflict .detail').textContent = error.message;
+  $('#conflict').hidden = false;
+}
+
+async function open(seq, frame) {
+  try {
+    const opened = await editor.open(seq, frame);
+    if (!opened) return;
+    timings.frameLoaded = performance.now();
+  } catch (error) {
+    status(`Could not open ${seq}/${frame}: ${error.message}`, 'error', 0);
+  }
+}
+
+async function save() {
+  try {
+    if (await editor.save()) status(`Saved ${editor.frame} (revision ${editor.revision})`);
+  } catch (error) {
+    status(`Save failed: ${error.message}. Your edits are still here.`, 'error', 0);
+  }
+}
+
+editor.addEventListener('conflict', (e) => showConflict(e.detail.error));
+editor.addEventListener('loading', (e) => status(`Loading ${e.detail.frame}…`, 'info', 0));
+editor.addEventListener('frameLoaded', () => {
+  viewer.setPoints(editor.points, editor.ground);
+  $('#conflict').hidden = true;
+  $('#pointcount').textContent = `${viewer.count.toLocaleString('en')} points`;
+  $('#frame-name').textContent = `${editor.seq} / ${editor.frame}`;
+  status('');
+  viewer.addEventListener('rendered', () => { timings.firstRender = performance.now(); }, { once: true });
+});
+editor.addEventListener('boxesChanged', () => viewer.setBoxes(editor.boxes, editor.selectedId));
+editor.addEventListener('selectionChanged', () => viewer.setBoxes(editor.boxes, editor.selectedId));
+editor.addEventListener('dirtyChanged', () => {
+  $('#dirty').hidden = !editor.dirty;
+  document.title = `${editor.dirty ? '● ' : ''}latte: ${editor.frame ?? ''}`;
+});
+
+// One-click: hold `a` and click a point.
+let aHeld = false;
+viewer.addEventListener('pointclick', async (e) => {
+  const { clientX, clientY, boxId } = e.detail;
+  if (!aHeld) {
+    editor.select(boxId);
+    return;
+  }
+  const picked = viewer.pickPoint(clientX, clientY);
+  if (!picked) {
+    status('No point under the cursor: click a point of the object.', 'warn');
+    return;
+  }
+  const started = performance.now();
+  try {
+    const result = await api.oneclick(editor.seq, editor.frame, picked.point);
+    editor.execute(new AddBoxCommand(editor, result.box));
+    timings.lastOneClick = performance.now() - started;
+    status(`Box added (${result.point_indices.length} points${result.shape_class ? `, sized as a ${result.shape_class}` : ''})`);
+  } catch (error) {
+    if (error instanceof ApiError && error.status === 422) status(`No object there: ${error.message}`, 'warn');
+    else status(`One-click failed: ${error.message}`, 'error');
+  }
+});
+
+// Handle drags: many small commands with one merge key make one undo step.
+let dragger = null;
+viewer.addEventListener('dragstart', (e) => { dragger = { ...e.detail, tool: null }; });
+viewer.addEventListener('drag', (e) => {
+  const box = editor.box(e.detail.boxId);
+  if (!box || !dragger) return;
+  dragger.tool ??= new BoxDragger(box, e.detail.handle, e.detail.ray);
+  const changes = dragger.tool.update(e.detail.ray);
+  if (changes) editor.execute(new SetBoxCommand(editor, box.id, changes, `drag-${dragger.id}`));
+});
+viewer.addEventListener('dragend', () => { dragger = null; });
+
+function nudge(changesFor, key) {
+  const box = editor.selected;
+  if (!box) return;
+  editor.execute(new SetBoxCommand(editor, box.id, changesFor(box), `key-${key}-${box.id}`));
+}
+
+// Arrow keys move in the LiDAR frame: up is +x (ahead), left is +y.
+const move = (dx, dy) => (b) => ({ center: [b.center[0] + dx, b.center[1] + dy, b.center[2]] });
+const resize = (axis, delta) => (b) => {
+  const size = [...b.size];
+  size[axis] = Math.max(0.1, size[axis] + delta);
+  return { size };
+};
+const rotate = (delta) => (b) => ({ yaw: Math.atan2(Math.sin(b.yaw + delta), Math.cos(b.yaw + delta)) });
+
+async function go(step) {
+  const frame = editor.neighbour(step);
+  if (frame) await open(editor.seq, frame);
+  else status(step > 0 ? 'This is the last frame.' : 'This is the first frame.', 'warn');
+}
+
+window.addEventListener('keydown', (event) => {
+  if (event.target.closest('input, select, textarea')) return;
+  const key = event.key;
+  const ctrl = event.ctrlKey || event.metaKey;
+  const step = event.shiftKey ? 0.5 : 0.1;
+  const turn = ((event.shiftKey ? 5 : 1) * Math.PI) / 180;
+  if (key === 'a' || key === 'A') { aHeld = true; return; }
+  if (ctrl && key.toLowerCase() === 'z') { event.preventDefault(); if (event.shiftKey) editor.redo(); else editor.undo(); return; }
+  if (ctrl && key.toLowerCase() === 's') { event.preventDefault(); save(); return; }
+  if (ctrl) return;
+  const actions = {
+    '?': () => help.toggle(),
+    Escape: () => { help.toggle(false); editor.select(null); },
+    Delete: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
+    Backspace: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
+    ArrowUp: () => nudge(move(step, 0), 'move'),
+    ArrowDown: () => nudge(move(-step, 0), 'move'),
+    ArrowLeft: () => nudge(move(0, step), 'move'),
+    ArrowRight: () => nudge(move(0, -step), 'move'),
+    q: () => nudge(rotate(turn), 'rotate'),
+    e: () => nudge(rotate(-turn), 'rotate'),
+    r: () => nudge(resize(0, 0.05), 'size'),
+    f: () => nudge(resize(0, -0.05), 'size'),
+    t: () => nudge(resize(1, 0.05), 'size'),
+    g: () => nudge(resize(1, -0.05), 'size'),
+    y: () => nudge(resize(2, 0.05), 'size'),
+    h: () => nudge(resize(2, -0.05), 'size'),
+    n: () => go(1),
+    b: () => go(-1),
+    PageDown: () => go(1),
+    PageUp: () => go(-1),
+    z: () => editor.selected && viewer.frameBox(editor.selected),
+    x: () => { viewer.setShowGround(!viewer.showGround); $('#show-ground').checked = viewer.showGround; },
+    c: () => { const mode = viewer.colourMode === 'height' ? 'reflectance' : 'height'; viewer.setColourMode(mode); $('#colour').value = mode; },
+  };
+  const action = actions[key.length === 1 ? key.toLowerCase() : key];
+  if (action) { event.preventDefault(); action(); }
+});
+window.addEventListener('keyup', (event) => { if (event.key === 'a' || event.key === 'A') aHeld = false; });
+window.addEventListener('blur', () => { aHeld = false; });
+window.addEventListener('beforeunload', (event) => {
+  if (editor.dirty) { event.preventDefault(); event.returnValue = ''; }
+});
+
+$('#save').addEventListener('click', save);
+$('#prev').addEventListener('click', () => go(-1));
+$('#next').addEventListener('click', () => go(1));
+$('#undo').addEventListener('click', () => editor.undo());
+$('#redo').addEventListener('click', () => editor.redo());
+$('#help-button').addEventListener('click', () => help.toggle(true));
+$('#colour').addEventListener('change', (e) => viewer.setColourMode(e.target.value));
+$('#show-ground').addEventListener('change', (e) => viewer.setShowGround(e.target.checked));
+$('#conflict .keep').addEventListener('click', () => { $('#conflict').hidden = true; });
+$('#conflict .reload').addEventListener('click', async () => { await editor.reloadSaved(); });
+$('#conflict .overwrite').addEventListener('click', async () => {
+  if (await editor.overwrite()) { $('#conflict').hidden = true; status('Saved your version over the newer one.'); }
+});
+
+(async () => {
+  try {
+    await editor.loadSequences();
+  } catch (error) {
+    status(`Could not list the recordings: ${error.message}`, 'error', 0);
+    return;
+  }
+  const params = new URLSearchParams(location.search);
+  const seq = editor.sequences.find((s) => s.id === params.get('seq')) || editor.sequences[0];
+  if (!seq) { status('No recordings found in the data folder.', 'warn', 0); return; }
+  const frame = seq.frames.includes(params.get('frame')) ? params.get('frame') : seq.frames[0];
+  frames.render();
+  await open(seq.id, frame);
+})();
