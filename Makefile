@@ -21,19 +21,26 @@ $(NODE_STAMP): package.json package-lock.json
 	npm ci --no-audit --no-fund
 	touch $(NODE_STAMP)
 
+# The page tests drive Debian's Chromium (Playwright's own browser download is not used).
+CHROMIUM ?= /usr/bin/chromium
+$(CHROMIUM):
+	@if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
+	elif command -v sudo >/dev/null; then sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
+	else echo "install Debian's chromium (apt-get install chromium) for the page tests"; exit 1; fi
+
 install: $(STAMP) $(NODE_STAMP)
 
 demo: install
 	$(BIN)/latte demo
 
-test: install
+test: install $(CHROMIUM)
 	$(BIN)/pytest
 
-bench: install
+bench: install $(CHROMIUM)
 	$(BIN)/python bench/run_all.py
 
 lint: install
 	$(BIN)/ruff check latte app tests bench
 
 clean:
-	rm -rf $(VENV) demo_data demo_annotations .pytest_cache
+	rm -rf $(VENV) node_modules demo_data demo_annotations .pytest_cache test-artifacts

@@ -92,8 +92,9 @@ viewer.addEventListener('pointclick', async (e) => {
   const started = performance.now();
   try {
     const result = await api.oneclick(editor.seq, editor.frame, picked.point);
+    viewer.addEventListener('rendered', () => { timings.oneClickDrawn = performance.now() - started; }, { once: true });
     editor.execute(new AddBoxCommand(editor, result.box));
-    timings.lastOneClick = performance.now() - started;
+    timings.oneClickAnswered = performance.now() - started;
     status(`Box added (${result.point_indices.length} points${result.shape_class ? `, sized as a ${result.shape_class}` : ''})`);
   } catch (error) {
     if (error instanceof ApiError && error.status === 422) status(`No object there: ${error.message}`, 'warn');

@@ -1,0 +1,227 @@
+"""The annotation page in a real Chromium against a real server and synthetic truth."""
+
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from latte.geometry import Box3D, bev_iou
+from latte.store import AnnotationStore
+
+SEQ = "2000_01_01_drive_0001_sync"
+FRAME0, FRAME1 = "0000000000", "0000000001"
+
+
+def _truth(page_data, frame=FRAME0):
+    drive = page_data / "2000_01_01" / SEQ
+    objects = json.loads((drive / "truth" / f"{frame}.json").read_text())["objects"]
+    ids = np.load(drive / "truth" / f"{frame}_point_ids.npy")
+    points = np.fromfile(drive / "velodyne_points" / "data" / f"{frame}.bin", dtype="<f4").reshape(-1, 4)
+    return objects, ids, points
+
+
+def _open(page, server):
+    page.goto(server["url"] + "/")
+    page.wait_for_function("window.latte && window.latte.viewer.count > 0 && window.latte.timings.firstRender",
+                           timeout=30000)
+
+
+def _best_car(page_data):
+    objects, ids, points = _truth(page_data)
+    cars = [o for o in objects if o["label"] == "Car"]
+    car = max(cars, key=lambda o: np.count_nonzero(ids == o["id"]))
+    mine = points[ids == car["id"], :3]
+    box = Box3D(car["center"], car["size"], car["yaw"])
+    # A point on the top half of the car, nearest its centre: clearly not ground.
+    high = mine[mine[:, 2] > box.center[2]]
+    return car, high[np.argmin(np.linalg.norm(high - np.asarray(box.center), axis=1))]
+
+
+def _one_click(page, xyz):
+    page.evaluate("b => window.latte.viewer.frameBox(b)", {"center": list(map(float, xyz)), "size": [4, 2, 1.5],
+                                                            "yaw": 0.0})
+    page.wait_for_timeout(100)
+    target = page.evaluate("p => window.latte.viewer.projectToScreen(p)", list(map(float, xyz)))
+    count = page.evaluate("window.latte.editor.boxes.length")
+    page.keyboard.down("a")
+    page.mouse.click(target["x"], target["y"])
+    page.keyboard.up("a")
+    return count
+
+
+def _boxes(page):
+    return page.evaluate("window.latte.editor.boxes")
+
+
+def test_page_shows_points_and_draws_them(page, server, page_data):
+    _open(page, server)
+    _, _, points = _truth(page_data)
+    assert page.locator("#pointcount").inner_text() == f"{len(points):,} points"
+    shot = Image.open(io.BytesIO(page.locator("#viewer canvas").screenshot())).convert("RGB")
+    pixels = np.asarray(shot).reshape(-1, 3).astype(int)
+    background = np.array([0x11, 0x13, 0x18])
+    assert (np.abs(pixels - background).sum(axis=1) > 40).mean() > 0.05  # points are drawn
+    assert page.errors == []
+
+
+def test_a_click_gives_a_box_the_size_of_the_car(page, server, page_data):
+    _open(page, server)
+    car, point = _best_car(page_data)
+    before = _one_click(page, point)
+    page.wait_for_function(f"window.latte.editor.boxes.length > {before}", timeout=10000)
+    [box] = _boxes(page)
+    fitted = Box3D(box["center"], box["size"], box["yaw"])
+    assert bev_iou(fitted, Box3D(car["center"], car["size"], car["yaw"])) > 0.7
+    assert box["source"] == "oneclick"
+    assert page.locator("#objects tbody tr").count() == 1
+    assert page.locator("#objects tbody tr.selected").count() == 1
+
+
+def test_a_click_on_nothing_says_so_and_adds_nothing(page, server):
+    _open(page, server)
+    _one_click(page, [0.0, 0.0, 30.0])
+    page.wait_for_timeout(300)
+    assert "No point under the cursor" in page.locator("#status").inner_text()
+    assert _boxes(page) == []
+
+
+def test_label_move_rotate_undo_redo_save_and_reload(page, server, page_data):
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    start = _boxes(page)[0]
+    page.select_option("#objects tbody tr select.label", "Van")
+    assert _boxes(page)[0]["label"] == "Van"
+    page.locator("#viewer canvas").focus()
+    page.keyboard.press("ArrowUp")  # +0.1 m in x
+    page.keyboard.press("Shift+Q")  # +5 degrees
+    moved = _boxes(page)[0]
+    assert moved["center"][0] == pytest.approx(start["center"][0] + 0.1)
+    assert np.angle(np.exp(1j * (moved["yaw"] - start["yaw"]))) == pytest.approx(np.radians(5), abs=1e-6)
+    page.keyboard.press("Control+z")  # rotation
+    page.keyboard.press("Control+z")  # move
+    undone = _boxes(page)[0]
+    assert undone["center"] == start["center"] and undone["yaw"] == pytest.approx(start["yaw"])
+    assert undone["label"] == "Van"
+    page.keyboard.press("Control+Shift+z")
+    assert _boxes(page)[0]["center"][0] == pytest.approx(start["center"][0] + 0.1)
+    assert page.locator("#dirty").is_visible()
+    page.keyboard.press("Control+s")
+    page.wait_for_function("!window.latte.editor.dirty")
+    saved = AnnotationStore(server["annotations"]).load(SEQ, FRAME0)
+    assert saved.revision == 1 and saved.boxes[0].label == "Van"
+    assert saved.boxes[0].box.center[0] == pytest.approx(start["center"][0] + 0.1)
+    page.reload()
+    page.wait_for_function("window.latte && window.latte.editor.boxes.length === 1", timeout=30000)
+    assert _boxes(page)[0]["label"] == "Van"
+    assert page.locator("#objects tbody tr select.label").input_value() == "Van"
+
+
+def test_a_handle_drag_is_one_undo_step(page, server, page_data):
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    start = _boxes(page)[0]
+    handle = page.evaluate("""() => {
+        const h = window.latte.viewer.boxes.handles.children.find(m => m.userData.handle === '+l');
+        return window.latte.viewer.projectToScreen([h.position.x, h.position.y, h.position.z]);
+    }""")
+    far = page.evaluate("""(b) => {
+        const c = Math.cos(b.yaw), s = Math.sin(b.yaw), d = b.size[0] / 2 + 1.0;
+        return window.latte.viewer.projectToScreen([b.center[0] + c * d, b.center[1] + s * d, b.center[2]]);
+    }""", start)
+    page.mouse.move(handle["x"], handle["y"])
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(handle["x"] + (far["x"] - handle["x"]) * k / 10,
+                        handle["y"] + (far["y"] - handle["y"]) * k / 10)
+    page.mouse.up()
+    dragged = _boxes(page)[0]
+    assert dragged["size"][0] == pytest.approx(start["size"][0] + 1.0, abs=0.15)
+    assert dragged["size"][1:] == start["size"][1:]
+    page.keyboard.press("Control+z")
+    assert _boxes(page)[0]["size"] == start["size"]
+
+
+def test_stale_save_shows_the_conflict_and_keeps_the_edits(page, server, page_data):
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    mine = _boxes(page)[0]
+    # Someone else saves the frame meanwhile.
+    response = page.request.put(f"{server['url']}/api/frames/{SEQ}/{FRAME0}/annotation",
+                                data=json.dumps({"revision": 0, "boxes": []}),
+                                headers={"Content-Type": "application/json"})
+    assert response.status == 200
+    page.keyboard.press("Control+s")
+    page.wait_for_selector("#conflict:not([hidden])")
+    assert "someone saved" in page.locator("#conflict").inner_text().lower()
+    assert _boxes(page) == [mine]  # nothing lost
+    assert AnnotationStore(server["annotations"]).load(SEQ, FRAME0).boxes == ()  # nothing overwritten
+    page.click("#conflict button.overwrite")
+    page.wait_for_function("!window.latte.editor.dirty")
+    saved = AnnotationStore(server["annotations"]).load(SEQ, FRAME0)
+    assert saved.revision == 2 and [b.id for b in saved.boxes] == [mine["id"]]
+
+
+def test_next_frame_saves_the_current_one(page, server, page_data):
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    page.locator("#viewer canvas").focus()
+    page.keyboard.press("n")
+    page.wait_for_function(f"window.latte.editor.frame === '{FRAME1}'")
+    saved = AnnotationStore(server["annotations"]).load(SEQ, FRAME0)
+    assert saved.revision == 1 and len(saved.boxes) == 1
+    assert page.locator("ol.frames li.saved").first.inner_text() == FRAME0
+    assert _boxes(page) == []
+
+
+def test_question_mark_lists_the_shortcuts(page, server):
+    _open(page, server)
+    page.keyboard.press("?")
+    help_box = page.locator("#help")
+    assert help_box.is_visible()
+    text = help_box.inner_text()
+    for shortcut in ("a + click", "Ctrl+Z", "Delete", "N / B"):
+        assert shortcut in text
+    page.keyboard.press("Escape")
+    assert not help_box.is_visible()
+
+
+def test_fusion_panels_explain_what_is_missing(page, server):
+    _open(page, server)
+    page.click("button.show-masks")
+    page.wait_for_function("document.querySelector('.masks').textContent.includes('not available')")
+    page.click("button.show-crop")
+    assert "Select a box first" in page.locator(".crop").inner_text()
+
+
+def test_delete_key_removes_the_box_and_undo_brings_it_back(page, server, page_data):
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    page.locator("#viewer canvas").focus()
+    page.keyboard.press("Delete")
+    assert _boxes(page) == [] and page.locator("#objects tbody tr").count() == 0
+    page.keyboard.press("Control+z")
+    assert len(_boxes(page)) == 1 and page.locator("#objects tbody tr").count() == 1
+
+
+def test_ground_points_can_be_hidden(page, server):
+    _open(page, server)
+    drawn = page.evaluate("window.latte.viewer.cloud.geometry.index")
+    assert drawn is None  # every point drawn
+    page.uncheck("#show-ground")
+    visible = page.evaluate("window.latte.viewer.cloud.geometry.index.count")
+    ground = page.evaluate("window.latte.editor.ground.reduce((a, g) => a + g, 0)")
+    assert visible == page.evaluate("window.latte.viewer.count") - ground
