@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 import pytest
+from synthetic_data import SYN_FRAMES, SYN_SEED
 
 from latte.synthetic import make_sequence, write_raw_sequence
 
@@ -30,11 +31,9 @@ def kitti_object(kitti_data: Path) -> Path:
 def synthetic_root(tmp_path_factory) -> Path:
     """A 3-frame synthetic recording in the KITTI raw layout, with truth files."""
     root = tmp_path_factory.mktemp("synthetic")
-    write_raw_sequence(make_sequence(seed=1, n_frames=3), root, date="2000_01_01", drive=3)
+    write_raw_sequence(make_sequence(seed=SYN_SEED, n_frames=SYN_FRAMES), root, date="2000_01_01", drive=3)
     return root
 
-
-SYN_SEQ = "2000_01_01_drive_0003_sync"
 
 
 @pytest.fixture()

@@ -2,7 +2,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import SYN_SEQ
+from synthetic_data import SYN_SEQ
 
 FRAME = "0000000000"
 BASE = f"/api/frames/{SYN_SEQ}/{FRAME}"

@@ -4,7 +4,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from conftest import SYN_SEQ
+from synthetic_data import SYN_SEQ
 
 from latte.annotation import BoxAnnotation
 from latte.cli import main as cli_main
