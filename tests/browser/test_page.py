@@ -225,3 +225,28 @@ def test_ground_points_can_be_hidden(page, server):
     visible = page.evaluate("window.latte.viewer.cloud.geometry.index.count")
     ground = page.evaluate("window.latte.editor.ground.reduce((a, g) => a + g, 0)")
     assert visible == page.evaluate("window.latte.viewer.count") - ground
+
+
+def test_side_views_edit_a_face_precisely(page, server, page_data):
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    start = _boxes(page)[0]
+    canvas = page.locator("#sideviews canvas")
+    rect = canvas.bounding_box()
+    # The top view is the left third; its vertical runs along the box length.
+    per_pixel = page.evaluate("(() => { const c = window.latte.sideViews.cameras[0]; return (c.top - c.bottom); })()")
+    per_pixel /= rect["height"]
+    x = rect["x"] + rect["width"] / 6
+    front_edge_y = rect["y"] + rect["height"] / 2 - (start["size"][0] / 2) / per_pixel
+    page.mouse.move(x, front_edge_y)
+    page.mouse.down()
+    for k in range(1, 6):
+        page.mouse.move(x, front_edge_y - k * (0.1 / per_pixel))  # 0.5 m further forward in 5 moves
+    page.mouse.up()
+    edited = _boxes(page)[0]
+    assert edited["size"][0] == pytest.approx(start["size"][0] + 0.5, abs=0.05)
+    assert edited["size"][1:] == start["size"][1:]
+    page.keyboard.press("Control+z")  # the whole drag is one step
+    assert _boxes(page)[0]["size"] == start["size"]

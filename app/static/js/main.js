@@ -22,10 +22,10 @@ const viewer = new Viewer($('#viewer'));
 const help = new ShortcutHelp($('#help'));
 new ObjectTable($('#objects'), editor, viewer);
 new CameraPanel($('#camera'), editor);
-new SideViews($('#sideviews'), editor, viewer);
+const sideViews = new SideViews($('#sideviews'), editor, viewer);
 new BoxForm($('#boxform'), editor);
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
-window.latte = { editor, viewer, timings };
+window.latte = { editor, viewer, sideViews, timings };
 
 let statusTimer = null;
 function status(text, kind = 'info', ms = 4000) {
