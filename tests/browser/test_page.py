@@ -250,3 +250,11 @@ def test_side_views_edit_a_face_precisely(page, server, page_data):
     assert edited["size"][1:] == start["size"][1:]
     page.keyboard.press("Control+z")  # the whole drag is one step
     assert _boxes(page)[0]["size"] == start["size"]
+
+
+def test_instance_colours_explain_when_fusion_is_missing(page, server):
+    _open(page, server)
+    page.select_option("#colour", "instance")
+    page.wait_for_function("document.querySelector('#status').textContent.includes('unavailable')")
+    assert "camera fusion is not installed" in page.locator("#status").inner_text()
+    assert page.locator("#colour").input_value() == "height"

@@ -15,7 +15,7 @@ export const SHORTCUTS = [
   ['N / B (or PageDown / PageUp)', 'next / previous frame (saves first)'],
   ['Z', 'frame the selected box in the view'],
   ['X', 'show or hide the ground points'],
-  ['C', 'colour by height or reflectance'],
+  ['C', 'colour by height or reflectance (the colour menu has fusion instances too)'],
   ['Escape', 'clear the selection, close this help'],
   ['?', 'this help'],
 ];

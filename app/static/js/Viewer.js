@@ -90,6 +90,9 @@ export class Viewer extends EventTarget {
 
   setColourMode(mode) { this.colourMode = mode; this.recolour(); }
 
+  // Per-point camera instance ids (Int32Array N, -1 = none) for the 'instance' colour mode.
+  setInstances(ids) { this.instances = ids; if (this.colourMode === 'instance') this.recolour(); }
+
   setShowGround(show) { this.showGround = show; this.recolour(); }
 
   recolour() {
@@ -104,6 +107,16 @@ export class Viewer extends EventTarget {
       if (this.colourMode === 'reflectance') {
         const r = p[4 * k + 3];
         colours[i] = colours[i + 1] = colours[i + 2] = 0.25 + 0.75 * r;
+      } else if (this.colourMode === 'instance' && this.instances) {
+        const id = this.instances[k];
+        if (id < 0) {
+          colours[i] = colours[i + 1] = colours[i + 2] = 0.35;
+        } else {
+          // A distinct hue per instance (golden-angle steps).
+          const hue = (id * 137.508) % 360;
+          const c = new THREE.Color().setHSL(hue / 360, 0.85, 0.55);
+          colours[i] = c.r; colours[i + 1] = c.g; colours[i + 2] = c.b;
+        }
       } else {
         heightColour((p[4 * k + 2] + 2.5) / 4, colours, i);
       }

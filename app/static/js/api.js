@@ -68,6 +68,7 @@ export class Api {
     return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), { revision, boxes });
   }
 
+  // {instances, point_instances (one id per point, -1 for none), masked_image_url}
   segmentation(seq, frame) { return this.send('POST', this.frameUrl(seq, frame, 'segmentation'), {}); }
   label(seq, frame, box) { return this.send('POST', this.frameUrl(seq, frame, 'label'), { box }); }
 }

@@ -62,6 +62,8 @@ async function save() {
 editor.addEventListener('conflict', (e) => showConflict(e.detail.error));
 editor.addEventListener('loading', (e) => status(`Loading ${e.detail.frame}…`, 'info', 0));
 editor.addEventListener('frameLoaded', () => {
+  viewer.instances = null;
+  if (viewer.colourMode === 'instance') { viewer.colourMode = 'height'; $('#colour').value = 'height'; }
   viewer.setPoints(editor.points, editor.ground);
   $('#conflict').hidden = true;
   $('#pointcount').textContent = `${viewer.count.toLocaleString('en')} points`;
@@ -168,7 +170,7 @@ window.addEventListener('keydown', (event) => {
     PageUp: () => go(-1),
     z: () => editor.selected && viewer.frameBox(editor.selected),
     x: () => { viewer.setShowGround(!viewer.showGround); $('#show-ground').checked = viewer.showGround; },
-    c: () => { const mode = viewer.colourMode === 'height' ? 'reflectance' : 'height'; viewer.setColourMode(mode); $('#colour').value = mode; },
+    c: () => { const mode = viewer.colourMode === 'height' ? 'reflectance' : 'height'; setColour(mode); $('#colour').value = mode; },
   };
   const action = actions[key.length === 1 ? key.toLowerCase() : key];
   if (action) { event.preventDefault(); action(); }
@@ -185,7 +187,22 @@ $('#next').addEventListener('click', () => go(1));
 $('#undo').addEventListener('click', () => editor.undo());
 $('#redo').addEventListener('click', () => editor.redo());
 $('#help-button').addEventListener('click', () => help.toggle(true));
-$('#colour').addEventListener('change', (e) => viewer.setColourMode(e.target.value));
+$('#colour').addEventListener('change', (e) => setColour(e.target.value));
+
+// Fusion instance colours come from the segmentation route: explained, not faked, when it is missing.
+async function setColour(mode) {
+  if (mode !== 'instance') { viewer.setColourMode(mode); return; }
+  try {
+    const result = await api.segmentation(editor.seq, editor.frame);
+    viewer.setInstances(Int32Array.from(result.point_instances));
+    viewer.setColourMode('instance');
+  } catch (error) {
+    $('#colour').value = viewer.colourMode;
+    const why = error instanceof ApiError && error.status === 404
+      ? 'camera fusion is not installed on this server yet' : error.message;
+    status(`Fusion instance colours are unavailable: ${why}.`, 'warn', 8000);
+  }
+}
 $('#show-ground').addEventListener('change', (e) => viewer.setShowGround(e.target.checked));
 $('#conflict .keep').addEventListener('click', () => { $('#conflict').hidden = true; });
 $('#conflict .reload').addEventListener('click', async () => { await editor.reloadSaved(); });
