@@ -76,6 +76,7 @@ class OneClickConfig:
     max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
     max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
     yaw_steps: int = 90
+    yaw_points: int = 600  # the yaw search runs on an evenly strided sample this big at most
     yaw_criterion: str = "both"  # "variance" (LATTE), "closeness" (Zhang), or "both": the tighter rectangle wins
     closeness_floor: float = 0.1  # m: distances below this count as on the face (noise)
     size_priors: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(SIZE_PRIORS))
@@ -274,14 +275,15 @@ def fit_box(
     observed extent.  ``ground_z`` is the local ground height under the cluster.
     """
     xy = xyz[:, :2]
+    sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this
     if config.yaw_criterion == "both":
         # Each criterion fails where the other holds: keep the one whose rectangle is tighter.
         candidates = [
-            fit_yaw(xy, config.yaw_steps, sensor, c, config.closeness_floor) for c in ("variance", "closeness")
+            fit_yaw(sample, config.yaw_steps, sensor, c, config.closeness_floor) for c in ("variance", "closeness")
         ]
-        theta = min(candidates, key=lambda t: _rectangle_area(xy, t))
+        theta = min(candidates, key=lambda t: _rectangle_area(sample, t))
     else:
-        theta = fit_yaw(xy, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
+        theta = fit_yaw(sample, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
     axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
     c = xy @ axes.T  # (N, 2) coordinates along the two axes
     lo, hi = c.min(axis=0), c.max(axis=0)

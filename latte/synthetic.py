@@ -306,8 +306,12 @@ def _motions(objects: list[SceneObject], rng: np.random.Generator) -> dict[int, 
 
 
 def make_sequence(seed: int = 0, n_frames: int = 10, n_objects: int = 8, dt: float = 0.1,
-                  lidar: LidarConfig = LidarConfig()) -> list[Scene]:
-    """Return ``n_frames`` scenes at ``dt`` seconds apart with objects moving along their paths."""
+                  lidar: LidarConfig = LidarConfig(), hidden: dict[int, set[int]] | None = None) -> list[Scene]:
+    """Return ``n_frames`` scenes at ``dt`` seconds apart with objects moving along their paths.
+
+    ``hidden`` maps a frame index to object ids that leave no points or pixels there
+    (as when something passes in front): they stay in the scene's truth.
+    """
     rng = np.random.default_rng(seed)
     ground = GroundShape(slope=(float(rng.uniform(-0.015, 0.015)), float(rng.uniform(-0.01, 0.01))))
     objects = random_objects(rng, ground, n_objects)
@@ -316,8 +320,11 @@ def make_sequence(seed: int = 0, n_frames: int = 10, n_objects: int = 8, dt: flo
         o.id: (o.box.center[0], o.box.center[1], o.box.yaw, motions[o.id].speed) for o in objects if o.id in motions
     }
     scenes = []
-    for _ in range(n_frames):
-        scenes.append(render_scene(objects, rng, lidar, ground))
+    for frame in range(n_frames):
+        gone = (hidden or {}).get(frame, set())
+        scene = render_scene([o for o in objects if o.id not in gone], rng, lidar, ground)
+        scene.objects = list(objects)
+        scenes.append(scene)
         moved = []
         for obj in objects:
             if obj.id not in state:

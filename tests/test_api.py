@@ -146,3 +146,27 @@ def test_truncated_scan_is_a_clear_error_not_a_crash(tmp_path):
 def test_index_page_is_served(client):
     r = client.get("/")
     assert r.status_code == 200 and b"latte" in r.data
+
+
+def test_propagate_route_tracks_saved_boxes(client, synthetic_root):
+    truth = [o for o in _truth(synthetic_root) if o["label"] in ("Car", "Van", "Truck", "Pedestrian", "Cyclist")]
+    boxes = [{"id": f"o{o['id']}", "label": o["label"], "center": o["center"], "size": o["size"], "yaw": o["yaw"]}
+             for o in truth]
+    assert client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": boxes}).status_code == 200
+    r = client.post(f"{BASE}/propagate", json={"to_frame": "0000000001"})
+    assert r.status_code == 200, r.get_json()
+    body = r.get_json()
+    saved = client.get(f"{BASE}/annotation").get_json()
+    ids = sorted(b["track_id"] for b in saved["boxes"])
+    assert saved["revision"] == 2 and ids == list(range(len(boxes)))  # track ids given to the source
+    assert sorted(b["track_id"] for b in body["boxes"]) == ids
+    assert all(b["source"] == "tracked" and not b["verified"] for b in body["boxes"])
+    assert body["refound"] + body["predicted"] == len(boxes)
+    # Nothing was written into the target frame: the annotator checks and saves.
+    assert client.get(f"/api/frames/{SYN_SEQ}/0000000001/annotation").get_json()["revision"] == 0
+
+
+@pytest.mark.parametrize("payload, status", [({}, 400), ({"to_frame": 3}, 400), ({"to_frame": "nope"}, 404),
+                                             ({"to_frame": FRAME}, 400)])
+def test_bad_propagate_requests(client, payload, status):
+    assert client.post(f"{BASE}/propagate", json=payload).status_code == status

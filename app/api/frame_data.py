@@ -13,6 +13,7 @@ from latte.annotation import BoxAnnotation, ValidationError, parse_point
 from latte.dataset import load_calibration
 from latte.labels.classes import CLASSES
 from latte.oneclick import one_click
+from latte.tracking.sequence import propagate_frames
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
 IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
@@ -81,4 +82,30 @@ def oneclick(seq: str, frame: str):
         "box": box.to_json(),
         "point_indices": result.point_indices.tolist(),
         "shape_class": result.shape_class,
+    })
+
+
+@bp.post("/propagate")
+def propagate(seq: str, frame: str):
+    """``{to_frame}`` -> ``{boxes, refound, predicted, associated, notes}``: this frame's tracks carried there.
+
+    ``boxes`` is the whole of ``to_frame``: its saved boxes (with track ids where they
+    continue a track) and the tracked ones, unsaved, for the annotator to check.
+    """
+    state = get_state()
+    ref = state.dataset.frame(seq, frame)
+    to_frame = require(json_object(), "to_frame")
+    if not isinstance(to_frame, str):
+        raise ValidationError(f"to_frame must be a frame id string, got {to_frame!r:.40}")
+    target = state.dataset.frame(seq, to_frame)
+    if target.frame_id == ref.frame_id:
+        raise ValidationError("to_frame must differ from the frame propagated from")
+    result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).index,
+                              seq, ref.frame_id, target.frame_id)
+    return jsonify({
+        "boxes": [b.to_json() for b in result.boxes],
+        "refound": result.refound,
+        "predicted": result.predicted,
+        "associated": result.associated,
+        "notes": result.notes,
     })

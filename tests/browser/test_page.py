@@ -180,8 +180,16 @@ def test_next_frame_saves_the_current_one(page, server, page_data):
     page.keyboard.press("n")
     page.wait_for_function(f"window.latte.editor.frame === '{FRAME1}'")
     saved = AnnotationStore(server["annotations"]).load(SEQ, FRAME0)
-    assert saved.revision == 1 and len(saved.boxes) == 1
+    assert saved.revision >= 1 and len(saved.boxes) == 1
     assert page.locator("ol.frames li.saved").first.inner_text() == FRAME0
+    # The new frame had no boxes: the car was tracked into it, unverified, with its track id.
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    [tracked] = _boxes(page)
+    assert tracked["source"] == "tracked" and tracked["verified"] is False
+    assert tracked["track_id"] == AnnotationStore(server["annotations"]).load(SEQ, FRAME0).boxes[0].track_id
+    assert page.locator("#objects tbody tr.unverified").count() == 1
+    assert "Tracked from" in page.locator("#status").inner_text()
+    page.keyboard.press("Control+z")  # the tracking is one undoable step
     assert _boxes(page) == []
 
 

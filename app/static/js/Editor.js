@@ -51,6 +51,12 @@ export class Editor extends EventTarget {
     this.markDirty();
   }
 
+  replaceAll(boxes) {
+    this.boxes = boxes;
+    if (!this.box(this.selectedId)) this.select(null);
+    this.markDirty();
+  }
+
   markDirty() {
     this.dirty = true;
     this.emit('boxesChanged');

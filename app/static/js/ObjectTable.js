@@ -44,6 +44,10 @@ export class ObjectTable {
       tr.append(td);
     }
     if (box.source === 'tracked' && !box.verified) tr.classList.add('unverified');
+    if (box.attributes?.predicted) {
+      tr.classList.add('predicted');
+      tr.title = 'predicted: the object was not re-found on the points; check it';
+    }
     tr.addEventListener('click', (event) => {
       if (event.target.closest('select, input')) return;
       this.editor.select(box.id);

@@ -69,6 +69,9 @@ export class Api {
   }
 
   // {instances, point_instances (one id per point, -1 for none), masked_image_url}
+  // {boxes (all of to_frame: its own and the tracked ones), refound, predicted, associated, notes}
+  propagate(seq, frame, toFrame) { return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame }); }
+
   segmentation(seq, frame) { return this.send('POST', this.frameUrl(seq, frame, 'segmentation'), {}); }
   label(seq, frame, box) { return this.send('POST', this.frameUrl(seq, frame, 'label'), { box }); }
 }

@@ -7,6 +7,7 @@ import { CameraPanel } from './CameraPanel.js';
 import { AddBoxCommand } from './commands/AddBoxCommand.js';
 import { RemoveBoxCommand } from './commands/RemoveBoxCommand.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
+import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
 import { Editor } from './Editor.js';
 import { FramePanel } from './FramePanel.js';
 import { ObjectTable } from './ObjectTable.js';
@@ -46,8 +47,29 @@ async function open(seq, frame) {
     const opened = await editor.open(seq, frame);
     if (!opened) return;
     timings.frameLoaded = performance.now();
+    // The seed's behaviour: a frame with no boxes starts from the previous frame's, tracked.
+    const previous = editor.neighbour(-1);
+    if (editor.boxes.length === 0 && editor.revision === 0 && previous && editor.sequence.revisions[previous] > 0) {
+      await track();
+    }
   } catch (error) {
     status(`Could not open ${seq}/${frame}: ${error.message}`, 'error', 0);
+  }
+}
+
+// Carry the previous frame's saved boxes into this one (its own boxes are kept and matched).
+async function track() {
+  const previous = editor.neighbour(-1);
+  if (!previous) { status('The first frame has no previous frame to track from.', 'warn'); return; }
+  if (editor.dirty && !(await editor.save())) return;
+  try {
+    const result = await api.propagate(editor.seq, previous, editor.frame);
+    editor.execute(new SetBoxesCommand(editor, result.boxes, 'Track from previous frame'));
+    const parts = [`${result.refound} re-found`, `${result.predicted} predicted (check them)`];
+    if (result.associated) parts.push(`${result.associated} matched to boxes here`);
+    status(`Tracked from ${previous}: ${parts.join(', ')}.`, 'info', 8000);
+  } catch (error) {
+    status(`Tracking failed: ${error.message}`, 'error');
   }
 }
 
@@ -164,6 +186,7 @@ window.addEventListener('keydown', (event) => {
     g: () => nudge(resize(1, -0.05), 'size'),
     y: () => nudge(resize(2, 0.05), 'size'),
     h: () => nudge(resize(2, -0.05), 'size'),
+    p: () => track(),
     n: () => go(1),
     b: () => go(-1),
     PageDown: () => go(1),
@@ -182,6 +205,7 @@ window.addEventListener('beforeunload', (event) => {
 });
 
 $('#save').addEventListener('click', save);
+$('#track').addEventListener('click', track);
 $('#prev').addEventListener('click', () => go(-1));
 $('#next').addEventListener('click', () => go(1));
 $('#undo').addEventListener('click', () => editor.undo());

@@ -1,0 +1,149 @@
+"""Propagate a frame's boxes into another frame: predict, re-find on the points, update.
+
+For each track: its filter is built from the track's saved boxes (so the state
+survives restarts and jumps), then predicted to the target frame's time.  A box
+already in the target frame that lies near the prediction is associated with the
+track (Hungarian assignment on centre distance) instead of being duplicated.
+Otherwise the object is re-found as LATTE does: the non-ground points in and near
+the predicted box seed a one-click re-fit sized to the track's box; the fit must
+stay near the prediction.  A track whose object cannot be re-found keeps its
+predicted box, marked ``attributes.predicted`` and unverified: never dropped and
+never passed off as a verified box.
+"""
+
+from __future__ import annotations
+
+import uuid
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from latte.annotation import BoxAnnotation
+from latte.geometry import Box3D
+from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
+from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
+
+
+@dataclass(frozen=True)
+class TrackingConfig:
+    """Propagation settings."""
+
+    frame_period: float = 0.1  # s between frames (KITTI records at 10 Hz)
+    history_frames: int = 5  # a track's filter is built from its boxes in this many earlier frames
+    search_margin: float = 0.5  # m: points this far outside the predicted box may seed the re-fit
+    region_margin: float = 1.5  # m: the re-fit sees only the points within the prediction grown by this...
+    max_refit_points: int = 1500  # ...evenly thinned to at most this many
+    max_refit_shift: float = 1.5  # m: a re-fit farther than this from the prediction is not the object
+    associate_distance: float = 2.0  # m: an existing box this near a prediction is that track
+    min_points: int = 5  # fewer points in and near the prediction and the object is not re-found
+    small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
+    kalman: KalmanConfig = field(default_factory=KalmanConfig)
+    oneclick: OneClickConfig = field(default_factory=OneClickConfig)
+
+
+@dataclass
+class PropagationResult:
+    """The target frame's boxes (existing ones first, with track ids) and notes for the user."""
+
+    boxes: list[BoxAnnotation]
+    refound: int = 0
+    predicted: int = 0
+    associated: int = 0
+    notes: list[str] = field(default_factory=list)
+
+
+def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> BoxTrack:
+    """A filter fed with a track's (time, box) observations, oldest first."""
+    (t0, first), *rest = sorted(history, key=lambda item: item[0])
+    track = BoxTrack(first, t0, config.kalman)
+    for time, box in rest:
+        track.observe(box, time)
+    return track
+
+
+def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: TrackingConfig) -> Box3D | None:
+    """Re-find the object near a predicted box on the target frame's points; None when it is not there.
+
+    Only the points of a region around the prediction take part (the re-fit cannot
+    wander into walls or neighbours), evenly thinned where dense.
+    """
+    if len(index.object_xyz) == 0:
+        return None
+    margin = config.region_margin
+    region = Box3D(predicted.center, (predicted.size[0] + 2 * margin, predicted.size[1] + 2 * margin,
+                                      predicted.size[2] + 1.0), predicted.yaw)
+    near = index.near(np.asarray(predicted.center), float(np.linalg.norm(region.size)) / 2)
+    near = near[region.contains(index.object_xyz[near])] if len(near) else near
+    grown = Box3D(predicted.center, tuple(s + 2 * config.search_margin for s in predicted.size), predicted.yaw)
+    seeds = near[grown.contains(index.object_xyz[near])] if len(near) else near
+    if len(seeds) < config.min_points:
+        return None
+    keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
+    local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
+                       index.ground_model, config.oneclick)
+    xyz = local.object_xyz
+    seed = xyz[np.argmin(np.linalg.norm(xyz - np.asarray(predicted.center), axis=1))]
+    # The track's own size is the prior: a verified size carries over, not the class average.
+    shape = label or "Car"
+    sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size})
+    try:
+        fitted = one_click(local, seed, sized, label=shape).box
+    except NoObjectError:
+        return None
+    shift = np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1])
+    if shift > config.max_refit_shift:
+        return None
+    if max(predicted.size[:2]) < config.small_object:
+        # A pedestrian's points say nothing about its heading: keep the track's.
+        return Box3D(fitted.center, fitted.size, predicted.yaw)
+    return Box3D(fitted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
+
+
+def propagate(
+    tracks: dict[int, tuple[BoxAnnotation, list[tuple[float, Box3D]]]],
+    target_time: float,
+    index: FrameIndex,
+    existing: list[BoxAnnotation],
+    config: TrackingConfig = TrackingConfig(),
+) -> PropagationResult:
+    """Carry tracks into the target frame.
+
+    ``tracks``: track id -> (its latest box annotation, its (time, box) history in the
+    target frame's LiDAR frame).  ``existing``: boxes already in the target frame.
+    """
+    predictions = {tid: (ann, build_track(history, config)) for tid, (ann, history) in tracks.items()}
+    predicted = {tid: track.predict(target_time) for tid, (_, track) in predictions.items()}
+    result = PropagationResult(boxes=list(existing))
+    # Existing boxes near a prediction are that track's box in this frame.
+    taken = {b.track_id for b in existing if b.track_id is not None}
+    free_tracks = [tid for tid in predicted if tid not in taken]
+    free_boxes = [k for k, b in enumerate(existing) if b.track_id is None]
+    if free_tracks and free_boxes:
+        cost = np.array([[np.hypot(*(np.subtract(existing[k].box.center[:2], predicted[t].center[:2])))
+                          for k in free_boxes] for t in free_tracks])
+        for i, j in zip(*linear_sum_assignment(cost), strict=True):
+            if cost[i, j] <= config.associate_distance:
+                k = free_boxes[j]
+                result.boxes[k] = replace(existing[k], track_id=free_tracks[i])
+                taken.add(free_tracks[i])
+                result.associated += 1
+    for tid in predicted:
+        if tid in taken:
+            continue
+        ann, track = predictions[tid]
+        fitted = refit(index, predicted[tid], ann.label, config)
+        if fitted is None:
+            box, is_predicted = predicted[tid], True
+            result.predicted += 1
+            result.notes.append(f"track {tid} ({ann.label or 'no label'}) not re-found: its predicted box is kept")
+        else:
+            corrected = track.update(fitted)
+            # Sizes carry over from the track (an annotator's correction stays); position and heading follow the fit.
+            box, is_predicted = Box3D(corrected.center, predicted[tid].size, corrected.yaw), False
+            result.refound += 1
+        result.boxes.append(BoxAnnotation(
+            id=f"t{tid}-{uuid.uuid4().hex[:8]}", box=box, label=ann.label, track_id=tid, source="tracked",
+            verified=False, attributes={"predicted": is_predicted},
+        ))
+    return result

@@ -1,0 +1,83 @@
+"""Propagation between two frames of a recording, with the state read from saved annotations."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from latte.dataset import Dataset, FrameRef, Sequence
+from latte.oneclick import FrameIndex
+from latte.store import AnnotationStore, ConflictError
+from latte.tracking.ego import read_imu_to_velo, read_oxts, transform_box, velo_poses
+from latte.tracking.propagate import PropagationResult, TrackingConfig, propagate
+
+
+def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | None:
+    """``T_world_velo`` per frame index where every frame has OXTS and the IMU calibration exists."""
+    if not refs or any(r.oxts is None for r in refs) or not refs[0].calib:
+        return None
+    imu = refs[0].calib[0].parent / "calib_imu_to_velo.txt"
+    if not imu.is_file():
+        return None
+    try:
+        first = read_oxts(seq.frames[0].oxts) if seq.frames[0].oxts else read_oxts(refs[0].oxts)
+        packets = [first] + [read_oxts(r.oxts) for r in refs]
+        poses = velo_poses(packets, read_imu_to_velo(imu))[1:]
+    except (OSError, ValueError):
+        return None
+    return {r.index: pose for r, pose in zip(refs, poses, strict=True)}
+
+
+def propagate_frames(
+    dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex],
+    sequence_id: str, from_frame: str, to_frame: str, config: TrackingConfig | None = None,
+) -> PropagationResult:
+    """Track the saved boxes of ``from_frame`` into ``to_frame``.
+
+    Boxes of ``from_frame`` without a track id get new ones, saved into that frame
+    (a new revision, kept in its history) so the track is the same next time.
+    """
+    config = config or TrackingConfig()
+    seq = dataset.sequence(sequence_id)
+    src, dst = seq.frame(from_frame), seq.frame(to_frame)
+    source = store.load(seq.id, src.frame_id)
+    used = [b.track_id for f in seq.frame_ids for b in store.load(seq.id, f).boxes if b.track_id is not None]
+    next_id = max(used, default=-1) + 1
+    if any(b.track_id is None for b in source.boxes):
+        boxes = []
+        for b in source.boxes:
+            if b.track_id is None:
+                b, next_id = replace(b, track_id=next_id), next_id + 1
+            boxes.append(b)
+        try:
+            source = store.save(seq.id, src.frame_id, source.revision, boxes)
+        except ConflictError:
+            source = store.load(seq.id, src.frame_id)  # saved meanwhile: use what is there
+    step = 1 if dst.index >= src.index else -1
+    history_refs = [seq.frames[i] for i in range(src.index, src.index - step * config.history_frames, -step)
+                    if 0 <= i < len(seq.frames)]
+    poses = ego_poses(seq, history_refs + [dst])
+    tracks = {}
+    for b in source.boxes:
+        if b.track_id is not None:
+            tracks[b.track_id] = (b, [])
+    for ref in history_refs:
+        for b in store.load(seq.id, ref.frame_id).boxes:
+            if b.track_id in tracks and not b.attributes.get("predicted"):
+                box = b.box
+                if poses is not None:
+                    box = transform_box(box, np.linalg.inv(poses[dst.index]) @ poses[ref.index])
+                tracks[b.track_id][1].append((ref.index * config.frame_period, box))
+    # A track whose only boxes were predictions still starts from its latest one.
+    for ann, history in tracks.values():
+        if not history:
+            box = ann.box if poses is None else transform_box(
+                ann.box, np.linalg.inv(poses[dst.index]) @ poses[src.index])
+            history.append((src.index * config.frame_period, box))
+    existing = list(store.load(seq.id, dst.frame_id).boxes)
+    result = propagate(tracks, dst.index * config.frame_period, index_of(dst), existing, config)
+    if poses is None and any(r.oxts is None for r in history_refs + [dst]) and seq.layout == "kitti_raw":
+        result.notes.append("no OXTS poses for these frames: the ego motion is not compensated")
+    return result
