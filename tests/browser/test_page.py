@@ -53,6 +53,15 @@ def _one_click(page, xyz):
     return count
 
 
+def _open_with_a_box(page, server, page_data):
+    """Open frame 0 and one-click the best-seen car; return its box."""
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    return _boxes(page)[0]
+
+
 def _boxes(page):
     return page.evaluate("window.latte.editor.boxes")
 
@@ -90,10 +99,7 @@ def test_a_click_on_nothing_says_so_and_adds_nothing(page, server):
 
 
 def test_label_move_rotate_undo_redo_save_and_reload(page, server, page_data):
-    _open(page, server)
-    _, point = _best_car(page_data)
-    _one_click(page, point)
-    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    _open_with_a_box(page, server, page_data)
     start = _boxes(page)[0]
     page.select_option("#objects tbody tr select.label", "Van")
     assert _boxes(page)[0]["label"] == "Van"
@@ -123,10 +129,7 @@ def test_label_move_rotate_undo_redo_save_and_reload(page, server, page_data):
 
 
 def test_a_handle_drag_is_one_undo_step(page, server, page_data):
-    _open(page, server)
-    _, point = _best_car(page_data)
-    _one_click(page, point)
-    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    _open_with_a_box(page, server, page_data)
     start = _boxes(page)[0]
     handle = page.evaluate("""() => {
         const h = window.latte.viewer.boxes.handles.children.find(m => m.userData.handle === '+l');
@@ -150,10 +153,7 @@ def test_a_handle_drag_is_one_undo_step(page, server, page_data):
 
 
 def test_stale_save_shows_the_conflict_and_keeps_the_edits(page, server, page_data):
-    _open(page, server)
-    _, point = _best_car(page_data)
-    _one_click(page, point)
-    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    _open_with_a_box(page, server, page_data)
     mine = _boxes(page)[0]
     # Someone else saves the frame meanwhile.
     response = page.request.put(f"{server['url']}/api/frames/{SEQ}/{FRAME0}/annotation",
@@ -172,10 +172,7 @@ def test_stale_save_shows_the_conflict_and_keeps_the_edits(page, server, page_da
 
 
 def test_next_frame_saves_the_current_one(page, server, page_data):
-    _open(page, server)
-    _, point = _best_car(page_data)
-    _one_click(page, point)
-    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    _open_with_a_box(page, server, page_data)
     page.locator("#viewer canvas").focus()
     page.keyboard.press("n")
     page.wait_for_function(f"window.latte.editor.frame === '{FRAME1}'")
@@ -214,10 +211,7 @@ def test_fusion_panels_explain_what_is_missing(page, server):
 
 
 def test_delete_key_removes_the_box_and_undo_brings_it_back(page, server, page_data):
-    _open(page, server)
-    _, point = _best_car(page_data)
-    _one_click(page, point)
-    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    _open_with_a_box(page, server, page_data)
     page.locator("#viewer canvas").focus()
     page.keyboard.press("Delete")
     assert _boxes(page) == [] and page.locator("#objects tbody tr").count() == 0
@@ -236,10 +230,7 @@ def test_ground_points_can_be_hidden(page, server):
 
 
 def test_side_views_edit_a_face_precisely(page, server, page_data):
-    _open(page, server)
-    _, point = _best_car(page_data)
-    _one_click(page, point)
-    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    _open_with_a_box(page, server, page_data)
     start = _boxes(page)[0]
     canvas = page.locator("#sideviews canvas")
     rect = canvas.bounding_box()
