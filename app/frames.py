@@ -50,23 +50,44 @@ def load_frame(ref: FrameRef) -> LoadedFrame:
 
 
 class FrameCache:
-    """Keep the ``capacity`` most recently used frames; safe across request threads."""
+    """Keep the ``capacity`` most recently used frames; safe across request threads.
+
+    Two requests for a frame not yet loaded wait for one load, not two.
+    """
 
     def __init__(self, capacity: int = 8):
         self.capacity = max(1, capacity)
         self._frames: OrderedDict[tuple[str, str], LoadedFrame] = OrderedDict()
+        self._loading: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
+        self.loads = 0
+
+    def _cached(self, key: tuple[str, str]) -> LoadedFrame | None:
+        frame = self._frames.get(key)
+        if frame is not None:
+            self._frames.move_to_end(key)
+        return frame
 
     def get(self, ref: FrameRef) -> LoadedFrame:
         key = (ref.sequence_id, ref.frame_id)
         with self._lock:
-            if key in self._frames:
-                self._frames.move_to_end(key)
-                return self._frames[key]
-        frame = load_frame(ref)  # outside the lock: other frames stay served meanwhile
-        with self._lock:
-            self._frames[key] = frame
-            self._frames.move_to_end(key)
-            while len(self._frames) > self.capacity:
-                self._frames.popitem(last=False)
+            frame = self._cached(key)
+            if frame is not None:
+                return frame
+            loading = self._loading.setdefault(key, threading.Lock())
+        with loading:  # other frames stay served meanwhile
+            with self._lock:
+                frame = self._cached(key)
+            if frame is not None:
+                return frame
+            try:
+                frame = load_frame(ref)
+                with self._lock:
+                    self.loads += 1
+                    self._frames[key] = frame
+                    while len(self._frames) > self.capacity:
+                        self._frames.popitem(last=False)
+            finally:
+                with self._lock:
+                    self._loading.pop(key, None)
         return frame

@@ -170,3 +170,31 @@ def test_propagate_route_tracks_saved_boxes(client, synthetic_root):
                                              ({"to_frame": FRAME}, 400)])
 def test_bad_propagate_requests(client, payload, status):
     assert client.post(f"{BASE}/propagate", json=payload).status_code == status
+
+
+def test_concurrent_requests_load_a_frame_once(app):
+    import threading
+
+    cache = app.extensions["latte"].frames
+    ref = app.extensions["latte"].dataset.frame(SYN_SEQ, "0000000002")
+    results = []
+    threads = [threading.Thread(target=lambda: results.append(cache.get(ref))) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert cache.loads == 1 and all(r is results[0] for r in results)
+
+
+def test_frame_cache_keeps_the_most_recent(synthetic_root):
+    from app.frames import FrameCache
+    from latte.dataset import Dataset
+
+    seq = Dataset.discover(synthetic_root).sequence(SYN_SEQ)
+    cache = FrameCache(capacity=2)
+    for ref in seq.frames:  # three frames through a cache of two
+        cache.get(ref)
+    cache.get(seq.frames[2])
+    assert cache.loads == 3
+    cache.get(seq.frames[0])  # evicted, loaded again
+    assert cache.loads == 4
