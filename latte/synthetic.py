@@ -204,6 +204,18 @@ def render_scene(
     return Scene(points, ids, list(objects), calibration, image, masks, ground)
 
 
+def _clip_near(polygon: np.ndarray, near: float = 0.5) -> np.ndarray:
+    """Clip a convex (K, 3) polygon in camera coordinates to depth >= ``near`` (one Sutherland-Hodgman pass)."""
+    out = []
+    for i in range(len(polygon)):
+        a, b = polygon[i], polygon[(i + 1) % len(polygon)]
+        if a[2] >= near:
+            out.append(a)
+        if (a[2] - near) * (b[2] - near) < 0:
+            out.append(a + (near - a[2]) / (b[2] - a[2]) * (b - a))
+    return np.array(out)
+
+
 FACES = ([0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7])  # of Box3D.corners()
 
 
@@ -223,11 +235,12 @@ def render_camera(
     for obj in order:
         faces = []
         for part in obj.parts():
-            uv, depth = calibration.project_velo(part.corners())
-            if np.any(depth < 0.5):
-                continue  # behind or beside the camera: not rendered
+            rect = calibration.velo_to_rect(part.corners())
             for k, face in enumerate(FACES):
-                faces.append((float(depth[face].mean()), k, np.round(uv[face]).astype(np.int32)))
+                polygon = _clip_near(rect[face])
+                if len(polygon) >= 3:
+                    uv, depth = calibration.project_rect(polygon)
+                    faces.append((float(depth.mean()), k, np.round(uv).astype(np.int32)))
         for _, k, poly in sorted(faces, key=lambda f: -f[0]):  # far faces first
             shade = 0.7 + 0.15 * (k % 3)
             cv2.fillConvexPoly(image, poly, tuple(int(c * shade) for c in obj.colour))

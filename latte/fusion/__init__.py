@@ -1,0 +1,1 @@
+"""Camera fusion: masks onto points, class votes for boxes, object crops."""

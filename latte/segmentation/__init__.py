@@ -1,0 +1,1 @@
+"""Camera instance segmentation: the Segmenter protocol and its sources."""
