@@ -32,7 +32,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
     from app import errors, frames, state
-    from app.api import annotations, frame_data, page, sequences
+    from app.api import annotations, frame_data, fusion, page, sequences
 
     app.extensions["latte"] = state.LatteState(
         dataset=Dataset.discover(Path(app.config["DATA_DIR"])),
@@ -44,5 +44,6 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     app.register_blueprint(sequences.bp)
     app.register_blueprint(frame_data.bp)
     app.register_blueprint(annotations.bp)
+    app.register_blueprint(fusion.bp)
     app.register_blueprint(page.bp)
     return app

@@ -58,7 +58,9 @@ def test_oneclick_on_a_car_matches_its_truth(client, synthetic_root):
     box = Box3D(body["box"]["center"], body["box"]["size"], body["box"]["yaw"])
     truth = Box3D(car["center"], car["size"], car["yaw"])
     assert bev_iou(box, truth) > 0.7
-    assert body["box"]["source"] == "oneclick" and body["box"]["verified"] is False
+    # The clicked point lies in the car's camera mask: the camera proposes its class.
+    assert body["box"]["source"] == "fusion" and body["box"]["label"] == body["label"] == "Car"
+    assert body["box"]["verified"] is False
     assert set(body["point_indices"]) <= set(np.flatnonzero(ids == car["id"]).tolist())
 
 
@@ -198,3 +200,42 @@ def test_frame_cache_keeps_the_most_recent(synthetic_root):
     assert cache.loads == 3
     cache.get(seq.frames[0])  # evicted, loaded again
     assert cache.loads == 4
+
+
+def test_segmentation_from_the_recordings_masks(client, synthetic_root):
+    r = client.post(f"{BASE}/segmentation", json={})
+    assert r.status_code == 200
+    body = r.get_json()
+    n = int(client.get(f"{BASE}/points").headers["X-Point-Count"])
+    ids = np.array(body["point_instances"])
+    assert len(ids) == n and ids.max() == len(body["instances"]) - 1
+    assert {i["label"] for i in body["instances"]} <= {"Car", "Truck", "Pedestrian", "Cyclist"}
+    image = client.get(body["masked_image_url"])
+    assert image.status_code == 200 and image.data[:4] == b"\x89PNG"
+
+
+def test_label_route_votes_and_crops(client, synthetic_root):
+    ids = np.load(synthetic_root / "2000_01_01" / SYN_SEQ / "truth" / f"{FRAME}_point_ids.npy")
+    cars = [o for o in _truth(synthetic_root) if o["label"] == "Car"]
+    car = max(cars, key=lambda o: np.count_nonzero(ids == o["id"]))
+    box = {"id": "c", "center": car["center"], "size": car["size"], "yaw": car["yaw"]}
+    body = client.post(f"{BASE}/label", json={"box": box}).get_json()
+    assert body["label"] == "Car" and body["score"] > 0.5 and body["source"] == "masks" and body["in_fov"]
+    assert body["crop_url"].startswith("data:image/jpeg;base64,")
+    behind = {"id": "b", "center": [-20.0, 0.0, -1.0], "size": [4, 2, 1.5], "yaw": 0.0}
+    body = client.post(f"{BASE}/label", json={"box": behind}).get_json()
+    assert body == {"label": None, "score": 0.0, "source": None, "in_fov": False, "votes": 0, "crop_url": None}
+    assert client.post(f"{BASE}/label", json={"box": {"id": "x"}}).status_code == 400
+
+
+def test_fusion_without_masks_is_503(tmp_path):
+    from app import create_app
+    from latte.synthetic import make_sequence, write_raw_sequence
+
+    drive = write_raw_sequence(make_sequence(seed=2, n_frames=1), tmp_path / "d")
+    for f in (drive / "instances").glob("*.json"):
+        f.unlink()
+    client = create_app({"DATA_DIR": str(tmp_path / "d"), "ANNOTATIONS_DIR": str(tmp_path / "a")}).test_client()
+    r = client.post(f"/api/frames/{drive.name}/0000000000/segmentation", json={})
+    assert r.status_code == 503 and "no instance masks" in r.get_json()["detail"]
+    assert client.get(f"/api/frames/{drive.name}/0000000000/points").status_code == 200  # the rest works

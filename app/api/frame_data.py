@@ -6,6 +6,7 @@ import uuid
 
 from flask import Blueprint, Response, jsonify, send_file
 
+from app.api.fusion import clicked_instance_label
 from app.api.requests import json_object, require
 from app.errors import ApiError
 from app.state import get_state
@@ -68,7 +69,10 @@ def calibration(seq: str, frame: str):
 
 @bp.post("/oneclick")
 def oneclick(seq: str, frame: str):
-    """``{point: [x, y, z], label?}`` -> ``{box, point_indices, shape_class}``; 422 when no object is there."""
+    """``{point: [x, y, z], label?}`` -> ``{box, point_indices, shape_class, label}``; 422 when no object is there.
+
+    Without a label, the camera's instance under the clicked point proposes one (source "fusion").
+    """
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     data = json_object()
@@ -76,12 +80,18 @@ def oneclick(seq: str, frame: str):
     label = data.get("label")
     if label is not None and label not in CLASSES:
         raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
+    source = "oneclick"
+    if label is None:
+        # A click on a point inside a camera mask proposes that instance's class, and sizes by it.
+        label = clicked_instance_label(seq, frame, point)
+        source = "fusion" if label else source
     result = one_click(state.frames.get(ref).index, point, label=label)
-    box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=result.box, label=label, source="oneclick")
+    box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=result.box, label=label, source=source)
     return jsonify({
         "box": box.to_json(),
         "point_indices": result.point_indices.tolist(),
         "shape_class": result.shape_class,
+        "label": label,
     })
 
 

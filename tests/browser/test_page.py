@@ -85,7 +85,7 @@ def test_a_click_gives_a_box_the_size_of_the_car(page, server, page_data):
     [box] = _boxes(page)
     fitted = Box3D(box["center"], box["size"], box["yaw"])
     assert bev_iou(fitted, Box3D(car["center"], car["size"], car["yaw"])) > 0.7
-    assert box["source"] == "oneclick"
+    assert box["source"] == "fusion" and box["label"] == "Car"  # the camera mask proposed the class
     assert page.locator("#objects tbody tr").count() == 1
     assert page.locator("#objects tbody tr.selected").count() == 1
 
@@ -202,12 +202,16 @@ def test_question_mark_lists_the_shortcuts(page, server):
     assert not help_box.is_visible()
 
 
-def test_fusion_panels_explain_what_is_missing(page, server):
+def test_fusion_panels_show_masks_and_the_object_crop(page, server, page_data):
     _open(page, server)
-    page.click("button.show-masks")
-    page.wait_for_function("document.querySelector('.masks').textContent.includes('not available')")
     page.click("button.show-crop")
     assert "Select a box first" in page.locator(".crop").inner_text()
+    page.click("button.show-masks")
+    page.wait_for_selector(".masks img")
+    _open_with_a_box(page, server, page_data)
+    page.click("button.show-crop")
+    page.wait_for_selector(".crop img")
+    assert page.locator(".crop img").get_attribute("src").startswith("data:image/jpeg")
 
 
 def test_delete_key_removes_the_box_and_undo_brings_it_back(page, server, page_data):
@@ -251,9 +255,9 @@ def test_side_views_edit_a_face_precisely(page, server, page_data):
     assert _boxes(page)[0]["size"] == start["size"]
 
 
-def test_instance_colours_explain_when_fusion_is_missing(page, server):
+def test_points_can_be_coloured_by_camera_instance(page, server):
     _open(page, server)
     page.select_option("#colour", "instance")
-    page.wait_for_function("document.querySelector('#status').textContent.includes('unavailable')")
-    assert "camera fusion is not installed" in page.locator("#status").inner_text()
-    assert page.locator("#colour").input_value() == "height"
+    page.wait_for_function("window.latte.viewer.colourMode === 'instance'")
+    ids = page.evaluate("Array.from(window.latte.viewer.instances)")
+    assert max(ids) >= 1 and ids.count(-1) < len(ids)
