@@ -97,3 +97,14 @@ def test_a_box_out_of_view_has_no_label():
     _, _, _, in_view = project_points(scene.points, scene.calibration, (1242, 375))
     vote = vote_label(behind, scene.points, in_view, np.full(len(scene.points), -1), [])
     assert vote.in_fov is False and vote.label is None
+
+
+def test_fast_projection_matches_the_calibration():
+    scene = make_scene(1)
+    cols, rows, depth, in_view = project_points(scene.points, scene.calibration, (1242, 375))
+    uv, ref_depth = scene.calibration.project_velo(scene.points)
+    expected = scene.calibration.in_image(uv, ref_depth, 1242, 375)
+    assert (in_view != expected).sum() <= 5  # float32 against float64, at the image border
+    both = in_view & expected
+    assert np.abs(cols[both] - np.floor(uv[both, 0])).max() <= 1
+    assert np.allclose(depth, ref_depth, atol=1e-3)

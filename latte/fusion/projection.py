@@ -27,14 +27,23 @@ class FusionConfig:
 
 
 def project_points(points: np.ndarray, calib: Calibration, image_size: tuple[int, int]):
-    """Return pixel columns/rows (N,) int, camera depth (N,) and the in-view mask (N,) of LiDAR points."""
-    uv, depth = calib.project_velo(points[:, :3])
+    """Return pixel columns/rows (N,) int, camera depth (N,) and the in-view mask (N,) of LiDAR points.
+
+    One 3 x 4 matrix ``P2 @ T_rect_velo`` on contiguous float32 columns: the same
+    projection as ``Calibration.project_velo``, several times faster for a whole scan.
+    """
+    M = (calib.P2 @ calib.T_rect_velo).astype(np.float32)
+    R = calib.T_rect_velo.astype(np.float32)
+    x, y, z = np.ascontiguousarray(points[:, :3].T, dtype=np.float32)
+    w = M[2, 0] * x + M[2, 1] * y + M[2, 2] * z + M[2, 3]
+    depth = R[2, 0] * x + R[2, 1] * y + R[2, 2] * z + R[2, 3]  # along the rectified optical axis
     width, height = image_size
-    in_view = calib.in_image(uv, depth, width, height)
-    cols = np.zeros(len(points), dtype=np.int64)
-    rows = np.zeros(len(points), dtype=np.int64)
-    cols[in_view] = uv[in_view, 0].astype(np.int64)
-    rows[in_view] = uv[in_view, 1].astype(np.int64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = (M[0, 0] * x + M[0, 1] * y + M[0, 2] * z + M[0, 3]) / w
+        v = (M[1, 0] * x + M[1, 1] * y + M[1, 2] * z + M[1, 3]) / w
+        in_view = (depth > 0) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
+    cols = np.where(in_view, u, 0).astype(np.int64)
+    rows = np.where(in_view, v, 0).astype(np.int64)
     return cols, rows, depth, in_view
 
 
