@@ -28,16 +28,18 @@ class ValidationError(ValueError):
     """Request or file content that does not match the box schema."""
 
 
+def _finite(value: Any, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValidationError(f"{what}, got {value!r:.40}")
+    return float(value)
+
+
 def _finite_vector(value: Any, name: str, positive: bool = False) -> tuple[float, float, float]:
     if not isinstance(value, list | tuple) or len(value) != 3:
         raise ValidationError(f"{name} must be a list of 3 numbers, got {value!r:.80}")
-    out = []
-    for v in value:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ValidationError(f"{name} must hold finite numbers, got {v!r}")
-        if positive and v <= 0:
-            raise ValidationError(f"{name} must be positive, got {v!r}")
-        out.append(float(v))
+    out = [_finite(v, f"{name} must hold finite numbers") for v in value]
+    if positive and min(out) <= 0:
+        raise ValidationError(f"{name} must be positive, got {min(out)!r}")
     return out[0], out[1], out[2]
 
 
@@ -93,13 +95,10 @@ class BoxAnnotation:
             raise ValidationError(f"attributes must be plain finite JSON: {exc}") from None
         if len(encoded) > MAX_ATTRIBUTES_BYTES:
             raise ValidationError(f"attributes take {len(encoded)} bytes; at most {MAX_ATTRIBUTES_BYTES}")
-        yaw = data["yaw"]
-        if isinstance(yaw, bool) or not isinstance(yaw, int | float) or not math.isfinite(yaw):
-            raise ValidationError(f"yaw must be a finite number, got {yaw!r:.40}")
         box = Box3D(
             center=_finite_vector(data["center"], "center"),
             size=_finite_vector(data["size"], "size", positive=True),
-            yaw=float(yaw),
+            yaw=_finite(data["yaw"], "yaw must be a finite number"),
         )
         return cls(id=box_id, box=box, label=label, track_id=track_id, source=source,
                    verified=verified, attributes=attributes)
@@ -132,11 +131,7 @@ def parse_regions(data: Any) -> list[tuple[float, float, float, float]]:
     for i, item in enumerate(data):
         if not isinstance(item, list) or len(item) != 4:
             raise ValidationError(f"dontcare[{i}] must be [left, top, right, bottom]")
-        values = []
-        for v in item:
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ValidationError(f"dontcare[{i}] must hold finite numbers, got {v!r:.40}")
-            values.append(float(v))
+        values = [_finite(v, f"dontcare[{i}] must hold finite numbers") for v in item]
         if values[2] < values[0] or values[3] < values[1]:
             raise ValidationError(f"dontcare[{i}] has right < left or bottom < top: {values}")
         regions.append((values[0], values[1], values[2], values[3]))

@@ -58,6 +58,13 @@ def _homogeneous(rt: np.ndarray) -> np.ndarray:
     return out
 
 
+def read_rigid_transform(path: Path) -> np.ndarray:
+    """Read a raw-format ``R`` (3 x 3) + ``T`` (3) file (``calib_velo_to_cam.txt``,
+    ``calib_imu_to_velo.txt``) into a (4, 4) transform."""
+    values = read_calib_file(path)
+    return _homogeneous(np.hstack([_matrix(values, "R", (3, 3), path), _matrix(values, "T", (3, 1), path)]))
+
+
 @dataclass(frozen=True, eq=False)
 class Calibration:
     """Frozen KITTI calibration: ``P2`` (3, 4), ``R0_rect`` (3, 3), ``T_cam_velo`` (4, 4)."""
@@ -89,15 +96,13 @@ class Calibration:
     def from_raw_files(cls, cam_to_cam: Path, velo_to_cam: Path) -> Calibration:
         """Load the raw format (``P_rect_02``, ``R_rect_00``; ``R``, ``T``)."""
         cam = read_calib_file(cam_to_cam)
-        velo = read_calib_file(velo_to_cam)
-        rt = np.hstack([_matrix(velo, "R", (3, 3), velo_to_cam), _matrix(velo, "T", (3, 1), velo_to_cam)])
         size = None
         if "S_rect_02" in cam and cam["S_rect_02"].size == 2:
             size = (int(round(cam["S_rect_02"][0])), int(round(cam["S_rect_02"][1])))
         return cls(
             P2=_matrix(cam, "P_rect_02", (3, 4), cam_to_cam),
             R0_rect=_matrix(cam, "R_rect_00", (3, 3), cam_to_cam),
-            T_cam_velo=_homogeneous(rt),
+            T_cam_velo=read_rigid_transform(velo_to_cam),
             image_size=size,
         )
 

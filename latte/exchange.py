@@ -184,6 +184,22 @@ def _imported_box(box_id: str, obj: KittiObject, calib: Calibration, track_id: i
                          attributes={"kitti": kitti}), note
 
 
+def _import_frame(store: AnnotationStore, seq: Sequence, ref: FrameRef, objects: list[tuple[int | None, KittiObject]],
+                  level: bool, force: bool, result: ImportResult) -> None:
+    """Import one frame's KITTI objects (with their track ids): boxes, and DontCare as regions."""
+    calib = load_calibration(ref)
+    boxes, regions = [], []
+    for k, (track_id, obj) in enumerate(objects):
+        if obj.is_dontcare:
+            regions.append(obj.bbox)
+            continue
+        box, note = _imported_box(f"{ref.frame_id}-{k}", obj, calib, track_id, level=level)
+        boxes.append(box)
+        if note:
+            result.notes.append(f"{seq.id}/{ref.frame_id}: {note}")
+    _save_imported(store, seq, ref.frame_id, boxes, regions, force, result)
+
+
 def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: list[BoxAnnotation],
                    regions: list, force: bool, result: ImportResult) -> None:
     current = store.load(seq.id, frame_id)
@@ -211,17 +227,8 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
             path = Path(source) / f"{ref.frame_id}.txt" if source is not None else ref.label
             if path is None or not path.is_file():
                 continue
-            calib = load_calibration(ref)
-            boxes, regions = [], []
-            for k, obj in enumerate(read_label_file(path)):
-                if obj.is_dontcare:
-                    regions.append(obj.bbox)
-                    continue
-                box, note = _imported_box(f"{ref.frame_id}-{k}", obj, calib, None)
-                boxes.append(box)
-                if note:
-                    result.notes.append(f"{seq.id}/{ref.frame_id}: {note}")
-            _save_imported(store, seq, ref.frame_id, boxes, regions, force, result)
+            objects = [(None, obj) for obj in read_label_file(path)]
+            _import_frame(store, seq, ref, objects, False, force, result)
         if not result.imported and not result.notes:
             raise ExchangeError(f"no KITTI label files for the frames of {seq.id} in {source or 'the recording'}")
         return result
@@ -237,17 +244,8 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
             if ref is None:
                 result.notes.append(f"frame {number} of {source} is not in {seq.id}: skipped")
                 continue
-            calib = load_calibration(ref)
-            boxes, regions = [], []
-            for k, item in enumerate(items):
-                if item.object.is_dontcare:
-                    regions.append(item.object.bbox)
-                    continue
-                box, note = _imported_box(f"{ref.frame_id}-{k}", item.object, calib, item.track_id, level=True)
-                boxes.append(box)
-                if note:
-                    result.notes.append(f"{seq.id}/{ref.frame_id}: {note}")
-            _save_imported(store, seq, ref.frame_id, boxes, regions, force, result)
+            objects = [(item.track_id, item.object) for item in items]
+            _import_frame(store, seq, ref, objects, True, force, result)
         return result
     try:
         doc = json.loads(Path(source).read_text())

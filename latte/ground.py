@@ -129,7 +129,6 @@ def fit_planes(
     # Columns: 1, x, y, z, xx, xy, xz, yy, yz, zz; a one-hot (S, N) matrix sums them per segment.
     products = np.column_stack([np.ones(len(xyz)), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
     one_hot = (segment[None, :] == np.arange(n_segments)[:, None]).astype(np.float64)
-    first = True
     for _ in range(config.max_iterations):
         sums = (one_hot * sample) @ products
         n = sums[:, 0]
@@ -143,8 +142,8 @@ def fit_planes(
         new = np.full_like(coef, np.nan)
         new[ok, :3] = normal
         new[ok, 3] = -np.einsum("ij,ij->i", normal, mean)
-        moved = np.inf if first or not np.isfinite(coef[ok]).all() else np.abs(new[ok] - coef[ok]).max()
-        coef, support, first = new, n, False
+        moved = np.abs(new[ok] - coef[ok]).max() if np.isfinite(coef[ok]).all() else np.inf
+        coef, support = new, n
         if moved <= config.tolerance:
             break
         h = np.einsum("ij,ij->i", homogeneous, coef[segment])

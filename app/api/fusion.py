@@ -20,7 +20,7 @@ from latte.annotation import BoxAnnotation
 from latte.calibration import CalibrationError
 from latte.dataset import load_calibration
 from latte.fusion.labels import vote_label
-from latte.fusion.projection import point_instances, project_points
+from latte.fusion.projection import instances_of_projected, project_points
 from latte.fusion.render import crop, masked_image
 from latte.labels.classes import keyword_label
 from latte.segmentation.precomputed import InstancesFileError, instances_path, load_instances
@@ -41,7 +41,7 @@ def clicked_instance_label(seq: str, frame: str, point) -> str | None:
         loaded, (_, _, instances, ids, _) = _fusion(seq, frame)
     except (ApiError, CalibrationError):
         return None  # no camera help for this frame: one-click still works
-    nearest = int(np.argmin(np.linalg.norm(loaded.points[:, :3] - np.asarray(point), axis=1)))
+    _, nearest = loaded.index.all_tree.query(np.asarray(point))  # the one-click builds this index anyway
     return keyword_label(instances[ids[nearest]].class_name) if ids[nearest] >= 0 else None
 
 
@@ -63,9 +63,9 @@ def _fusion(seq: str, frame: str):
             instances = load_instances(path, size)
         except InstancesFileError as exc:
             raise ApiError(422, "unreadable_frame", str(exc)) from None
-        ids = point_instances(loaded.points, calib, size, instances, ground=loaded.ground)
-        in_view = project_points(loaded.points, calib, size)[3]
-        loaded.fusion = (image, calib, instances, ids, in_view)
+        projection = project_points(loaded.points, calib, size)
+        ids = instances_of_projected(projection, instances, ground=loaded.ground)
+        loaded.fusion = (image, calib, instances, ids, projection[3])
     return loaded, loaded.fusion
 
 

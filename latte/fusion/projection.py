@@ -76,8 +76,16 @@ def point_instances(
     Masks overlap where one object hides part of another: instances take their points
     nearest first, and a point taken by a nearer instance is not offered to the ones behind.
     """
-    cols, rows, depth, in_view = project_points(points, calib, image_size)
-    ids = np.full(len(points), -1, dtype=np.int32)
+    return instances_of_projected(project_points(points, calib, image_size), instances, config, ground)
+
+
+def instances_of_projected(
+    projection: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], instances: list[Instance],
+    config: FusionConfig = FusionConfig(), ground: np.ndarray | None = None,
+) -> np.ndarray:
+    """:func:`point_instances` for points already projected by :func:`project_points`."""
+    cols, rows, depth, in_view = projection
+    ids = np.full(len(in_view), -1, dtype=np.int32)
     visible = np.flatnonzero(in_view if ground is None else in_view & ~ground)
     members = [visible[inst.mask[rows[visible], cols[visible]]] for inst in instances]
     first_depth = [float(np.median(depth[m][dominant_depth(depth[m], config)])) if len(m) else np.inf

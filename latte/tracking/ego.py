@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-from latte.calibration import CalibrationError, read_calib_file
 from latte.geometry import Box3D, wrap_angle
 
 EARTH_RADIUS = 6378137.0  # m
@@ -26,17 +25,6 @@ def read_oxts(path: Path) -> np.ndarray:
     if values.size < 6:
         raise ValueError(f"OXTS file {path} holds {values.size} numbers; a packet has 30")
     return values
-
-
-def read_imu_to_velo(path: Path) -> np.ndarray:
-    """Return ``T_velo_imu`` (4 x 4) from ``calib_imu_to_velo.txt``."""
-    values = read_calib_file(path)
-    if "R" not in values or "T" not in values:
-        raise CalibrationError(f"{path}: needs R and T")
-    T = np.eye(4)
-    T[:3, :3] = values["R"].reshape(3, 3)
-    T[:3, 3] = values["T"].reshape(3)
-    return T
 
 
 def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:

@@ -7,10 +7,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from latte.calibration import read_rigid_transform
 from latte.dataset import Dataset, FrameRef, Sequence
 from latte.oneclick import FrameIndex
 from latte.store import AnnotationStore, ConflictError
-from latte.tracking.ego import read_imu_to_velo, read_oxts, transform_box, velo_poses
+from latte.tracking.ego import read_oxts, transform_box, velo_poses
 from latte.tracking.propagate import PropagationResult, TrackingConfig, propagate
 
 
@@ -24,8 +25,8 @@ def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | No
     try:
         first = read_oxts(seq.frames[0].oxts) if seq.frames[0].oxts else read_oxts(refs[0].oxts)
         packets = [first] + [read_oxts(r.oxts) for r in refs]
-        poses = velo_poses(packets, read_imu_to_velo(imu))[1:]
-    except (OSError, ValueError):
+        poses = velo_poses(packets, read_rigid_transform(imu))[1:]  # T_velo_imu
+    except (OSError, ValueError):  # CalibrationError is a ValueError
         return None
     return {r.index: pose for r, pose in zip(refs, poses, strict=True)}
 
