@@ -8,6 +8,9 @@ from typing import Any
 from flask import Flask
 
 from latte.dataset import Dataset
+from latte.segmentation.classifier import load_classifier
+from latte.segmentation.maskrcnn import DEFAULT_MIN_SCORE, load_maskrcnn
+from latte.segmentation.sources import ModelSlot
 from latte.store import AnnotationStore
 
 
@@ -18,6 +21,13 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     ``ANNOTATIONS_DIR`` (default ``./annotations``), ``FRAME_CACHE_SIZE`` (frames
     kept loaded, default 8), ``MAX_CONTENT_LENGTH`` (request body limit, 2 MiB),
     ``NODE_MODULES`` (where ``npm ci`` put three.js; default: beside ``app/``).
+
+    Models (see ``latte.segmentation.weights`` for where weights are looked for):
+    ``MASKRCNN_WEIGHTS`` and ``CLASSIFIER_WEIGHTS`` (files; default: the environment
+    variables, then torchvision's cache), ``DOWNLOAD_WEIGHTS`` (let torchvision download
+    missing weights, default False), ``MIN_SCORE`` (Mask R-CNN, default 0.85), ``DEVICE``
+    (default CUDA when there is one, else CPU), ``CACHE_DIR`` (model results per frame,
+    default ``<ANNOTATIONS_DIR>/.cache``).
     """
     app = Flask(__name__)
     app.config.from_mapping(
@@ -25,6 +35,12 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         FRAME_CACHE_SIZE=8,
         MAX_CONTENT_LENGTH=2 * 1024 * 1024,
         NODE_MODULES=str(Path(__file__).resolve().parents[1] / "node_modules"),
+        MASKRCNN_WEIGHTS=None,
+        CLASSIFIER_WEIGHTS=None,
+        DOWNLOAD_WEIGHTS=False,
+        MIN_SCORE=DEFAULT_MIN_SCORE,
+        DEVICE=None,
+        CACHE_DIR=None,
     )
     if config:
         app.config.from_mapping(config)
@@ -34,10 +50,16 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     from app import errors, frames, state
     from app.api import annotations, frame_data, fusion, page, sequences
 
+    cfg = app.config
     app.extensions["latte"] = state.LatteState(
-        dataset=Dataset.discover(Path(app.config["DATA_DIR"])),
-        store=AnnotationStore(Path(app.config["ANNOTATIONS_DIR"])),
-        frames=frames.FrameCache(int(app.config["FRAME_CACHE_SIZE"])),
+        dataset=Dataset.discover(Path(cfg["DATA_DIR"])),
+        store=AnnotationStore(Path(cfg["ANNOTATIONS_DIR"])),
+        frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"])),
+        segmenter=ModelSlot(lambda: load_maskrcnn(cfg["MASKRCNN_WEIGHTS"], float(cfg["MIN_SCORE"]),
+                                                  cfg["DEVICE"], bool(cfg["DOWNLOAD_WEIGHTS"]))),
+        classifier=ModelSlot(lambda: load_classifier(cfg["CLASSIFIER_WEIGHTS"], cfg["DEVICE"],
+                                                     bool(cfg["DOWNLOAD_WEIGHTS"]))),
+        cache_dir=Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache"),
     )
     app.json.sort_keys = False
     errors.init_app(app)

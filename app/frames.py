@@ -24,7 +24,7 @@ class LoadedFrame:
     points_bytes: bytes
     ground_bytes: bytes
     _index: FrameIndex | None = None
-    fusion: tuple | None = None  # (image, calibration, instances, point ids, in-view mask) once asked for
+    fusion: dict = field(default_factory=dict)  # "masks" / "maskrcnn" -> FrameFusion, once asked for
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
     @property

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from flask import current_app
 
 from app.frames import FrameCache
 from latte.dataset import Dataset
+from latte.segmentation.sources import ModelSlot
 from latte.store import AnnotationStore
 
 
@@ -16,6 +18,9 @@ class LatteState:
     dataset: Dataset
     store: AnnotationStore
     frames: FrameCache
+    segmenter: ModelSlot  # Mask R-CNN, loaded on first use
+    classifier: ModelSlot  # the Inception v3 crop classifier, loaded on first use
+    cache_dir: Path  # model results per frame
 
 
 def get_state() -> LatteState:

@@ -14,6 +14,20 @@ REPO = Path(__file__).resolve().parents[1]
 KITTI_DATA = Path(os.environ.get("LATTE_KITTI_DATA", REPO.parent / "shared" / "data"))
 
 
+@pytest.fixture(autouse=True, scope="session")
+def no_model_weights_from_this_machine(tmp_path_factory):
+    """Tests see no torchvision cache and no weights variables of whoever runs them: every model is built here."""
+    saved = {k: os.environ.pop(k) for k in ("LATTE_MASKRCNN_WEIGHTS", "LATTE_CLASSIFIER_WEIGHTS") if k in os.environ}
+    old_home = os.environ.get("TORCH_HOME")
+    os.environ["TORCH_HOME"] = str(tmp_path_factory.mktemp("torch_home"))
+    yield
+    os.environ.update(saved)
+    if old_home is None:
+        os.environ.pop("TORCH_HOME")
+    else:
+        os.environ["TORCH_HOME"] = old_home
+
+
 @pytest.fixture(scope="session")
 def kitti_data() -> Path:
     """The real KITTI frames beside the project (``LATTE_KITTI_DATA`` overrides)."""

@@ -237,5 +237,6 @@ def test_fusion_without_masks_is_503(tmp_path):
         f.unlink()
     client = create_app({"DATA_DIR": str(tmp_path / "d"), "ANNOTATIONS_DIR": str(tmp_path / "a")}).test_client()
     r = client.post(f"/api/frames/{drive.name}/0000000000/segmentation", json={})
-    assert r.status_code == 503 and "no instance masks" in r.get_json()["detail"]
+    detail = r.get_json()["detail"]
+    assert r.status_code == 503 and "no instance masks" in detail and "--maskrcnn-weights" in detail
     assert client.get(f"/api/frames/{drive.name}/0000000000/points").status_code == 200  # the rest works

@@ -82,13 +82,14 @@ def test_real_label_boxes_project_into_their_2d_boxes_and_vote_their_class(kitti
             left, top, r, b = obj.bbox
             shares.append(np.mean((cols[inside] >= left - 1) & (cols[inside] <= r + 1)
                                   & (rows[inside] >= top - 1) & (rows[inside] <= b + 1)))
-            vote = vote_label(box, points, in_view, ids, instances)
+            vote = vote_label(box, points, in_view, ids, instances, (cols, rows))
             if vote.in_fov:
                 total += 1
                 right += vote.label == (obj.type if obj.type != "Misc" else None)  # "misc" maps to no class
     assert min(shares) >= 0.9
-    # Measured 17 of 18; the issue asks 95 %: an unlabelled object in front of one far car wins its rectangle.
-    assert right / total >= 0.9
+    # 18 of 18: the far car of 000006, whose rectangle's points an unlabelled object in front
+    # takes, is voted by the points its rectangle sees behind that object.
+    assert right / total >= 0.95
 
 
 def test_a_box_out_of_view_has_no_label():

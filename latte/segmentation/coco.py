@@ -1,0 +1,48 @@
+"""Instances to a COCO instances document (RLE masks), the format of ``instances/<frame>.json``."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+from pycocotools import mask as coco_mask
+
+from latte.segmentation.base import Instance
+from latte.store import atomic_write
+
+
+def instances_to_coco(instances: list[Instance], image_size: tuple[int, int], file_name: str,
+                      info: dict | None = None) -> dict:
+    """A COCO document of one image of ``(width, height)``: its instances as RLE with score and bbox."""
+    width, height = image_size
+    names = sorted({inst.class_name for inst in instances})
+    cat_ids = {name: k + 1 for k, name in enumerate(names)}
+    annotations = []
+    for inst in instances:
+        if inst.mask.shape != (height, width):
+            raise ValueError(f"mask of {inst.mask.shape} for an image of {height} x {width}")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # pycocotools and NumPy 2, as in precomputed.py
+            rle = coco_mask.encode(np.asfortranarray(inst.mask.astype(np.uint8)))
+        left, top, right, bottom = inst.box
+        annotations.append({
+            "id": len(annotations) + 1, "image_id": 1, "category_id": cat_ids[inst.class_name],
+            "segmentation": {"size": [height, width], "counts": rle["counts"].decode("ascii")},
+            "area": int(inst.mask.sum()), "bbox": [left, top, right - left, bottom - top],
+            "iscrowd": 0, "score": round(float(inst.score), 4),
+        })
+    return {
+        "info": info or {},
+        "images": [{"id": 1, "file_name": file_name, "width": width, "height": height}],
+        "annotations": annotations,
+        "categories": [{"id": i, "name": n} for n, i in cat_ids.items()],
+    }
+
+
+def write_instances(path: Path, instances: list[Instance], image_size: tuple[int, int], file_name: str,
+                    info: dict | None = None) -> None:
+    """Write the document atomically (a reader never sees half a file; an interrupted run leaves none)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, json.dumps(instances_to_coco(instances, image_size, file_name, info)).encode())
