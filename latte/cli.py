@@ -7,6 +7,12 @@ Examples::
     latte demo                                   # make demo_data/ if missing, then serve it
     latte export --data ../shared/data --annotations labels --format kitti --out export/
     latte import --data ../shared/data --annotations labels --sequence object-training --format kitti
+    latte prelabel --data ../shared/data --sequence object-training --maskrcnn-weights maskrcnn.pth
+
+Model weights (Mask R-CNN, the Inception v3 crop classifier) come from --maskrcnn-weights /
+--classifier-weights, else LATTE_MASKRCNN_WEIGHTS / LATTE_CLASSIFIER_WEIGHTS, else torchvision's
+cache, else torchvision's download (unless --offline).  Without them the tool still works:
+recordings with instances/<frame>.json files use those masks.
 
 The server binds to 127.0.0.1 unless ``--host`` says otherwise.
 """
@@ -18,12 +24,17 @@ import sys
 from pathlib import Path
 
 
-def _serve(data: Path, annotations: Path, host: str, port: int) -> int:
+def _model_settings(args: argparse.Namespace) -> dict:
+    return {"MASKRCNN_WEIGHTS": args.maskrcnn_weights, "CLASSIFIER_WEIGHTS": args.classifier_weights,
+            "MIN_SCORE": args.min_score, "DEVICE": args.device, "DOWNLOAD_WEIGHTS": not args.offline}
+
+
+def _serve(data: Path, annotations: Path, host: str, port: int, models: dict) -> int:
     from app import create_app  # heavy imports only when serving: --help stays instant
     from latte.dataset import DatasetError
 
     try:
-        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations)})
+        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations), **models})
     except DatasetError as exc:
         print(f"latte: {exc}", file=sys.stderr)
         return 2
@@ -88,6 +99,55 @@ def _import(data: Path, annotations: Path, fmt: str, sequence: str, labels: Path
     return 0
 
 
+def _prelabel(args: argparse.Namespace) -> int:
+    from latte.dataset import Dataset
+    from latte.prelabel import prelabel_sequence
+    from latte.segmentation.maskrcnn import CheckpointError, load_maskrcnn
+    from latte.segmentation.weights import WeightsUnavailable
+
+    dataset = Dataset.discover(args.data)
+    wanted = args.sequence or list(dataset.sequences)
+    for seq_id in wanted:
+        dataset.sequence(seq_id)  # unknown ids fail before the model loads
+    try:
+        segmenter = load_maskrcnn(args.maskrcnn_weights, args.min_score, args.device, not args.offline)
+    except (WeightsUnavailable, CheckpointError) as exc:
+        print(f"latte prelabel: {exc}", file=sys.stderr)
+        return 2
+    print(f"Mask R-CNN {segmenter.tag} on {segmenter.device}, minimum score {segmenter.min_score:g}")
+    failed = 0
+    for seq_id in wanted:
+        try:
+            result = prelabel_sequence(dataset, seq_id, segmenter, overwrite=args.overwrite, describe=segmenter.tag)
+        except KeyboardInterrupt:
+            print(f"\n{seq_id}: interrupted; the frames done are saved, run the same command again to go on",
+                  file=sys.stderr)
+            return 130
+        for frame_id, why in result.failed:
+            print(f"  {frame_id}: {why}", file=sys.stderr)
+        failed += len(result.failed)
+        print(f"{seq_id}: {len(result.written)} frame(s) segmented ({result.instances} instances), "
+              f"{len(result.skipped)} already done, {len(result.no_image)} without an image, "
+              f"{len(result.failed)} failed")
+    return 1 if failed else 0
+
+
+def _add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> None:
+    group = parser.add_argument_group(
+        "models", "weights come from these flags, else LATTE_MASKRCNN_WEIGHTS / LATTE_CLASSIFIER_WEIGHTS, else "
+                  "torchvision's cache ($TORCH_HOME/hub/checkpoints), else torchvision's download")
+    group.add_argument("--maskrcnn-weights", type=Path, metavar="FILE",
+                       help="Mask R-CNN weights: torchvision's maskrcnn_resnet50_fpn state dict or a retrained "
+                            "checkpoint from tools/train_maskrcnn.py")
+    if classifier:
+        group.add_argument("--classifier-weights", type=Path, metavar="FILE",
+                           help="Inception v3 ImageNet weights for the crop classifier")
+    group.add_argument("--min-score", type=float, default=0.85,
+                       help="Mask R-CNN detections below this score are dropped (default: 0.85)")
+    group.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when there is one)")
+    group.add_argument("--offline", action="store_true", help="never let torchvision download weights")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="latte", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -101,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="where annotations are saved (default: ./annotations)")
     serve.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
     serve.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
+    _add_model_args(serve)
 
     demo = sub.add_parser("demo", help="make synthetic demo data if missing, then serve it",
                           description="Write a synthetic 10-frame recording (once) and serve it.")
@@ -109,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="where annotations are saved (default: ./demo_annotations)")
     demo.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
     demo.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
+    _add_model_args(demo)
 
     formats = ("kitti", "kitti_tracking", "json")
     export = sub.add_parser("export", help="write saved annotations as label files",
@@ -133,15 +195,27 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--labels", type=Path,
                      help="label_2 folder, label_02 file or json file (default for kitti: the recording's label_2)")
     imp.add_argument("--force", action="store_true", help="import over frames that have saved work")
+
+    pre = sub.add_parser("prelabel", help="run Mask R-CNN over sequences, writing instances/<frame>.json",
+                         formatter_class=argparse.RawDescriptionHelpFormatter,
+                         description="Segment every frame image of the sequences with Mask R-CNN and write the "
+                                     "instances as COCO files (RLE masks, scores) at "
+                                     "<sequence folder>/instances/<frame>.json, where the tool reads them as "
+                                     "precomputed masks. Frames that have a file are skipped: an interrupted "
+                                     "run continues where it stopped.")
+    pre.add_argument("--data", type=Path, required=True, help="the recordings")
+    pre.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
+    pre.add_argument("--overwrite", action="store_true", help="segment frames that already have a file again")
+    _add_model_args(pre, classifier=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "serve":
-        return _serve(args.data, args.annotations, args.host, args.port)
+        return _serve(args.data, args.annotations, args.host, args.port, _model_settings(args))
     if args.command == "demo":
-        return _serve(make_demo_data(args.dir), args.annotations, args.host, args.port)
+        return _serve(make_demo_data(args.dir), args.annotations, args.host, args.port, _model_settings(args))
     from latte.dataset import DatasetError, UnknownIdError
     from latte.exchange import ExchangeError
     from latte.store import StoreError
@@ -149,6 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "export":
             return _export(args.data, args.annotations, args.format, args.out, args.sequence)
+        if args.command == "prelabel":
+            return _prelabel(args)
         return _import(args.data, args.annotations, args.format, args.sequence, args.labels, args.force)
     except (DatasetError, UnknownIdError, ExchangeError, StoreError, ValueError, OSError) as exc:
         print(f"latte {args.command}: {exc}", file=sys.stderr)

@@ -251,3 +251,36 @@ def test_label_route_falls_back_to_the_crop_classifier(tmp_path, classifier_file
     bare = _client(tmp_path, drive)
     r = bare.post(f"/api/frames/{drive.name}/0000000000/label", json={"box": box})
     assert r.status_code == 503 and "LATTE_CLASSIFIER_WEIGHTS" in r.get_json()["detail"]
+
+
+def test_prelabel_writes_masks_files_and_resumes(tmp_path, maskrcnn_file, capsys):
+    from latte.cli import main
+    from latte.dataset import Dataset
+    from latte.prelabel import prelabel_sequence
+    from latte.synthetic import make_sequence, write_raw_sequence
+
+    drive = write_raw_sequence(make_sequence(seed=4, n_frames=3), tmp_path / "d")
+    for f in (drive / "instances").glob("*.json"):
+        f.unlink()
+    dataset = Dataset.discover(tmp_path / "d")
+    segmenter = load_maskrcnn(maskrcnn_file, device="cpu")
+
+    def interrupt(frame_id):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):  # stopped after the first frame: that one is saved whole
+        prelabel_sequence(dataset, drive.name, segmenter, progress=False, on_frame=interrupt)
+    assert sorted(p.name for p in (drive / "instances").iterdir()) == ["0000000000.json"]
+    first = (drive / "instances" / "0000000000.json").read_bytes()
+    assert main(["prelabel", "--data", str(tmp_path / "d"), "--maskrcnn-weights", str(maskrcnn_file),
+                 "--device", "cpu", "--offline"]) == 0
+    out = capsys.readouterr().out
+    assert "2 frame(s) segmented" in out and "1 already done" in out
+    assert (drive / "instances" / "0000000000.json").read_bytes() == first
+    written = load_instances(drive / "instances" / "0000000002.json", (1242, 375))
+    assert written and {i.class_name for i in written} == {"car"} and min(i.score for i in written) >= 0.85
+    client = _client(tmp_path, drive)  # no weights at all now: the files are the frame's masks
+    body = client.post(f"/api/frames/{drive.name}/0000000002/segmentation").get_json()
+    assert body["source"] == "masks" and len(body["instances"]) == len(written)
+    assert main(["prelabel", "--data", str(tmp_path / "d"), "--offline"]) == 2
+    assert "LATTE_MASKRCNN_WEIGHTS" in capsys.readouterr().err

@@ -208,10 +208,28 @@ def test_fusion_panels_show_masks_and_the_object_crop(page, server, page_data):
     assert "Select a box first" in page.locator(".crop").inner_text()
     page.click("button.show-masks")
     page.wait_for_selector(".masks img")
+    assert "instance(s) from the masks file" in page.locator(".masks").inner_text()
     _open_with_a_box(page, server, page_data)
     page.click("button.show-crop")
     page.wait_for_selector(".crop img")
     assert page.locator(".crop img").get_attribute("src").startswith("data:image/jpeg")
+    assert "Camera: Car, from the masks file" in page.locator(".camera-label").inner_text()
+
+
+def test_the_cameras_class_is_one_click_away(page, server, page_data):
+    box = _open_with_a_box(page, server, page_data)
+    page.evaluate(f"window.latte.editor.replaceBox({{...window.latte.editor.box('{box['id']}'), label: null}})")
+    page.click("button.show-crop")
+    page.wait_for_selector("button.use-camera-label")
+    page.click("button.use-camera-label")
+    assert _boxes(page)[0]["label"] == "Car"
+    page.keyboard.press("Control+z")  # one undoable step
+    assert _boxes(page)[0]["label"] is None
+    page.select_option("select.mask-source", "model")  # no weights on the test server: said in words
+    page.click("button.show-masks")
+    page.wait_for_function("document.querySelector('.masks').textContent.includes('unavailable')")
+    assert "--maskrcnn-weights" in page.locator(".masks").inner_text()
+    assert [e for e in page.errors if "status of 503" not in e] == []  # the browser logs the 503 itself
 
 
 def test_delete_key_removes_the_box_and_undo_brings_it_back(page, server, page_data):

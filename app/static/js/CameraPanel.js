@@ -2,6 +2,9 @@
 
 import { ApiError } from './api.js';
 import { BoxLayer } from './BoxLayer.js';
+import { SetBoxCommand } from './commands/SetBoxCommand.js';
+
+const SOURCE_NAMES = { masks: 'the masks file', maskrcnn: 'Mask R-CNN', classifier: 'the crop classifier' };
 
 const EDGES = [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4], [0, 4], [1, 5], [2, 6], [3, 7]];
 
@@ -37,6 +40,8 @@ export class CameraPanel {
     this.message = element.querySelector('.camera-message');
     this.masks = element.querySelector('.masks');
     this.crop = element.querySelector('.crop');
+    this.cameraLabel = element.querySelector('.camera-label');
+    this.source = element.querySelector('select.mask-source');
     this.image.addEventListener('load', () => this.draw());
     this.image.addEventListener('error', () => {
       this.message.textContent = 'This frame has no camera image.';
@@ -47,12 +52,16 @@ export class CameraPanel {
     editor.addEventListener('selectionChanged', () => this.draw());
     element.querySelector('button.show-masks').addEventListener('click', () => this.showMasks());
     element.querySelector('button.show-crop').addEventListener('click', () => this.showCrop());
+    this.source.addEventListener('change', () => { if (this.masks.firstChild) this.showMasks(); });
   }
+
+  get maskSource() { return this.source.value; }
 
   load() {
     this.message.textContent = '';
     this.masks.textContent = '';
     this.crop.textContent = '';
+    this.cameraLabel.replaceChildren();
     this.image.src = this.editor.api.imageUrl(this.editor.seq, this.editor.frame);
   }
 
@@ -83,8 +92,8 @@ export class CameraPanel {
   }
 
   explain(target, error, what) {
-    if (error instanceof ApiError && (error.status === 404 || error.status === 405)) {
-      target.textContent = `${what} is not available on this server yet: camera fusion is not installed.`;
+    if (error instanceof ApiError && error.status === 404) {
+      target.textContent = `${what} is not available: ${error.message}`;
     } else if (error instanceof ApiError && error.status === 503) {
       target.textContent = `${what} is unavailable: ${error.message}`;
     } else {
@@ -93,13 +102,15 @@ export class CameraPanel {
   }
 
   async showMasks() {
-    this.masks.textContent = 'Running Mask R-CNN…';
+    this.masks.textContent = this.maskSource === 'masks' ? 'Reading the masks…' : 'Segmenting (Mask R-CNN takes seconds on a CPU)…';
     try {
-      const result = await this.editor.api.segmentation(this.editor.seq, this.editor.frame);
+      const result = await this.editor.api.segmentation(this.editor.seq, this.editor.frame, this.maskSource);
       const img = document.createElement('img');
       img.src = result.masked_image_url;
       img.alt = 'Mask R-CNN instances';
-      this.masks.replaceChildren(img);
+      const note = document.createElement('small');
+      note.textContent = `${result.instances.length} instance(s) from ${SOURCE_NAMES[result.source]}`;
+      this.masks.replaceChildren(img, note);
     } catch (error) {
       this.explain(this.masks, error, 'Mask R-CNN labels');
     }
@@ -111,8 +122,9 @@ export class CameraPanel {
       this.crop.textContent = 'Select a box first.';
       return;
     }
+    this.cameraLabel.replaceChildren();
     try {
-      const result = await this.editor.api.label(this.editor.seq, this.editor.frame, box);
+      const result = await this.editor.api.label(this.editor.seq, this.editor.frame, box, this.maskSource);
       if (!result.in_fov) {
         this.crop.textContent = 'This box is outside the camera view.';
         return;
@@ -121,8 +133,35 @@ export class CameraPanel {
       img.src = result.crop_url;
       img.alt = 'object from image';
       this.crop.replaceChildren(img);
+      this.showCameraLabel(box.id, result);
     } catch (error) {
       this.explain(this.crop, error, 'Object from image');
+    }
+  }
+
+  // What the camera says the box is, and a button to take it.
+  showCameraLabel(boxId, result) {
+    if (!result.label) {
+      const tried = result.classifier_top ? `; the classifier saw ${result.classifier_top[0].class_name}` : '';
+      this.cameraLabel.textContent = `The camera gives no class for this box${tried}.`;
+      return;
+    }
+    const how = result.source === 'classifier'
+      ? `${SOURCE_NAMES.classifier} (${result.class_name}, ${Math.round(result.score * 100)} %)`
+      : `${SOURCE_NAMES[result.source]} (${Math.round(result.score * 100)} % of ${result.votes} points)`;
+    const text = document.createElement('span');
+    text.textContent = `Camera: ${result.label}, from ${how} `;
+    this.cameraLabel.replaceChildren(text);
+    const box = this.editor.boxes.find((b) => b.id === boxId);
+    if (box && box.label !== result.label) {
+      const use = document.createElement('button');
+      use.className = 'use-camera-label';
+      use.textContent = `Use ${result.label}`;
+      use.addEventListener('click', () => {
+        this.editor.execute(new SetBoxCommand(this.editor, boxId, { label: result.label }));
+        use.remove();
+      });
+      this.cameraLabel.append(use);
     }
   }
 }

@@ -68,10 +68,17 @@ export class Api {
     return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), { revision, boxes });
   }
 
-  // {instances, point_instances (one id per point, -1 for none), masked_image_url}
   // {boxes (all of to_frame: its own and the tracked ones), refound, predicted, associated, notes}
   propagate(seq, frame, toFrame) { return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame }); }
 
-  segmentation(seq, frame) { return this.send('POST', this.frameUrl(seq, frame, 'segmentation'), {}); }
-  label(seq, frame, box) { return this.send('POST', this.frameUrl(seq, frame, 'label'), { box }); }
+  // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'model'.
+  // {source, instances, point_instances (one id per point, -1 for none), masked_image_url}
+  segmentation(seq, frame, source = 'auto') {
+    return this.send('POST', this.frameUrl(seq, frame, 'segmentation'), { source });
+  }
+
+  // {label, score, source ('masks', 'maskrcnn' or 'classifier'), in_fov, crop_url, classifier_top?, unavailable?}
+  label(seq, frame, box, source = 'auto') {
+    return this.send('POST', this.frameUrl(seq, frame, 'label'), { box, source });
+  }
 }

@@ -22,7 +22,7 @@ const editor = new Editor(api);
 const viewer = new Viewer($('#viewer'));
 const help = new ShortcutHelp($('#help'));
 new ObjectTable($('#objects'), editor, viewer);
-new CameraPanel($('#camera'), editor);
+const camera = new CameraPanel($('#camera'), editor);
 const sideViews = new SideViews($('#sideviews'), editor, viewer);
 new BoxForm($('#boxform'), editor);
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
@@ -217,14 +217,12 @@ $('#colour').addEventListener('change', (e) => setColour(e.target.value));
 async function setColour(mode) {
   if (mode !== 'instance') { viewer.setColourMode(mode); return; }
   try {
-    const result = await api.segmentation(editor.seq, editor.frame);
+    const result = await api.segmentation(editor.seq, editor.frame, camera.maskSource);
     viewer.setInstances(Int32Array.from(result.point_instances));
     viewer.setColourMode('instance');
   } catch (error) {
     $('#colour').value = viewer.colourMode;
-    const why = error instanceof ApiError && error.status === 404
-      ? 'camera fusion is not installed on this server yet' : error.message;
-    status(`Fusion instance colours are unavailable: ${why}.`, 'warn', 8000);
+    status(`Fusion instance colours are unavailable: ${error.message}`, 'warn', 8000);
   }
 }
 $('#show-ground').addEventListener('change', (e) => viewer.setShowGround(e.target.checked));
