@@ -26,6 +26,7 @@ class LoadedFrame:
     _index: FrameIndex | None = None
     fusion: dict = field(default_factory=dict)  # "masks" / "maskrcnn" -> FrameFusion, once asked for
     _lock: threading.Lock = field(default_factory=threading.Lock)
+    fusion_lock: threading.Lock = field(default_factory=threading.Lock)  # one segmentation of a frame at a time
 
     @property
     def index(self) -> FrameIndex:

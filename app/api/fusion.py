@@ -63,12 +63,15 @@ def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True) 
         return loaded, fusion
     if key == "maskrcnn" and not run_model:
         raise SegmentationUnavailable("Mask R-CNN has not segmented this frame yet")
-    calib = load_calibration(ref)
-    image = _image(ref)
-    result = segment_frame(root, ref.frame_id, lambda: image, source, state.segmenter,
-                           state.cache_dir / "segmentation" / seq)
-    fusion = FrameFusion.compute(loaded.points, loaded.ground, image, calib, result.instances, result.source)
-    loaded.fusion[key] = fusion
+    with loaded.fusion_lock:  # a second request for the same frame waits for the first's result
+        fusion = loaded.fusion.get(key)
+        if fusion is None:
+            calib = load_calibration(ref)
+            image = _image(ref)
+            result = segment_frame(root, ref.frame_id, lambda: image, source, state.segmenter,
+                                   state.cache_dir / "segmentation" / seq)
+            fusion = FrameFusion.compute(loaded.points, loaded.ground, image, calib, result.instances, result.source)
+            loaded.fusion[key] = fusion
     return loaded, fusion
 
 
