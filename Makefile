@@ -40,7 +40,7 @@ bench: install $(CHROMIUM)
 	$(BIN)/python bench/run_all.py
 
 lint: install
-	$(BIN)/ruff check latte app tests bench
+	$(BIN)/ruff check latte app tests bench tools
 
 clean:
 	rm -rf $(VENV) node_modules demo_data demo_annotations .pytest_cache test-artifacts
