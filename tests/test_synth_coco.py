@@ -161,3 +161,21 @@ def test_bad_inputs_are_named(tmp_path):
     (empty / "backgrounds" / "broken.png").write_bytes(b"not an image")
     with pytest.raises(ComposeError, match="broken.png is not a readable image"):
         compose_dataset(empty, tmp_path / "o", SMALL, progress=False)
+
+
+def test_jpg_output_and_the_interactive_questions(inputs, tmp_path, monkeypatch, capsys):
+    answers = iter(["Rickshaw set", "", "2", "RAM", "2020", "Train License", ""])
+    monkeypatch.setattr("builtins.input", lambda prompt: next(answers))
+    out = tmp_path / "o"
+    code = compose_main(["--input", str(inputs), "--output", str(out), "--count", "3", "--width", "160",
+                         "--height", "120", "--output-type", "jpg", "--interactive", "--license-url", "http://x"])
+    assert code == 0 and "3 images" in capsys.readouterr().out
+    info = json.loads((out / "dataset_info.json").read_text())
+    assert info["info"]["description"] == "Rickshaw set" and info["info"]["version"] == "2"
+    assert info["info"]["year"] == 2020 and info["license"] == {"id": 0, "name": "Train License", "url": "http://x"}
+    assert sorted(p.suffix for p in (out / "images").iterdir()) == [".jpg"] * 3
+    assert sorted(p.suffix for p in (out / "masks").iterdir()) == [".png"] * 3  # masks stay lossless
+    assert coco_main(["--dataset", str(out)]) == 0
+    doc = json.loads((out / "coco_instances.json").read_text())
+    assert doc["info"]["contributor"] == "RAM" and doc["licenses"][0]["name"] == "Train License"
+    assert all(img["file_name"].endswith(".jpg") for img in doc["images"])
