@@ -12,8 +12,6 @@ Weights files are read in two forms:
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -27,6 +25,7 @@ from torchvision.ops.misc import FrozenBatchNorm2d
 
 from latte.segmentation.base import Instance
 from latte.segmentation.weights import WeightsSource, describe, resolve_weights
+from latte.store import atomic_writer
 
 CHECKPOINT_FORMAT = "latte-maskrcnn"
 COCO_CATEGORIES: tuple[str, ...] = tuple(MaskRCNN_ResNet50_FPN_Weights.COCO_V1.meta["categories"])
@@ -100,16 +99,8 @@ def save_checkpoint(path: Path | str, model: MaskRCNN, class_names, config: Mask
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": CHECKPOINT_FORMAT, "model": model.state_dict(), "class_names": list(class_names),
                "config": config.to_json(), **extra}
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            torch.save(payload, handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_writer(path) as handle:
+        torch.save(payload, handle)
     return path
 
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import shutil
 import sys
 from dataclasses import asdict, dataclass, field
@@ -46,6 +45,7 @@ from latte.segmentation.maskrcnn import (
     save_checkpoint,
 )
 from latte.segmentation.weights import WeightsSource, WeightsUnavailable, resolve_weights
+from latte.store import atomic_writer
 from tools.detection.data import CocoDataError, CocoInstances, collate
 
 STARTS = ("coco", "imagenet", "last", "scratch")
@@ -232,9 +232,8 @@ def plot_losses(output: Path) -> Path:
 def _save(output: Path, epoch: int, model, names, model_config, optimizer, stage, config) -> Path:
     path = save_checkpoint(output / f"epoch_{epoch:03d}.pth", model, names, model_config,
                            optimizer=optimizer.state_dict(), epoch=epoch, stage=stage, train_config=config.to_json())
-    tmp = output / ".last.pth.tmp"
-    shutil.copyfile(path, tmp)
-    os.replace(tmp, output / "last.pth")
+    with path.open("rb") as source, atomic_writer(output / "last.pth") as target:
+        shutil.copyfileobj(source, target)
     return path
 
 

@@ -27,7 +27,7 @@ from skimage import measure
 from tqdm import tqdm
 
 from latte.store import atomic_write
-from tools.synth_coco.compose import colour_key
+from tools.synth_coco.compose import colour_key, pack_rgb, unpack_rgb
 
 
 class CocoJsonError(ValueError):
@@ -36,14 +36,10 @@ class CocoJsonError(ValueError):
 
 def split_colours(mask: np.ndarray) -> dict[tuple[int, int, int], np.ndarray]:
     """Split an (H, W, 3) uint8 colour mask into ``{(r, g, b): (H, W) bool}``; black is background."""
-    packed = (mask[:, :, 0].astype(np.uint32) << 16) | (mask[:, :, 1].astype(np.uint32) << 8) | mask[:, :, 2]
+    packed = pack_rgb(mask)
     values, inverse = np.unique(packed.reshape(-1), return_inverse=True)
     inverse = inverse.reshape(packed.shape)
-    out = {}
-    for k, value in enumerate(values):
-        if value:
-            out[(int(value >> 16), int((value >> 8) & 255), int(value & 255))] = inverse == k
-    return out
+    return {unpack_rgb(value): inverse == k for k, value in enumerate(values) if value}
 
 
 MIN_POLYGON_IOU = 0.9  # a simplified outline must keep this IoU with its mask, else it is simplified less

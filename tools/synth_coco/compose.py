@@ -177,6 +177,16 @@ def _distinct_colours(n: int, rng: random.Random) -> list[tuple[int, int, int]]:
     return rng.sample(sorted(colours), n)
 
 
+def pack_rgb(image: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 -> (H, W) uint32 ``r << 16 | g << 8 | b``: one number per colour."""
+    return (image[:, :, 0].astype(np.uint32) << 16) | (image[:, :, 1].astype(np.uint32) << 8) | image[:, :, 2]
+
+
+def unpack_rgb(value) -> tuple[int, int, int]:
+    value = int(value)
+    return value >> 16, (value >> 8) & 255, value & 255
+
+
 def colour_key(colour) -> str:
     """The mask definitions' key of a colour: ``"(r, g, b)"``."""
     return "({}, {}, {})".format(*(int(c) for c in colour))
@@ -199,8 +209,7 @@ def compose_image(background: Path, chosen: list[Foreground], config: ComposeCon
         mask[y:y + cut.height, x:x + cut.width][alpha] = colour
         categories[colour_key(colour)] = {"category": foreground.category,
                                           "super_category": foreground.super_category}
-    packed = (mask[:, :, 0].astype(np.uint32) << 16) | (mask[:, :, 1].astype(np.uint32) << 8) | mask[:, :, 2]
-    present = {colour_key((v >> 16, (v >> 8) & 255, v & 255)) for v in np.unique(packed) if v}
+    present = {colour_key(unpack_rgb(v)) for v in np.unique(pack_rgb(mask)) if v}
     return composite, mask, {k: v for k, v in categories.items() if k in present}
 
 
