@@ -120,7 +120,7 @@ def test_coco_start_gets_new_heads_and_heads_stage_keeps_the_backbone(dataset, t
     assert body and all(torch.equal(state[k], source[k]) for k in body)  # stage 1 trains the heads only
     fpn = "backbone.fpn.layer_blocks.0.0.weight"
     assert not torch.equal(state[fpn], source[fpn])  # ...which the FPN is part of
-    with pytest.raises(WeightsUnavailable, match="LATTE_MASKRCNN_WEIGHTS"):
+    with pytest.raises(WeightsUnavailable, match="--coco-weights FILE or the LATTE_MASKRCNN_WEIGHTS"):
         train(_config(dataset, tmp_path / "r2", start="coco"))
 
 
@@ -182,3 +182,21 @@ def test_infer_writes_masked_images(trained, dataset, tmp_path):
     assert json.loads((tmp_path / "masked" / "instances" / "00000000.json").read_text())["images"][0]["width"] == 128
     with pytest.raises(CocoDataError, match="does not exist"):
         CocoInstances(tmp_path / "nowhere", dataset / "coco_instances.json")
+
+
+def test_the_command_line(dataset, tmp_path, capsys):
+    from tools.detection.train import main
+
+    common = ["--train-images", str(dataset / "images"), "--train-annotations", str(dataset / "coco_instances.json"),
+              "--output", str(tmp_path / "run"), "--min-size", "96", "--max-size", "128", "--device", "cpu",
+              "--epochs-heads", "0", "--epochs-all", "1", "--steps-per-epoch", "2", "--no-tensorboard", "--offline"]
+    with pytest.raises(SystemExit):
+        main([*common, "--resume", "--coco-weights", str(tmp_path / "x.pth")])
+    assert "one start at a time" in capsys.readouterr().err
+    assert main(common) == 0  # no weights given: from scratch
+    assert "classes ['rickshaw', 'truck']" in capsys.readouterr().out
+    assert main([*common, "--resume"]) == 2  # the one epoch is done
+    assert "nothing left" in capsys.readouterr().err
+    assert main([*common, "--epochs-all", "2", "--resume"]) == 0  # the last flag wins: one more epoch
+    assert main([*common, "--start", "imagenet"]) == 2
+    assert "LATTE_RESNET50_WEIGHTS" in capsys.readouterr().err

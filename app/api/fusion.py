@@ -69,7 +69,7 @@ def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True) 
             calib = load_calibration(ref)
             image = _image(ref)
             result = segment_frame(root, ref.frame_id, lambda: image, source, state.segmenter,
-                                   state.cache_dir / "segmentation" / seq)
+                                   state.cache_dir / "segmentation" / ref.sequence_id)  # the index's id
             fusion = FrameFusion.compute(loaded.points, loaded.ground, image, calib, result.instances, result.source)
             loaded.fusion[key] = fusion
     return loaded, fusion

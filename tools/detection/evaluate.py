@@ -77,10 +77,17 @@ def evaluate(segmenter: MaskRCNNSegmenter, images_dir: Path, annotation_file: Pa
              min_score: float = 0.85, iou: float = 0.5, progress: bool = True) -> dict:
     """Run the model over the set and write ``evaluation.json`` and ``confusion_matrix.png``."""
     dataset = CocoInstances(images_dir, annotation_file, max_instances=10**6)
+    kept_score, segmenter.min_score = segmenter.min_score, AP_MIN_SCORE  # AP wants the low-scored ones too
+    try:
+        return _evaluate(segmenter, dataset, output, min_score, iou, progress)
+    finally:
+        segmenter.min_score = kept_score
+
+
+def _evaluate(segmenter, dataset: CocoInstances, output: Path, min_score: float, iou: float, progress: bool) -> dict:
     coco = dataset.coco
     cat_of_name = {c["name"]: c["id"] for c in coco.loadCats(coco.getCatIds())}
     truth_names = dataset.class_names[1:]
-    segmenter.min_score = AP_MIN_SCORE
     results, tp, n_det, n_truth = [], 0, 0, 0
     predicted_names = list(truth_names)
     confusion: dict[tuple[str, str], int] = {}

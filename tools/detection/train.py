@@ -1,16 +1,18 @@
 """Retrain torchvision's Mask R-CNN on a COCO-format train/val pair, in the seed's two stages.
 
     python -m tools.detection.train --train-images D/images --train-annotations D/coco_instances.json \\
-        --val-images V/images --val-annotations V/coco_instances.json --output runs/rickshaw --start coco
+        --val-images V/images --val-annotations V/coco_instances.json --output runs/rickshaw \\
+        --coco-weights maskrcnn_resnet50_fpn_coco-bf2d0c1e.pth
 
-Starts (the seed's ``coco``, ``imagenet`` and ``last``, and from scratch):
+Starts (the seed's ``coco``, ``imagenet`` and ``last``, else from scratch):
 
-- ``coco``: a COCO Mask R-CNN weights file (``--weights``, else ``LATTE_MASKRCNN_WEIGHTS``,
-  else torchvision's cache or download), with new box and mask heads for the new classes;
-- ``imagenet``: ImageNet ResNet-50 backbone weights (``--weights``, else
-  ``LATTE_RESNET50_WEIGHTS``, else torchvision's cache or download);
-- ``last``: ``OUTPUT/last.pth`` of an interrupted run, resumed at the epoch after it;
-- ``scratch``: random weights, BatchNorm trained.
+- ``--coco-weights FILE`` (or ``--start coco``: ``LATTE_MASKRCNN_WEIGHTS``, else
+  torchvision's cache or download): a COCO Mask R-CNN, with new box and mask heads
+  for the new classes;
+- ``--imagenet-weights FILE`` (or ``--start imagenet``: ``LATTE_RESNET50_WEIGHTS``, else
+  torchvision's cache or download): an ImageNet ResNet-50 backbone;
+- ``--resume``: ``OUTPUT/last.pth`` of an interrupted run, at the epoch after it;
+- none of these: random weights, BatchNorm trained.
 
 Stage 1 trains the heads (FPN, RPN, box and mask heads; the ResNet frozen) for
 ``--epochs-heads``; stage 2 all layers at a tenth of the learning rate for
@@ -27,7 +29,7 @@ import csv
 import math
 import shutil
 import sys
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import torch
@@ -49,8 +51,9 @@ from latte.store import atomic_writer
 from tools.detection.data import CocoDataError, CocoInstances, collate
 
 STARTS = ("coco", "imagenet", "last", "scratch")
-RESNET50_WEIGHTS = WeightsSource("ResNet-50 ImageNet", "LATTE_RESNET50_WEIGHTS", "--weights",
+RESNET50_WEIGHTS = WeightsSource("ResNet-50 ImageNet", "LATTE_RESNET50_WEIGHTS", "--imagenet-weights",
                                  ResNet50_Weights.IMAGENET1K_V1.url)
+COCO_START_WEIGHTS = replace(MASKRCNN_WEIGHTS, cli_flag="--coco-weights")
 LOSS_KEYS = ("loss_classifier", "loss_box_reg", "loss_mask", "loss_objectness", "loss_rpn_box_reg")
 
 
@@ -67,7 +70,7 @@ class TrainConfig:
     output: Path
     val_images: Path | None = None
     val_annotations: Path | None = None
-    start: str = "coco"
+    start: str = "scratch"
     weights: Path | None = None
     epochs_heads: int = 4
     epochs_all: int = 8
@@ -136,7 +139,7 @@ def build_start(config: TrainConfig, class_names: list[str]):
         model.load_state_dict(state)
         return model, model_config, int(data.get("epoch", 0)), data.get("optimizer")
     if config.start == "coco":
-        path = resolve_weights(MASKRCNN_WEIGHTS, config.weights, config.allow_download)
+        path = resolve_weights(COCO_START_WEIGHTS, config.weights, config.allow_download)
         state, names, source_config, _ = read_checkpoint(path)
         model_config = _model_config(config, batchnorm_eps=source_config.batchnorm_eps)
         model = build_maskrcnn(names, model_config, trainable_backbone_layers=5)
@@ -344,8 +347,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--val-images", type=Path)
     p.add_argument("--val-annotations", type=Path)
     p.add_argument("--output", type=Path, required=True, help="run folder: checkpoints, logs, curves")
-    p.add_argument("--start", choices=STARTS, default=d.start, help=f"default: {d.start}")
-    p.add_argument("--weights", type=Path, help="weights file of the coco or imagenet start")
+    start = p.add_argument_group("start (default: the weights given, else from scratch)")
+    start.add_argument("--coco-weights", type=Path, metavar="FILE",
+                       help="start from this COCO Mask R-CNN (torchvision's file or a checkpoint), new heads")
+    start.add_argument("--imagenet-weights", type=Path, metavar="FILE",
+                       help="start from this ImageNet ResNet-50 state dict (torchvision's resnet50 file)")
+    start.add_argument("--resume", action="store_true", help="go on from OUTPUT/last.pth")
+    start.add_argument("--start", choices=STARTS, help="name the start instead; coco and imagenet without a file "
+                       "look in LATTE_MASKRCNN_WEIGHTS / LATTE_RESNET50_WEIGHTS, then torchvision's cache")
     p.add_argument("--offline", action="store_true", help="never let torchvision download weights")
     for name, kind, help_ in (
         ("epochs-heads", int, "epochs of stage 1, heads only"), ("epochs-all", int, "epochs of stage 2, all layers"),
@@ -368,9 +377,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    values = {k: v for k, v in vars(args).items() if k not in ("offline", "no_tensorboard")}
-    config = TrainConfig(**values, allow_download=not args.offline, tensorboard=not args.no_tensorboard)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    chosen = [name for name, given in (("coco", args.coco_weights), ("imagenet", args.imagenet_weights),
+                                       ("last", args.resume)) if given]
+    if len(chosen) > 1 or (chosen and args.start and args.start != chosen[0]):
+        parser.error(f"one start at a time: {', '.join(chosen + ([args.start] if args.start else []))}")
+    start = chosen[0] if chosen else args.start or "scratch"
+    skip = ("offline", "no_tensorboard", "coco_weights", "imagenet_weights", "resume", "start")
+    values = {k: v for k, v in vars(args).items() if k not in skip}
+    config = TrainConfig(**values, start=start, weights=args.coco_weights or args.imagenet_weights,
+                         allow_download=not args.offline, tensorboard=not args.no_tensorboard)
     try:
         result = train(config)
     except (TrainingError, CocoDataError, WeightsUnavailable, CheckpointError) as exc:
