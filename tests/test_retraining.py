@@ -66,7 +66,9 @@ def test_the_checkpoint_loads_as_the_apps_segmenter(trained, dataset, tmp_path):
     _, names, config, data = read_checkpoint(output / "last.pth")
     assert names == ("__background__", "rickshaw", "truck") and config.min_size == 96 and data["epoch"] == 2
     assert config.anchor_sizes == (8, 16, 32, 64, 128) and config.box_batch_size_per_image == 32
+    assert (config.box_nms_thresh, config.box_positive_fraction, config.rpn_post_nms_top_n_test) == (0.3, 0.33, 500)
     segmenter = load_maskrcnn(output / "last.pth", min_score=0.0, device="cpu")
+    assert segmenter.model.roi_heads.nms_thresh == 0.3 and segmenter.model.rpn._post_nms_top_n["testing"] == 500
     sample, _ = CocoInstances(dataset / "images", dataset / "coco_instances.json")[0]
     image = (sample.permute(1, 2, 0).numpy() * 255).astype(np.uint8)
     instances = segmenter.segment(image)

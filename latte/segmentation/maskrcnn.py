@@ -48,6 +48,12 @@ class MaskRCNNConfig:
     anchor_sizes: tuple[int, ...] = (32, 64, 128, 256, 512)  # one size per FPN level
     box_batch_size_per_image: int = 512  # RoIs sampled per image in training
     box_detections_per_img: int = 100
+    box_positive_fraction: float = 0.25  # share of positive RoIs sampled in training
+    box_nms_thresh: float = 0.5  # detections overlapping more than this are suppressed
+    rpn_pre_nms_top_n_train: int = 2000
+    rpn_pre_nms_top_n_test: int = 1000
+    rpn_post_nms_top_n_train: int = 2000
+    rpn_post_nms_top_n_test: int = 1000
     frozen_batchnorm: bool = True  # torchvision's choice for any pretrained start; False trains BatchNorm
     batchnorm_eps: float = 1e-5  # torchvision's COCO weights were trained with 0.0
 
@@ -86,7 +92,12 @@ def build_maskrcnn(class_names: list[str] | tuple[str, ...], config: MaskRCNNCon
                               aspect_ratios=((0.5, 1.0, 2.0),) * 5)
     model = MaskRCNN(backbone, num_classes=len(class_names), min_size=config.min_size, max_size=config.max_size,
                      rpn_anchor_generator=anchors, box_batch_size_per_image=config.box_batch_size_per_image,
-                     box_detections_per_img=config.box_detections_per_img)
+                     box_detections_per_img=config.box_detections_per_img,
+                     box_positive_fraction=config.box_positive_fraction, box_nms_thresh=config.box_nms_thresh,
+                     rpn_pre_nms_top_n_train=config.rpn_pre_nms_top_n_train,
+                     rpn_pre_nms_top_n_test=config.rpn_pre_nms_top_n_test,
+                     rpn_post_nms_top_n_train=config.rpn_post_nms_top_n_train,
+                     rpn_post_nms_top_n_test=config.rpn_post_nms_top_n_test)
     for module in model.modules():
         if isinstance(module, FrozenBatchNorm2d | nn.BatchNorm2d):
             module.eps = config.batchnorm_eps
