@@ -8,10 +8,22 @@ from typing import Any
 from flask import Flask
 
 from latte.dataset import Dataset
-from latte.segmentation.classifier import load_classifier
-from latte.segmentation.maskrcnn import DEFAULT_MIN_SCORE, load_maskrcnn
+from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
 from latte.store import AnnotationStore
+
+
+# torch and torchvision are imported when a model is first asked for, not when the app starts.
+def _load_maskrcnn(cfg):
+    from latte.segmentation.maskrcnn import load_maskrcnn
+
+    return load_maskrcnn(cfg["MASKRCNN_WEIGHTS"], float(cfg["MIN_SCORE"]), cfg["DEVICE"], bool(cfg["DOWNLOAD_WEIGHTS"]))
+
+
+def _load_classifier(cfg):
+    from latte.segmentation.classifier import load_classifier
+
+    return load_classifier(cfg["CLASSIFIER_WEIGHTS"], cfg["DEVICE"], bool(cfg["DOWNLOAD_WEIGHTS"]))
 
 
 def create_app(config: dict[str, Any] | None = None) -> Flask:
@@ -55,10 +67,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         dataset=Dataset.discover(Path(cfg["DATA_DIR"])),
         store=AnnotationStore(Path(cfg["ANNOTATIONS_DIR"])),
         frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"])),
-        segmenter=ModelSlot(lambda: load_maskrcnn(cfg["MASKRCNN_WEIGHTS"], float(cfg["MIN_SCORE"]),
-                                                  cfg["DEVICE"], bool(cfg["DOWNLOAD_WEIGHTS"]))),
-        classifier=ModelSlot(lambda: load_classifier(cfg["CLASSIFIER_WEIGHTS"], cfg["DEVICE"],
-                                                     bool(cfg["DOWNLOAD_WEIGHTS"]))),
+        segmenter=ModelSlot(lambda: _load_maskrcnn(cfg)),
+        classifier=ModelSlot(lambda: _load_classifier(cfg)),
         cache_dir=Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache"),
     )
     app.json.sort_keys = False

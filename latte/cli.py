@@ -102,8 +102,8 @@ def _import(data: Path, annotations: Path, fmt: str, sequence: str, labels: Path
 def _prelabel(args: argparse.Namespace) -> int:
     from latte.dataset import Dataset
     from latte.prelabel import prelabel_sequence
-    from latte.segmentation.maskrcnn import CheckpointError, load_maskrcnn
-    from latte.segmentation.weights import WeightsUnavailable
+    from latte.segmentation.maskrcnn import load_maskrcnn
+    from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 
     dataset = Dataset.discover(args.data)
     wanted = args.sequence or list(dataset.sequences)

@@ -14,7 +14,6 @@ from latte.labels.classes import KEYWORDS, keyword_label
 from latte.segmentation.classifier import IMAGENET_CATEGORIES, build_inception, load_classifier
 from latte.segmentation.maskrcnn import (
     COCO_CATEGORIES,
-    CheckpointError,
     MaskRCNNConfig,
     MaskRCNNSegmenter,
     build_maskrcnn,
@@ -24,7 +23,7 @@ from latte.segmentation.maskrcnn import (
 )
 from latte.segmentation.precomputed import load_instances
 from latte.segmentation.sources import ModelSlot, SegmentationUnavailable, segment_frame
-from latte.segmentation.weights import WeightsUnavailable
+from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 
 SMALL = MaskRCNNConfig(min_size=192, max_size=640, box_detections_per_img=20)
 

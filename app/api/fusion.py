@@ -24,10 +24,9 @@ from latte.dataset import load_calibration
 from latte.fusion.frame import FrameFusion
 from latte.fusion.render import crop, masked_image
 from latte.labels.classes import keyword_label
-from latte.segmentation.maskrcnn import CheckpointError
 from latte.segmentation.precomputed import instances_path
 from latte.segmentation.sources import SOURCES, SegmentationUnavailable, segment_frame
-from latte.segmentation.weights import WeightsUnavailable
+from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 
 bp = Blueprint("fusion", __name__, url_prefix="/api/frames/<seq>/<frame>")
 

@@ -7,6 +7,8 @@ from typing import Protocol
 
 import numpy as np
 
+DEFAULT_MIN_SCORE = 0.85  # detections below this score are dropped: the seed's DETECTION_MIN_CONFIDENCE
+
 
 @dataclass(frozen=True, eq=False)
 class Instance:

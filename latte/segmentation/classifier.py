@@ -17,8 +17,8 @@ from torchvision.models import Inception_V3_Weights
 from torchvision.models.inception import Inception3
 
 from latte.labels.classes import keyword_label
-from latte.segmentation.maskrcnn import CheckpointError, default_device
-from latte.segmentation.weights import WeightsSource, resolve_weights
+from latte.segmentation.maskrcnn import default_device
+from latte.segmentation.weights import CheckpointError, WeightsSource, read_weights_file, resolve_weights, state_dict_in
 
 IMAGENET_CATEGORIES: tuple[str, ...] = tuple(Inception_V3_Weights.IMAGENET1K_V1.meta["categories"])
 CLASSIFIER_WEIGHTS = WeightsSource("Inception v3 crop classifier", "LATTE_CLASSIFIER_WEIGHTS",
@@ -81,12 +81,7 @@ def load_classifier(weights: str | Path | None = None, device: torch.device | st
                     allow_download: bool = False) -> CropClassifier:
     """Resolve Inception v3 weights like Mask R-CNN's, load them; raise ``WeightsUnavailable``."""
     path = resolve_weights(CLASSIFIER_WEIGHTS, weights, allow_download)
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # noqa: BLE001 - torch.load raises struct, pickle, OS... errors on foreign bytes
-        raise CheckpointError(f"{path} is not a readable PyTorch weights file: {exc}") from None
-    if isinstance(state, dict) and isinstance(state.get("model"), dict):
-        state = state["model"]
+    state = state_dict_in(read_weights_file(path))
     model = build_inception()
     try:
         model.load_state_dict(state)

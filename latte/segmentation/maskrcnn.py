@@ -23,8 +23,15 @@ from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.backbone_utils import resnet_fpn_backbone
 from torchvision.ops.misc import FrozenBatchNorm2d
 
-from latte.segmentation.base import Instance
-from latte.segmentation.weights import WeightsSource, describe, resolve_weights
+from latte.segmentation.base import DEFAULT_MIN_SCORE, Instance
+from latte.segmentation.weights import (
+    CheckpointError,
+    WeightsSource,
+    describe,
+    read_weights_file,
+    resolve_weights,
+    state_dict_in,
+)
 from latte.store import atomic_writer
 
 CHECKPOINT_FORMAT = "latte-maskrcnn"
@@ -32,11 +39,6 @@ COCO_CATEGORIES: tuple[str, ...] = tuple(MaskRCNN_ResNet50_FPN_Weights.COCO_V1.m
 NOT_A_CLASS = {"__background__", "N/A"}  # COCO's index 0 and its unused ids
 MASKRCNN_WEIGHTS = WeightsSource("Mask R-CNN", "LATTE_MASKRCNN_WEIGHTS", "--maskrcnn-weights",
                                  MaskRCNN_ResNet50_FPN_Weights.COCO_V1.url)
-DEFAULT_MIN_SCORE = 0.85  # the seed's DETECTION_MIN_CONFIDENCE
-
-
-class CheckpointError(ValueError):
-    """A weights file that is not a Mask R-CNN state dict or checkpoint this code can read."""
 
 
 @dataclass(frozen=True)
@@ -117,13 +119,8 @@ def save_checkpoint(path: Path | str, model: MaskRCNN, class_names, config: Mask
 
 def read_checkpoint(path: Path | str) -> tuple[dict, tuple[str, ...], MaskRCNNConfig, dict]:
     """Return (state dict, class names, config, the whole file's dict) of a weights file."""
-    try:
-        data = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # noqa: BLE001 - torch.load raises struct, pickle, OS... errors on foreign bytes
-        raise CheckpointError(f"{path} is not a readable PyTorch weights file: {exc}") from None
-    if not isinstance(data, dict):
-        raise CheckpointError(f"{path} holds a {type(data).__name__}, not a state dict")
-    state = data["model"] if isinstance(data.get("model"), dict) else data
+    data = read_weights_file(path)
+    state = state_dict_in(data)
     key = "roi_heads.box_predictor.cls_score.weight"
     if key not in state:
         raise CheckpointError(f"{path} is not a Mask R-CNN (ResNet-50 FPN) state dict: it has no {key}")

@@ -19,9 +19,8 @@ import numpy as np
 
 from latte.segmentation.base import Instance
 from latte.segmentation.coco import write_instances
-from latte.segmentation.maskrcnn import CheckpointError
 from latte.segmentation.precomputed import InstancesFileError, instances_path, load_instances
-from latte.segmentation.weights import WeightsUnavailable
+from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 
 SOURCES = ("auto", "masks", "model")
 T = TypeVar("T")

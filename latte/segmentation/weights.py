@@ -9,6 +9,9 @@ The order, for every model (Mask R-CNN, the crop classifier):
 4. torchvision's download into that cache, when downloads are allowed.
 
 Where none works, :class:`WeightsUnavailable` says, in words, each way to provide them.
+
+torch is imported only when a file is looked up or read, so that what merely names
+these errors (the app's routes) starts without it.
 """
 
 from __future__ import annotations
@@ -17,14 +20,36 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-
-import torch
+from typing import Any
 
 HASH_IN_NAME = re.compile(r"-([a-f0-9]+)\.")  # torchvision names files <name>-<sha256 prefix>.pth
 
 
 class WeightsUnavailable(RuntimeError):
     """No weights file could be found or fetched; the message says how to provide one."""
+
+
+class CheckpointError(ValueError):
+    """A weights file that is not a state dict or checkpoint of the model it was given for."""
+
+
+def read_weights_file(path: Path | str) -> dict[str, Any]:
+    """The dict a PyTorch weights file holds (tensors only: ``weights_only``); raise CheckpointError."""
+    import torch
+
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - torch.load raises struct, pickle, OS... errors on foreign bytes
+        raise CheckpointError(f"{path} is not a readable PyTorch weights file: {exc}") from None
+    if not isinstance(data, dict):
+        raise CheckpointError(f"{path} holds a {type(data).__name__}, not a state dict")
+    return data
+
+
+def state_dict_in(data: dict[str, Any]) -> dict[str, Any]:
+    """A checkpoint's model state (``{"model": ...}``, as LATTE and torchvision's references write
+    them), or the dict itself (a plain state dict)."""
+    return data["model"] if isinstance(data.get("model"), dict) else data
 
 
 @dataclass(frozen=True)
@@ -38,6 +63,8 @@ class WeightsSource:
 
     @property
     def cache_path(self) -> Path:
+        import torch
+
         return Path(torch.hub.get_dir()) / "checkpoints" / os.path.basename(self.url)
 
     def how_to(self) -> str:
@@ -63,6 +90,8 @@ def resolve_weights(source: WeightsSource, explicit: str | Path | None = None, a
     if source.cache_path.is_file():
         return source.cache_path
     if allow_download:
+        import torch
+
         source.cache_path.parent.mkdir(parents=True, exist_ok=True)
         prefix = HASH_IN_NAME.search(source.cache_path.name)
         try:  # torch writes a temporary file and renames it: an interrupted download leaves no file

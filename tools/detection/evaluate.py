@@ -30,8 +30,8 @@ from pycocotools import mask as coco_mask
 from pycocotools.cocoeval import COCOeval
 from tqdm import tqdm
 
-from latte.segmentation.maskrcnn import CheckpointError, MaskRCNNSegmenter, load_maskrcnn
-from latte.segmentation.weights import WeightsUnavailable
+from latte.segmentation.maskrcnn import MaskRCNNSegmenter, load_maskrcnn
+from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 from latte.store import atomic_write
 from tools.detection.data import CocoDataError, CocoInstances
 

@@ -18,9 +18,10 @@ from PIL import Image, UnidentifiedImageError
 from tqdm import tqdm
 
 from latte.fusion.render import masked_image
+from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.coco import write_instances
-from latte.segmentation.maskrcnn import DEFAULT_MIN_SCORE, CheckpointError, MaskRCNNSegmenter, load_maskrcnn
-from latte.segmentation.weights import WeightsUnavailable
+from latte.segmentation.maskrcnn import MaskRCNNSegmenter, load_maskrcnn
+from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 
 SUFFIXES = (".png", ".jpg", ".jpeg")
 

@@ -40,13 +40,19 @@ from tqdm import tqdm
 
 from latte.segmentation.maskrcnn import (
     MASKRCNN_WEIGHTS,
-    CheckpointError,
     MaskRCNNConfig,
     build_maskrcnn,
     read_checkpoint,
     save_checkpoint,
 )
-from latte.segmentation.weights import WeightsSource, WeightsUnavailable, resolve_weights
+from latte.segmentation.weights import (
+    CheckpointError,
+    WeightsSource,
+    WeightsUnavailable,
+    read_weights_file,
+    resolve_weights,
+    state_dict_in,
+)
 from latte.store import atomic_writer
 from tools.detection.data import CocoDataError, CocoInstances, collate
 
@@ -160,11 +166,10 @@ def build_start(config: TrainConfig, class_names: list[str]):
         path = resolve_weights(RESNET50_WEIGHTS, config.weights, config.allow_download)
         model_config = _model_config(config)
         model = build_maskrcnn(class_names, model_config, trainable_backbone_layers=5)
+        state = {k: v for k, v in state_dict_in(read_weights_file(path)).items() if not k.startswith("fc.")}
         try:
-            state = torch.load(path, map_location="cpu", weights_only=True)
-            state = {k: v for k, v in state.items() if not k.startswith("fc.")}
             model.backbone.body.load_state_dict(state)
-        except Exception as exc:  # noqa: BLE001 - torch.load and load_state_dict fail in many ways on foreign files
+        except (RuntimeError, TypeError, AttributeError) as exc:
             raise CheckpointError(f"{path} is not a ResNet-50 state dict: {str(exc)[:300]}") from None
         return model, model_config, 0, None
     model_config = _model_config(config, frozen_batchnorm=False)
