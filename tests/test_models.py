@@ -118,14 +118,14 @@ def test_model_results_are_cached_on_disk(maskrcnn_file, tmp_path):
     segmenter = load_maskrcnn(maskrcnn_file, device="cpu")
     slot = ModelSlot(lambda: Counting(segmenter.model, segmenter.class_names, 0.85, "cpu", tag="rand"))
     image = _image(1)
-    first = segment_frame(tmp_path / "seq", "000001", lambda: image, "auto", slot, tmp_path / "cache")
-    again = segment_frame(tmp_path / "seq", "000001", lambda: image, "auto", slot, tmp_path / "cache")
+    first = segment_frame(tmp_path / "seq", "000001", image, "auto", slot, tmp_path / "cache")
+    again = segment_frame(tmp_path / "seq", "000001", image, "auto", slot, tmp_path / "cache")
     assert first.source == again.source == "maskrcnn" and not first.cached and again.cached
     assert len(calls) == 1 and len(again.instances) == len(first.instances) > 0
     for a, b in zip(first.instances, again.instances, strict=True):
         assert np.array_equal(a.mask, b.mask) and a.class_name == b.class_name and abs(a.score - b.score) < 1e-4
     with pytest.raises(SegmentationUnavailable, match="no instance masks file"):
-        segment_frame(tmp_path / "seq", "000001", lambda: image, "masks", slot, tmp_path / "cache")
+        segment_frame(tmp_path / "seq", "000001", image, "masks", slot, tmp_path / "cache")
 
 
 def test_a_failed_load_is_remembered_then_retried():

@@ -24,8 +24,7 @@ from latte.dataset import load_calibration
 from latte.fusion.frame import FrameFusion
 from latte.fusion.render import crop, masked_image
 from latte.labels.classes import keyword_label
-from latte.segmentation.precomputed import instances_path
-from latte.segmentation.sources import SOURCES, SegmentationUnavailable, segment_frame
+from latte.segmentation.sources import SOURCES, SegmentationUnavailable, resolved_source, segment_frame
 from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 
 bp = Blueprint("fusion", __name__, url_prefix="/api/frames/<seq>/<frame>")
@@ -55,8 +54,7 @@ def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True) 
     ref = state.dataset.frame(seq, frame)
     loaded = state.frames.get(ref)
     root = state.dataset.sequence(seq).root
-    has_masks = instances_path(root, ref.frame_id).is_file()
-    key = "masks" if source == "masks" or (source == "auto" and has_masks) else "maskrcnn"
+    key = resolved_source(root, ref.frame_id, source)
     fusion = loaded.fusion.get(key)
     if fusion is not None:
         return loaded, fusion
@@ -67,7 +65,7 @@ def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True) 
         if fusion is None:
             calib = load_calibration(ref)
             image = _image(ref)
-            result = segment_frame(root, ref.frame_id, lambda: image, source, state.segmenter,
+            result = segment_frame(root, ref.frame_id, image, source, state.segmenter,
                                    state.cache_dir / "segmentation" / ref.sequence_id)  # the index's id
             fusion = FrameFusion.compute(loaded.points, loaded.ground, image, calib, result.instances, result.source)
             loaded.fusion[key] = fusion

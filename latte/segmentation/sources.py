@@ -60,10 +60,6 @@ class ModelSlot(Generic[T]):
             self._failure = None
             return self._model
 
-    @property
-    def loaded(self) -> bool:
-        return self._model is not None
-
 
 @dataclass(frozen=True)
 class FrameSegmentation:
@@ -72,22 +68,29 @@ class FrameSegmentation:
     cached: bool = False  # model results read from the disk cache
 
 
-def segment_frame(sequence_root: Path, frame_id: str, image: Callable[[], np.ndarray], source: str = "auto",
+def resolved_source(sequence_root: Path, frame_id: str, source: str = "auto") -> str:
+    """What ``source`` means for this frame: "masks" (its instances file) or "maskrcnn" (the model)."""
+    if source not in SOURCES:
+        raise ValueError(f"unknown segmentation source {source!r}: one of {', '.join(SOURCES)}")
+    if source == "masks" or (source == "auto" and instances_path(sequence_root, frame_id).is_file()):
+        return "masks"
+    return "maskrcnn"
+
+
+def segment_frame(sequence_root: Path, frame_id: str, image: np.ndarray, source: str = "auto",
                   model: ModelSlot | None = None, cache_dir: Path | None = None) -> FrameSegmentation:
-    """Segment one frame by ``source``; ``image()`` gives its (H, W, 3) uint8 RGB image when needed.
+    """Segment one frame, its (H, W, 3) uint8 RGB ``image``, by ``source``.
 
     ``cache_dir``: a folder for model results, ``<cache_dir>/<model tag>/<frame id>.json``
     (one folder per sequence is the caller's choice).  Raises :class:`SegmentationUnavailable`.
     """
-    if source not in SOURCES:
-        raise ValueError(f"unknown segmentation source {source!r}: one of {', '.join(SOURCES)}")
     path = instances_path(sequence_root, frame_id)
-    if source == "masks" or (source == "auto" and path.is_file()):
+    size = (image.shape[1], image.shape[0])
+    if resolved_source(sequence_root, frame_id, source) == "masks":
         if not path.is_file():
             raise SegmentationUnavailable(f"this frame has no instance masks file ({path})")
-        pixels = image()
         try:
-            return FrameSegmentation(load_instances(path, (pixels.shape[1], pixels.shape[0])), "masks")
+            return FrameSegmentation(load_instances(path, size), "masks")
         except InstancesFileError as exc:
             raise SegmentationUnavailable(str(exc)) from None
     if model is None:
@@ -97,15 +100,13 @@ def segment_frame(sequence_root: Path, frame_id: str, image: Callable[[], np.nda
     except (WeightsUnavailable, CheckpointError) as exc:
         where = "" if source == "model" else f"this frame has no instance masks file ({path}), and "
         raise SegmentationUnavailable(f"{where}{exc}") from None
-    pixels = image()
-    size = (pixels.shape[1], pixels.shape[0])
     cached = cache_dir / segmenter.tag / f"{frame_id}.json" if cache_dir is not None else None
     if cached is not None and cached.is_file():
         try:
             return FrameSegmentation(load_instances(cached, size, segmenter.min_score), "maskrcnn", cached=True)
         except InstancesFileError:
             pass  # a cache file from an older run that does not read: run the model again
-    instances = segmenter.segment(pixels)
+    instances = segmenter.segment(image)
     if cached is not None:
         try:
             write_instances(cached, instances, size, f"{frame_id}.png",
