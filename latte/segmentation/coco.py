@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,21 @@ from pycocotools import mask as coco_mask
 
 from latte.segmentation.base import Instance
 from latte.store import atomic_write
+
+
+@contextmanager
+def quiet_pycocotools() -> Iterator[None]:
+    """pycocotools' compiled code predates NumPy 2's ``__array__(copy=...)`` and says so on every call."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        yield
+
+
+def encode_rle(mask: np.ndarray) -> dict:
+    """An (H, W) bool mask as COCO RLE ``{"size": [H, W], "counts": str}`` (JSON-ready)."""
+    with quiet_pycocotools():
+        rle = coco_mask.encode(np.asfortranarray(mask.astype(np.uint8)))
+    return {"size": [int(v) for v in rle["size"]], "counts": rle["counts"].decode("ascii")}
 
 
 def instances_to_coco(instances: list[Instance], image_size: tuple[int, int], file_name: str,
@@ -23,13 +40,10 @@ def instances_to_coco(instances: list[Instance], image_size: tuple[int, int], fi
     for inst in instances:
         if inst.mask.shape != (height, width):
             raise ValueError(f"mask of {inst.mask.shape} for an image of {height} x {width}")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)  # pycocotools and NumPy 2, as in precomputed.py
-            rle = coco_mask.encode(np.asfortranarray(inst.mask.astype(np.uint8)))
         left, top, right, bottom = inst.box
         annotations.append({
             "id": len(annotations) + 1, "image_id": 1, "category_id": cat_ids[inst.class_name],
-            "segmentation": {"size": [height, width], "counts": rle["counts"].decode("ascii")},
+            "segmentation": encode_rle(inst.mask),
             "area": int(inst.mask.sum()), "bbox": [left, top, right - left, bottom - top],
             "iscrowd": 0, "score": round(float(inst.score), 4),
         })

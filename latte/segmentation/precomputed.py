@@ -7,7 +7,6 @@ category names are the detector's words (they go through the keyword table).
 from __future__ import annotations
 
 import json
-import warnings
 from pathlib import Path
 
 import cv2
@@ -15,6 +14,7 @@ import numpy as np
 from pycocotools import mask as coco_mask
 
 from latte.segmentation.base import Instance, box_of
+from latte.segmentation.coco import quiet_pycocotools
 
 
 class InstancesFileError(ValueError):
@@ -35,9 +35,7 @@ def _decode(segmentation, height: int, width: int) -> np.ndarray:
         return mask.astype(bool)
     if isinstance(segmentation, dict) and "counts" in segmentation:
         rle = segmentation
-        with warnings.catch_warnings():
-            # pycocotools' compiled code predates NumPy 2's __array__(copy=...) and says so on every call.
-            warnings.simplefilter("ignore", DeprecationWarning)
+        with quiet_pycocotools():
             if isinstance(rle["counts"], list):
                 rle = coco_mask.frPyObjects(rle, height, width)
             return coco_mask.decode(rle).astype(bool)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import contextlib
 import io
-import warnings
 from pathlib import Path
 
 import numpy as np
 import torch
 from PIL import Image
 from pycocotools.coco import COCO
+
+from latte.segmentation.coco import quiet_pycocotools
 
 
 class CocoDataError(ValueError):
@@ -71,8 +72,7 @@ class CocoInstances(torch.utils.data.Dataset):
         anns = [a for a in self.coco.loadAnns(self.coco.getAnnIds(imgIds=image_id))
                 if not a.get("iscrowd", 0) and a["bbox"][2] >= 1 and a["bbox"][3] >= 1]
         anns = sorted(anns, key=lambda a: -a.get("area", 0))[: self.max_instances]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)  # pycocotools and NumPy 2
+        with quiet_pycocotools():
             masks = np.stack([self.coco.annToMask(a) for a in anns]) if anns else np.zeros((0, height, width), np.uint8)
         boxes = np.array([[x, y, x + w, y + h] for x, y, w, h in (a["bbox"] for a in anns)], dtype=np.float32)
         image = torch.from_numpy(pixels.copy()).permute(2, 0, 1).float() / 255.0

@@ -22,7 +22,6 @@ import contextlib
 import io
 import json
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ from pycocotools import mask as coco_mask
 from pycocotools.cocoeval import COCOeval
 from tqdm import tqdm
 
+from latte.segmentation.coco import encode_rle, quiet_pycocotools
 from latte.segmentation.maskrcnn import MaskRCNNSegmenter, load_maskrcnn
 from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 from latte.store import atomic_write
@@ -38,19 +38,10 @@ from tools.detection.data import CocoDataError, CocoInstances
 AP_MIN_SCORE = 0.05
 
 
-def _rle(mask: np.ndarray) -> dict:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # pycocotools and NumPy 2
-        rle = coco_mask.encode(np.asfortranarray(mask.astype(np.uint8)))
-    rle["counts"] = rle["counts"].decode("ascii")
-    return rle
-
-
 def _iou(detections: list[dict], truths: list[dict]) -> np.ndarray:
     if not detections or not truths:
         return np.zeros((len(detections), len(truths)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
+    with quiet_pycocotools():
         return np.asarray(coco_mask.iou([d["rle"] for d in detections], [t["rle"] for t in truths],
                                         [0] * len(truths)))
 
@@ -98,7 +89,7 @@ def _evaluate(segmenter, dataset: CocoInstances, output: Path, min_score: float,
         image_id = int(target["image_id"])
         detections = []
         for inst in instances:
-            rle = _rle(inst.mask)
+            rle = encode_rle(inst.mask)
             if inst.class_name in cat_of_name:
                 left, top, right, bottom = inst.box
                 results.append({"image_id": image_id, "category_id": cat_of_name[inst.class_name],
@@ -108,7 +99,7 @@ def _evaluate(segmenter, dataset: CocoInstances, output: Path, min_score: float,
                 detections.append({"name": inst.class_name, "score": inst.score, "rle": rle})
                 if inst.class_name not in predicted_names:
                     predicted_names.append(inst.class_name)
-        truths = [{"name": dataset.class_names[int(label)], "rle": _rle(mask.numpy())}
+        truths = [{"name": dataset.class_names[int(label)], "rle": encode_rle(mask.numpy())}
                   for label, mask in zip(target["labels"], target["masks"], strict=True)]
         n_det += len(detections)
         n_truth += len(truths)
@@ -127,8 +118,7 @@ def _evaluate(segmenter, dataset: CocoInstances, output: Path, min_score: float,
     for kind in ("segm", "bbox"):
         ap[kind] = {"AP": 0.0, "AP50": 0.0}
         if results:
-            with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
-                warnings.simplefilter("ignore", DeprecationWarning)
+            with contextlib.redirect_stdout(io.StringIO()), quiet_pycocotools():
                 drop = "bbox" if kind == "segm" else "segmentation"  # loadRes reads the first kind it finds
                 detected = coco.loadRes([{k: v for k, v in r.items() if k != drop} for r in results])
                 evaluator = COCOeval(coco, detected, kind)

@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from skimage import measure
 from tqdm import tqdm
 
+from latte.segmentation.coco import quiet_pycocotools
 from latte.store import atomic_write
 from tools.synth_coco.compose import colour_key, pack_rgb, unpack_rgb
 
@@ -50,8 +50,7 @@ def polygons_iou(segmentation: list[list[float]], mask: np.ndarray) -> float:
     if not segmentation:
         return 0.0
     height, width = mask.shape
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # pycocotools and NumPy 2
+    with quiet_pycocotools():
         decoded = coco_mask.decode(coco_mask.merge(coco_mask.frPyObjects(segmentation, height, width))).astype(bool)
     return float((decoded & mask).sum() / max(1, (decoded | mask).sum()))
 
