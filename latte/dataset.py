@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from latte.calibration import Calibration, CalibrationError
 
@@ -109,6 +110,12 @@ def load_points(path: Path) -> np.ndarray:
         bad = int(np.count_nonzero(~np.isfinite(points[:, :3]).all(axis=1)))
         raise DatasetError(f"point cloud {path} has {bad} points with NaN or infinite coordinates")
     return points
+
+
+def load_image(path: Path) -> np.ndarray:
+    """Read an image file as an (H, W, 3) uint8 RGB array; raises OSError (unreadable or not an image)."""
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGB"))
 
 
 def load_calibration(ref: FrameRef) -> Calibration:

@@ -10,11 +10,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
-import numpy as np
-from PIL import Image, UnidentifiedImageError
 from tqdm import tqdm
 
-from latte.dataset import Dataset
+from latte.dataset import Dataset, load_image
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
 from latte.segmentation.precomputed import instances_path
@@ -45,9 +43,8 @@ def prelabel_sequence(dataset: Dataset, sequence_id: str, segmenter: Segmenter, 
             result.skipped.append(ref.frame_id)
             continue
         try:
-            with Image.open(ref.image) as image:
-                pixels = np.asarray(image.convert("RGB"))
-        except (OSError, UnidentifiedImageError) as exc:
+            pixels = load_image(ref.image)
+        except OSError as exc:  # PIL's UnidentifiedImageError too
             result.failed.append((ref.frame_id, f"unreadable image {ref.image}: {exc}"))
             continue
         instances = segmenter.segment(pixels)

@@ -20,7 +20,7 @@ from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation
 from latte.calibration import CalibrationError
-from latte.dataset import load_calibration
+from latte.dataset import load_calibration, load_image
 from latte.fusion.frame import FrameFusion
 from latte.fusion.render import crop, masked_image
 from latte.labels.classes import keyword_label
@@ -33,8 +33,7 @@ bp = Blueprint("fusion", __name__, url_prefix="/api/frames/<seq>/<frame>")
 def _image(ref) -> np.ndarray:
     if ref.image is None or not ref.image.is_file():
         raise ApiError(404, "not_found", f"frame {ref.sequence_id}/{ref.frame_id} has no camera image")
-    with Image.open(ref.image) as image:
-        return np.asarray(image.convert("RGB"))
+    return load_image(ref.image)
 
 
 def _source(value) -> str:

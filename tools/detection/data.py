@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from PIL import Image
 from pycocotools.coco import COCO
 
+from latte.dataset import load_image
 from latte.segmentation.coco import quiet_pycocotools
 
 
@@ -64,8 +64,7 @@ class CocoInstances(torch.utils.data.Dataset):
         image_id = self.ids[index]
         path = self.image_path(index)
         try:
-            with Image.open(path) as image:
-                pixels = np.asarray(image.convert("RGB"))
+            pixels = load_image(path)
         except OSError as exc:
             raise CocoDataError(f"cannot read image {path}: {exc}") from None
         height, width = pixels.shape[:2]

@@ -13,10 +13,10 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-from PIL import Image, UnidentifiedImageError
+from PIL import Image
 from tqdm import tqdm
 
+from latte.dataset import load_image
 from latte.fusion.render import masked_image
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.coco import write_instances
@@ -35,9 +35,8 @@ def infer_folder(segmenter: MaskRCNNSegmenter, images: Path, output: Path, progr
     found = {}
     for path in tqdm(paths, desc="inference", unit="image", disable=not progress):
         try:
-            with Image.open(path) as image:
-                pixels = np.asarray(image.convert("RGB"))
-        except (OSError, UnidentifiedImageError) as exc:
+            pixels = load_image(path)
+        except OSError as exc:  # PIL's UnidentifiedImageError too
             print(f"  skipped {path}: {exc}", file=sys.stderr)
             continue
         instances = segmenter.segment(pixels)

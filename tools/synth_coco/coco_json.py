@@ -19,12 +19,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
 from pycocotools import mask as coco_mask
 from shapely.geometry import MultiPolygon, Polygon
 from skimage import measure
 from tqdm import tqdm
 
+from latte.dataset import load_image
 from latte.segmentation.coco import quiet_pycocotools
 from latte.store import atomic_write
 from tools.synth_coco.compose import colour_key, pack_rgb, unpack_rgb
@@ -116,9 +116,8 @@ def create_coco(dataset_dir: Path, definitions_path: Path | None = None, info_pa
     for image_id, (image_path, entry) in enumerate(tqdm(sorted(masks.items()), desc="COCO JSON", unit="image",
                                                         disable=not progress), start=1):
         try:
-            with Image.open(dataset_dir / entry["mask"]) as image:
-                mask = np.asarray(image.convert("RGB"))
-        except (OSError, UnidentifiedImageError, KeyError, TypeError) as exc:
+            mask = load_image(dataset_dir / entry["mask"])
+        except (OSError, KeyError, TypeError) as exc:
             raise CocoJsonError(f"{image_path}: cannot read its mask: {exc}") from None
         colours = entry.get("color_categories", {})
         doc["images"].append({"license": license_.get("id", 0), "file_name": Path(image_path).name,
