@@ -121,12 +121,18 @@ class BoxAnnotation:
 MAX_REGIONS = 500
 
 
+def _bounded_list(data: Any, expected: str, counted: str, limit: int) -> list:
+    """``data`` when it is a list of at most ``limit`` items, else a ValidationError saying so."""
+    if not isinstance(data, list):
+        raise ValidationError(f"{expected}, got {type(data).__name__}")
+    if len(data) > limit:
+        raise ValidationError(f"{len(data)} {counted} in one frame; at most {limit}")
+    return data
+
+
 def parse_regions(data: Any) -> list[tuple[float, float, float, float]]:
     """Validate a JSON list of DontCare image regions ``[left, top, right, bottom]`` (pixels)."""
-    if not isinstance(data, list):
-        raise ValidationError(f"dontcare must be a list of [left, top, right, bottom], got {type(data).__name__}")
-    if len(data) > MAX_REGIONS:
-        raise ValidationError(f"{len(data)} DontCare regions in one frame; at most {MAX_REGIONS}")
+    _bounded_list(data, "dontcare must be a list of [left, top, right, bottom]", "DontCare regions", MAX_REGIONS)
     regions = []
     for i, item in enumerate(data):
         if not isinstance(item, list) or len(item) != 4:
@@ -140,10 +146,7 @@ def parse_regions(data: Any) -> list[tuple[float, float, float, float]]:
 
 def parse_boxes(data: Any) -> list[BoxAnnotation]:
     """Validate a JSON list of boxes with unique ids."""
-    if not isinstance(data, list):
-        raise ValidationError(f"boxes must be a list, got {type(data).__name__}")
-    if len(data) > MAX_BOXES:
-        raise ValidationError(f"{len(data)} boxes in one frame; at most {MAX_BOXES}")
+    _bounded_list(data, "boxes must be a list", "boxes", MAX_BOXES)
     boxes = []
     for i, item in enumerate(data):
         try:
