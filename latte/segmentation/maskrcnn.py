@@ -154,7 +154,12 @@ class MaskRCNNSegmenter:
         self.model = model.to(self.device).eval()
         self.class_names = tuple(class_names)
         self.min_score = float(min_score)
-        self.tag = f"{tag}-s{self.min_score:g}"  # names this model and threshold in result caches
+        self.weights_tag = tag
+
+    @property
+    def tag(self) -> str:
+        """Names this model and its score threshold, in result caches."""
+        return f"{self.weights_tag}-s{self.min_score:g}"
 
     @torch.inference_mode()
     def segment(self, image: np.ndarray) -> list[Instance]:

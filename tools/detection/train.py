@@ -42,6 +42,7 @@ from latte.segmentation.maskrcnn import (
     MASKRCNN_WEIGHTS,
     MaskRCNNConfig,
     build_maskrcnn,
+    default_device,
     read_checkpoint,
     save_checkpoint,
 )
@@ -257,7 +258,7 @@ def _save(output: Path, epoch: int, model, names, model_config, optimizer, stage
 def train(config: TrainConfig) -> TrainResult:
     """Run (or resume) a training; raises TrainingError, CocoDataError, WeightsUnavailable, CheckpointError."""
     torch.manual_seed(config.seed)
-    device = torch.device(config.device or ("cuda" if torch.cuda.is_available() else "cpu"))
+    device = torch.device(config.device) if config.device else default_device()
     train_set = CocoInstances(config.train_images, config.train_annotations, config.max_instances, hflip=True)
     names = train_set.class_names
     val_set = None
@@ -312,15 +313,16 @@ def train(config: TrainConfig) -> TrainResult:
                 torch.nn.utils.clip_grad_norm_(params, config.clip)
                 optimizer.step()
                 value = loss.item()
+                parts = {key: losses[key].item() for key in LOSS_KEYS}
                 running.append(value)
                 result.step_losses.append(value)
                 step = epoch * steps_per_epoch + k
                 steps_csv.writerow([epoch + 1, stage, step + 1, lr, f"{value:.6f}",
-                                    *(f"{losses[key].item():.6f}" for key in LOSS_KEYS)])
+                                    *(f"{parts[key]:.6f}" for key in LOSS_KEYS)])
                 if writer is not None:
                     writer.add_scalar("loss/train_step", value, step)
-                    for key in LOSS_KEYS:
-                        writer.add_scalar(f"components/{key}", losses[key].item(), step)
+                    for key, part in parts.items():
+                        writer.add_scalar(f"components/{key}", part, step)
                 bar.set_postfix(loss=f"{sum(running[-20:]) / len(running[-20:]):.3f}")
             train_loss = sum(running) / max(len(running), 1)
             val_loss = validation_loss(model, val_loader, device, config.val_steps) if val_loader else None
