@@ -7,6 +7,9 @@ BIN := $(VENV)/bin
 TORCH_PACKAGES ?= torch==2.14.1 torchvision==0.29.1
 STAMP := $(VENV)/.installed
 NODE_STAMP := node_modules/.installed
+# make demo HOST=... PORT=...
+HOST ?= 127.0.0.1
+PORT ?= 5000
 
 .PHONY: install demo serve test bench lint clean
 
@@ -31,7 +34,7 @@ $(CHROMIUM):
 install: $(STAMP) $(NODE_STAMP)
 
 demo: install
-	$(BIN)/latte demo
+	$(BIN)/latte demo --host $(HOST) --port $(PORT)
 
 test: install $(CHROMIUM)
 	$(BIN)/pytest

@@ -10,20 +10,24 @@ from flask import Flask
 from latte.dataset import Dataset
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
+from latte.segmentation.weights import CLASSIFIER_WEIGHTS, MASKRCNN_WEIGHTS, resolve_weights
 from latte.store import AnnotationStore
 
 
-# torch and torchvision are imported when a model is first asked for, not when the app starts.
+# torch and torchvision are imported when a model is first loaded, not when the app starts; the weights
+# file is found first (that needs no torch), so a server without weights says so at once.
 def _load_maskrcnn(cfg):
+    path = resolve_weights(MASKRCNN_WEIGHTS, cfg["MASKRCNN_WEIGHTS"])
     from latte.segmentation.maskrcnn import load_maskrcnn
 
-    return load_maskrcnn(cfg["MASKRCNN_WEIGHTS"], float(cfg["MIN_SCORE"]), cfg["DEVICE"], bool(cfg["DOWNLOAD_WEIGHTS"]))
+    return load_maskrcnn(path, float(cfg["MIN_SCORE"]), cfg["DEVICE"])
 
 
 def _load_classifier(cfg):
+    path = resolve_weights(CLASSIFIER_WEIGHTS, cfg["CLASSIFIER_WEIGHTS"])
     from latte.segmentation.classifier import load_classifier
 
-    return load_classifier(cfg["CLASSIFIER_WEIGHTS"], cfg["DEVICE"], bool(cfg["DOWNLOAD_WEIGHTS"]))
+    return load_classifier(path, cfg["DEVICE"])
 
 
 def create_app(config: dict[str, Any] | None = None) -> Flask:
@@ -36,8 +40,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
 
     Models (see ``latte.segmentation.weights`` for where weights are looked for):
     ``MASKRCNN_WEIGHTS`` and ``CLASSIFIER_WEIGHTS`` (files; default: the environment
-    variables, then torchvision's cache), ``DOWNLOAD_WEIGHTS`` (let torchvision download
-    missing weights, default False), ``MIN_SCORE`` (Mask R-CNN, default 0.85), ``DEVICE``
+    variables, then torchvision's cache; the server never downloads them: ``latte weights
+    download`` does), ``MIN_SCORE`` (Mask R-CNN, default 0.85), ``DEVICE``
     (default CUDA when there is one, else CPU), ``CACHE_DIR`` (model results per frame,
     default ``<ANNOTATIONS_DIR>/.cache``).
     """
@@ -49,7 +53,6 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         NODE_MODULES=str(Path(__file__).resolve().parents[1] / "node_modules"),
         MASKRCNN_WEIGHTS=None,
         CLASSIFIER_WEIGHTS=None,
-        DOWNLOAD_WEIGHTS=False,
         MIN_SCORE=DEFAULT_MIN_SCORE,
         DEVICE=None,
         CACHE_DIR=None,
@@ -63,6 +66,10 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     from app.api import annotations, frame_data, fusion, page, sequences
 
     cfg = app.config
+    # Relative settings mean the working directory (Flask would take its package folder).
+    for key in ("DATA_DIR", "ANNOTATIONS_DIR", "CACHE_DIR", "MASKRCNN_WEIGHTS", "CLASSIFIER_WEIGHTS"):
+        if cfg.get(key):
+            cfg[key] = str(Path(cfg[key]).expanduser().absolute())
     app.extensions["latte"] = state.LatteState(
         dataset=Dataset.discover(Path(cfg["DATA_DIR"])),
         store=AnnotationStore(Path(cfg["ANNOTATIONS_DIR"])),

@@ -16,9 +16,9 @@ from latte.store import ConflictError, CorruptAnnotationError
 class ApiError(Exception):
     """An error a view raises on purpose: status, short code, readable detail."""
 
-    def __init__(self, status: int, error: str, detail: str):
+    def __init__(self, status: int, error: str, detail: str, **extra):
         super().__init__(detail)
-        self.status, self.error, self.detail = status, error, detail
+        self.status, self.error, self.detail, self.extra = status, error, detail, extra
 
 
 # Library errors and what they mean to a client.
@@ -43,7 +43,7 @@ def _reply(status: int, error: str, detail: str, **extra):
 def init_app(app: Flask) -> None:
     @app.errorhandler(ApiError)
     def api_error(exc: ApiError):
-        return _reply(exc.status, exc.error, exc.detail)
+        return _reply(exc.status, exc.error, exc.detail, **exc.extra)
 
     def library_error(exc: Exception):
         status, error = next(v for t, v in STATUS.items() if isinstance(exc, t))

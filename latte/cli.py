@@ -9,10 +9,12 @@ Examples::
     latte import --data ../shared/data --annotations labels --sequence object-training --format kitti
     latte prelabel --data ../shared/data --sequence object-training --maskrcnn-weights maskrcnn.pth
 
+    latte weights download --maskrcnn --classifier   # torchvision's files, into its cache
+
 Model weights (Mask R-CNN, the Inception v3 crop classifier) come from --maskrcnn-weights /
 --classifier-weights, else LATTE_MASKRCNN_WEIGHTS / LATTE_CLASSIFIER_WEIGHTS, else torchvision's
-cache, else torchvision's download (unless --offline).  Without them the tool still works:
-recordings with instances/<frame>.json files use those masks.
+cache (where `latte weights download` puts them).  Nothing downloads on its own.  Without
+weights the tool still works: recordings with instances/<frame>.json files use those masks.
 
 The server binds to 127.0.0.1 unless ``--host`` says otherwise.
 """
@@ -24,9 +26,18 @@ import sys
 from pathlib import Path
 
 
+def _path(value: str) -> Path:
+    """A path from the command line, made absolute against the working directory now.
+
+    The server and its libraries never see a relative path: Flask resolves those against
+    its package folder, not the folder the user typed them in.
+    """
+    return Path(value).expanduser().absolute()
+
+
 def _model_settings(args: argparse.Namespace) -> dict:
     return {"MASKRCNN_WEIGHTS": args.maskrcnn_weights, "CLASSIFIER_WEIGHTS": args.classifier_weights,
-            "MIN_SCORE": args.min_score, "DEVICE": args.device, "DOWNLOAD_WEIGHTS": not args.offline}
+            "MIN_SCORE": args.min_score, "DEVICE": args.device}
 
 
 def _serve(data: Path, annotations: Path, host: str, port: int, models: dict) -> int:
@@ -82,6 +93,8 @@ def _export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[
             written += 1
         for note in result.notes:
             print(f"  not written: {note}")
+        for remark in result.remarks:
+            print(f"  written: {remark}")
         print(f"{seq_id}: {len(result.files)} file(s), {len(result.notes)} box(es) left out")
     print(f"{written} file(s) under {out.resolve()}")
     return 0
@@ -110,7 +123,7 @@ def _prelabel(args: argparse.Namespace) -> int:
     for seq_id in wanted:
         dataset.sequence(seq_id)  # unknown ids fail before the model loads
     try:
-        segmenter = load_maskrcnn(args.maskrcnn_weights, args.min_score, args.device, not args.offline)
+        segmenter = load_maskrcnn(args.maskrcnn_weights, args.min_score, args.device)
     except (WeightsUnavailable, CheckpointError) as exc:
         print(f"latte prelabel: {exc}", file=sys.stderr)
         return 2
@@ -132,20 +145,44 @@ def _prelabel(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _weights(args: argparse.Namespace) -> int:
+    from latte.segmentation.weights import DOWNLOADABLE, WeightsUnavailable, download_weights
+
+    wanted = [key for key in DOWNLOADABLE if getattr(args, key)]
+    if not wanted:
+        print("latte weights download: name what to fetch: " + ", ".join(f"--{k}" for k in DOWNLOADABLE),
+              file=sys.stderr)
+        return 2
+    failed = 0
+    for key in wanted:
+        source = DOWNLOADABLE[key]
+        if source.cache_path.is_file():
+            print(f"{source.model}: already in {source.cache_path}")
+            continue
+        print(f"{source.model}: downloading {source.url}")
+        try:
+            path = download_weights(source)
+        except WeightsUnavailable as exc:
+            print(f"latte weights download: {exc}", file=sys.stderr)
+            failed += 1
+            continue
+        print(f"{source.model}: saved as {path}")
+    return 1 if failed else 0
+
+
 def _add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> None:
     group = parser.add_argument_group(
         "models", "weights come from these flags, else LATTE_MASKRCNN_WEIGHTS / LATTE_CLASSIFIER_WEIGHTS, else "
-                  "torchvision's cache ($TORCH_HOME/hub/checkpoints), else torchvision's download")
-    group.add_argument("--maskrcnn-weights", type=Path, metavar="FILE",
+                  "torchvision's cache ($TORCH_HOME/hub/checkpoints, where `latte weights download` puts them)")
+    group.add_argument("--maskrcnn-weights", type=_path, metavar="FILE",
                        help="Mask R-CNN weights: torchvision's maskrcnn_resnet50_fpn state dict or a retrained "
-                            "checkpoint from tools/train_maskrcnn.py")
+                            "checkpoint from tools.detection.train")
     if classifier:
-        group.add_argument("--classifier-weights", type=Path, metavar="FILE",
+        group.add_argument("--classifier-weights", type=_path, metavar="FILE",
                            help="Inception v3 ImageNet weights for the crop classifier")
     group.add_argument("--min-score", type=float, default=0.85,
                        help="Mask R-CNN detections below this score are dropped (default: 0.85)")
     group.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when there is one)")
-    group.add_argument("--offline", action="store_true", help="never let torchvision download weights")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -156,8 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     serve = sub.add_parser("serve", help="serve recordings for annotation",
                            description="Serve every recording found under --data at http://HOST:PORT/.")
-    serve.add_argument("--data", type=Path, required=True, help="a recording, or a folder holding several")
-    serve.add_argument("--annotations", type=Path, default=Path("annotations"),
+    serve.add_argument("--data", type=_path, required=True, help="a recording, or a folder holding several")
+    serve.add_argument("--annotations", type=_path, default="annotations",
                        help="where annotations are saved (default: ./annotations)")
     serve.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
     serve.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
@@ -165,8 +202,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser("demo", help="make synthetic demo data if missing, then serve it",
                           description="Write a synthetic 10-frame recording (once) and serve it.")
-    demo.add_argument("--dir", type=Path, default=Path("demo_data"), help="demo data folder (default: ./demo_data)")
-    demo.add_argument("--annotations", type=Path, default=Path("demo_annotations"),
+    demo.add_argument("--dir", type=_path, default="demo_data", help="demo data folder (default: ./demo_data)")
+    demo.add_argument("--annotations", type=_path, default="demo_annotations",
                       help="where annotations are saved (default: ./demo_annotations)")
     demo.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
     demo.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
@@ -178,21 +215,21 @@ def build_parser() -> argparse.ArgumentParser:
                                         "kitti (label_2/<frame>.txt), kitti_tracking (label_02/<sequence>.txt) "
                                         "or json (the tool's own, lossless). Boxes without a label are reported, "
                                         "not written.")
-    export.add_argument("--data", type=Path, required=True, help="the recordings")
-    export.add_argument("--annotations", type=Path, default=Path("annotations"), help="saved annotations")
+    export.add_argument("--data", type=_path, required=True, help="the recordings")
+    export.add_argument("--annotations", type=_path, default="annotations", help="saved annotations")
     export.add_argument("--format", choices=formats, default="kitti")
-    export.add_argument("--out", type=Path, required=True, help="folder to write into")
+    export.add_argument("--out", type=_path, required=True, help="folder to write into")
     export.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
 
     imp = sub.add_parser("import", help="start a sequence's annotations from existing labels",
                          description="Import KITTI label_2 files, a KITTI tracking label_02 file or a json export "
                                      "as the starting annotations of a sequence. Frames with saved work are "
                                      "left alone unless --force (the old revision stays in the history).")
-    imp.add_argument("--data", type=Path, required=True, help="the recordings")
-    imp.add_argument("--annotations", type=Path, default=Path("annotations"), help="saved annotations")
+    imp.add_argument("--data", type=_path, required=True, help="the recordings")
+    imp.add_argument("--annotations", type=_path, default="annotations", help="saved annotations")
     imp.add_argument("--sequence", required=True, help="the sequence id to import into")
     imp.add_argument("--format", choices=formats, default="kitti")
-    imp.add_argument("--labels", type=Path,
+    imp.add_argument("--labels", type=_path,
                      help="label_2 folder, label_02 file or json file (default for kitti: the recording's label_2)")
     imp.add_argument("--force", action="store_true", help="import over frames that have saved work")
 
@@ -203,10 +240,24 @@ def build_parser() -> argparse.ArgumentParser:
                                      "<sequence folder>/instances/<frame>.json, where the tool reads them as "
                                      "precomputed masks. Frames that have a file are skipped: an interrupted "
                                      "run continues where it stopped.")
-    pre.add_argument("--data", type=Path, required=True, help="the recordings")
+    pre.add_argument("--data", type=_path, required=True, help="the recordings")
     pre.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
     pre.add_argument("--overwrite", action="store_true", help="segment frames that already have a file again")
     _add_model_args(pre, classifier=False)
+
+    weights = sub.add_parser("weights", help="download model weights into torchvision's cache",
+                             description="Model weights are never downloaded by the server or by prelabel; this "
+                                         "command fetches torchvision's files into torchvision's cache "
+                                         "($TORCH_HOME/hub/checkpoints), where every command finds them.")
+    wsub = weights.add_subparsers(dest="action", required=True)
+    download = wsub.add_parser("download", help="fetch torchvision's weights files",
+                               description="Fetch torchvision's weights files from torchvision's own URLs into its "
+                                           "cache; files already there are kept. Example: "
+                                           "latte weights download --maskrcnn --classifier")
+    download.add_argument("--maskrcnn", action="store_true", help="Mask R-CNN (maskrcnn_resnet50_fpn, COCO), 170 MB")
+    download.add_argument("--classifier", action="store_true", help="Inception v3 (ImageNet), the crop classifier")
+    download.add_argument("--resnet50", action="store_true",
+                          help="ResNet-50 (ImageNet), the retraining tool's --start imagenet")
     return parser
 
 
@@ -216,6 +267,8 @@ def main(argv: list[str] | None = None) -> int:
         return _serve(args.data, args.annotations, args.host, args.port, _model_settings(args))
     if args.command == "demo":
         return _serve(make_demo_data(args.dir), args.annotations, args.host, args.port, _model_settings(args))
+    if args.command == "weights":
+        return _weights(args)
     from latte.dataset import DatasetError, UnknownIdError
     from latte.exchange import ExchangeError
     from latte.store import StoreError

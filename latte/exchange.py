@@ -49,10 +49,12 @@ class ExchangeError(ValueError):
 
 @dataclass
 class ExportResult:
-    """The files of an export (relative path -> bytes) and what was left out, and why."""
+    """The files of an export (relative path -> bytes), what was left out and why (``notes``), and
+    what was written with a change worth saying (``remarks``: a track id given to a box without one)."""
 
     files: dict[str, bytes] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    remarks: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -151,7 +153,8 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
             track = box.track_id
             if track is None and fmt == "kitti_tracking":
                 track, next_track = next_track, next_track + 1
-                result.notes.append(f"{seq.id}/{ref.frame_id}: box {box.id} had no track id; written as track {track}")
+                result.remarks.append(f"{seq.id}/{ref.frame_id}: box {box.id} has no track id; "
+                                      f"written as track {track}")
             if fmt == "kitti_tracking" and "level" not in (_human_fields(box) or {}):
                 obj = KittiObject(**{**obj.__dict__, "truncated": float(truncation_level(obj.truncated))})
             objects.append((track, obj))
@@ -182,6 +185,18 @@ def _imported_box(box_id: str, obj: KittiObject, calib: Calibration, track_id: i
     note = None if label else f"type {obj.type!r} is not a class; box {box_id} imported without a label"
     return BoxAnnotation(id=box_id, box=box, label=label, track_id=track_id, source="imported",
                          attributes={"kitti": kitti}), note
+
+
+def reference_boxes(ref: FrameRef) -> list[BoxAnnotation]:
+    """The frame's own KITTI ``label_2`` objects as boxes (DontCare left out); [] without a label file.
+
+    Ids are ``<frame>-<line>``, as ``latte import`` gives them, so importing twice adds nothing twice.
+    """
+    if ref.label is None or not ref.label.is_file():
+        return []
+    calib = load_calibration(ref)
+    return [_imported_box(f"{ref.frame_id}-{k}", obj, calib, None)[0]
+            for k, obj in enumerate(read_label_file(ref.label)) if not obj.is_dontcare]
 
 
 def _import_frame(store: AnnotationStore, seq: Sequence, ref: FrameRef, objects: list[tuple[int | None, KittiObject]],

@@ -46,7 +46,15 @@ SIZE_PRIORS: dict[str, tuple[float, float, float]] = {
 
 
 class NoObjectError(ValueError):
-    """The click found no object: ground, empty space, or too few points."""
+    """The click found no object: ground, empty space, or too few points.
+
+    ``oversized``: the cluster was refused for its size (more points or a wider span
+    than an object has): a building, vegetation, or an object bigger than the limits.
+    """
+
+    def __init__(self, message: str, oversized: bool = False):
+        super().__init__(message)
+        self.oversized = oversized
 
 
 @dataclass(frozen=True)
@@ -151,7 +159,8 @@ def _grow(index: FrameIndex, start: int, radius: np.ndarray, config: OneClickCon
         total += len(frontier)
         if total > config.max_points:
             raise NoObjectError(
-                f"the cluster has more than {config.max_points} points: a building or vegetation, not an object"
+                f"the cluster has more than {config.max_points} points: a building or vegetation, not an object",
+                oversized=True,
             )
         if len(frontier):
             lo = np.minimum(lo, xyz[frontier, :2].min(axis=0))
@@ -159,7 +168,8 @@ def _grow(index: FrameIndex, start: int, radius: np.ndarray, config: OneClickCon
             if (hi - lo).max() > config.max_extent:
                 # Stop early: growing a whole building or hedge row costs seconds.
                 raise NoObjectError(
-                    f"the cluster spans more than {config.max_extent:.0f} m: a building or vegetation, not an object"
+                    f"the cluster spans more than {config.max_extent:.0f} m: a building or vegetation, not an object",
+                    oversized=True,
                 )
     return in_cluster
 

@@ -272,7 +272,7 @@ def test_prelabel_writes_masks_files_and_resumes(tmp_path, maskrcnn_file, capsys
     assert sorted(p.name for p in (drive / "instances").iterdir()) == ["0000000000.json"]
     first = (drive / "instances" / "0000000000.json").read_bytes()
     assert main(["prelabel", "--data", str(tmp_path / "d"), "--maskrcnn-weights", str(maskrcnn_file),
-                 "--device", "cpu", "--offline"]) == 0
+                 "--device", "cpu"]) == 0
     out = capsys.readouterr().out
     assert "2 frame(s) segmented" in out and "1 already done" in out
     assert (drive / "instances" / "0000000000.json").read_bytes() == first
@@ -281,5 +281,5 @@ def test_prelabel_writes_masks_files_and_resumes(tmp_path, maskrcnn_file, capsys
     client = _client(tmp_path, drive)  # no weights at all now: the files are the frame's masks
     body = client.post(f"/api/frames/{drive.name}/0000000002/segmentation").get_json()
     assert body["source"] == "masks" and len(body["instances"]) == len(written)
-    assert main(["prelabel", "--data", str(tmp_path / "d"), "--offline"]) == 2
+    assert main(["prelabel", "--data", str(tmp_path / "d")]) == 2
     assert "LATTE_MASKRCNN_WEIGHTS" in capsys.readouterr().err

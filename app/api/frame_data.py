@@ -10,10 +10,13 @@ from app.api.fusion import clicked_instance_label
 from app.api.requests import json_object, require
 from app.errors import ApiError
 from app.state import get_state
-from latte.annotation import BoxAnnotation, ValidationError, parse_point
+from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_point
 from latte.dataset import load_calibration
+from latte.exchange import reference_boxes
+from latte.geometry import bev_iou
 from latte.labels.classes import CLASSES
-from latte.oneclick import one_click
+from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
+from latte.placement import place_box
 from latte.tracking.sequence import propagate_frames
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
@@ -67,11 +70,19 @@ def calibration(seq: str, frame: str):
     })
 
 
+DUPLICATE_IOU = 0.5  # a new box overlapping an existing one this much (BEV) is that object again
+
+
 @bp.post("/oneclick")
 def oneclick(seq: str, frame: str):
-    """``{point: [x, y, z], label?}`` -> ``{box, point_indices, shape_class, label}``; 422 when no object is there.
+    """``{point: [x, y, z], label?, boxes?}`` -> ``{box, point_indices, shape_class, label, duplicate_of}``.
 
-    Without a label, the camera's instance under the clicked point proposes one (source "fusion").
+    Without a label the camera's instance under the clicked point proposes one (source
+    "fusion"); without one either, the size class the box was fitted with is proposed
+    (``attributes.proposal`` "size", unverified).  ``boxes``: the frame's boxes as the page
+    has them; a new box overlapping one of them (BEV IoU > 0.5) answers ``duplicate_of``
+    its id instead of a second box.  422 when no object is there, with ``place``: a box
+    of a plausible class standing on the ground at the click, for the page to offer.
     """
     state = get_state()
     ref = state.dataset.frame(seq, frame)
@@ -80,19 +91,73 @@ def oneclick(seq: str, frame: str):
     label = data.get("label")
     if label is not None and label not in CLASSES:
         raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
+    existing = parse_boxes(data.get("boxes", []))
     source = "oneclick"
     if label is None:
         # A click on a point inside a camera mask proposes that instance's class, and sizes by it.
         label = clicked_instance_label(seq, frame, point)
         source = "fusion" if label else source
-    result = one_click(state.frames.get(ref).index, point, label=label)
-    box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=result.box, label=label, source=source)
+    loaded = state.frames.get(ref)
+    try:
+        result = one_click(loaded.index, point, label=label)
+    except NoObjectError as exc:
+        guess = label if label in SIZE_PRIORS else ("Truck" if exc.oversized else "Car")
+        placed = place_box(loaded.ground_model, point[:2], guess)
+        box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=placed, label=guess, source="manual")
+        raise ApiError(422, "no_object", str(exc), place=box.to_json()) from None
+    attributes = {}
+    if label is None and result.shape_class is not None:
+        label, attributes = result.shape_class, {"proposal": "size"}
+    box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=result.box, label=label, source=source, attributes=attributes)
+    duplicate = max(existing, key=lambda b: bev_iou(b.box, result.box), default=None)
+    if duplicate is not None and bev_iou(duplicate.box, result.box) <= DUPLICATE_IOU:
+        duplicate = None
     return jsonify({
         "box": box.to_json(),
         "point_indices": result.point_indices.tolist(),
         "shape_class": result.shape_class,
         "label": label,
+        "duplicate_of": duplicate.id if duplicate else None,
     })
+
+
+def _numbers(value, n: int, name: str) -> list[float]:
+    """A JSON list of ``n`` finite numbers, or a 400 naming ``name``."""
+    if not isinstance(value, list) or len(value) != n:
+        raise ValidationError(f"{name} must be a list of {n} numbers, got {value!r:.60}")
+    return list(parse_point([*value, 0.0, 0.0][:3], name))[:n]
+
+
+@bp.post("/place")
+def place(seq: str, frame: str):
+    """``{center: [x, y], label, size?: [l, w], yaw?}`` -> ``{box}``: a box drawn by hand, unsaved.
+
+    It stands on the frame's ground model with the height of ``label``'s size prior;
+    without ``size`` the prior's footprint.  Source "manual".
+    """
+    state = get_state()
+    ref = state.dataset.frame(seq, frame)
+    data = json_object()
+    center = _numbers(require(data, "center"), 2, "center")
+    label = require(data, "label")
+    if label not in SIZE_PRIORS:
+        raise ValidationError(f"label {label!r:.40} is not one of {list(SIZE_PRIORS)}")
+    size = _numbers(data["size"], 2, "size") if data.get("size") is not None else None
+    [yaw] = _numbers([data.get("yaw", 0.0)], 1, "yaw")
+    try:
+        placed = place_box(state.frames.get(ref).ground_model, center, label, size, yaw)
+    except ValueError as exc:
+        raise ValidationError(str(exc)) from None
+    return jsonify({"box": BoxAnnotation(id=uuid.uuid4().hex[:12], box=placed, label=label,
+                                         source="manual").to_json()})
+
+
+@bp.get("/reference")
+def reference(seq: str, frame: str):
+    """``{boxes}``: the recording's own labels of this frame (KITTI ``label_2``), read-only, in the
+    LiDAR frame; empty when it has none."""
+    ref = get_state().dataset.frame(seq, frame)
+    return jsonify({"boxes": [b.to_json() for b in reference_boxes(ref)]})
 
 
 @bp.post("/propagate")

@@ -35,7 +35,8 @@ def export(seq: str):
     """``?format=kitti|kitti_tracking|json``: the sequence's saved labels as a zip download.
 
     What was not written (boxes without a label, outside the camera) is listed in
-    ``export_notes.txt`` inside the zip and in the ``X-Export-Notes`` header (a count).
+    ``export_notes.txt`` inside the zip and counted in the ``X-Export-Notes`` header; boxes
+    written with a change (a track id given) are listed there too.
     """
     state = get_state()
     fmt = request.args.get("format", "kitti")
@@ -46,8 +47,9 @@ def export(seq: str):
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         for name, data in sorted(result.files.items()):
             archive.writestr(name, data)
-        if result.notes:
-            archive.writestr("export_notes.txt", "\n".join(result.notes) + "\n")
+        lines = [f"not written: {n}" for n in result.notes] + [f"written: {r}" for r in result.remarks]
+        if lines:
+            archive.writestr("export_notes.txt", "\n".join(lines) + "\n")
     response = Response(buffer.getvalue(), mimetype="application/zip")
     response.headers["Content-Disposition"] = f'attachment; filename="{seq}-{fmt}.zip"'
     response.headers["X-Export-Notes"] = str(len(result.notes))

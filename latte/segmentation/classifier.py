@@ -18,11 +18,15 @@ from torchvision.models.inception import Inception3
 
 from latte.labels.classes import keyword_label
 from latte.segmentation.maskrcnn import default_device
-from latte.segmentation.weights import CheckpointError, WeightsSource, read_weights_file, resolve_weights, state_dict_in
+from latte.segmentation.weights import (
+    CLASSIFIER_WEIGHTS,
+    CheckpointError,
+    read_weights_file,
+    resolve_weights,
+    state_dict_in,
+)
 
 IMAGENET_CATEGORIES: tuple[str, ...] = tuple(Inception_V3_Weights.IMAGENET1K_V1.meta["categories"])
-CLASSIFIER_WEIGHTS = WeightsSource("Inception v3 crop classifier", "LATTE_CLASSIFIER_WEIGHTS",
-                                   "--classifier-weights", Inception_V3_Weights.IMAGENET1K_V1.url)
 INPUT_SIZE = 299
 _MEAN = torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1)
 _STD = torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1)
@@ -77,10 +81,9 @@ class CropClassifier:
         return label_of_predictions(self.predict(crop))
 
 
-def load_classifier(weights: str | Path | None = None, device: torch.device | str | None = None,
-                    allow_download: bool = False) -> CropClassifier:
+def load_classifier(weights: str | Path | None = None, device: torch.device | str | None = None) -> CropClassifier:
     """Resolve Inception v3 weights like Mask R-CNN's, load them; raise ``WeightsUnavailable``."""
-    path = resolve_weights(CLASSIFIER_WEIGHTS, weights, allow_download)
+    path = resolve_weights(CLASSIFIER_WEIGHTS, weights)
     state = state_dict_in(read_weights_file(path))
     model = build_inception()
     try:

@@ -25,8 +25,8 @@ from torchvision.ops.misc import FrozenBatchNorm2d
 
 from latte.segmentation.base import DEFAULT_MIN_SCORE, Instance
 from latte.segmentation.weights import (
+    MASKRCNN_WEIGHTS,
     CheckpointError,
-    WeightsSource,
     describe,
     read_weights_file,
     resolve_weights,
@@ -37,8 +37,6 @@ from latte.store import atomic_writer
 CHECKPOINT_FORMAT = "latte-maskrcnn"
 COCO_CATEGORIES: tuple[str, ...] = tuple(MaskRCNN_ResNet50_FPN_Weights.COCO_V1.meta["categories"])
 NOT_A_CLASS = {"__background__", "N/A"}  # COCO's index 0 and its unused ids
-MASKRCNN_WEIGHTS = WeightsSource("Mask R-CNN", "LATTE_MASKRCNN_WEIGHTS", "--maskrcnn-weights",
-                                 MaskRCNN_ResNet50_FPN_Weights.COCO_V1.url)
 
 
 @dataclass(frozen=True)
@@ -182,12 +180,12 @@ class MaskRCNNSegmenter:
 
 
 def load_maskrcnn(weights: str | Path | None = None, min_score: float = DEFAULT_MIN_SCORE,
-                  device: torch.device | str | None = None, allow_download: bool = False) -> MaskRCNNSegmenter:
+                  device: torch.device | str | None = None) -> MaskRCNNSegmenter:
     """Resolve the weights (see :mod:`latte.segmentation.weights`), build the model and load them.
 
     Raises ``WeightsUnavailable`` (no file) or :class:`CheckpointError` (a file that does not fit).
     """
-    path = resolve_weights(MASKRCNN_WEIGHTS, weights, allow_download)
+    path = resolve_weights(MASKRCNN_WEIGHTS, weights)
     state, names, config, _ = read_checkpoint(path)
     model = build_maskrcnn(names, config)
     try:

@@ -33,7 +33,6 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import torch
-from torchvision.models import ResNet50_Weights
 from torchvision.models.detection.faster_rcnn import FastRCNNPredictor
 from torchvision.models.detection.mask_rcnn import MaskRCNNPredictor
 from tqdm import tqdm
@@ -47,8 +46,8 @@ from latte.segmentation.maskrcnn import (
     save_checkpoint,
 )
 from latte.segmentation.weights import (
+    RESNET50_WEIGHTS,
     CheckpointError,
-    WeightsSource,
     WeightsUnavailable,
     read_weights_file,
     resolve_weights,
@@ -58,8 +57,6 @@ from latte.store import atomic_writer
 from tools.detection.data import CocoDataError, CocoInstances, collate
 
 STARTS = ("coco", "imagenet", "last", "scratch")
-RESNET50_WEIGHTS = WeightsSource("ResNet-50 ImageNet", "LATTE_RESNET50_WEIGHTS", "--imagenet-weights",
-                                 ResNet50_Weights.IMAGENET1K_V1.url)
 COCO_START_WEIGHTS = replace(MASKRCNN_WEIGHTS, cli_flag="--coco-weights")
 LOSS_KEYS = ("loss_classifier", "loss_box_reg", "loss_mask", "loss_objectness", "loss_rpn_box_reg")
 

@@ -1,0 +1,144 @@
+"""Boxes by hand: the place route, what a refused one-click offers, duplicates, size-class proposals."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from synthetic_data import SYN_SEQ
+
+from latte.dataset import load_points
+from latte.geometry import Box3D, bev_iou
+from latte.ground import segment_ground
+from latte.oneclick import SIZE_PRIORS, FrameIndex, NoObjectError, OneClickConfig, one_click
+from latte.placement import place_box
+
+FRAME = "0000000000"
+BASE = f"/api/frames/{SYN_SEQ}/{FRAME}"
+
+
+def _frame(synthetic_root):
+    drive = synthetic_root / "2000_01_01" / SYN_SEQ
+    points = np.fromfile(drive / "velodyne_points" / "data" / f"{FRAME}.bin", dtype="<f4").reshape(-1, 4)
+    objects = json.loads((drive / "truth" / f"{FRAME}.json").read_text())["objects"]
+    ids = np.load(drive / "truth" / f"{FRAME}_point_ids.npy")
+    return points, objects, ids
+
+
+def _point_of(points, ids, ground, obj):
+    mine = np.flatnonzero((ids == obj["id"]) & ~ground)
+    high = mine[points[mine, 2] > obj["center"][2]]
+    return points[high[len(high) // 2], :3].tolist()
+
+
+def test_a_placed_box_stands_on_the_ground_model_with_the_prior_height(synthetic_root):
+    points, _, _ = _frame(synthetic_root)
+    _, model = segment_ground(points)
+    box = place_box(model, (12.0, -3.0), "Truck", size_lw=(9.0, 2.5), yaw=4.0)
+    ground_z = model.ground_z(np.array([[12.0, -3.0]]))[0]
+    assert box.bottom_z == pytest.approx(ground_z) and box.size == (9.0, 2.5, SIZE_PRIORS["Truck"][2])
+    assert box.yaw == pytest.approx(4.0 - 2 * np.pi)
+    assert place_box(model, (5.0, 0.0), "Pedestrian").size == SIZE_PRIORS["Pedestrian"]
+    with pytest.raises(ValueError, match="no size prior"):
+        place_box(model, (5.0, 0.0), "Misc")
+    with pytest.raises(ValueError, match="sides must be"):
+        place_box(model, (5.0, 0.0), "Car", size_lw=(0.0, 1.0))
+
+
+def test_place_route_validates_and_answers_an_unsaved_manual_box(client, synthetic_root):
+    r = client.post(f"{BASE}/place", json={"center": [10.0, 2.0], "size": [4.5, 1.9], "yaw": 0.5, "label": "Car"})
+    assert r.status_code == 200, r.get_json()
+    box = r.get_json()["box"]
+    assert box["source"] == "manual" and box["label"] == "Car" and box["verified"] is False
+    assert box["size"] == [4.5, 1.9, SIZE_PRIORS["Car"][2]] and box["center"][:2] == [10.0, 2.0]
+    assert client.get(f"{BASE}/annotation").get_json()["revision"] == 0  # nothing saved
+    bad = [{"center": [10.0], "label": "Car"}, {"center": [10.0, "x"], "label": "Car"},
+           {"center": [10.0, 2.0], "label": "Tractor"}, {"center": [10.0, 2.0], "label": "Car", "size": [-1, 2]},
+           {"center": [10.0, 2.0], "label": "Car", "size": [400, 2]}, {"center": [1e400, 2.0], "label": "Car"},
+           {"center": [10.0, 2.0]}]
+    for body in bad:
+        r = client.post(f"{BASE}/place", json=body)
+        assert r.status_code == 400, body
+    r = client.post(f"{BASE}/place", data='{"center": [NaN, 1], "label": "Car"}', content_type="application/json")
+    assert r.status_code == 400
+    assert client.post(f"/api/frames/{SYN_SEQ}/nope/place", json={"center": [1, 2], "label": "Car"}).status_code == 404
+
+
+def test_a_refused_click_offers_a_box_to_place(client, synthetic_root):
+    points, objects, ids = _frame(synthetic_root)
+    ground = np.frombuffer(client.get(f"{BASE}/ground").data, dtype=np.uint8).astype(bool)
+    r = client.post(f"{BASE}/oneclick", json={"point": [0.0, 0.0, 40.0]})
+    body = r.get_json()
+    assert r.status_code == 422 and body["place"]["label"] == "Car" and body["place"]["center"][:2] == [0.0, 0.0]
+    wall = next(o for o in objects if o["label"] == "Wall" and o["size"][0] > 25)
+    r = client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, wall)})
+    body = r.get_json()
+    assert r.status_code == 422 and "spans more than" in body["detail"]
+    assert body["place"]["label"] == "Truck" and body["place"]["size"] == list(SIZE_PRIORS["Truck"])
+
+
+def test_an_oversized_cluster_is_flagged(synthetic_root):
+    points, objects, ids = _frame(synthetic_root)
+    ground, model = segment_ground(points)
+    index = FrameIndex(points, ground, model)
+    car = max((o for o in objects if o["label"] == "Car"), key=lambda o: np.count_nonzero(ids == o["id"]))
+    click = np.asarray(_point_of(points, ids, ground, car))
+    with pytest.raises(NoObjectError) as refused:
+        one_click(index, click, OneClickConfig(max_points=20))
+    assert refused.value.oversized
+    with pytest.raises(NoObjectError) as empty:
+        one_click(index, np.array([0.0, 0.0, 40.0]))
+    assert not empty.value.oversized
+
+
+def test_a_second_click_on_a_boxed_object_names_the_box(client, synthetic_root):
+    points, objects, ids = _frame(synthetic_root)
+    ground = np.frombuffer(client.get(f"{BASE}/ground").data, dtype=np.uint8).astype(bool)
+    cars = sorted((o for o in objects if o["label"] == "Car"), key=lambda o: -np.count_nonzero(ids == o["id"]))
+    first = client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, cars[0])}).get_json()
+    assert first["duplicate_of"] is None
+    again = client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, cars[0]),
+                                                  "boxes": [first["box"]]}).get_json()
+    assert again["duplicate_of"] == first["box"]["id"]
+    other = client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, cars[1]),
+                                                  "boxes": [first["box"]]}).get_json()
+    assert other["duplicate_of"] is None
+    assert client.post(f"{BASE}/oneclick", json={"point": [1, 2, 3], "boxes": [{"id": "x"}]}).status_code == 400
+
+
+def test_without_camera_masks_the_size_class_is_proposed(tmp_path):
+    from app import create_app
+    from latte.synthetic import make_sequence, write_raw_sequence
+
+    drive = write_raw_sequence(make_sequence(seed=1, n_frames=1), tmp_path / "d")
+    for f in (drive / "instances").glob("*.json"):
+        f.unlink()
+    client = create_app({"DATA_DIR": str(tmp_path / "d"), "ANNOTATIONS_DIR": str(tmp_path / "a")}).test_client()
+    objects = json.loads((drive / "truth" / f"{FRAME}.json").read_text())["objects"]
+    ids = np.load(drive / "truth" / f"{FRAME}_point_ids.npy")
+    points = load_points(drive / "velodyne_points" / "data" / f"{FRAME}.bin")
+    base = f"/api/frames/{drive.name}/{FRAME}"
+    ground = np.frombuffer(client.get(f"{base}/ground").data, dtype=np.uint8).astype(bool)
+    car = max((o for o in objects if o["label"] == "Car"), key=lambda o: np.count_nonzero(ids == o["id"]))
+    body = client.post(f"{base}/oneclick", json={"point": _point_of(points, ids, ground, car)}).get_json()
+    box = body["box"]
+    assert body["shape_class"] == "Car" and box["label"] == "Car" and box["source"] == "oneclick"
+    assert box["attributes"] == {"proposal": "size"} and box["verified"] is False
+    assert bev_iou(Box3D(box["center"], box["size"], box["yaw"]), Box3D(car["center"], car["size"], car["yaw"])) > 0.7
+
+
+def test_reference_labels_are_the_recordings_own(client, kitti_object, tmp_path):
+    from app import create_app
+    from latte.labels.kitti import read_label_file
+
+    app = create_app({"DATA_DIR": str(kitti_object), "ANNOTATIONS_DIR": str(tmp_path / "a")})
+    ref_client = app.test_client()
+    boxes = ref_client.get("/api/frames/object-training/000001/reference").get_json()["boxes"]
+    objects = [o for o in read_label_file(kitti_object / "label_2" / "000001.txt") if not o.is_dontcare]
+    assert [b["label"] for b in boxes] == [o.type for o in objects]
+    assert [b["id"] for b in boxes] == [f"000001-{k}" for k in range(len(objects))]
+    points = load_points(kitti_object / "velodyne" / "000001.bin")
+    for b in boxes:  # every KITTI box holds LiDAR points (the data README's check)
+        assert Box3D(b["center"], b["size"], b["yaw"]).contains(points[:, :3]).any()
+    assert client.get(f"{BASE}/reference").get_json() == {"boxes": []}  # raw drives have no label_2
