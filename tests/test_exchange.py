@@ -214,3 +214,24 @@ def test_cli_import_and_export(kitti_object, tmp_path, capsys):
     assert len(list((tmp_path / "out" / "object-training" / "label_2").glob("*.txt"))) == 8
     assert cli_main(["import", *args, "--sequence", "missing"]) == 2
     assert "no sequence 'missing'" in capsys.readouterr().err
+
+
+def test_a_box_given_a_track_id_on_export_is_written_and_said_so(synthetic_root, tmp_path, capsys):
+    box = BoxAnnotation("nt", Box3D((12, 1, -0.9), (4, 1.7, 1.5), 0.1), "Car")  # no track id
+    store = AnnotationStore(tmp_path / "ann")
+    store.save(SYN_SEQ, "0000000001", 0, [box])
+    result = export_sequence(Dataset.discover(synthetic_root), store, SYN_SEQ, "kitti_tracking")
+    [line] = result.files[f"label_02/{SYN_SEQ}.txt"].decode().splitlines()
+    assert line.startswith("1 0 Car ") and result.notes == []
+    assert result.remarks == [f"{SYN_SEQ}/0000000001: box nt has no track id; written as track 0"]
+    args = ["--data", str(synthetic_root), "--annotations", str(tmp_path / "ann"), "--out", str(tmp_path / "o")]
+    assert cli_main(["export", *args, "--format", "kitti_tracking"]) == 0
+    out = capsys.readouterr().out
+    assert "written: " in out and "not written" not in out and "0 box(es) left out" in out
+
+
+def test_help_names_only_what_exists(capsys):
+    with pytest.raises(SystemExit):
+        cli_main(["demo", "--help"])
+    text = capsys.readouterr().out
+    assert "tools.detection.train" in text and "train_maskrcnn" not in text

@@ -10,6 +10,8 @@ from flask import Blueprint, Response, jsonify, request
 from app.errors import ApiError
 from app.state import get_state
 from latte.exchange import FORMATS, export_sequence
+from latte.labels.classes import CLASSES
+from latte.oneclick import SIZE_PRIORS
 
 bp = Blueprint("sequences", __name__, url_prefix="/api")
 
@@ -28,6 +30,12 @@ def list_sequences():
             "revisions": state.store.revisions(seq.id),
         })
     return jsonify({"sequences": out})
+
+
+@bp.get("/classes")
+def classes():
+    """``{classes, size_priors}``: the label classes and the size prior (l, w, h) of those that have one."""
+    return jsonify({"classes": list(CLASSES), "size_priors": {k: list(v) for k, v in SIZE_PRIORS.items()}})
 
 
 @bp.get("/sequences/<seq>/export")

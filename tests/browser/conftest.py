@@ -41,21 +41,40 @@ def page_data(tmp_path_factory) -> Path:
 
 
 @pytest.fixture()
-def server(page_data, tmp_path):
+def serve(tmp_path):
+    """Start a server on a recording folder: ``serve(data_dir) -> {url, annotations, app}``."""
     from app import create_app
 
-    app = create_app({"DATA_DIR": str(page_data), "ANNOTATIONS_DIR": str(tmp_path / "annotations")})
-    srv = make_server("127.0.0.1", 0, app, threaded=True)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    yield {"url": f"http://127.0.0.1:{srv.server_port}", "annotations": tmp_path / "annotations", "app": app}
-    srv.shutdown()
-    thread.join()
+    running = []
+
+    def start(data: Path) -> dict:
+        annotations = tmp_path / f"annotations{len(running)}"
+        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations)})
+        srv = make_server("127.0.0.1", 0, app, threaded=True)
+        thread = threading.Thread(target=srv.serve_forever, daemon=True)
+        thread.start()
+        running.append((srv, thread))
+        return {"url": f"http://127.0.0.1:{srv.server_port}", "annotations": annotations, "app": app}
+
+    yield start
+    for srv, thread in running:
+        srv.shutdown()
+        thread.join()
 
 
 @pytest.fixture()
-def page(browser, server, request):
-    context = browser.new_context(viewport={"width": 1600, "height": 900})
+def server(page_data, serve):
+    return serve(page_data)
+
+
+@pytest.fixture()
+def viewport():
+    return {"width": 1600, "height": 900}
+
+
+@pytest.fixture()
+def page(browser, request, viewport):
+    context = browser.new_context(viewport=viewport)
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))

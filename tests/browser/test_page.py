@@ -7,63 +7,11 @@ import json
 
 import numpy as np
 import pytest
+from pagehelpers import FRAME0, FRAME1, SEQ, _best_car, _boxes, _one_click, _open, _open_with_a_box, _truth
 from PIL import Image
 
 from latte.geometry import Box3D, bev_iou
 from latte.store import AnnotationStore
-
-SEQ = "2000_01_01_drive_0001_sync"
-FRAME0, FRAME1 = "0000000000", "0000000001"
-
-
-def _truth(page_data, frame=FRAME0):
-    drive = page_data / "2000_01_01" / SEQ
-    objects = json.loads((drive / "truth" / f"{frame}.json").read_text())["objects"]
-    ids = np.load(drive / "truth" / f"{frame}_point_ids.npy")
-    points = np.fromfile(drive / "velodyne_points" / "data" / f"{frame}.bin", dtype="<f4").reshape(-1, 4)
-    return objects, ids, points
-
-
-def _open(page, server):
-    page.goto(server["url"] + "/")
-    page.wait_for_function("window.latte && window.latte.viewer.count > 0 && window.latte.timings.firstRender",
-                           timeout=30000)
-
-
-def _best_car(page_data):
-    objects, ids, points = _truth(page_data)
-    cars = [o for o in objects if o["label"] == "Car"]
-    car = max(cars, key=lambda o: np.count_nonzero(ids == o["id"]))
-    mine = points[ids == car["id"], :3]
-    box = Box3D(car["center"], car["size"], car["yaw"])
-    # A point on the top half of the car, nearest its centre: clearly not ground.
-    high = mine[mine[:, 2] > box.center[2]]
-    return car, high[np.argmin(np.linalg.norm(high - np.asarray(box.center), axis=1))]
-
-
-def _one_click(page, xyz):
-    page.evaluate("b => window.latte.viewer.frameBox(b)", {"center": list(map(float, xyz)), "size": [4, 2, 1.5],
-                                                            "yaw": 0.0})
-    page.wait_for_timeout(100)
-    target = page.evaluate("p => window.latte.viewer.projectToScreen(p)", list(map(float, xyz)))
-    count = page.evaluate("window.latte.editor.boxes.length")
-    page.keyboard.down("a")
-    page.mouse.click(target["x"], target["y"])
-    page.keyboard.up("a")
-    return count
-
-
-def _open_with_a_box(page, server, page_data):
-    """Open frame 0 and one-click the best-seen car; return its box."""
-    _open(page, server)
-    _, point = _best_car(page_data)
-    _one_click(page, point)
-    page.wait_for_function("window.latte.editor.boxes.length === 1")
-    return _boxes(page)[0]
-
-
-def _boxes(page):
-    return page.evaluate("window.latte.editor.boxes")
 
 
 def test_page_shows_points_and_draws_them(page, server, page_data):
@@ -163,6 +111,7 @@ def test_stale_save_shows_the_conflict_and_keeps_the_edits(page, server, page_da
     page.keyboard.press("Control+s")
     page.wait_for_selector("#conflict:not([hidden])")
     assert "someone saved" in page.locator("#conflict").inner_text().lower()
+    assert page.locator("#conflict .detail").inner_text().endswith("their changes.")  # its own sentence
     assert _boxes(page) == [mine]  # nothing lost
     assert AnnotationStore(server["annotations"]).load(SEQ, FRAME0).boxes == ()  # nothing overwritten
     page.click("#conflict button.overwrite")
@@ -227,8 +176,8 @@ def test_the_cameras_class_is_one_click_away(page, server, page_data):
     assert _boxes(page)[0]["label"] is None
     page.select_option("select.mask-source", "model")  # no weights on the test server: said in words
     page.click("button.show-masks")
-    page.wait_for_function("document.querySelector('.masks').textContent.includes('unavailable')")
-    assert "--maskrcnn-weights" in page.locator(".masks").inner_text()
+    page.wait_for_function("document.querySelector('.masks').textContent.includes('No Mask R-CNN weights')")
+    assert "--maskrcnn-weights" in page.locator(".masks .notice").inner_text()
     assert [e for e in page.errors if "status of 503" not in e] == []  # the browser logs the 503 itself
 
 

@@ -1,4 +1,7 @@
 // Draws the frame's boxes (edges, a heading tick) and the selected box's edit handles.
+// What a box is shows in its colour (its class); how sure it is in its style: a tracked box
+// not yet verified is dashed and lightly filled, a predicted one (not re-found on the
+// points) is hot magenta, dashed and filled, so it stands out from above and from the side.
 
 import * as THREE from 'three';
 
@@ -8,13 +11,24 @@ const COLOURS = {
 };
 const SELECTED = 0xffffff;
 const UNKNOWN = 0xbdbdbd;
+export const PREDICTED = 0xff3df5;
+export const REFERENCE = 0xe8e8e8;
+const DASH = { dashSize: 0.14, gapSize: 0.08 }; // in the unit box's edge lengths: ~4-7 dashes an edge
+
+// 'solid', 'tracked' (unverified, re-found) or 'predicted' (unverified, not re-found).
+export function boxStyle(box) {
+  if (box.verified || box.source !== 'tracked') return 'solid';
+  return box.attributes?.predicted ? 'predicted' : 'tracked';
+}
 
 const unitEdges = new THREE.EdgesGeometry(new THREE.BoxGeometry(1, 1, 1));
 const unitBox = new THREE.BoxGeometry(1, 1, 1);
 const handleGeometry = new THREE.SphereGeometry(1, 12, 8);
 
 export class BoxLayer {
-  constructor() {
+  // readOnly: reference labels, drawn in one light colour, never picked or edited.
+  constructor({ readOnly = false } = {}) {
+    this.readOnly = readOnly;
     this.group = new THREE.Group();
     this.handles = new THREE.Group();
     this.group.add(this.handles);
@@ -23,6 +37,7 @@ export class BoxLayer {
 
   static colour(box, selected) {
     if (selected) return SELECTED;
+    if (boxStyle(box) === 'predicted') return PREDICTED;
     return COLOURS[box.label] ?? UNKNOWN;
   }
 
@@ -30,7 +45,10 @@ export class BoxLayer {
     for (const child of [...this.group.children]) {
       if (child !== this.handles) {
         this.group.remove(child);
-        child.traverse((o) => o.material?.dispose());
+        child.traverse((o) => {
+          o.material?.dispose();
+          if (o.userData.ownGeometry) o.geometry.dispose();
+        });
       }
     }
     this.pickables = [];
@@ -39,21 +57,35 @@ export class BoxLayer {
       const object = new THREE.Group();
       object.position.set(...box.center);
       object.rotation.z = box.yaw;
-      const colour = BoxLayer.colour(box, selected);
-      const dashed = box.source === 'tracked' && !box.verified;
+      const colour = this.readOnly ? REFERENCE : BoxLayer.colour(box, selected);
+      const style = this.readOnly ? 'reference' : boxStyle(box);
+      const dashed = style !== 'solid';
       const material = dashed
-        ? new THREE.LineDashedMaterial({ color: colour, dashSize: 0.03, gapSize: 0.03 })
+        ? new THREE.LineDashedMaterial({ color: colour, ...DASH })
         : new THREE.LineBasicMaterial({ color: colour });
       const edges = new THREE.LineSegments(unitEdges, material);
       edges.scale.set(...box.size);
       if (dashed) edges.computeLineDistances();
       object.add(edges);
+      if (style === 'tracked' || style === 'predicted') {
+        const fill = new THREE.Mesh(unitBox, new THREE.MeshBasicMaterial({
+          color: colour, transparent: true, opacity: style === 'predicted' ? 0.3 : 0.16, depthWrite: false,
+        }));
+        fill.scale.set(...box.size);
+        object.add(fill);
+      }
       // The heading: a tick from the centre through the front face.
       const [l] = box.size;
       const tick = new THREE.BufferGeometry().setFromPoints([
         new THREE.Vector3(0, 0, 0), new THREE.Vector3(l / 2 + 0.5, 0, 0),
       ]);
-      object.add(new THREE.Line(tick, new THREE.LineBasicMaterial({ color: colour })));
+      const tickLine = new THREE.Line(tick, new THREE.LineBasicMaterial({ color: colour }));
+      tickLine.userData.ownGeometry = true;
+      object.add(tickLine);
+      if (this.readOnly) {
+        this.group.add(object);
+        continue;
+      }
       const pick = new THREE.Mesh(unitBox, new THREE.MeshBasicMaterial({ visible: false }));
       pick.scale.set(...box.size);
       pick.userData = { boxId: box.id };
@@ -61,7 +93,7 @@ export class BoxLayer {
       this.pickables.push(pick);
       this.group.add(object);
     }
-    this.updateHandles(boxes.find((b) => b.id === selectedId) || null);
+    if (!this.readOnly) this.updateHandles(boxes.find((b) => b.id === selectedId) || null);
   }
 
   // Handles: one on each side face and the top (resize), one ahead of the box (rotate).

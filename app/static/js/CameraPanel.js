@@ -1,7 +1,7 @@
 // The camera image with the frame's boxes projected on it, and the two fusion panels.
 
 import { ApiError } from './api.js';
-import { BoxLayer } from './BoxLayer.js';
+import { BoxLayer, boxStyle } from './BoxLayer.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 
 const SOURCE_NAMES = { masks: 'the masks file', maskrcnn: 'Mask R-CNN', classifier: 'the crop classifier' };
@@ -42,10 +42,12 @@ export class CameraPanel {
     this.crop = element.querySelector('.crop');
     this.cameraLabel = element.querySelector('.camera-label');
     this.source = element.querySelector('select.mask-source');
-    this.image.addEventListener('load', () => this.draw());
+    this.wrap = element.querySelector('.image-wrap');
+    this.image.addEventListener('load', () => { this.wrap.classList.remove('no-image'); this.draw(); });
     this.image.addEventListener('error', () => {
+      // Nothing of the image stays on the page: no empty canvas over the buttons below.
+      this.wrap.classList.add('no-image');
       this.message.textContent = 'This frame has no camera image.';
-      this.overlay.width = 0;
     });
     editor.addEventListener('frameLoaded', () => this.load());
     editor.addEventListener('boxesChanged', () => this.draw());
@@ -80,8 +82,10 @@ export class CameraPanel {
       const pts = corners(box).map((c) => project(calibration, c));
       if (pts.some((p) => p === null)) continue;
       const selected = box.id === this.editor.selectedId;
+      const style = boxStyle(box);
       ctx.strokeStyle = `#${BoxLayer.colour(box, selected).toString(16).padStart(6, '0')}`;
-      ctx.lineWidth = selected ? 3 : 1.5;
+      ctx.lineWidth = selected || style === 'predicted' ? 3 : 2;
+      ctx.setLineDash(style === 'solid' ? [] : [10, 6]);
       ctx.beginPath();
       for (const [a, b] of EDGES) {
         ctx.moveTo(...pts[a]);
@@ -91,14 +95,24 @@ export class CameraPanel {
     }
   }
 
+  // One short line that says what to do; the server's whole reason behind a disclosure.
   explain(target, error, what) {
-    if (error instanceof ApiError && error.status === 404) {
-      target.textContent = `${what} is not available: ${error.message}`;
-    } else if (error instanceof ApiError && error.status === 503) {
-      target.textContent = `${what} is unavailable: ${error.message}`;
+    const line = document.createElement('p');
+    line.className = 'notice';
+    if (error instanceof ApiError && error.status === 503) {
+      line.textContent = this.maskSource === 'model'
+        ? 'No Mask R-CNN weights: run `latte weights download --maskrcnn` or start with --maskrcnn-weights FILE.'
+        : 'No camera masks for this frame: add instances/<frame>.json (latte prelabel) or Mask R-CNN weights.';
+    } else if (error instanceof ApiError && error.status === 404) {
+      line.textContent = `${what}: this frame has no camera image.`;
     } else {
-      target.textContent = `${what} failed: ${error.message}`;
+      line.textContent = `${what} failed.`;
     }
+    const details = document.createElement('details');
+    const summary = document.createElement('summary');
+    summary.textContent = 'details';
+    details.append(summary, error.message);
+    target.replaceChildren(line, details);
   }
 
   async showMasks() {
@@ -107,12 +121,12 @@ export class CameraPanel {
       const result = await this.editor.api.segmentation(this.editor.seq, this.editor.frame, this.maskSource);
       const img = document.createElement('img');
       img.src = result.masked_image_url;
-      img.alt = 'Mask R-CNN instances';
+      img.alt = 'camera instance masks';
       const note = document.createElement('small');
       note.textContent = `${result.instances.length} instance(s) from ${SOURCE_NAMES[result.source]}`;
       this.masks.replaceChildren(img, note);
     } catch (error) {
-      this.explain(this.masks, error, 'Mask R-CNN labels');
+      this.explain(this.masks, error, 'Camera masks');
     }
   }
 

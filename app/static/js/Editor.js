@@ -14,6 +14,9 @@ export class Editor extends EventTarget {
     this.points = null; // Float32Array, N x 4
     this.ground = null; // Uint8Array, N
     this.calibration = null;
+    this.classes = []; // the tool's label classes, from the server's one table
+    this.sizePriors = {}; // class -> [l, w, h], for the classes that have one
+    this.reference = []; // the recording's own labels of this frame (read-only)
     this.boxes = [];
     this.selectedId = null;
     this.revision = 0;
@@ -70,32 +73,46 @@ export class Editor extends EventTarget {
   }
 
   async loadSequences() {
-    this.sequences = (await this.api.sequences()).sequences;
+    const [listed, classes] = await Promise.all([this.api.sequences(), this.api.classes()]);
+    this.sequences = listed.sequences;
+    this.classes = classes.classes;
+    this.sizePriors = classes.size_priors;
     this.emit('sequencesChanged');
   }
 
   // Switching frames saves the current one first; a failed save keeps the user here.
+  // A second call while one is under way is ignored (two quick N presses open one frame).
   async open(seq, frame) {
-    if (this.dirty && !(await this.save())) return false;
+    if (this.busy) return false;
     this.busy = true;
+    try {
+      return await this.load(seq, frame);
+    } finally {
+      this.busy = false;
+    }
+  }
+
+  async load(seq, frame) {
+    if (this.dirty && !(await this.save())) return false;
     this.emit('loading', { seq, frame });
-    const [points, ground, annotation, calibration] = await Promise.all([
+    const [points, ground, annotation, calibration, reference] = await Promise.all([
       this.api.points(seq, frame),
       this.api.ground(seq, frame),
       this.api.annotation(seq, frame),
       this.api.calibration(seq, frame).catch(() => null),
+      this.api.reference(seq, frame).then((r) => r.boxes).catch(() => []),
     ]);
     this.seq = seq;
     this.frame = frame;
     this.points = points;
     this.ground = ground;
     this.calibration = calibration;
+    this.reference = reference;
     this.boxes = annotation.boxes;
     this.revision = annotation.revision;
     this.selectedId = null;
     this.dirty = false;
     this.conflict = null;
-    this.busy = false;
     this.history.clear();
     this.emit('frameLoaded');
     this.emit('boxesChanged');
@@ -137,6 +154,9 @@ export class Editor extends EventTarget {
     this.dirty = false;
     return this.open(this.seq, this.frame);
   }
+
+  // Undo/redo as the page's buttons and keys do: on the boxes, whatever has the focus.
+  undoOrRedo(redo) { if (redo) this.redo(); else this.undo(); }
 
   neighbour(step) {
     const frames = this.sequence ? this.sequence.frames : [];

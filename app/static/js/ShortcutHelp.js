@@ -2,7 +2,9 @@
 
 export const SHORTCUTS = [
   ['a + click', 'one-click box on the object under the cursor'],
-  ['click a box', 'select it'],
+  ['click a box', 'select it (a second a-click on a boxed object selects its box too)'],
+  ['D', 'draw a box by hand: drag a rectangle on the ground (3D view or the top side view); a click places the class\'s usual size'],
+  ['V', 'mark the selected box verified, or not ("accept all" verifies the whole frame)'],
   ['drag a handle', 'resize a face (red: length, green: width, blue: height), rotate (yellow), move (white)'],
   ['arrow keys', 'move the selected box 0.1 m (Shift: 0.5 m) in x / y'],
   ['Q / E', 'rotate the selected box 1° (Shift: 5°)'],
@@ -17,7 +19,7 @@ export const SHORTCUTS = [
   ['Z', 'frame the selected box in the view'],
   ['X', 'show or hide the ground points'],
   ['C', 'colour by height or reflectance (the colour menu has fusion instances too)'],
-  ['Escape', 'clear the selection, close this help'],
+  ['Escape', 'stop drawing, clear the selection, close this help'],
   ['?', 'this help'],
 ];
 

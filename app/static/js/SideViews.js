@@ -1,5 +1,6 @@
 // Top, side and front views of the selected box (orthographic, aligned to it) for precise
 // edits: drag an edge to move that face (the opposite one stays), drag inside to move the box.
+// With the draw tool on, a drag in the top view draws a new box's footprint, aligned to this box.
 
 import * as THREE from 'three';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
@@ -23,6 +24,8 @@ export class SideViews {
     container.appendChild(this.renderer.domElement);
     this.cameras = VIEWS.map(() => new THREE.OrthographicCamera(-1, 1, 1, -1, 0.01, 100));
     this.drag = null;
+    this.drawTool = null; // set by main.js: the draw tool, when the page has one
+    this.drawing = null;
     new ResizeObserver(() => this.render()).observe(container);
     editor.addEventListener('selectionChanged', () => this.render());
     editor.addEventListener('boxesChanged', () => this.render());
@@ -30,7 +33,9 @@ export class SideViews {
     const canvas = this.renderer.domElement;
     canvas.addEventListener('pointerdown', (e) => this.onDown(e));
     canvas.addEventListener('pointermove', (e) => this.onMove(e));
-    canvas.addEventListener('pointerup', () => {
+    canvas.addEventListener('pointerup', (e) => {
+      if (this.drawing) this.drawTool.finish(this.groundXY(e, this.drawing));
+      this.drawing = null;
       this.drag = null;
       this.render();
     });
@@ -93,10 +98,24 @@ export class SideViews {
     return { k, local, perPixel: (camera.top - camera.bottom) / rect.height };
   }
 
+  // A pointer position in the top view -> [x, y] in the LiDAR frame (measured against `box`).
+  groundXY(event, box) {
+    const { local } = this.locate(event, box);
+    const world = this.toWorld(box, [local[0], local[1], 0]);
+    return [world.x, world.y];
+  }
+
   onDown(event) {
     const box = this.editor.selected;
     if (!box || event.button !== 0) return;
     const { k, local, perPixel } = this.locate(event);
+    if (this.drawTool?.active) {
+      if (k !== 0) return; // footprints are drawn in the top view only
+      this.drawing = structuredClone(box);
+      this.drawTool.begin(this.groundXY(event, box), [Math.cos(box.yaw), Math.sin(box.yaw)]);
+      this.renderer.domElement.setPointerCapture(event.pointerId);
+      return;
+    }
     const tolerance = EDGE_PIXELS * perPixel;
     let grip = null;
     for (const axis of VIEWS[k].axes) {
@@ -114,6 +133,11 @@ export class SideViews {
   }
 
   onMove(event) {
+    if (this.drawing) {
+      this.drawTool.update(this.groundXY(event, this.drawing));
+      this.render();
+      return;
+    }
     if (!this.drag || !this.editor.selected) return;
     const { k, grip, start, from, id } = this.drag;
     const { local } = this.locate(event, start); // measured against the box as the drag found it

@@ -26,14 +26,20 @@ export class Viewer extends EventTarget {
     this.scene.background = new THREE.Color(0x111318);
     this.camera = new THREE.PerspectiveCamera(60, 1, 0.1, 1000);
     this.camera.up.set(0, 0, 1);
-    this.camera.position.set(-15, 0, 12);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
-    this.controls.target.set(10, 0, 0);
     this.controls.addEventListener('change', () => this.requestRender());
-    this.material = new THREE.PointsMaterial({ size: 2, sizeAttenuation: false, vertexColors: true });
+    this.home();
+    this.material = new THREE.PointsMaterial({ size: 2.5, sizeAttenuation: false, vertexColors: true });
     this.cloud = null;
     this.boxes = new BoxLayer();
     this.scene.add(this.boxes.group);
+    this.reference = new BoxLayer({ readOnly: true });
+    this.scene.add(this.reference.group);
+    this.preview = new THREE.LineLoop(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0xffd740 }));
+    this.preview.visible = false;
+    this.preview.frustumCulled = false;
+    this.scene.add(this.preview);
+    this.drawing = false; // the draw tool is on: a left drag draws a footprint on the ground
     this.scene.add(new THREE.GridHelper(100, 20, 0x333333, 0x222222).rotateX(Math.PI / 2));
     this.colourMode = 'height';
     this.showGround = true;
@@ -46,6 +52,13 @@ export class Viewer extends EventTarget {
     canvas.addEventListener('pointerdown', (e) => this.onPointerDown(e));
     canvas.addEventListener('pointermove', (e) => this.onPointerMove(e));
     canvas.addEventListener('pointerup', (e) => this.onPointerUp(e));
+  }
+
+  // The start view: from above and behind the sensor, the road 0-40 m ahead filling the view.
+  home() {
+    this.camera.position.set(2, 0, 25);
+    this.controls.target.set(19, 0, 0);
+    this.controls.update();
   }
 
   resize() {
@@ -76,6 +89,7 @@ export class Viewer extends EventTarget {
     }
     this.points = points;
     this.ground = ground;
+    this.groundZ = null;
     const geometry = new THREE.BufferGeometry();
     const interleaved = new THREE.InterleavedBuffer(points, 4);
     geometry.setAttribute('position', new THREE.InterleavedBufferAttribute(interleaved, 3, 0));
@@ -137,14 +151,58 @@ export class Viewer extends EventTarget {
     this.requestRender();
   }
 
-  // Put the camera behind and above a box, looking at it.
+  // Read-only reference labels (the recording's own), shown or not.
+  setReference(boxes, visible) {
+    this.reference.update(visible ? boxes : [], null);
+    this.requestRender();
+  }
+
+  // Look at a box from the sensor's side (the side its points are on), whatever its heading.
   frameBox(box) {
     const [x, y, z] = box.center;
     const distance = Math.max(6, Math.max(...box.size) * 2.5);
-    const heading = new THREE.Vector3(Math.cos(box.yaw), Math.sin(box.yaw), 0);
+    const range = Math.hypot(x, y);
+    const from = range > 0.5 ? new THREE.Vector3(x / range, y / range, 0)
+      : new THREE.Vector3(Math.cos(box.yaw), Math.sin(box.yaw), 0);
     this.controls.target.set(x, y, z);
-    this.camera.position.set(x - heading.x * distance, y - heading.y * distance, z + distance * 0.7);
+    this.camera.position.set(x - from.x * distance, y - from.y * distance, z + distance * 0.7);
     this.controls.update();
+    this.requestRender();
+  }
+
+  // The ground's height near the sensor (median z of ground points within 20 m), for drawing on it.
+  groundLevel() {
+    if (this.groundZ !== null) return this.groundZ;
+    const zs = [];
+    for (let k = 0; k < this.count; k += 7) {
+      const x = this.points[4 * k]; const y = this.points[4 * k + 1];
+      if (this.ground[k] && x * x + y * y < 400) zs.push(this.points[4 * k + 2]);
+    }
+    zs.sort((a, b) => a - b);
+    this.groundZ = zs.length ? zs[zs.length >> 1] : -1.73; // KITTI's sensor height without ground points
+    return this.groundZ;
+  }
+
+  // Where a pointer event's ray meets the ground (a horizontal plane at groundLevel()), or null.
+  groundPoint(event) {
+    const plane = new THREE.Plane(new THREE.Vector3(0, 0, 1), -this.groundLevel());
+    return this.ray(event).ray.intersectPlane(plane, new THREE.Vector3());
+  }
+
+  // The direction "up the screen" on the ground: a drawn rectangle's sides follow it.
+  screenUpOnGround() {
+    const e = this.camera.matrixWorld.elements; // columns: x (right), y (up), z (backwards)
+    const v = new THREE.Vector2(e[4] - e[8], e[5] - e[9]);
+    return v.lengthSq() > 1e-9 ? v.normalize() : new THREE.Vector2(1, 0);
+  }
+
+  // A footprint preview (4 ground corners [x, y]) drawn just above the ground, or none.
+  setDrawPreview(corners) {
+    this.preview.visible = Boolean(corners);
+    if (corners) {
+      const z = this.groundLevel() + 0.05;
+      this.preview.geometry.setFromPoints(corners.map(([x, y]) => new THREE.Vector3(x, y, z)));
+    }
     this.requestRender();
   }
 
@@ -190,6 +248,16 @@ export class Viewer extends EventTarget {
   onPointerDown(event) {
     if (event.button !== 0) return;
     this.downAt = { x: event.clientX, y: event.clientY };
+    if (this.drawing) {
+      const at = this.groundPoint(event);
+      if (!at) return;
+      this.drawingDrag = true;
+      this.controls.enabled = false;
+      this.renderer.domElement.setPointerCapture(event.pointerId);
+      this.dispatchEvent(new CustomEvent('drawstart', { detail: { at, up: this.screenUpOnGround() } }));
+      event.stopPropagation();
+      return;
+    }
     const hit = this.ray(event).intersectObjects(this.boxes.handles.children, false)[0];
     if (!hit) return;
     this.drag = { handle: hit.object.userData.handle, boxId: hit.object.userData.boxId, id: performance.now() };
@@ -200,11 +268,22 @@ export class Viewer extends EventTarget {
   }
 
   onPointerMove(event) {
+    if (this.drawingDrag) {
+      const at = this.groundPoint(event);
+      if (at) this.dispatchEvent(new CustomEvent('drawmove', { detail: { at } }));
+      return;
+    }
     if (!this.drag) return;
     this.dispatchEvent(new CustomEvent('drag', { detail: { ...this.drag, ray: this.ray(event).ray } }));
   }
 
   onPointerUp(event) {
+    if (this.drawingDrag) {
+      this.drawingDrag = false;
+      this.controls.enabled = true;
+      this.dispatchEvent(new CustomEvent('drawend', { detail: { at: this.groundPoint(event) } }));
+      return;
+    }
     if (this.drag) {
       this.controls.enabled = true;
       this.dispatchEvent(new CustomEvent('dragend', { detail: this.drag }));

@@ -1,10 +1,12 @@
 // The only module that calls fetch: every request of the page goes through Api.
 
 export class ApiError extends Error {
-  constructor(status, error, detail) {
+  // body: the whole JSON error ({error, detail, ...}: a refused one-click's `place`, say).
+  constructor(status, error, detail, body = {}) {
     super(detail || error || `HTTP ${status}`);
     this.status = status;
     this.error = error;
+    this.body = body;
   }
 }
 
@@ -28,7 +30,7 @@ export class Api {
     let body = {};
     try { body = await response.json(); } catch { /* not JSON: keep the status */ }
     if (response.status === 409) throw new ConflictError(body.detail, body.revision);
-    throw new ApiError(response.status, body.error, body.detail);
+    throw new ApiError(response.status, body.error, body.detail, body);
   }
 
   async json(url, options) {
@@ -45,6 +47,9 @@ export class Api {
 
   sequences() { return this.json('/api/sequences'); }
 
+  // {classes, size_priors: {class: [l, w, h]}}: the one class table of the tool.
+  classes() { return this.json('/api/classes'); }
+
   // N x 4 float32 [x, y, z, reflectance], straight from the response bytes.
   async points(seq, frame) {
     const response = await this.request(this.frameUrl(seq, frame, 'points'));
@@ -60,9 +65,16 @@ export class Api {
   calibration(seq, frame) { return this.json(this.frameUrl(seq, frame, 'calibration')); }
   annotation(seq, frame) { return this.json(this.frameUrl(seq, frame, 'annotation')); }
 
-  oneclick(seq, frame, point, label = null) {
-    return this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, label });
+  // boxes: the frame's boxes as the page has them (a click on one of them answers duplicate_of).
+  oneclick(seq, frame, point, boxes = [], label = null) {
+    return this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, boxes, label });
   }
+
+  // {center: [x, y], label, size?: [l, w], yaw?} -> {box} standing on the ground, unsaved.
+  place(seq, frame, footprint) { return this.send('POST', this.frameUrl(seq, frame, 'place'), footprint); }
+
+  // {boxes}: the recording's own labels of the frame (KITTI label_2), read-only.
+  reference(seq, frame) { return this.json(this.frameUrl(seq, frame, 'reference')); }
 
   save(seq, frame, revision, boxes) {
     return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), { revision, boxes });

@@ -5,12 +5,14 @@ import { BoxDragger } from './BoxDragger.js';
 import { BoxForm } from './BoxForm.js';
 import { CameraPanel } from './CameraPanel.js';
 import { AddBoxCommand } from './commands/AddBoxCommand.js';
+import { DrawTool } from './DrawTool.js';
 import { RemoveBoxCommand } from './commands/RemoveBoxCommand.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
 import { Editor } from './Editor.js';
 import { FramePanel } from './FramePanel.js';
 import { ObjectTable } from './ObjectTable.js';
+import { ReferencePanel } from './ReferencePanel.js';
 import { ShortcutHelp } from './ShortcutHelp.js';
 import { SideViews } from './SideViews.js';
 import { Viewer } from './Viewer.js';
@@ -21,26 +23,38 @@ const api = new Api();
 const editor = new Editor(api);
 const viewer = new Viewer($('#viewer'));
 const help = new ShortcutHelp($('#help'));
-new ObjectTable($('#objects'), editor, viewer);
+const table = new ObjectTable($('#objects'), editor, viewer);
+const reference = new ReferencePanel($('#objects'), editor, viewer);
 const camera = new CameraPanel($('#camera'), editor);
 const sideViews = new SideViews($('#sideviews'), editor, viewer);
-new BoxForm($('#boxform'), editor);
+const draw = new DrawTool(editor, viewer, $('#draw'), $('#draw-class'));
+sideViews.drawTool = draw;
+new BoxForm($('#boxform'), editor, $('.form-error'));
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
-window.latte = { editor, viewer, sideViews, timings };
+window.latte = { editor, viewer, sideViews, draw, timings };
 
+// The status line; `action` ({label, run}) adds one button to it (a refused one-click's offer).
 let statusTimer = null;
-function status(text, kind = 'info', ms = 4000) {
+function status(text, kind = 'info', ms = 4000, action = null) {
   const el = $('#status');
-  el.textContent = text;
+  const button = el.querySelector('.action');
+  el.querySelector('.text').textContent = text;
   el.className = kind;
+  button.hidden = !action;
+  button.textContent = action ? action.label : '';
+  button.onclick = action ? () => { button.hidden = true; action.run(); } : null;
   clearTimeout(statusTimer);
-  if (ms) statusTimer = setTimeout(() => { el.textContent = ''; el.className = ''; }, ms);
+  if (ms) statusTimer = setTimeout(() => status('', '', 0), ms);
 }
 
 function showConflict(error) {
-  $('#conflict .detail').textContent = error.message;
+  const detail = error.message.trim();
+  $('#conflict .detail').textContent = /[.!?]$/.test(detail) ? detail : `${detail}.`;
   $('#conflict').hidden = false;
 }
+
+// The hint on an empty frame, until its first box exists.
+function updateHint() { $('#viewer .canvas-hint').hidden = !editor.frame || editor.boxes.length > 0; }
 
 async function open(seq, frame) {
   try {
@@ -93,7 +107,7 @@ editor.addEventListener('frameLoaded', () => {
   status('');
   viewer.addEventListener('rendered', () => { timings.firstRender = performance.now(); }, { once: true });
 });
-editor.addEventListener('boxesChanged', () => viewer.setBoxes(editor.boxes, editor.selectedId));
+editor.addEventListener('boxesChanged', () => { viewer.setBoxes(editor.boxes, editor.selectedId); updateHint(); });
 editor.addEventListener('selectionChanged', () => viewer.setBoxes(editor.boxes, editor.selectedId));
 editor.addEventListener('dirtyChanged', () => {
   $('#dirty').hidden = !editor.dirty;
@@ -115,16 +129,42 @@ viewer.addEventListener('pointclick', async (e) => {
   }
   const started = performance.now();
   try {
-    const result = await api.oneclick(editor.seq, editor.frame, picked.point);
+    const result = await api.oneclick(editor.seq, editor.frame, picked.point, editor.boxes);
+    if (result.duplicate_of && editor.box(result.duplicate_of)) {
+      editor.select(result.duplicate_of);
+      status('This object already has a box: selected it (no second box added).', 'warn');
+      return;
+    }
     viewer.addEventListener('rendered', () => { timings.oneClickDrawn = performance.now() - started; }, { once: true });
     editor.execute(new AddBoxCommand(editor, result.box));
     timings.oneClickAnswered = performance.now() - started;
-    status(`Box added (${result.point_indices.length} points${result.shape_class ? `, sized as a ${result.shape_class}` : ''})`);
+    const how = result.box.attributes?.proposal === 'size' ? `, labelled ${result.label} from its size: check it`
+      : (result.label ? `, ${result.label} from the camera` : '');
+    status(`Box added (${result.point_indices.length} points${how})`);
   } catch (error) {
-    if (error instanceof ApiError && error.status === 422) status(`No object there: ${error.message}`, 'warn');
+    const place = error instanceof ApiError && error.status === 422 ? error.body.place : null;
+    if (place) {
+      status(`No object there: ${error.message}.`, 'warn', 15000, {
+        label: `place a ${place.label} box here`,
+        run: () => { editor.execute(new AddBoxCommand(editor, place)); status(`${place.label} box placed: adjust it to the object.`); },
+      });
+    } else if (error instanceof ApiError && error.status === 422) status(`No object there: ${error.message}`, 'warn');
     else status(`One-click failed: ${error.message}`, 'error');
   }
 });
+
+draw.addEventListener('changed', (e) => {
+  if (e.detail.active) status(`Draw a ${draw.label} box: drag a rectangle on the ground (or click for its usual size) · D or Esc cancels`, 'info', 0);
+  else status('');
+});
+draw.addEventListener('placed', (e) => status(`${e.detail.box.label} box drawn (${e.detail.box.size.map((v) => v.toFixed(1)).join(' x ')} m).`));
+draw.addEventListener('failed', (e) => status(`Could not place the box: ${e.detail.error.message}`, 'error'));
+reference.addEventListener('imported', (e) => status(e.detail.added ? `${e.detail.added} reference label(s) added as boxes.` : 'Every reference label is already a box here.'));
+
+function acceptAll() {
+  const n = table.acceptAll();
+  status(n ? `${n} box(es) verified (Ctrl+Z undoes).` : 'Every box of this frame is already verified.');
+}
 
 // Handle drags: many small commands with one merge key make one undo step.
 let dragger = null;
@@ -166,12 +206,14 @@ window.addEventListener('keydown', (event) => {
   const step = event.shiftKey ? 0.5 : 0.1;
   const turn = ((event.shiftKey ? 5 : 1) * Math.PI) / 180;
   if (key === 'a' || key === 'A') { aHeld = true; return; }
-  if (ctrl && key.toLowerCase() === 'z') { event.preventDefault(); if (event.shiftKey) editor.redo(); else editor.undo(); return; }
+  if (ctrl && key.toLowerCase() === 'z') { event.preventDefault(); editor.undoOrRedo(event.shiftKey); return; }
   if (ctrl && key.toLowerCase() === 's') { event.preventDefault(); save(); return; }
   if (ctrl) return;
   const actions = {
     '?': () => help.toggle(),
-    Escape: () => { help.toggle(false); editor.select(null); },
+    Escape: () => { help.toggle(false); if (draw.active) draw.toggle(false); else editor.select(null); },
+    d: () => draw.toggle(),
+    v: () => { const box = table.toggleVerified(); if (box) status(`${box.id.slice(0, 6)} ${box.verified ? 'no longer verified' : 'verified'}.`); },
     Delete: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
     Backspace: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
     ArrowUp: () => nudge(move(step, 0), 'move'),
@@ -205,6 +247,7 @@ window.addEventListener('beforeunload', (event) => {
 });
 
 $('#save').addEventListener('click', save);
+$('#objects .accept-all').addEventListener('click', acceptAll);
 $('#track').addEventListener('click', track);
 $('#prev').addEventListener('click', () => go(-1));
 $('#next').addEventListener('click', () => go(1));
@@ -243,6 +286,7 @@ $('#conflict .overwrite').addEventListener('click', async () => {
   const seq = editor.sequences.find((s) => s.id === params.get('seq')) || editor.sequences[0];
   if (!seq) { status('No recordings found in the data folder.', 'warn', 0); return; }
   const frame = seq.frames.includes(params.get('frame')) ? params.get('frame') : seq.frames[0];
+  draw.setClasses(editor.sizePriors);
   frames.render();
   await open(seq.id, frame);
 })();
