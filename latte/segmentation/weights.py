@@ -89,7 +89,7 @@ class WeightsSource:
         return getattr(getattr(importlib.import_module(module), enum_name), value).url
 
     def how_to(self) -> str:
-        return (f"give a weights file with {self.cli_flag} FILE or {self.env_var}, or run "
+        return (f"give a weights file with {self.cli_flag} FILE or the {self.env_var} environment variable, or run "
                 f"`latte weights download {self.download_flag}` (torchvision's {self.file_name}, "
                 f"into {self.cache_path.parent})")
 
