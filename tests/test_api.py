@@ -240,3 +240,13 @@ def test_fusion_without_masks_is_503(tmp_path):
     detail = r.get_json()["detail"]
     assert r.status_code == 503 and "no instance masks" in detail and "--maskrcnn-weights" in detail
     assert client.get(f"/api/frames/{drive.name}/0000000000/points").status_code == 200  # the rest works
+
+
+def test_the_page_preloads_every_module_it_imports(client):
+    from pathlib import Path
+
+    html = client.get("/").get_data(as_text=True)
+    static = Path(__file__).resolve().parents[1] / "app" / "static"
+    for module in (static / "js").rglob("*.js"):
+        assert f'<link rel="modulepreload" href="/static/{module.relative_to(static).as_posix()}">' in html, module
+    assert '<link rel="modulepreload" href="/vendor/three/three.core.js">' in html

@@ -18,9 +18,15 @@ VENDOR = {
 }
 
 
+# Every module of the page, preloaded by the page so that the browser fetches them at once
+# instead of one import level after another (a fixed list, read once from the package).
+STATIC = Path(__file__).resolve().parents[1] / "static"
+MODULES = sorted(p.relative_to(STATIC).as_posix() for p in (STATIC / "js").rglob("*.js"))
+
+
 @bp.get("/")
 def index() -> str:
-    return render_template("index.html")
+    return render_template("index.html", modules=MODULES, vendor=sorted(VENDOR))
 
 
 @bp.get("/vendor/three/<name>")

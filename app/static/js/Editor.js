@@ -80,6 +80,25 @@ export class Editor extends EventTarget {
     this.emit('sequencesChanged');
   }
 
+  // Everything a frame shows, requested at once.
+  fetch(seq, frame) {
+    return Promise.all([
+      this.api.points(seq, frame),
+      this.api.ground(seq, frame),
+      this.api.annotation(seq, frame),
+      this.api.calibration(seq, frame).catch(() => null),
+      this.api.reference(seq, frame).then((r) => r.boxes).catch(() => []),
+    ]);
+  }
+
+  // The first frame, asked for before the page is built (its URL names it): its data is on the
+  // way while the views start.  Used once, by the first open() of that frame.
+  prefetch(seq, frame) {
+    const data = this.fetch(seq, frame);
+    data.catch(() => {}); // open() reports a failure; none is left unhandled here
+    this.prefetched = { seq, frame, data };
+  }
+
   // Switching frames saves the current one first; a failed save keeps the user here.
   // A second call while one is under way is ignored (two quick N presses open one frame).
   async open(seq, frame) {
@@ -95,13 +114,10 @@ export class Editor extends EventTarget {
   async load(seq, frame) {
     if (this.dirty && !(await this.save())) return false;
     this.emit('loading', { seq, frame });
-    const [points, ground, annotation, calibration, reference] = await Promise.all([
-      this.api.points(seq, frame),
-      this.api.ground(seq, frame),
-      this.api.annotation(seq, frame),
-      this.api.calibration(seq, frame).catch(() => null),
-      this.api.reference(seq, frame).then((r) => r.boxes).catch(() => []),
-    ]);
+    const early = this.prefetched;
+    this.prefetched = null;
+    const fetched = early && early.seq === seq && early.frame === frame && !this.seq ? early.data : this.fetch(seq, frame);
+    const [points, ground, annotation, calibration, reference] = await fetched;
     this.seq = seq;
     this.frame = frame;
     this.points = points;

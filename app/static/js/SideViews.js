@@ -19,9 +19,10 @@ export class SideViews {
     this.container = container;
     this.editor = editor;
     this.viewer = viewer;
-    this.renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
-    this.renderer.setScissorTest(true);
-    container.appendChild(this.renderer.domElement);
+    // The WebGL context is made when a box is first selected: none is spent on page start.
+    this.canvas = document.createElement('canvas');
+    this.gl = null;
+    container.appendChild(this.canvas);
     this.cameras = VIEWS.map(() => new THREE.OrthographicCamera(-1, 1, 1, -1, 0.01, 100));
     this.drag = null;
     this.drawTool = null; // set by main.js: the draw tool, when the page has one
@@ -30,7 +31,7 @@ export class SideViews {
     editor.addEventListener('selectionChanged', () => this.render());
     editor.addEventListener('boxesChanged', () => this.render());
     editor.addEventListener('frameLoaded', () => this.render());
-    const canvas = this.renderer.domElement;
+    const { canvas } = this;
     canvas.addEventListener('pointerdown', (e) => this.onDown(e));
     canvas.addEventListener('pointermove', (e) => this.onMove(e));
     canvas.addEventListener('pointerup', (e) => {
@@ -39,6 +40,14 @@ export class SideViews {
       this.drag = null;
       this.render();
     });
+  }
+
+  get renderer() {
+    if (!this.gl) {
+      this.gl = new THREE.WebGLRenderer({ canvas: this.canvas, antialias: false, preserveDrawingBuffer: true });
+      this.gl.setScissorTest(true);
+    }
+    return this.gl;
   }
 
   render() {
@@ -84,7 +93,7 @@ export class SideViews {
 
   // A pointer position -> {pane, local: coordinates in `box`'s frame on the view plane, perPixel}.
   locate(event, box = this.editor.selected) {
-    const rect = this.renderer.domElement.getBoundingClientRect();
+    const rect = this.canvas.getBoundingClientRect();
     const paneW = rect.width / VIEWS.length;
     const k = Math.min(VIEWS.length - 1, Math.floor((event.clientX - rect.left) / paneW));
     const camera = this.cameras[k];
@@ -113,7 +122,7 @@ export class SideViews {
       if (k !== 0) return; // footprints are drawn in the top view only
       this.drawing = structuredClone(box);
       this.drawTool.begin(this.groundXY(event, box), [Math.cos(box.yaw), Math.sin(box.yaw)]);
-      this.renderer.domElement.setPointerCapture(event.pointerId);
+      this.canvas.setPointerCapture(event.pointerId);
       return;
     }
     const tolerance = EDGE_PIXELS * perPixel;
@@ -129,7 +138,7 @@ export class SideViews {
     const inside = VIEWS[k].axes.every((a) => Math.abs(local[a]) <= box.size[a] / 2);
     if (!grip && !inside) return;
     this.drag = { k, grip, start: structuredClone(box), from: local, id: performance.now() };
-    this.renderer.domElement.setPointerCapture(event.pointerId);
+    this.canvas.setPointerCapture(event.pointerId);
   }
 
   onMove(event) {

@@ -71,7 +71,7 @@ export class Viewer extends EventTarget {
   }
 
   requestRender() {
-    if (this.pending) return;
+    if (this.pending || !this.cloud) return; // nothing to draw before the first frame's points
     this.pending = true;
     requestAnimationFrame(() => {
       this.pending = false;

@@ -21,6 +21,10 @@ const $ = (selector) => document.querySelector(selector);
 const timings = { start: performance.now() };
 const api = new Api();
 const editor = new Editor(api);
+// Ask for the recordings, and for the frame the URL names, before the views are built.
+const params = new URLSearchParams(location.search);
+const listing = editor.loadSequences();
+if (params.get('seq') && params.get('frame')) editor.prefetch(params.get('seq'), params.get('frame'));
 const viewer = new Viewer($('#viewer'));
 const help = new ShortcutHelp($('#help'));
 const table = new ObjectTable($('#objects'), editor, viewer);
@@ -277,12 +281,11 @@ $('#conflict .overwrite').addEventListener('click', async () => {
 
 (async () => {
   try {
-    await editor.loadSequences();
+    await listing;
   } catch (error) {
     status(`Could not list the recordings: ${error.message}`, 'error', 0);
     return;
   }
-  const params = new URLSearchParams(location.search);
   const seq = editor.sequences.find((s) => s.id === params.get('seq')) || editor.sequences[0];
   if (!seq) { status('No recordings found in the data folder.', 'warn', 0); return; }
   const frame = seq.frames.includes(params.get('frame')) ? params.get('frame') : seq.frames[0];
