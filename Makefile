@@ -24,6 +24,12 @@ $(NODE_STAMP): package.json package-lock.json
 	npm ci --no-audit --no-fund
 	touch $(NODE_STAMP)
 
+# The page's modules and three.js in one minified file (esbuild): the page starts faster
+# from it.  The server serves the modules themselves whenever one is newer than this file.
+PAGE_BUNDLE := app/static/build/page.js
+$(PAGE_BUNDLE): $(NODE_STAMP) $(wildcard app/static/js/*.js app/static/js/*/*.js)
+	npm run --silent build
+
 # The page tests drive Debian's Chromium (Playwright's own browser download is not used).
 CHROMIUM ?= /usr/bin/chromium
 $(CHROMIUM):
@@ -31,7 +37,7 @@ $(CHROMIUM):
 	elif command -v sudo >/dev/null; then sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
 	else echo "install Debian's chromium (apt-get install chromium) for the page tests"; exit 1; fi
 
-install: $(STAMP) $(NODE_STAMP)
+install: $(STAMP) $(NODE_STAMP) $(PAGE_BUNDLE)
 
 demo: install
 	$(BIN)/latte demo --host $(HOST) --port $(PORT)
@@ -46,4 +52,4 @@ lint: install
 	$(BIN)/ruff check latte app tests bench tools
 
 clean:
-	rm -rf $(VENV) node_modules demo_data demo_annotations .pytest_cache test-artifacts
+	rm -rf $(VENV) node_modules demo_data demo_annotations .pytest_cache test-artifacts app/static/build

@@ -36,7 +36,9 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     Settings: ``DATA_DIR`` (required: a sequence or a folder of them),
     ``ANNOTATIONS_DIR`` (default ``./annotations``), ``FRAME_CACHE_SIZE`` (frames
     kept loaded, default 8), ``MAX_CONTENT_LENGTH`` (request body limit, 2 MiB),
-    ``NODE_MODULES`` (where ``npm ci`` put three.js; default: beside ``app/``).
+    ``NODE_MODULES`` (where ``npm ci`` put three.js; default: beside ``app/``),
+    ``PAGE_BUNDLE`` ("auto": the built ``static/build/page.js`` while it is newer than every
+    module, else the modules; True or False to choose).
 
     Models (see ``latte.segmentation.weights`` for where weights are looked for):
     ``MASKRCNN_WEIGHTS`` and ``CLASSIFIER_WEIGHTS`` (files; default: the environment
@@ -56,6 +58,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         MIN_SCORE=DEFAULT_MIN_SCORE,
         DEVICE=None,
         CACHE_DIR=None,
+        PAGE_BUNDLE="auto",
     )
     if config:
         app.config.from_mapping(config)

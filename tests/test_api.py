@@ -242,11 +242,34 @@ def test_fusion_without_masks_is_503(tmp_path):
     assert client.get(f"/api/frames/{drive.name}/0000000000/points").status_code == 200  # the rest works
 
 
-def test_the_page_preloads_every_module_it_imports(client):
+def test_the_page_preloads_every_module_it_imports(app, client):
     from pathlib import Path
 
+    app.config["PAGE_BUNDLE"] = False
     html = client.get("/").get_data(as_text=True)
     static = Path(__file__).resolve().parents[1] / "app" / "static"
     for module in (static / "js").rglob("*.js"):
         assert f'<link rel="modulepreload" href="/static/{module.relative_to(static).as_posix()}">' in html, module
     assert '<link rel="modulepreload" href="/vendor/three/three.core.js">' in html
+
+
+def test_the_page_is_served_bundled_only_while_the_bundle_is_fresh(app, client, tmp_path, monkeypatch):
+    import os
+
+    from app.api import page
+
+    (tmp_path / "js").mkdir()
+    (tmp_path / "build").mkdir()
+    (tmp_path / "js" / "main.js").write_text("export {};")
+    (tmp_path / "build" / "page.js").write_text("/* built */")
+    monkeypatch.setattr(page, "STATIC", tmp_path)
+    monkeypatch.setattr(page, "MODULES", ["js/main.js"])
+    os.utime(tmp_path / "js" / "main.js", (1000, 1000))
+    assert page.bundle_is_fresh()
+    assert '<script type="module" src="/static/build/page.js">' in client.get("/").get_data(as_text=True)
+    os.utime(tmp_path / "js" / "main.js", None)  # edited after the build: the modules are served
+    assert not page.bundle_is_fresh()
+    html = client.get("/").get_data(as_text=True)
+    assert "build/page.js" not in html and '<script type="module" src="/static/js/main.js">' in html
+    app.config["PAGE_BUNDLE"] = True
+    assert "build/page.js" in client.get("/").get_data(as_text=True)

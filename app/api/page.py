@@ -22,11 +22,23 @@ VENDOR = {
 # instead of one import level after another (a fixed list, read once from the package).
 STATIC = Path(__file__).resolve().parents[1] / "static"
 MODULES = sorted(p.relative_to(STATIC).as_posix() for p in (STATIC / "js").rglob("*.js"))
+BUNDLE = "build/page.js"  # `npm run build` (make install): the modules and three.js in one minified file
+
+
+def bundle_is_fresh() -> bool:
+    """The bundle exists and no module is newer: an edited module is served as it is, never a stale build."""
+    bundle = STATIC / BUNDLE
+    if not bundle.is_file():
+        return False
+    built = bundle.stat().st_mtime
+    return all((STATIC / m).stat().st_mtime <= built for m in MODULES)
 
 
 @bp.get("/")
 def index() -> str:
-    return render_template("index.html", modules=MODULES, vendor=sorted(VENDOR))
+    use = current_app.config["PAGE_BUNDLE"]
+    bundled = bundle_is_fresh() if use == "auto" else bool(use)
+    return render_template("index.html", modules=MODULES, vendor=sorted(VENDOR), bundle=BUNDLE if bundled else None)
 
 
 @bp.get("/vendor/three/<name>")

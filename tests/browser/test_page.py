@@ -25,6 +25,16 @@ def test_page_shows_points_and_draws_them(page, server, page_data):
     assert page.errors == []
 
 
+def test_the_page_runs_from_its_modules_as_from_its_bundle(page, server, page_data):
+    server["app"].config["PAGE_BUNDLE"] = False  # as after an edit of a module, before `make install`
+    _open(page, server)
+    assert page.locator("script[src='/static/js/main.js']").count() == 1
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    assert page.errors == []
+
+
 def test_a_click_gives_a_box_the_size_of_the_car(page, server, page_data):
     _open(page, server)
     car, point = _best_car(page_data)

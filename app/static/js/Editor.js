@@ -80,23 +80,25 @@ export class Editor extends EventTarget {
     this.emit('sequencesChanged');
   }
 
-  // Everything a frame shows, requested at once.
+  // Everything a frame shows, requested at once: [points, ground, annotation, calibration] and,
+  // off the way to the first render, the reference labels (a promise of their own).
   fetch(seq, frame) {
-    return Promise.all([
+    const reference = this.api.reference(seq, frame).then((r) => r.boxes).catch(() => []);
+    const data = Promise.all([
       this.api.points(seq, frame),
       this.api.ground(seq, frame),
       this.api.annotation(seq, frame),
       this.api.calibration(seq, frame).catch(() => null),
-      this.api.reference(seq, frame).then((r) => r.boxes).catch(() => []),
     ]);
+    return { data, reference };
   }
 
   // The first frame, asked for before the page is built (its URL names it): its data is on the
   // way while the views start.  Used once, by the first open() of that frame.
   prefetch(seq, frame) {
-    const data = this.fetch(seq, frame);
-    data.catch(() => {}); // open() reports a failure; none is left unhandled here
-    this.prefetched = { seq, frame, data };
+    const fetched = this.fetch(seq, frame);
+    fetched.data.catch(() => {}); // open() reports a failure; none is left unhandled here
+    this.prefetched = { seq, frame, fetched };
   }
 
   // Switching frames saves the current one first; a failed save keeps the user here.
@@ -116,14 +118,20 @@ export class Editor extends EventTarget {
     this.emit('loading', { seq, frame });
     const early = this.prefetched;
     this.prefetched = null;
-    const fetched = early && early.seq === seq && early.frame === frame && !this.seq ? early.data : this.fetch(seq, frame);
-    const [points, ground, annotation, calibration, reference] = await fetched;
+    const fetched = early && early.seq === seq && early.frame === frame && !this.seq ? early.fetched
+      : this.fetch(seq, frame);
+    const [points, ground, annotation, calibration] = await fetched.data;
     this.seq = seq;
     this.frame = frame;
     this.points = points;
     this.ground = ground;
     this.calibration = calibration;
-    this.reference = reference;
+    this.reference = [];
+    fetched.reference.then((boxes) => {
+      if (this.seq !== seq || this.frame !== frame) return; // another frame is open by now
+      this.reference = boxes;
+      this.emit('referenceLoaded');
+    });
     this.boxes = annotation.boxes;
     this.revision = annotation.revision;
     this.selectedId = null;

@@ -14,6 +14,7 @@ export class ReferencePanel extends EventTarget {
     this.toggle.addEventListener('change', () => this.draw());
     element.querySelector('button.import-reference').addEventListener('click', () => this.importAll());
     editor.addEventListener('frameLoaded', () => this.draw());
+    editor.addEventListener('referenceLoaded', () => this.draw());
   }
 
   draw() {
