@@ -35,10 +35,12 @@ def _free_port() -> int:
 
 
 @pytest.fixture()
-def readme_demo():
+def readme_demo(request):
     """`make demo` exactly as the README runs it, from the repository root (relative paths), on a free port."""
     port = _free_port()
-    log = open(REPO / "test-artifacts-demo.log", "w")  # noqa: SIM115  kept open for the server's life
+    log_path = REPO / "test-artifacts" / "make-demo.log"  # kept when the test fails
+    log_path.parent.mkdir(exist_ok=True)
+    log = open(log_path, "w")  # noqa: SIM115  kept open for the server's life
     proc = subprocess.Popen(["make", "--no-print-directory", "demo", f"PORT={port}"], cwd=REPO, stdout=log,
                             stderr=subprocess.STDOUT, start_new_session=True)
     url = f"http://127.0.0.1:{port}"
@@ -51,14 +53,15 @@ def readme_demo():
             except OSError:
                 if proc.poll() is not None or time.monotonic() > deadline:
                     log.close()
-                    pytest.fail("make demo did not serve: " + (REPO / "test-artifacts-demo.log").read_text()[-2000:])
+                    pytest.fail("make demo did not serve: " + log_path.read_text()[-2000:])
                 time.sleep(0.3)
         yield url
     finally:
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=20)
         log.close()
-        (REPO / "test-artifacts-demo.log").unlink(missing_ok=True)
+        if getattr(request.node, "rep_call", None) is not None and request.node.rep_call.passed:
+            log_path.unlink()
 
 
 def _overlay_pixels(page) -> int:
