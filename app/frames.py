@@ -1,4 +1,5 @@
-"""An LRU cache of loaded frames: points, their wire bytes, ground mask and spatial index."""
+"""An LRU cache of prepared frames (``latte.frame.Frame``) with what serving them needs:
+their wire bytes and their camera fusions."""
 
 from __future__ import annotations
 
@@ -8,47 +9,28 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from latte.dataset import FrameRef, load_points
-from latte.ground import GroundModel, segment_ground
-from latte.oneclick import FrameIndex
+from latte.dataset import FrameRef
+from latte.frame import Frame, read_frame
+from latte.fusion.camera import FusionCache
 
 
-@dataclass
-class LoadedFrame:
-    """A frame computed once: points (N, 4) float32, ground (N,) bool and their wire bytes."""
+@dataclass(frozen=True, eq=False)
+class ServedFrame:
+    """A prepared frame, its points (N x 4 float32) and ground mask (N uint8) as response bytes,
+    and its camera fusions, computed when first asked for."""
 
     ref: FrameRef
-    points: np.ndarray
-    ground: np.ndarray
-    ground_model: GroundModel
+    frame: Frame
     points_bytes: bytes
     ground_bytes: bytes
-    _index: FrameIndex | None = None
-    fusion: dict = field(default_factory=dict)  # "masks" / "maskrcnn" -> FrameFusion, once asked for
-    _lock: threading.Lock = field(default_factory=threading.Lock)
-    fusion_lock: threading.Lock = field(default_factory=threading.Lock)  # one segmentation of a frame at a time
-
-    @property
-    def index(self) -> FrameIndex:
-        """The spatial index, built on first use (one-click) and kept."""
-        with self._lock:
-            if self._index is None:
-                self._index = FrameIndex(self.points, self.ground, self.ground_model)
-            return self._index
+    fusion: FusionCache = field(default_factory=FusionCache)
 
 
-def load_frame(ref: FrameRef) -> LoadedFrame:
+def serve_frame(ref: FrameRef) -> ServedFrame:
     """Read and prepare a frame; raises ``DatasetError`` naming a bad file."""
-    points = load_points(ref.velodyne)
-    ground, model = segment_ground(points)
-    return LoadedFrame(
-        ref=ref,
-        points=points,
-        ground=ground,
-        ground_model=model,
-        points_bytes=np.ascontiguousarray(points, dtype="<f4").tobytes(),
-        ground_bytes=ground.astype(np.uint8).tobytes(),
-    )
+    frame = read_frame(ref.velodyne)
+    return ServedFrame(ref, frame, np.ascontiguousarray(frame.points, dtype="<f4").tobytes(),
+                       frame.ground.astype(np.uint8).tobytes())
 
 
 class FrameCache:
@@ -59,18 +41,18 @@ class FrameCache:
 
     def __init__(self, capacity: int = 8):
         self.capacity = max(1, capacity)
-        self._frames: OrderedDict[tuple[str, str], LoadedFrame] = OrderedDict()
+        self._frames: OrderedDict[tuple[str, str], ServedFrame] = OrderedDict()
         self._loading: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
         self.loads = 0
 
-    def _cached(self, key: tuple[str, str]) -> LoadedFrame | None:
+    def _cached(self, key: tuple[str, str]) -> ServedFrame | None:
         frame = self._frames.get(key)
         if frame is not None:
             self._frames.move_to_end(key)
         return frame
 
-    def get(self, ref: FrameRef) -> LoadedFrame:
+    def get(self, ref: FrameRef) -> ServedFrame:
         key = (ref.sequence_id, ref.frame_id)
         with self._lock:
             frame = self._cached(key)
@@ -83,7 +65,7 @@ class FrameCache:
             if frame is not None:
                 return frame
             try:
-                frame = load_frame(ref)
+                frame = serve_frame(ref)
                 with self._lock:
                     self.loads += 1
                     self._frames[key] = frame

@@ -29,7 +29,8 @@ client = app.test_client()
 start = time.perf_counter()
 r = client.post(f"/api/frames/{sys.argv[3]}/{sys.argv[4]}/segmentation", json={"source": "auto"})
 ms = (time.perf_counter() - start) * 1000
-print(json.dumps({"ms": ms, "status": r.status_code, "detail": r.get_json()["detail"], "torch": "torch" in sys.modules}))
+body = r.get_json()
+print(json.dumps({"ms": ms, "status": r.status_code, "detail": body["detail"], "torch": "torch" in sys.modules}))
 """
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from common import median_ms, real_frames
 
 from latte.dataset import load_points
+from latte.frame import prepare_frame
 from latte.ground import segment_ground
 from latte.oneclick import FrameIndex, NoObjectError, one_click
 from latte.synthetic import make_scene, make_sequence, write_raw_sequence
@@ -63,8 +64,7 @@ def main() -> None:
         points = load_points(ref.velodyne)
         sizes.append(len(points))
         ground_ms.append(median_ms(lambda p=points: segment_ground(p)))
-        ground, model = segment_ground(points)
-        index = FrameIndex(points, ground, model)
+        index = prepare_frame(points).index
         object_ms += _one_click_ms(index, _label_clicks(ref, index))
         any_ms += _one_click_ms(index, _clicks(points, index, 5, rng))
     print("speed, medians on this machine")
@@ -78,8 +78,7 @@ def main() -> None:
     scene = make_scene(1)
     row(f"ground removal, synthetic ({len(scene.points)} pts)", median_ms(lambda: segment_ground(scene.points)),
         "<= 5")
-    ground, model = segment_ground(scene.points)
-    index = FrameIndex(scene.points, ground, model)
+    index = prepare_frame(scene.points).index
     objects = [o for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= 30]
     centres = [index.object_xyz[np.argmin(np.linalg.norm(index.object_xyz - np.asarray(o.box.center), axis=1))]
                for o in objects]

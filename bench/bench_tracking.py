@@ -20,9 +20,9 @@ from common import median_ms, real_frames
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import load_points
+from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
-from latte.ground import segment_ground
-from latte.oneclick import FrameIndex, NoObjectError, one_click
+from latte.oneclick import NoObjectError, one_click
 from latte.synthetic import make_sequence
 from latte.tracking.propagate import propagate
 
@@ -30,8 +30,7 @@ PERIOD = 0.1
 
 
 def _index(points):
-    ground, model = segment_ground(points)
-    return FrameIndex(points, ground, model)
+    return prepare_frame(points).index
 
 
 def _truth(scene):

@@ -15,10 +15,10 @@ import numpy as np
 from common import real_frames
 
 from latte.dataset import load_calibration, load_points
+from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
-from latte.ground import segment_ground
 from latte.labels.kitti import object_to_box, read_label_file
-from latte.oneclick import FrameIndex, NoObjectError, one_click
+from latte.oneclick import NoObjectError, one_click
 from latte.synthetic import make_scene
 
 
@@ -57,8 +57,7 @@ def main() -> None:
             continue
         points = load_points(ref.velodyne)
         calib = load_calibration(ref)
-        ground, model = segment_ground(points)
-        index = FrameIndex(points, ground, model)
+        index = prepare_frame(points).index
         boxes = []
         for obj in read_label_file(ref.label):
             if obj.is_dontcare:
@@ -74,8 +73,7 @@ def main() -> None:
     syn: dict[str, list] = {}
     for seed in range(6):
         scene = make_scene(seed)
-        ground, model = segment_ground(scene.points)
-        index = FrameIndex(scene.points, ground, model)
+        index = prepare_frame(scene.points).index
         boxes = [(o.label, o.box, int(np.count_nonzero(scene.point_ids == o.id)))
                  for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= 30]
         for key, scores in _evaluate(index, boxes, args.verbose, f"synthetic seed {seed}").items():

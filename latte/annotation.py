@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from latte.geometry import Box3D
+from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import CLASSES
 
 SOURCES = ("oneclick", "tracked", "fusion", "manual", "imported")
@@ -158,3 +158,10 @@ def parse_boxes(data: Any) -> list[BoxAnnotation]:
         dup = sorted({i for i in ids if ids.count(i) > 1})
         raise ValidationError(f"box ids must be unique in a frame; repeated: {dup}")
     return boxes
+
+
+def find_duplicate(existing: list[BoxAnnotation], box: Box3D, min_iou: float = 0.5) -> BoxAnnotation | None:
+    """The box of ``existing`` that is ``box``'s object again (BEV IoU above ``min_iou``, the best), or None."""
+    best = max(existing, key=lambda b: bev_iou(b.box, box), default=None)
+    return best if best is not None and bev_iou(best.box, box) > min_iou else None
+

@@ -42,3 +42,15 @@ def place_box(
     x, y = (float(v) for v in center_xy)
     bottom = float(ground.ground_z(np.array([[x, y]]))[0])
     return Box3D(center=(x, y, bottom + height / 2), size=(length, width, height), yaw=float(wrap_angle(yaw)))
+
+
+def refused_click_offer(ground: GroundModel, click_xy: tuple[float, float], label: str | None,
+                        oversized: bool) -> tuple[str, Box3D]:
+    """What to offer where one-click found no object: ``(class, box)`` standing at the click.
+
+    The class asked for or seen by the camera where it has a prior; else a Truck when the
+    cluster was refused for its size (trucks and buses beside walls), else a Car.
+    """
+    guess = label if label in SIZE_PRIORS else ("Truck" if oversized else "Car")
+    return guess, place_box(ground, click_xy, guess)
+

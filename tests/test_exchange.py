@@ -8,13 +8,13 @@ from synthetic_data import SYN_SEQ
 
 from latte.annotation import BoxAnnotation
 from latte.cli import main as cli_main
-from latte.dataset import Dataset, load_calibration, load_points
+from latte.dataset import Dataset, load_calibration
 from latte.exchange import ExchangeError, export_sequence, import_sequence
+from latte.frame import read_frame
 from latte.geometry import Box3D, bev_iou
-from latte.ground import segment_ground
 from latte.labels.kitti import object_to_box, parse_label_line, project_box_2d, read_label_file
 from latte.labels.tracking import parse_tracking_line
-from latte.oneclick import FrameIndex, one_click
+from latte.oneclick import one_click
 from latte.store import AnnotationStore
 
 
@@ -89,11 +89,9 @@ def test_moved_box_gets_a_projected_2d_box(kitti_round_trip):
 def test_one_click_box_exports_and_reads_back_exactly(kitti_object, tmp_path):
     dataset = Dataset.discover(kitti_object)
     ref = dataset.frame("object-training", "000003")
-    points = load_points(ref.velodyne)
-    ground, model = segment_ground(points)
     calib = load_calibration(ref)
     car = object_to_box(read_label_file(ref.label)[0], calib)
-    index = FrameIndex(points, ground, model)
+    index = read_frame(ref.velodyne).index
     fitted = one_click(index, index.object_xyz[np.argmin(np.linalg.norm(index.object_xyz - car.center, axis=1))]).box
     store = AnnotationStore(tmp_path)
     store.save("object-training", "000003", 0, [BoxAnnotation("c1", fitted, "Car", source="oneclick")])

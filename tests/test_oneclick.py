@@ -2,16 +2,15 @@ import numpy as np
 import pytest
 
 from latte.dataset import Dataset, load_calibration, load_points
+from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
-from latte.ground import segment_ground
 from latte.labels.kitti import object_to_box, read_label_file
-from latte.oneclick import FrameIndex, NoObjectError, fit_yaw, one_click
+from latte.oneclick import NoObjectError, fit_yaw, one_click
 from latte.synthetic import make_scene
 
 
 def _index(points):
-    ground, model = segment_ground(points)
-    return FrameIndex(points, ground, model)
+    return prepare_frame(points).index
 
 
 def _click_near_centre(index, box):

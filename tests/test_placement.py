@@ -9,9 +9,9 @@ import pytest
 from synthetic_data import SYN_SEQ
 
 from latte.dataset import load_points
+from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
-from latte.ground import segment_ground
-from latte.oneclick import SIZE_PRIORS, FrameIndex, NoObjectError, OneClickConfig, one_click
+from latte.oneclick import SIZE_PRIORS, NoObjectError, OneClickConfig, one_click
 from latte.placement import place_box
 
 FRAME = "0000000000"
@@ -34,7 +34,7 @@ def _point_of(points, ids, ground, obj):
 
 def test_a_placed_box_stands_on_the_ground_model_with_the_prior_height(synthetic_root):
     points, _, _ = _frame(synthetic_root)
-    _, model = segment_ground(points)
+    model = prepare_frame(points).ground_model
     box = place_box(model, (12.0, -3.0), "Truck", size_lw=(9.0, 2.5), yaw=4.0)
     ground_z = model.ground_z(np.array([[12.0, -3.0]]))[0]
     assert box.bottom_z == pytest.approx(ground_z) and box.size == (9.0, 2.5, SIZE_PRIORS["Truck"][2])
@@ -80,12 +80,12 @@ def test_a_refused_click_offers_a_box_to_place(client, synthetic_root):
 
 def test_an_oversized_cluster_is_flagged(synthetic_root):
     points, objects, ids = _frame(synthetic_root)
-    ground, model = segment_ground(points)
-    index = FrameIndex(points, ground, model)
+    frame = prepare_frame(points)
+    index, ground = frame.index, frame.ground
     car = max((o for o in objects if o["label"] == "Car"), key=lambda o: np.count_nonzero(ids == o["id"]))
     click = np.asarray(_point_of(points, ids, ground, car))
     with pytest.raises(NoObjectError) as refused:
-        one_click(index, click, OneClickConfig(max_points=20))
+        one_click(prepare_frame(points, oneclick=OneClickConfig(max_points=20)).index, click)
     assert refused.value.oversized
     with pytest.raises(NoObjectError) as empty:
         one_click(index, np.array([0.0, 0.0, 40.0]))

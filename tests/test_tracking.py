@@ -5,9 +5,8 @@ import pytest
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset
+from latte.frame import prepare_frame, read_frame
 from latte.geometry import Box3D, bev_iou
-from latte.ground import segment_ground
-from latte.oneclick import FrameIndex
 from latte.store import AnnotationStore
 from latte.synthetic import make_sequence, write_raw_sequence
 from latte.tracking.ego import transform_box, velo_poses
@@ -24,8 +23,7 @@ def sequence():
     scenes = make_sequence(seed=1, n_frames=12, hidden={4: {1}})
     indexes = []
     for scene in scenes:
-        ground, model = segment_ground(scene.points)
-        indexes.append(FrameIndex(scene.points, ground, model))
+        indexes.append(prepare_frame(scene.points).index)
     return scenes, indexes
 
 
@@ -141,10 +139,7 @@ def test_propagation_through_the_store(tmp_path):
 
     def index_of(ref):
         if ref.frame_id not in cache:
-            from latte.dataset import load_points
-            points = load_points(ref.velodyne)
-            ground, model = segment_ground(points)
-            cache[ref.frame_id] = FrameIndex(points, ground, model)
+            cache[ref.frame_id] = read_frame(ref.velodyne).index
         return cache[ref.frame_id]
 
     result = propagate_frames(dataset, store, index_of, seq.id, seq.frames[0].frame_id, seq.frames[1].frame_id)

@@ -10,13 +10,13 @@ from app.api.fusion import clicked_instance_label
 from app.api.requests import json_object, require
 from app.errors import ApiError
 from app.state import get_state
-from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_point
+from latte.annotation import BoxAnnotation, ValidationError, find_duplicate, parse_boxes, parse_point
 from latte.dataset import load_calibration
 from latte.exchange import reference_boxes
-from latte.geometry import bev_iou
+from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
-from latte.placement import place_box
+from latte.placement import place_box, refused_click_offer
 from latte.tracking.sequence import propagate_frames
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
@@ -34,16 +34,16 @@ def _binary(payload: bytes, count: int) -> Response:
 def points(seq: str, frame: str):
     """Little-endian float32, N x 4 ``[x, y, z, reflectance]``, LiDAR frame."""
     state = get_state()
-    loaded = state.frames.get(state.dataset.frame(seq, frame))
-    return _binary(loaded.points_bytes, len(loaded.points))
+    served = state.frames.get(state.dataset.frame(seq, frame))
+    return _binary(served.points_bytes, len(served.frame.points))
 
 
 @bp.get("/ground")
 def ground(seq: str, frame: str):
     """uint8, N: 1 where the point is ground."""
     state = get_state()
-    loaded = state.frames.get(state.dataset.frame(seq, frame))
-    return _binary(loaded.ground_bytes, len(loaded.ground))
+    served = state.frames.get(state.dataset.frame(seq, frame))
+    return _binary(served.ground_bytes, len(served.frame.ground))
 
 
 @bp.get("/image")
@@ -92,26 +92,18 @@ def oneclick(seq: str, frame: str):
     if label is not None and label not in CLASSES:
         raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
     existing = parse_boxes(data.get("boxes", []))
-    source = "oneclick"
-    if label is None:
-        # A click on a point inside a camera mask proposes that instance's class, and sizes by it.
-        label = clicked_instance_label(seq, frame, point)
-        source = "fusion" if label else source
-    loaded = state.frames.get(ref)
+    # A click on a point inside a camera mask proposes that instance's class, and sizes by it.
+    camera = clicked_instance_label(seq, frame, point) if label is None else None
+    prepared = state.frames.get(ref).frame
     try:
-        result = one_click(loaded.index, point, label=label)
+        result = one_click(prepared.index, point, label=label or camera)
     except NoObjectError as exc:
-        guess = label if label in SIZE_PRIORS else ("Truck" if exc.oversized else "Car")
-        placed = place_box(loaded.ground_model, point[:2], guess)
+        guess, placed = refused_click_offer(prepared.ground_model, point[:2], label or camera, exc.oversized)
         box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=placed, label=guess, source="manual")
         raise ApiError(422, "no_object", str(exc), place=box.to_json()) from None
-    attributes = {}
-    if label is None and result.shape_class is not None:
-        label, attributes = result.shape_class, {"proposal": "size"}
+    label, source, attributes = click_box_label(label, camera, result.shape_class)
     box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=result.box, label=label, source=source, attributes=attributes)
-    duplicate = max(existing, key=lambda b: bev_iou(b.box, result.box), default=None)
-    if duplicate is not None and bev_iou(duplicate.box, result.box) <= DUPLICATE_IOU:
-        duplicate = None
+    duplicate = find_duplicate(existing, result.box, DUPLICATE_IOU)
     return jsonify({
         "box": box.to_json(),
         "point_indices": result.point_indices.tolist(),
@@ -145,7 +137,7 @@ def place(seq: str, frame: str):
     size = _numbers(data["size"], 2, "size") if data.get("size") is not None else None
     [yaw] = _numbers([data.get("yaw", 0.0)], 1, "yaw")
     try:
-        placed = place_box(state.frames.get(ref).ground_model, center, label, size, yaw)
+        placed = place_box(state.frames.get(ref).frame.ground_model, center, label, size, yaw)
     except ValueError as exc:
         raise ValidationError(str(exc)) from None
     return jsonify({"box": BoxAnnotation(id=uuid.uuid4().hex[:12], box=placed, label=label,
@@ -175,7 +167,7 @@ def propagate(seq: str, frame: str):
     target = state.dataset.frame(seq, to_frame)
     if target.frame_id == ref.frame_id:
         raise ValidationError("to_frame must differ from the frame propagated from")
-    result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).index,
+    result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).frame.index,
                               seq, ref.frame_id, target.frame_id)
     return jsonify({
         "boxes": [b.to_json() for b in result.boxes],

@@ -3,7 +3,8 @@
 Masks come from the frame's precomputed COCO file (``instances/<frame>.json``) or from
 Mask R-CNN run on its image (``source``: ``auto`` takes the file when there is one,
 ``masks`` or ``model`` one source only).  Where neither can be had the routes answer
-503 saying how to provide weights; the rest of the tool keeps working.
+503 saying how to provide weights; the rest of the tool keeps working.  The policy
+lives in :mod:`latte.fusion.camera`; these views parse and serialise.
 """
 
 from __future__ import annotations
@@ -20,20 +21,12 @@ from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation
 from latte.calibration import CalibrationError
-from latte.dataset import load_calibration, load_image
-from latte.fusion.frame import FrameFusion
-from latte.fusion.render import crop, masked_image
+from latte.fusion.camera import CameraLabelUnavailable, NoImageError, camera_label, clicked_class
+from latte.fusion.render import masked_image
 from latte.labels.classes import keyword_label
-from latte.segmentation.sources import SOURCES, SegmentationUnavailable, resolved_source, segment_frame
-from latte.segmentation.weights import CheckpointError, WeightsUnavailable
+from latte.segmentation.sources import SOURCES, SegmentationUnavailable
 
 bp = Blueprint("fusion", __name__, url_prefix="/api/frames/<seq>/<frame>")
-
-
-def _image(ref) -> np.ndarray:
-    if ref.image is None or not ref.image.is_file():
-        raise ApiError(404, "not_found", f"frame {ref.sequence_id}/{ref.frame_id} has no camera image")
-    return load_image(ref.image)
 
 
 def _source(value) -> str:
@@ -44,31 +37,16 @@ def _source(value) -> str:
 
 
 def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True) -> tuple:
-    """The loaded frame and its :class:`FrameFusion` (computed once per source, kept with the frame).
-
-    ``run_model`` False: never start Mask R-CNN here (a click must stay fast); only a
-    masks file or a fusion already computed answers.  Raises SegmentationUnavailable.
-    """
+    """The served frame and its fusion (``latte.fusion.frame.FrameFusion``); raises SegmentationUnavailable."""
     state = get_state()
     ref = state.dataset.frame(seq, frame)
-    loaded = state.frames.get(ref)
-    root = state.dataset.sequence(seq).root
-    key = resolved_source(root, ref.frame_id, source)
-    fusion = loaded.fusion.get(key)
-    if fusion is not None:
-        return loaded, fusion
-    if key == "maskrcnn" and not run_model:
-        raise SegmentationUnavailable("Mask R-CNN has not segmented this frame yet")
-    with loaded.fusion_lock:  # a second request for the same frame waits for the first's result
-        fusion = loaded.fusion.get(key)
-        if fusion is None:
-            calib = load_calibration(ref)
-            image = _image(ref)
-            result = segment_frame(root, ref.frame_id, image, source, state.segmenter,
-                                   state.cache_dir / "segmentation" / ref.sequence_id)  # the index's id
-            fusion = FrameFusion.compute(loaded.points, loaded.ground, image, calib, result.instances, result.source)
-            loaded.fusion[key] = fusion
-    return loaded, fusion
+    served = state.frames.get(ref)
+    try:
+        fusion = served.fusion.get(served.frame, ref, state.dataset.sequence(seq).root, source, state.segmenter,
+                                   state.cache_dir / "segmentation" / ref.sequence_id, run_model)  # the index's id
+    except NoImageError as exc:
+        raise ApiError(404, "not_found", str(exc)) from None
+    return served, fusion
 
 
 def _unavailable(exc: Exception) -> ApiError:
@@ -78,12 +56,10 @@ def _unavailable(exc: Exception) -> ApiError:
 def clicked_instance_label(seq: str, frame: str, point) -> str | None:
     """The class the camera gives the point nearest a click, or None (no masks, no instance, no keyword)."""
     try:
-        loaded, fusion = _fusion(seq, frame, run_model=False)
+        served, fusion = _fusion(seq, frame, run_model=False)
     except (SegmentationUnavailable, ApiError, CalibrationError):
         return None  # no camera help for this frame: one-click still works
-    _, nearest = loaded.index.all_tree.query(np.asarray(point))  # the one-click builds this index anyway
-    k = fusion.ids[nearest]
-    return keyword_label(fusion.instances[k].class_name) if k >= 0 else None
+    return clicked_class(served.frame, fusion, point)
 
 
 @bp.post("/segmentation")
@@ -133,32 +109,25 @@ def label(seq: str, frame: str):
     box = BoxAnnotation.from_json(require(data, "box")).box
     source = _source(data.get("source"))
     ref = state.dataset.frame(seq, frame)
-    reasons = {}
+    why = None
     try:
-        loaded, fusion = _fusion(seq, frame, source)
-        image, calib = fusion.image, fusion.calib
-        vote = fusion.vote(box, loaded.points)
+        served, fusion = _fusion(seq, frame, source)
     except SegmentationUnavailable as exc:
-        reasons["segmentation"] = str(exc)
-        image, calib, vote = _image(ref), load_calibration(ref), None
-    cut = crop(image, box, calib)
-    in_fov = cut is not None and cut.size > 0 and (vote is None or vote.in_fov)
-    answer = {"label": None, "score": 0.0, "source": None, "in_fov": in_fov,
-              "votes": vote.votes if vote else 0, "crop_url": _jpeg_data_url(cut) if in_fov else None}
-    if vote is not None and vote.label is not None:
-        answer.update(label=vote.label, score=vote.score, source=fusion.source, behind=vote.behind)
-    elif in_fov:
-        try:
-            result = state.classifier.get().classify(cut)
-            answer["classifier_top"] = [{"class_name": n, "score": p} for n, p in result.top]
-            if result.label is not None:
-                answer.update(label=result.label, score=result.score, source="classifier",
-                              class_name=result.class_name)
-        except (WeightsUnavailable, CheckpointError) as exc:
-            reasons["classifier"] = str(exc)
-    if vote is None and "classifier" in reasons:
-        raise ApiError(503, "no_segmentation", "no camera label source for this frame: "
-                       + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
-    if reasons:
-        answer["unavailable"] = reasons
+        served, fusion, why = state.frames.get(ref), None, str(exc)
+    try:
+        said = camera_label(served.frame, ref, box, fusion, state.classifier, why)
+    except CameraLabelUnavailable as exc:
+        raise ApiError(503, "no_segmentation", str(exc)) from None
+    except NoImageError as exc:
+        raise ApiError(404, "not_found", str(exc)) from None
+    answer = {"label": said.label, "score": said.score, "source": said.source, "in_fov": said.in_fov,
+              "votes": said.votes, "crop_url": _jpeg_data_url(said.crop) if said.crop is not None else None}
+    if said.label is not None and said.source != "classifier":
+        answer["behind"] = said.behind
+    if said.top is not None:
+        answer["classifier_top"] = [{"class_name": n, "score": p} for n, p in said.top]
+    if said.source == "classifier":
+        answer["class_name"] = said.class_name
+    if said.unavailable:
+        answer["unavailable"] = said.unavailable
     return jsonify(answer)

@@ -38,6 +38,9 @@ class TrackingConfig:
     associate_distance: float = 2.0  # m: an existing box this near a prediction is that track
     min_points: int = 5  # fewer points in and near the prediction and the object is not re-found
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
+    # The re-fit of an unlabelled track is sized by the track's own box under this class's name
+    # (the name only says that the vehicle repairs of one-click apply).
+    unlabelled_shape: str = "Car"
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
 
@@ -80,15 +83,15 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     if len(seeds) < config.min_points:
         return None
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
+    # The track's own size is the prior: a verified size carries over, not the class average.
+    shape = label if label is not None else config.unlabelled_shape
+    sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size})
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
-                       index.ground_model, config.oneclick)
+                       index.ground_model, sized)
     xyz = local.object_xyz
     seed = xyz[np.argmin(np.linalg.norm(xyz - np.asarray(predicted.center), axis=1))]
-    # The track's own size is the prior: a verified size carries over, not the class average.
-    shape = label or "Car"
-    sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size})
     try:
-        fitted = one_click(local, seed, sized, label=shape).box
+        fitted = one_click(local, seed, label=shape).box
     except NoObjectError:
         return None
     shift = np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1])

@@ -151,7 +151,7 @@ def test_draw_a_box_on_the_ground_in_the_3d_view(page, server):
     assert box["size"][2] == pytest.approx(SIZE_PRIORS["Truck"][2])
     assert box["center"][:2] == pytest.approx([18.0, 2.5], abs=0.25) and abs(np.sin(box["yaw"])) < 0.05
     ground = server["app"].extensions["latte"].frames.get(
-        server["app"].extensions["latte"].dataset.frame(SEQ, FRAME0)).ground_model
+        server["app"].extensions["latte"].dataset.frame(SEQ, FRAME0)).frame.ground_model
     bottom = box["center"][2] - box["size"][2] / 2
     assert bottom == pytest.approx(float(ground.ground_z(np.array([box["center"][:2]]))[0]), abs=1e-6)
     assert page.locator("#draw").get_attribute("aria-pressed") == "false"

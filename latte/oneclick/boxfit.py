@@ -1,0 +1,147 @@
+"""Fit an oriented box to a cluster's points: the L-shape heading, then completion from size priors.
+
+The yaw comes from a search over 90 angles in [0, pi/2), as LATTE's, of the L-shape
+fit (Zhang et al., 2017), measured against the faces that look towards the sensor: a
+LiDAR sees only an object's near side, so the far faces carry no points.  The
+footprint is the points' extent in that orientation; where it is shorter than the
+class's size prior, it is grown away from the sensor, keeping the visible faces where
+the points put them.  The height runs from the local ground plane to the highest point.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from latte.geometry import Box3D, wrap_angle
+from latte.oneclick.config import DEFAULT_CONFIG, OneClickConfig
+
+
+def _near_faces(c: np.ndarray, sensor: np.ndarray) -> np.ndarray:
+    """For (A, N) coordinates along A axes, return (A,) the extreme face nearer the sensor (A,)."""
+    lo, hi = c.min(axis=1), c.max(axis=1)
+    return np.where(np.abs(lo - sensor) <= np.abs(hi - sensor), lo, hi)
+
+
+def fit_yaw(
+    xy: np.ndarray, steps: int = 90, sensor: tuple[float, float] = (0.0, 0.0), criterion: str = "closeness",
+    floor: float = 0.1,
+) -> float:
+    """Return the footprint orientation in [0, pi/2) of (N, 2) points by an L-shape search over ``steps`` angles.
+
+    At each candidate angle every point is measured against the nearer of the two
+    faces turned to the sensor.  ``"variance"`` (LATTE's criterion) picks the
+    angle whose two point groups have the least summed variance of that distance;
+    ``"closeness"`` (Zhang et al.) the one maximising the sum of inverse distances
+    (each at least ``floor``), which holds up better when one face dominates.
+    """
+    if criterion not in ("closeness", "variance"):  # "both" is fit_box's choice between them
+        raise ValueError(f"criterion must be 'closeness' or 'variance', got {criterion!r}")
+    theta = np.arange(steps) * (np.pi / 2 / steps)
+    e1 = np.stack([np.cos(theta), np.sin(theta)])  # (2, A)
+    e2 = np.stack([-np.sin(theta), np.cos(theta)])
+    c1, c2 = (xy @ e1).T, (xy @ e2).T  # (A, N)
+    s = np.asarray(sensor)
+    d1 = np.abs(c1 - _near_faces(c1, s @ e1)[:, None])
+    d2 = np.abs(c2 - _near_faces(c2, s @ e2)[:, None])
+    if criterion == "closeness":
+        score = (1.0 / np.maximum(np.minimum(d1, d2), floor)).sum(axis=1)
+        return float(theta[int(np.argmax(score))])
+    on1 = d1 <= d2
+    cost = _masked_var(d1, on1) + _masked_var(d2, ~on1)
+    return float(theta[int(np.argmin(cost))])
+
+
+def _rectangle_area(xy: np.ndarray, theta: float) -> float:
+    c, s = math.cos(theta), math.sin(theta)
+    return float(np.ptp(xy @ np.array([c, s])) * np.ptp(xy @ np.array([-s, c])))
+
+
+def _masked_var(d: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    n = mask.sum(axis=1)
+    safe = np.maximum(n, 1)
+    mean = (d * mask).sum(axis=1) / safe
+    var = (d * d * mask).sum(axis=1) / safe - mean**2
+    return np.where(n > 0, var, 0.0)
+
+
+def guess_shape_class(length: float, width: float, height: float,
+                      config: OneClickConfig = DEFAULT_CONFIG) -> str | None:
+    """Guess which size prior fits a cluster's observed extent (metres), or None for no prior.
+
+    ``length`` and ``width`` are the longer and shorter footprint extents.
+    """
+    c = config
+    if height < c.shape_min_height or length > c.shape_max_length:
+        return None
+    if length <= c.pedestrian_max_footprint and width <= c.pedestrian_max_footprint \
+            and height >= c.pedestrian_min_height:
+        return "Pedestrian"
+    if c.cyclist_length[0] <= length <= c.cyclist_length[1] and width <= c.cyclist_max_width \
+            and height >= c.cyclist_min_height:
+        return "Cyclist"
+    return "Van" if height >= c.van_min_height else "Car"
+
+
+def fit_box(
+    xyz: np.ndarray,
+    ground_z: float,
+    config: OneClickConfig = DEFAULT_CONFIG,
+    label: str | None = None,
+    sensor: tuple[float, float] = (0.0, 0.0),
+) -> tuple[Box3D, str | None]:
+    """Fit an oriented box to (N, 3) cluster points; return it and the class whose prior shaped it.
+
+    ``label`` forces that class's size prior; otherwise one is guessed from the
+    observed extent.  ``ground_z`` is the local ground height under the cluster.
+    """
+    xy = xyz[:, :2]
+    sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this
+    if config.yaw_criterion == "both":
+        # Each criterion fails where the other holds: keep the one whose rectangle is tighter.
+        candidates = [
+            fit_yaw(sample, config.yaw_steps, sensor, c, config.closeness_floor) for c in ("variance", "closeness")
+        ]
+        theta = min(candidates, key=lambda t: _rectangle_area(sample, t))
+    else:
+        theta = fit_yaw(sample, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
+    axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
+    c = xy @ axes.T  # (N, 2) coordinates along the two axes
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    extent = hi - lo
+    s = axes @ np.asarray(sensor)
+    zmin, top = float(xyz[:, 2].min()), float(xyz[:, 2].max())
+    bottom = min(zmin, max(ground_z, zmin - config.ground_gap))
+    height = max(top - bottom, config.min_box_side)
+    long_axis = int(np.argmax(extent))
+    shape = label if label is not None else guess_shape_class(extent.max(), extent.min(), height, config)
+    prior = config.size_priors.get(shape) if shape is not None else None
+    if prior is not None and extent.max() <= prior[1] + config.one_face_margin \
+            and prior[0] > prior[1] + config.one_face_margin:
+        # Only one face's worth is seen (a car from behind or in front): which axis
+        # is the length cannot be told from the points, and the face seen is the
+        # one across the line of sight, so the length runs along it.
+        centre_dir = (lo + hi) / 2 - s
+        long_axis = int(np.argmax(np.abs(centre_dir)))
+    if prior is not None:
+        if height < config.min_height_ratio * prior[2]:
+            height = prior[2]  # the top was not seen: glass lets the beams through
+        target = np.empty(2)
+        target[long_axis], target[1 - long_axis] = prior[0], prior[1]
+        for k in range(2):
+            if extent[k] < target[k]:
+                grow = target[k] - extent[k]
+                if abs(lo[k] - s[k]) <= abs(hi[k] - s[k]):
+                    hi[k] += grow  # the near face is lo: grow away from the sensor
+                else:
+                    lo[k] -= grow
+    extent = np.maximum(hi - lo, config.min_box_side)
+    centre_xy = ((lo + hi) / 2) @ axes
+    yaw = theta if long_axis == 0 else theta + math.pi / 2
+    box = Box3D(
+        center=(float(centre_xy[0]), float(centre_xy[1]), bottom + height / 2),
+        size=(float(extent[long_axis]), float(extent[1 - long_axis]), height),
+        yaw=wrap_angle(yaw),
+    )
+    return box, shape

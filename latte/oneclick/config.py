@@ -1,0 +1,78 @@
+"""One-click's settings, every threshold in one place, and the size priors of the classes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+# Median KITTI sizes (length, width, height) in metres, used to complete partial views.
+SIZE_PRIORS: dict[str, tuple[float, float, float]] = {
+    "Car": (3.9, 1.6, 1.56),
+    "Van": (5.1, 1.9, 2.2),
+    "Truck": (10.0, 2.6, 3.4),
+    "Pedestrian": (0.8, 0.6, 1.73),
+    "Person_sitting": (0.8, 0.6, 1.27),
+    "Cyclist": (1.76, 0.6, 1.73),
+    "Tram": (16.0, 2.5, 3.5),
+}
+
+
+class NoObjectError(ValueError):
+    """The click found no object: ground, empty space, or too few points.
+
+    ``oversized``: the cluster was refused for its size (more points or a wider span
+    than an object has): a building, vegetation, or an object bigger than the limits.
+    """
+
+    def __init__(self, message: str, oversized: bool = False):
+        super().__init__(message)
+        self.oversized = oversized
+
+
+@dataclass(frozen=True)
+class OneClickConfig:
+    """Clustering and box fitting settings (defaults measured on the KITTI object frames)."""
+
+    eps: float = 0.15  # m: neighbourhood radius near the sensor, where points are dense
+    eps_per_metre: float = 0.02  # the radius grows to this fraction of the range
+    min_samples: int = 4  # neighbours (self included) that make a core point
+    z_scale: float = 0.5  # heights count this much in the neighbourhood: beams are far apart vertically
+    min_height_ratio: float = 0.75  # a cluster lower than this share of its prior's height gets the prior's
+    merge_margin: float = 0.9  # m: a vehicle cluster this much over its prior has merged with clutter
+    sparse_ratio: float = 0.6  # a vehicle cluster shorter than this share of its prior is a sparse view
+    gather_margin: float = 0.2  # m: a sparse view pools the points within its prior's diagonal plus this
+    gather_min_height: float = 0.25  # m above the ground plane, so ground residue is not pooled
+    # Both keep the best prior-sized footprint holding the click, searched over
+    window_yaws: int = 36  # these headings,
+    window_step: float = 0.2  # m, these positions,
+    window_margin: float = 0.3  # m: scored by its face points less hidden ones and those in a band this wide,
+    window_skin: float = 0.8  # m: how deep a visible face's points may lie (sloped rears, windscreens)
+    window_penalty: float = 2.0  # each band or hidden point counting this much
+    window_points: int = 500  # footprints are scored on an evenly strided sample this big at most
+    pick_radius: float = 0.6  # m: the click must be this close to a point
+    snap_radius: float = 1.5  # m: a click on a stray point joins the nearest core point this close
+    max_restarts: int = 4  # clusters too small to be objects tried before giving up
+    min_points: int = 5  # smaller clusters are noise, not objects
+    max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
+    max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
+    yaw_steps: int = 90
+    yaw_points: int = 600  # the yaw search runs on an evenly strided sample this big at most
+    yaw_criterion: str = "both"  # "variance" (LATTE), "closeness" (Zhang), or "both": the tighter rectangle wins
+    closeness_floor: float = 0.1  # m: distances below this count as on the face (noise)
+    size_priors: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(SIZE_PRIORS))
+    vehicles: tuple[str, ...] = ("Car", "Van")  # classes whose prior repairs merged and sparse clusters
+    # Which prior a cluster's observed extent (m) suggests, when no class is given (guess_shape_class):
+    shape_min_height: float = 0.5  # lower clusters are kerbs and clutter: no prior
+    shape_max_length: float = 6.0  # longer ones are trucks, buses, trams: too varied for a prior
+    pedestrian_max_footprint: float = 1.2  # a pedestrian's footprint sides are at most this...
+    pedestrian_min_height: float = 1.45  # ...and it is at least this tall (lower small clusters are vehicles in part)
+    cyclist_length: tuple[float, float] = (1.2, 2.2)  # a cyclist is this long,
+    cyclist_max_width: float = 0.8  # at most this wide,
+    cyclist_min_height: float = 1.6  # and at least this tall
+    van_min_height: float = 1.85  # a vehicle this tall is a van, else a car
+    # Box completion (fit_box):
+    ground_gap: float = 0.6  # m: a box's bottom reaches down to the ground plane from at most this above it
+    min_box_side: float = 0.05  # m: no box side is thinner
+    one_face_margin: float = 0.5  # m: a cluster no longer than the prior's width plus this shows one face only
+
+
+DEFAULT_CONFIG = OneClickConfig()  # frozen: one shared default

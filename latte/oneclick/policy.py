@@ -1,0 +1,85 @@
+"""One-click: the clicked point's cluster, its fitted box, and the repairs vehicles get.
+
+Two repairs use the prior for vehicles: a cluster much bigger than its prior has merged
+with clutter, a much smaller one is a sparse view (see :mod:`latte.oneclick.window`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from latte.geometry import Box3D
+from latte.oneclick.boxfit import fit_box
+from latte.oneclick.cluster import grow_cluster
+from latte.oneclick.config import NoObjectError, OneClickConfig
+from latte.oneclick.index import FrameIndex
+from latte.oneclick.window import best_window
+
+
+@dataclass(frozen=True)
+class OneClickResult:
+    """A fitted box, the frame indices (K,) of its cluster's points, and the class guessed for its prior."""
+
+    box: Box3D
+    point_indices: np.ndarray
+    shape_class: str | None
+
+
+def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None) -> OneClickResult:
+    """Fit a box to the object under a clicked LiDAR-frame point (3,), with the index's config.
+
+    ``label`` forces that class's size prior.  Raises :class:`NoObjectError` with a readable
+    reason when there is no object: the click is far from every point, on the ground, or on
+    a lone point.
+    """
+    config = index.config
+    click = np.asarray(click, dtype=np.float64).reshape(3)
+    if len(index.points) == 0:
+        raise NoObjectError("the frame has no points")
+    distance, nearest = index.all_tree.query(click)
+    if distance > config.pick_radius:
+        raise NoObjectError(f"no point within {config.pick_radius} m of the click (nearest is {distance:.2f} m away)")
+    if index.ground[nearest]:
+        raise NoObjectError("the clicked point is ground: click a point of the object itself")
+    seed = int(index.object_position[nearest])
+    members = grow_cluster(index, seed, config)
+    if len(members) < config.min_points:
+        raise NoObjectError(f"only {len(members)} points in the cluster: too few for an object")
+    box, shape, observed = _fit_members(index, members, config, label)
+    prior = config.size_priors.get(shape) if shape in config.vehicles else None
+    too_big = prior is not None and max(observed[0] - prior[0], observed[1] - prior[1]) > config.merge_margin
+    if too_big:
+        # Merged with a wall, a hedge or a neighbour: keep the points of the
+        # prior-sized footprint around the click that has free space around it.
+        inside = best_window(index.object_xyz[members], index.object_xyz[seed], prior[:2], config)
+        if config.min_points <= np.count_nonzero(inside) < len(members):
+            members = members[inside]
+            box, shape, observed = _fit_members(index, members, config, label)
+    elif prior is not None and observed[0] < config.sparse_ratio * prior[0]:
+        # A sparse view (far, grazing, behind glass): other parts of the object are
+        # separate clusters.  Pool the points around it and keep the best footprint.
+        centre = index.object_xyz[members].mean(axis=0)
+        near = index.near(centre, float(np.hypot(prior[0], prior[1])) + config.gather_margin)
+        pts = index.object_xyz[near]
+        above = pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height
+        pool = np.union1d(members, near[above])
+        inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
+        gathered = np.union1d(members, pool[inside])
+        if len(gathered) > len(members):
+            members = gathered
+            box, shape, observed = _fit_members(index, members, config, label)
+    return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
+
+
+def _fit_members(
+    index: FrameIndex, members: np.ndarray, config: OneClickConfig, label: str | None
+) -> tuple[Box3D, str | None, tuple[float, float]]:
+    xyz = index.object_xyz[members]
+    centre = xyz[:, :2].mean(axis=0, keepdims=True)
+    ground_z = float(index.ground_model.ground_z(centre)[0])
+    box, shape = fit_box(xyz, ground_z, config, label)
+    local = box.to_local(xyz)
+    observed = np.ptp(local[:, :2], axis=0)
+    return box, shape, (float(observed[0]), float(observed[1]))

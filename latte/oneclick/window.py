@@ -1,0 +1,66 @@
+"""The repair of merged and sparse vehicle clusters: the prior-sized footprint that best explains them.
+
+A cluster much bigger than a car has merged with a wall, hedge or neighbour; a much
+smaller one is a sparse view whose other parts are separate clusters.  Either way the
+footprint of the prior's size holding the click is searched that best explains the
+points as a solid object: points on its faces turned to the sensor count for it,
+points hidden inside it or crowding the free space around it count against it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from latte.oneclick.config import OneClickConfig
+
+
+def best_window(
+    xyz: np.ndarray, seed: np.ndarray, size: tuple[float, float], config: OneClickConfig,
+    sensor: tuple[float, float] = (0.0, 0.0),
+) -> np.ndarray:
+    """Return the (N,) mask of points in the best prior-sized footprint holding the seed.
+
+    Footprints of ``size`` (length, width) are tried over ``window_yaws`` headings
+    in [0, pi) and positions on a ``window_step`` grid that keep the seed inside.
+    A solid object shows the sensor only its near faces, so a footprint scores the
+    points within ``window_skin`` of a face turned to the sensor, less
+    ``window_penalty`` for each point deeper inside it (those would be hidden
+    behind the object) and for each point in a ``window_margin`` band around it
+    (an object stands in free space).
+    """
+    yaws = np.arange(config.window_yaws) * (np.pi / config.window_yaws)
+    half = np.asarray(size) / 2
+    offs_l = np.arange(-half[0], half[0] + 1e-9, config.window_step)
+    offs_w = np.arange(-half[1], half[1] + 1e-9, config.window_step)
+    rel_all = xyz[:, :2] - seed[:2]
+    rel = rel_all[:: max(1, len(rel_all) // config.window_points)]  # scoring needs no more points than this
+    rel_sensor = np.asarray(sensor) - seed[:2]
+    best, best_score = (0.0, 0.0, 0.0), -np.inf
+    for yaw in yaws:
+        axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+        in_axis, skin_axis, near_axis = [], [], []
+        for k, offs in enumerate((offs_l, offs_w)):
+            coord = rel @ axes[k]  # (N,) along this axis
+            s = float(rel_sensor @ axes[k])
+            d = np.abs(coord[None, :] - offs[:, None])  # (O, N): from each window centre
+            in_axis.append(d <= half[k])
+            # The face turned to the sensor along this axis (none when the sensor is level with the window).
+            face = np.where(s < offs - half[k], offs - half[k], np.where(s > offs + half[k], offs + half[k], np.nan))
+            skin_axis.append(np.abs(coord[None, :] - face[:, None]) <= config.window_skin)
+            near_axis.append(d <= half[k] + config.window_margin)
+        in_u, in_v = (m.astype(np.float64) for m in in_axis)
+        skin_u = (in_axis[0] & skin_axis[0]).astype(np.float64)
+        skin_v = (in_axis[1] & skin_axis[1]).astype(np.float64)
+        inside = in_u @ in_v.T  # (L, W) point counts
+        surface = skin_u @ in_v.T + in_u @ skin_v.T - skin_u @ skin_v.T
+        band = near_axis[0].astype(np.float64) @ near_axis[1].T.astype(np.float64) - inside
+        score = surface - config.window_penalty * ((inside - surface) + band)
+        k = np.unravel_index(int(np.argmax(score)), score.shape)
+        if score[k] > best_score:
+            best_score, best = score[k], (yaw, offs_l[k[0]], offs_w[k[1]])
+    yaw, cu, cv = best
+    axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+    local = rel_all @ axes.T
+    return (np.abs(local[:, 0] - cu) <= half[0]) & (np.abs(local[:, 1] - cv) <= half[1])
