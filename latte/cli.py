@@ -1,22 +1,7 @@
-"""The ``latte`` command: serve recordings for annotation, or try it on synthetic demo data.
+"""The ``latte`` command's library half (export, import, prelabel, weights); ``app.cli`` adds the server.
 
-Examples::
-
-    latte serve --data ~/kitti/raw/2011_09_26 --annotations ~/labels
-    latte serve --data ../shared/data            # every recording found under the folder
-    latte demo                                   # make demo_data/ if missing, then serve it
-    latte export --data ../shared/data --annotations labels --format kitti --out export/
-    latte import --data ../shared/data --annotations labels --sequence object-training --format kitti
-    latte prelabel --data ../shared/data --sequence object-training --maskrcnn-weights maskrcnn.pth
-
-    latte weights download --maskrcnn --classifier   # torchvision's files, into its cache
-
-Model weights (Mask R-CNN, the Inception v3 crop classifier) come from --maskrcnn-weights /
---classifier-weights, else LATTE_MASKRCNN_WEIGHTS / LATTE_CLASSIFIER_WEIGHTS, else torchvision's
-cache (where `latte weights download` puts them).  Nothing downloads on its own.  Without
-weights the tool still works: recordings with instances/<frame>.json files use those masks.
-
-The server binds to 127.0.0.1 unless ``--host`` says otherwise.
+Run as ``latte`` (``app.cli``, which adds ``serve`` and ``demo``); ``main`` here takes the
+library's commands only, so that nothing in ``latte`` imports the web app.
 """
 
 from __future__ import annotations
@@ -26,39 +11,13 @@ import sys
 from pathlib import Path
 
 
-def _path(value: str) -> Path:
+def path_arg(value: str) -> Path:
     """A path from the command line, made absolute against the working directory now.
 
     The server and its libraries never see a relative path: Flask resolves those against
     its package folder, not the folder the user typed them in.
     """
     return Path(value).expanduser().absolute()
-
-
-def _model_settings(args: argparse.Namespace) -> dict:
-    return {"MASKRCNN_WEIGHTS": args.maskrcnn_weights, "CLASSIFIER_WEIGHTS": args.classifier_weights,
-            "MIN_SCORE": args.min_score, "DEVICE": args.device}
-
-
-def _serve(data: Path, annotations: Path, host: str, port: int, models: dict) -> int:
-    from app import create_app  # heavy imports only when serving: --help stays instant
-    from latte.dataset import DatasetError
-
-    try:
-        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations), **models})
-    except DatasetError as exc:
-        print(f"latte: {exc}", file=sys.stderr)
-        return 2
-    dataset = app.extensions["latte"].dataset
-    if not dataset.sequences:
-        print(f"latte: no KITTI object, KITTI raw or LATTE recordings found under {data}", file=sys.stderr)
-        return 2
-    for seq in dataset.sequences.values():
-        print(f"  {seq.id}: {len(seq.frames)} frames ({seq.layout})")
-    print(f"annotations are saved under {annotations.resolve()}")
-    print(f"open http://{host}:{port}/ in a browser (Ctrl+C stops)")
-    app.run(host=host, port=port, threaded=True)
-    return 0
 
 
 def make_demo_data(folder: Path, frames: int = 10, seed: int = 1) -> Path:
@@ -170,15 +129,15 @@ def _weights(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def _add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> None:
+def add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> None:
     group = parser.add_argument_group(
         "models", "weights come from these flags, else LATTE_MASKRCNN_WEIGHTS / LATTE_CLASSIFIER_WEIGHTS, else "
                   "torchvision's cache ($TORCH_HOME/hub/checkpoints, where `latte weights download` puts them)")
-    group.add_argument("--maskrcnn-weights", type=_path, metavar="FILE",
+    group.add_argument("--maskrcnn-weights", type=path_arg, metavar="FILE",
                        help="Mask R-CNN weights: torchvision's maskrcnn_resnet50_fpn state dict or a retrained "
                             "checkpoint from tools.detection.train")
     if classifier:
-        group.add_argument("--classifier-weights", type=_path, metavar="FILE",
+        group.add_argument("--classifier-weights", type=path_arg, metavar="FILE",
                            help="Inception v3 ImageNet weights for the crop classifier")
     group.add_argument("--min-score", type=float, default=0.85,
                        help="Mask R-CNN detections below this score are dropped (default: 0.85)")
@@ -190,24 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="latte", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     sub = parser.add_subparsers(dest="command", required=True)
-
-    serve = sub.add_parser("serve", help="serve recordings for annotation",
-                           description="Serve every recording found under --data at http://HOST:PORT/.")
-    serve.add_argument("--data", type=_path, required=True, help="a recording, or a folder holding several")
-    serve.add_argument("--annotations", type=_path, default="annotations",
-                       help="where annotations are saved (default: ./annotations)")
-    serve.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
-    serve.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
-    _add_model_args(serve)
-
-    demo = sub.add_parser("demo", help="make synthetic demo data if missing, then serve it",
-                          description="Write a synthetic 10-frame recording (once) and serve it.")
-    demo.add_argument("--dir", type=_path, default="demo_data", help="demo data folder (default: ./demo_data)")
-    demo.add_argument("--annotations", type=_path, default="demo_annotations",
-                      help="where annotations are saved (default: ./demo_annotations)")
-    demo.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
-    demo.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
-    _add_model_args(demo)
+    parser.commands = sub  # app.cli adds the server's commands here
 
     formats = ("kitti", "kitti_tracking", "json")
     export = sub.add_parser("export", help="write saved annotations as label files",
@@ -215,21 +157,21 @@ def build_parser() -> argparse.ArgumentParser:
                                         "kitti (label_2/<frame>.txt), kitti_tracking (label_02/<sequence>.txt) "
                                         "or json (the tool's own, lossless). Boxes without a label are reported, "
                                         "not written.")
-    export.add_argument("--data", type=_path, required=True, help="the recordings")
-    export.add_argument("--annotations", type=_path, default="annotations", help="saved annotations")
+    export.add_argument("--data", type=path_arg, required=True, help="the recordings")
+    export.add_argument("--annotations", type=path_arg, default="annotations", help="saved annotations")
     export.add_argument("--format", choices=formats, default="kitti")
-    export.add_argument("--out", type=_path, required=True, help="folder to write into")
+    export.add_argument("--out", type=path_arg, required=True, help="folder to write into")
     export.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
 
     imp = sub.add_parser("import", help="start a sequence's annotations from existing labels",
                          description="Import KITTI label_2 files, a KITTI tracking label_02 file or a json export "
                                      "as the starting annotations of a sequence. Frames with saved work are "
                                      "left alone unless --force (the old revision stays in the history).")
-    imp.add_argument("--data", type=_path, required=True, help="the recordings")
-    imp.add_argument("--annotations", type=_path, default="annotations", help="saved annotations")
+    imp.add_argument("--data", type=path_arg, required=True, help="the recordings")
+    imp.add_argument("--annotations", type=path_arg, default="annotations", help="saved annotations")
     imp.add_argument("--sequence", required=True, help="the sequence id to import into")
     imp.add_argument("--format", choices=formats, default="kitti")
-    imp.add_argument("--labels", type=_path,
+    imp.add_argument("--labels", type=path_arg,
                      help="label_2 folder, label_02 file or json file (default for kitti: the recording's label_2)")
     imp.add_argument("--force", action="store_true", help="import over frames that have saved work")
 
@@ -240,10 +182,10 @@ def build_parser() -> argparse.ArgumentParser:
                                      "<sequence folder>/instances/<frame>.json, where the tool reads them as "
                                      "precomputed masks. Frames that have a file are skipped: an interrupted "
                                      "run continues where it stopped.")
-    pre.add_argument("--data", type=_path, required=True, help="the recordings")
+    pre.add_argument("--data", type=path_arg, required=True, help="the recordings")
     pre.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
     pre.add_argument("--overwrite", action="store_true", help="segment frames that already have a file again")
-    _add_model_args(pre, classifier=False)
+    add_model_args(pre, classifier=False)
 
     weights = sub.add_parser("weights", help="download model weights into torchvision's cache",
                              description="Model weights are never downloaded by the server or by prelabel; this "
@@ -262,11 +204,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    if args.command == "serve":
-        return _serve(args.data, args.annotations, args.host, args.port, _model_settings(args))
-    if args.command == "demo":
-        return _serve(make_demo_data(args.dir), args.annotations, args.host, args.port, _model_settings(args))
+    """The library's commands (export, import, prelabel, weights); ``app.cli`` adds serve and demo."""
+    return run(build_parser().parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Carry out a parsed library command; 2 with a message for bad input."""
     if args.command == "weights":
         return _weights(args)
     from latte.dataset import DatasetError, UnknownIdError
@@ -282,7 +225,3 @@ def main(argv: list[str] | None = None) -> int:
     except (DatasetError, UnknownIdError, ExchangeError, StoreError, ValueError, OSError) as exc:
         print(f"latte {args.command}: {exc}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

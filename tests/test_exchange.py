@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from synthetic_data import SYN_SEQ
 
+from app.cli import main as cli_main
 from latte.annotation import BoxAnnotation
-from latte.cli import main as cli_main
 from latte.dataset import Dataset, load_calibration
 from latte.exchange import ExchangeError, export_sequence, import_sequence
 from latte.frame import read_frame

@@ -1,21 +1,53 @@
+"""Imports go one way, app -> latte: every latte module, read as source (lazy imports inside
+functions too) and imported, never reaches Flask or the web app."""
+
+import ast
+import pkgutil
 import subprocess
 import sys
+from pathlib import Path
 
-MODULES = [
-    "latte", "latte.geometry", "latte.calibration", "latte.dataset", "latte.ground", "latte.oneclick",
-    "latte.annotation", "latte.store", "latte.synthetic", "latte.labels.classes", "latte.labels.kitti",
-    "latte.cli",
-]
+import latte
+
+FORBIDDEN = ("app", "flask", "werkzeug", "jinja2")
+MODULES = sorted(m.name for m in pkgutil.walk_packages(latte.__path__, "latte."))
 
 
-def test_latte_never_imports_flask():
-    code = "import sys\n" + "".join(f"import {m}\n" for m in MODULES) + "print('flask' in sys.modules)"
+def _imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+    return names
+
+
+def test_every_latte_module_is_walked():
+    files = {p for p in Path(latte.__path__[0]).rglob("*.py")}
+    assert len(MODULES) + 1 == len(files)  # + latte/__init__.py itself
+    assert {"latte.oneclick.policy", "latte.fusion.camera", "latte.segmentation.maskrcnn", "latte.tracking.propagate",
+            "latte.exchange", "latte.prelabel", "latte.cli", "latte.frame"} <= set(MODULES)
+
+
+def test_no_latte_module_imports_the_web_layer_even_lazily():
+    bad = {}
+    for path in Path(latte.__path__[0]).rglob("*.py"):
+        hits = {n for n in _imports(path) if n.split(".")[0] in FORBIDDEN}
+        if hits:
+            bad[str(path)] = sorted(hits)
+    assert bad == {}
+
+
+def test_importing_every_latte_module_loads_no_flask():
+    code = ("import sys\n" + "".join(f"import {m}\n" for m in MODULES)
+            + f"print(sorted(m for m in sys.modules if m.split('.')[0] in {FORBIDDEN!r}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "[]"
 
 
 def test_cli_help_works_without_starting_anything():
-    out = subprocess.run([sys.executable, "-m", "latte", "serve", "--help"], capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-m", "app", "serve", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "--annotations" in out.stdout and "127.0.0.1" in out.stdout
 
 

@@ -1,7 +1,0 @@
-"""``python -m latte``: the same as the ``latte`` command."""
-
-import sys
-
-from latte.cli import main
-
-sys.exit(main())
