@@ -35,9 +35,10 @@ def make_demo_data(folder: Path, frames: int = 10, seed: int = 1) -> Path:
 
 
 def _export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[str] | None) -> int:
+    from latte.atomic import atomic_write
     from latte.dataset import Dataset
     from latte.exchange import export_sequence
-    from latte.store import AnnotationStore, atomic_write
+    from latte.store import AnnotationStore
 
     dataset = Dataset.discover(data)
     store = AnnotationStore(annotations)

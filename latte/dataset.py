@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,15 @@ class Sequence:
         return [f.frame_id for f in self.frames]
 
     @property
+    def is_sequence(self) -> bool:
+        """Frames in time order (tracking applies), not a set of unrelated frames (KITTI object)."""
+        return self.layout != "kitti_object"
+
+    @cached_property
+    def _by_id(self) -> dict[str, FrameRef]:
+        return {f.frame_id: f for f in self.frames}
+
+    @property
     def has_images(self) -> bool:
         return any(f.image is not None for f in self.frames)
 
@@ -82,11 +92,11 @@ class Sequence:
         return any(f.calib for f in self.frames)
 
     def frame(self, frame_id: str) -> FrameRef:
-        """Return the frame with this id or raise :class:`UnknownIdError`."""
-        for ref in self.frames:
-            if ref.frame_id == frame_id:
-                return ref
-        raise UnknownIdError(f"sequence {self.id!r} has no frame {frame_id!r}")
+        """Return the frame with this id or raise :class:`UnknownIdError` (a dict lookup: long drives too)."""
+        ref = self._by_id.get(frame_id) if isinstance(frame_id, str) else None
+        if ref is None:
+            raise UnknownIdError(f"sequence {self.id!r} has no frame {frame_id!r}")
+        return ref
 
 
 def load_points(path: Path) -> np.ndarray:

@@ -5,6 +5,7 @@ datasets work)::
 
     <sequence id>/<frame id>.json            {sequence, frame, revision, boxes}
     <sequence id>/history/<frame id>.jsonl   every saved revision, appended
+    <sequence id>/tracks.json                {next}: the sequence's next unused track id
 
 A save names the revision it edits; when that is not the current one the save
 fails with :class:`ConflictError` and writes nothing.  Writes go to a temporary
@@ -18,16 +19,13 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import BinaryIO
 
 from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
+from latte.atomic import atomic_write
 
 _SAFE = re.compile(r"^[A-Za-z0-9_.-]+$")
 
@@ -79,32 +77,6 @@ def _check_id(value: str, what: str) -> str:
     if not isinstance(value, str) or not _SAFE.match(value) or value in (".", ".."):
         raise StoreError(f"{what} id {value!r} is not a safe name")
     return value
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a fsynced temporary file and a rename."""
-    with atomic_writer(path) as handle:
-        handle.write(data)
-
-
-@contextmanager
-def atomic_writer(path: Path) -> Iterator[BinaryIO]:
-    """A binary handle whose bytes replace ``path`` whole when the block ends, or not at all."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
 
 
 class AnnotationStore:
@@ -175,12 +147,41 @@ class AnnotationStore:
             atomic_write(path, json.dumps(new.to_json(), indent=1, allow_nan=False).encode())
             return new
 
+    def allocate_track_ids(self, sequence: str, count: int = 1) -> list[int]:
+        """Reserve ``count`` new track ids of a sequence, never handed out before (survives restarts).
+
+        The counter is one small file, replaced atomically; a store without one (saved by an
+        older version) starts it above the largest track id its frames hold, read once.
+        """
+        if count < 1:
+            return []
+        with self._lock:
+            path = self.root / _check_id(sequence, "sequence") / "tracks.json"
+            try:
+                start = int(json.loads(path.read_bytes())["next"])
+            except FileNotFoundError:
+                start = self._max_saved_track_id(sequence) + 1
+            except (ValueError, KeyError, TypeError) as exc:
+                raise CorruptAnnotationError(f"track id counter {path} is corrupt ({exc}): move it away and "
+                                             "it is rebuilt from the saved frames") from None
+            path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write(path, json.dumps({"next": start + count}).encode())
+            return list(range(start, start + count))
+
+    def _max_saved_track_id(self, sequence: str) -> int:
+        folder = self.root / sequence
+        ids = [b.track_id for p in folder.glob("*.json") if p.name != "tracks.json"
+               for b in self._read(sequence, p.stem).boxes if b.track_id is not None] if folder.is_dir() else []
+        return max(ids, default=-1)
+
     def revisions(self, sequence: str) -> dict[str, int]:
         """Return ``{frame id: revision}`` of every saved frame of a sequence."""
         folder = self.root / _check_id(sequence, "sequence")
         out = {}
         if folder.is_dir():
             for path in folder.glob("*.json"):
+                if path.name == "tracks.json":
+                    continue
                 try:
                     out[path.stem] = int(json.loads(path.read_bytes())["revision"])
                 except (ValueError, KeyError, TypeError, OSError):

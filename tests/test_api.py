@@ -159,11 +159,18 @@ def test_propagate_route_tracks_saved_boxes(client, synthetic_root):
     assert r.status_code == 200, r.get_json()
     body = r.get_json()
     saved = client.get(f"{BASE}/annotation").get_json()
-    ids = sorted(b["track_id"] for b in saved["boxes"])
-    assert saved["revision"] == 2 and ids == list(range(len(boxes)))  # track ids given to the source
-    assert sorted(b["track_id"] for b in body["boxes"]) == ids
+    assert saved["revision"] == 1  # the question wrote nothing: the boxes' new track ids are in the answer
+    given = body["source_track_ids"]
+    assert set(given) == {b["id"] for b in boxes} and sorted(given.values()) == list(range(len(boxes)))
+    assert sorted(b["track_id"] for b in body["boxes"]) == sorted(given.values())
     assert all(b["source"] == "tracked" and not b["verified"] for b in body["boxes"])
     assert body["refound"] + body["predicted"] == len(boxes)
+    later = {o["id"]: o for o in _truth(synthetic_root, "0000000001")}
+    object_of = {t: int(box_id[1:]) for box_id, t in given.items()}
+    refound = [b for b in body["boxes"] if not b["attributes"]["predicted"]]
+    assert len(refound) == body["refound"] >= len(boxes) - 2
+    for b in refound:  # each re-found box is its own object, one frame on
+        assert np.hypot(*np.subtract(b["center"][:2], later[object_of[b["track_id"]]]["center"][:2])) < 0.5
     # Nothing was written into the target frame: the annotator checks and saves.
     assert client.get(f"/api/frames/{SYN_SEQ}/0000000001/annotation").get_json()["revision"] == 0
 

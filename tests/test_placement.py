@@ -100,7 +100,7 @@ def test_a_second_click_on_a_boxed_object_names_the_box(client, synthetic_root):
     assert first["duplicate_of"] is None
     again = client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, cars[0]),
                                                   "boxes": [first["box"]]}).get_json()
-    assert again["duplicate_of"] == first["box"]["id"]
+    assert again["duplicate_of"] == first["box"]["id"] and again["box"] is None
     other = client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, cars[1]),
                                                   "boxes": [first["box"]]}).get_json()
     assert other["duplicate_of"] is None
@@ -142,3 +142,19 @@ def test_reference_labels_are_the_recordings_own(client, kitti_object, tmp_path)
     for b in boxes:  # every KITTI box holds LiDAR points (the data README's check)
         assert Box3D(b["center"], b["size"], b["yaw"]).contains(points[:, :3]).any()
     assert client.get(f"{BASE}/reference").get_json() == {"boxes": []}  # raw drives have no label_2
+
+
+def test_new_boxes_of_a_sequence_have_track_ids_of_their_own(client, synthetic_root, tmp_path, kitti_object):
+    points, objects, ids = _frame(synthetic_root)
+    ground = np.frombuffer(client.get(f"{BASE}/ground").data, dtype=np.uint8).astype(bool)
+    cars = sorted((o for o in objects if o["label"] == "Car"), key=lambda o: -np.count_nonzero(ids == o["id"]))
+    made = [client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, c)}).get_json()["box"]
+            for c in cars[:2]]
+    made.append(client.post(f"{BASE}/place", json={"center": [9.0, 5.0], "label": "Van"}).get_json()["box"])
+    tracks = [b["track_id"] for b in made]
+    assert None not in tracks and len(set(tracks)) == 3
+    from app import create_app
+
+    frames = create_app({"DATA_DIR": str(kitti_object), "ANNOTATIONS_DIR": str(tmp_path / "a")}).test_client()
+    box = frames.post("/api/frames/object-training/000001/place", json={"center": [9.0, 5.0], "label": "Car"})
+    assert box.get_json()["box"]["track_id"] is None  # unrelated frames have no tracks

@@ -11,7 +11,7 @@ from latte.store import AnnotationStore
 from latte.synthetic import make_sequence, write_raw_sequence
 from latte.tracking.ego import transform_box, velo_poses
 from latte.tracking.kalman import BoxTrack, align_yaw
-from latte.tracking.propagate import TrackingConfig, propagate
+from latte.tracking.propagate import propagate
 from latte.tracking.sequence import propagate_frames
 
 PERIOD = 0.1
@@ -144,7 +144,16 @@ def test_propagation_through_the_store(tmp_path):
 
     result = propagate_frames(dataset, store, index_of, seq.id, seq.frames[0].frame_id, seq.frames[1].frame_id)
     source = store.load(seq.id, seq.frames[0].frame_id)
-    assert source.revision == 2 and all(b.track_id is not None for b in source.boxes)  # ids given and kept
-    assert sorted(b.track_id for b in result.boxes) == sorted(b.track_id for b in source.boxes)
+    assert source.revision == 1  # answering where the boxes go writes no annotation
+    assert sorted(b.track_id for b in result.boxes) == sorted(result.source_track_ids.values())
+    assert set(result.source_track_ids) == {b.id for b in first}
     assert result.refound >= 5
-    assert TrackingConfig().history_frames == 5
+    box_of_track = {t: box_id for box_id, t in result.source_track_ids.items()}
+    start = {f"o{o.id}": o for o in _truth(scenes[0]).values()}
+    refound = [b for b in result.boxes if not b.attributes["predicted"]]
+    for box in refound:  # each re-found box is its own object, one step on
+        obj = _truth(scenes[1])[start[box_of_track[box.track_id]].track_id]
+        assert np.hypot(*np.subtract(box.box.center[:2], obj.box.center[:2])) < 0.5
+    again = AnnotationStore(tmp_path / "ann")  # a restart: the counter hands out new ids only
+    later = propagate_frames(dataset, again, index_of, seq.id, seq.frames[0].frame_id, seq.frames[1].frame_id)
+    assert not set(later.source_track_ids.values()) & set(result.source_track_ids.values())

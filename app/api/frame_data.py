@@ -81,8 +81,9 @@ def oneclick(seq: str, frame: str):
     "fusion"); without one either, the size class the box was fitted with is proposed
     (``attributes.proposal`` "size", unverified).  ``boxes``: the frame's boxes as the page
     has them; a new box overlapping one of them (BEV IoU > 0.5) answers ``duplicate_of``
-    its id instead of a second box.  422 when no object is there, with ``place``: a box
-    of a plausible class standing on the ground at the click, for the page to offer.
+    its id and no box.  In a sequence a new box has a track id of its own already.  422
+    when no object is there, with ``place``: a box of a plausible class standing on the
+    ground at the click, for the page to offer.
     """
     state = get_state()
     ref = state.dataset.frame(seq, frame)
@@ -99,18 +100,27 @@ def oneclick(seq: str, frame: str):
         result = one_click(prepared.index, point, label=label or camera)
     except NoObjectError as exc:
         guess, placed = refused_click_offer(prepared.ground_model, point[:2], label or camera, exc.oversized)
-        box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=placed, label=guess, source="manual")
+        box = _new_box(seq, placed, guess, "manual")
         raise ApiError(422, "no_object", str(exc), place=box.to_json()) from None
     label, source, attributes = click_box_label(label, camera, result.shape_class)
-    box = BoxAnnotation(id=uuid.uuid4().hex[:12], box=result.box, label=label, source=source, attributes=attributes)
     duplicate = find_duplicate(existing, result.box, DUPLICATE_IOU)
+    box = None if duplicate else _new_box(seq, result.box, label, source, attributes)
     return jsonify({
-        "box": box.to_json(),
+        "box": box.to_json() if box else None,
         "point_indices": result.point_indices.tolist(),
         "shape_class": result.shape_class,
         "label": label,
         "duplicate_of": duplicate.id if duplicate else None,
     })
+
+
+def _new_box(seq: str, box, label: str | None, source: str, attributes: dict | None = None) -> BoxAnnotation:
+    """A box made now: a fresh id and, in a sequence, a track id of its own from the store's counter
+    (so that tracking it later writes nothing).  Unsaved."""
+    state = get_state()
+    track = state.store.allocate_track_ids(seq)[0] if state.dataset.sequence(seq).is_sequence else None
+    return BoxAnnotation(id=uuid.uuid4().hex[:12], box=box, label=label, track_id=track, source=source,
+                         attributes=attributes or {})
 
 
 def _numbers(value, n: int, name: str) -> list[float]:
@@ -140,8 +150,7 @@ def place(seq: str, frame: str):
         placed = place_box(state.frames.get(ref).frame.ground_model, center, label, size, yaw)
     except ValueError as exc:
         raise ValidationError(str(exc)) from None
-    return jsonify({"box": BoxAnnotation(id=uuid.uuid4().hex[:12], box=placed, label=label,
-                                         source="manual").to_json()})
+    return jsonify({"box": _new_box(seq, placed, label, "manual").to_json()})
 
 
 @bp.get("/reference")
@@ -154,7 +163,9 @@ def reference(seq: str, frame: str):
 
 @bp.post("/propagate")
 def propagate(seq: str, frame: str):
-    """``{to_frame}`` -> ``{boxes, refound, predicted, associated, notes}``: this frame's tracks carried there.
+    """``{to_frame}`` -> ``{boxes, refound, predicted, associated, notes, source_track_ids}``: this frame's
+    tracks carried there.  Writes no annotation; ``source_track_ids`` names the track ids given to this
+    frame's boxes that had none.
 
     ``boxes`` is the whole of ``to_frame``: its saved boxes (with track ids where they
     continue a track) and the tracked ones, unsaved, for the annotator to check.
@@ -175,4 +186,5 @@ def propagate(seq: str, frame: str):
         "predicted": result.predicted,
         "associated": result.associated,
         "notes": result.notes,
+        "source_track_ids": result.source_track_ids,
     })

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 from pycocotools import mask as coco_mask
 
+from latte.atomic import atomic_write
 from latte.segmentation.base import Instance
-from latte.store import atomic_write
 
 
 @contextmanager

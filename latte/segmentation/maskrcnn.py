@@ -23,6 +23,7 @@ from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.backbone_utils import resnet_fpn_backbone
 from torchvision.ops.misc import FrozenBatchNorm2d
 
+from latte.atomic import atomic_writer
 from latte.segmentation.base import DEFAULT_MIN_SCORE, Instance
 from latte.segmentation.weights import (
     MASKRCNN_WEIGHTS,
@@ -32,7 +33,6 @@ from latte.segmentation.weights import (
     resolve_weights,
     state_dict_in,
 )
-from latte.store import atomic_writer
 
 CHECKPOINT_FORMAT = "latte-maskrcnn"
 COCO_CATEGORIES: tuple[str, ...] = tuple(MaskRCNN_ResNet50_FPN_Weights.COCO_V1.meta["categories"])

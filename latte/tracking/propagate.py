@@ -54,6 +54,7 @@ class PropagationResult:
     predicted: int = 0
     associated: int = 0
     notes: list[str] = field(default_factory=list)
+    source_track_ids: dict[str, int] = field(default_factory=dict)  # source boxes given a track id: box id -> id
 
 
 def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> BoxTrack:

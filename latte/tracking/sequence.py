@@ -10,7 +10,7 @@ import numpy as np
 from latte.calibration import read_rigid_transform
 from latte.dataset import Dataset, FrameRef, Sequence
 from latte.oneclick import FrameIndex
-from latte.store import AnnotationStore, ConflictError
+from latte.store import AnnotationStore
 from latte.tracking.ego import read_oxts, transform_box, velo_poses
 from latte.tracking.propagate import PropagationResult, TrackingConfig, propagate
 
@@ -35,33 +35,26 @@ def propagate_frames(
     dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex],
     sequence_id: str, from_frame: str, to_frame: str, config: TrackingConfig | None = None,
 ) -> PropagationResult:
-    """Track the saved boxes of ``from_frame`` into ``to_frame``.
+    """Track the saved boxes of ``from_frame`` into ``to_frame``; writes no annotation.
 
-    Boxes of ``from_frame`` without a track id get new ones, saved into that frame
-    (a new revision, kept in its history) so the track is the same next time.
+    New boxes get their track id when they are made (one-click, drawing); a saved box of
+    ``from_frame`` without one (saved by an older version, or imported) is tracked under
+    a new id from the sequence's counter, and the result says so: saving that frame with
+    the ids keeps the track the same next time.
     """
     config = config or TrackingConfig()
     seq = dataset.sequence(sequence_id)
     src, dst = seq.frame(from_frame), seq.frame(to_frame)
     source = store.load(seq.id, src.frame_id)
-    used = [b.track_id for f in seq.frame_ids for b in store.load(seq.id, f).boxes if b.track_id is not None]
-    next_id = max(used, default=-1) + 1
-    if any(b.track_id is None for b in source.boxes):
-        boxes = []
-        for b in source.boxes:
-            if b.track_id is None:
-                b, next_id = replace(b, track_id=next_id), next_id + 1
-            boxes.append(b)
-        try:
-            source = store.save(seq.id, src.frame_id, source.revision, boxes)
-        except ConflictError:
-            source = store.load(seq.id, src.frame_id)  # saved meanwhile: use what is there
+    untracked = [b for b in source.boxes if b.track_id is None]
+    given = dict(zip((b.id for b in untracked), store.allocate_track_ids(seq.id, len(untracked)), strict=True))
+    source_boxes = [replace(b, track_id=given[b.id]) if b.id in given else b for b in source.boxes]
     step = 1 if dst.index >= src.index else -1
     history_refs = [seq.frames[i] for i in range(src.index, src.index - step * config.history_frames, -step)
                     if 0 <= i < len(seq.frames)]
     poses = ego_poses(seq, history_refs + [dst])
     tracks = {}
-    for b in source.boxes:
+    for b in source_boxes:
         if b.track_id is not None:
             tracks[b.track_id] = (b, [])
     for ref in history_refs:
@@ -79,6 +72,9 @@ def propagate_frames(
             history.append((src.index * config.frame_period, box))
     existing = list(store.load(seq.id, dst.frame_id).boxes)
     result = propagate(tracks, dst.index * config.frame_period, index_of(dst), existing, config)
+    result.source_track_ids = given
+    for box_id, track_id in given.items():
+        result.notes.append(f"box {box_id} of {src.frame_id} had no track id: tracked as {track_id}")
     if poses is None and any(r.oxts is None for r in history_refs + [dst]) and seq.layout == "kitti_raw":
         result.notes.append("no OXTS poses for these frames: the ego motion is not compensated")
     return result

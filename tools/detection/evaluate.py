@@ -29,10 +29,10 @@ from pycocotools import mask as coco_mask
 from pycocotools.cocoeval import COCOeval
 from tqdm import tqdm
 
+from latte.atomic import atomic_write
 from latte.segmentation.coco import encode_rle, quiet_pycocotools
 from latte.segmentation.maskrcnn import MaskRCNNSegmenter, load_maskrcnn
 from latte.segmentation.weights import CheckpointError, WeightsUnavailable
-from latte.store import atomic_write
 from tools.detection.data import CocoDataError, CocoInstances
 
 AP_MIN_SCORE = 0.05

@@ -37,6 +37,7 @@ from torchvision.models.detection.faster_rcnn import FastRCNNPredictor
 from torchvision.models.detection.mask_rcnn import MaskRCNNPredictor
 from tqdm import tqdm
 
+from latte.atomic import atomic_writer
 from latte.segmentation.maskrcnn import (
     MASKRCNN_WEIGHTS,
     MaskRCNNConfig,
@@ -53,7 +54,6 @@ from latte.segmentation.weights import (
     resolve_weights,
     state_dict_in,
 )
-from latte.store import atomic_writer
 from tools.detection.data import CocoDataError, CocoInstances, collate
 
 STARTS = ("coco", "imagenet", "last", "scratch")

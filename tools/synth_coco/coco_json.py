@@ -24,9 +24,9 @@ from shapely.geometry import MultiPolygon, Polygon
 from skimage import measure
 from tqdm import tqdm
 
+from latte.atomic import atomic_write
 from latte.dataset import load_image
 from latte.segmentation.coco import quiet_pycocotools
-from latte.store import atomic_write
 from tools.synth_coco.compose import colour_key, pack_rgb, unpack_rgb
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from PIL import Image, ImageEnhance, UnidentifiedImageError
 from tqdm import tqdm
 
-from latte.store import atomic_write
+from latte.atomic import atomic_write
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 OUTPUT_TYPES = ("png", "jpg")

@@ -134,7 +134,7 @@ viewer.addEventListener('pointclick', async (e) => {
   const started = performance.now();
   try {
     const result = await api.oneclick(editor.seq, editor.frame, picked.point, editor.boxes);
-    if (result.duplicate_of && editor.box(result.duplicate_of)) {
+    if (result.duplicate_of) {
       editor.select(result.duplicate_of);
       status('This object already has a box: selected it (no second box added).', 'warn');
       return;
