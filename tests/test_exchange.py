@@ -233,3 +233,30 @@ def test_help_names_only_what_exists(capsys):
         cli_main(["demo", "--help"])
     text = capsys.readouterr().out
     assert "tools.detection.train" in text and "train_maskrcnn" not in text
+
+
+def test_kitti_export_then_import_round_trips_on_synthetic_data(synthetic_root, tmp_path):
+    """The same round trip as on the real object frames, on a recording made here (no real data needed)."""
+    dataset = Dataset.discover(synthetic_root)
+    store = AnnotationStore(tmp_path / "ann")
+    drive = synthetic_root / "2000_01_01" / SYN_SEQ
+    objects = json.loads((drive / "truth" / "0000000000.json").read_text())["objects"]
+    boxes = [BoxAnnotation(f"o{o['id']}", Box3D(o["center"], o["size"], o["yaw"]), o["label"])
+             for o in objects if o["label"] in ("Car", "Van", "Truck", "Pedestrian", "Cyclist")]
+    store.save(SYN_SEQ, "0000000000", 0, boxes)
+    exported = export_sequence(dataset, store, SYN_SEQ, "kitti")
+    in_view = len(boxes) - len(exported.notes)
+    assert in_view >= 4 and all("outside the camera" in n for n in exported.notes)
+    labels = tmp_path / "label_2"
+    labels.mkdir()
+    (labels / "0000000000.txt").write_bytes(exported.files["label_2/0000000000.txt"])
+    again = AnnotationStore(tmp_path / "again")
+    assert import_sequence(dataset, again, SYN_SEQ, "kitti", labels).imported == ["0000000000"]
+    back = again.load(SYN_SEQ, "0000000000").boxes
+    assert len(back) == in_view
+    for b in back:
+        original = min(boxes, key=lambda o: np.linalg.norm(np.subtract(o.box.center, b.box.center)))
+        assert b.label == original.label
+        assert np.allclose(b.box.center, original.box.center, atol=2e-3)
+        assert np.allclose(b.box.size, original.box.size, atol=2e-3)
+        assert abs(np.angle(np.exp(1j * (b.box.yaw - original.box.yaw)))) < 2e-3

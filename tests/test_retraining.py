@@ -86,8 +86,10 @@ def test_the_checkpoint_loads_as_the_apps_segmenter(trained, dataset, tmp_path):
                          "MASKRCNN_WEIGHTS": str(output / "last.pth"), "MIN_SCORE": 0.0}).test_client()
     body = client.post(f"/api/frames/{drive.name}/0000000000/segmentation").get_json()
     # A few steps of training find little in a KITTI-sized street image; what it finds is named by the table.
-    assert body["source"] == "maskrcnn" and len(body["point_instances"]) > 0
-    assert {i["label"] for i in body["instances"]} <= {"Cyclist", "Truck"}
+    n = int(client.get(f"/api/frames/{drive.name}/0000000000/points").headers["X-Point-Count"])
+    assert body["source"] == "maskrcnn" and len(body["point_instances"]) == n  # one id per point
+    assert body["instances"] and {i["label"] for i in body["instances"]} <= {"Cyclist", "Truck"}
+    assert -1 <= min(body["point_instances"]) and max(body["point_instances"]) < len(body["instances"])
 
 
 def test_resume_goes_on_from_the_last_epoch(trained, dataset, tmp_path):

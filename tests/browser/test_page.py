@@ -238,3 +238,19 @@ def test_points_can_be_coloured_by_camera_instance(page, server):
     page.wait_for_function("window.latte.viewer.colourMode === 'instance'")
     ids = page.evaluate("Array.from(window.latte.viewer.instances)")
     assert max(ids) >= 1 and ids.count(-1) < len(ids)
+    colours = np.asarray(page.evaluate("Array.from(window.latte.viewer.cloud.geometry.attributes.color.array)"))
+    colours = colours.reshape(-1, 3)
+    ground = np.asarray(page.evaluate("Array.from(window.latte.editor.ground)"), dtype=bool)
+    ids = np.asarray(ids)
+    import colorsys
+
+    for k in sorted(set(ids[(ids >= 0) & ~ground].tolist()))[:5]:  # each instance in its own hue
+        expected = colorsys.hls_to_rgb(((k * 137.508) % 360) / 360, 0.55, 0.85)
+        assert np.allclose(colours[(ids == k) & ~ground], expected, atol=0.01), k
+    assert np.allclose(colours[(ids == -1) & ~ground], 0.35)  # points of no instance in grey
+    shot = Image.open(io.BytesIO(page.locator("#viewer canvas").screenshot())).convert("RGB")
+    k = int(np.bincount(ids[(ids >= 0) & ~ground]).argmax())
+    linear = np.array(colorsys.hls_to_rgb(((k * 137.508) % 360) / 360, 0.55, 0.85))
+    rgb = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055) * 255  # sRGB output
+    drawn = np.abs(np.asarray(shot).reshape(-1, 3).astype(float) - rgb).sum(axis=1) < 30
+    assert drawn.sum() > 50  # the biggest instance's colour is on the screen
