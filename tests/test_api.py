@@ -2,6 +2,7 @@ import json
 
 import numpy as np
 import pytest
+import wire
 from synthetic_data import SYN_SEQ
 
 FRAME = "0000000000"
@@ -61,7 +62,7 @@ def test_oneclick_on_a_car_matches_its_truth(client, synthetic_root):
     # The clicked point lies in the car's camera mask: the camera proposes its class.
     assert body["box"]["source"] == "fusion" and body["box"]["label"] == body["label"] == "Car"
     assert body["box"]["verified"] is False
-    assert set(body["point_indices"]) <= set(np.flatnonzero(ids == car["id"]).tolist())
+    assert set(wire.ids(body["point_indices"]).tolist()) <= set(np.flatnonzero(ids == car["id"]).tolist())
 
 
 def test_oneclick_on_empty_space_is_422(client):
@@ -214,7 +215,7 @@ def test_segmentation_from_the_recordings_masks(client, synthetic_root):
     assert r.status_code == 200
     body = r.get_json()
     n = int(client.get(f"{BASE}/points").headers["X-Point-Count"])
-    ids = np.array(body["point_instances"])
+    ids = wire.ids(body["point_instances"])
     assert len(ids) == n and ids.max() == len(body["instances"]) - 1
     assert {i["label"] for i in body["instances"]} <= {"Car", "Truck", "Pedestrian", "Cyclist"}
     image = client.get(body["masked_image_url"])

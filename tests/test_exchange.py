@@ -260,3 +260,17 @@ def test_kitti_export_then_import_round_trips_on_synthetic_data(synthetic_root, 
         assert np.allclose(b.box.center, original.box.center, atol=2e-3)
         assert np.allclose(b.box.size, original.box.size, atol=2e-3)
         assert abs(np.angle(np.exp(1j * (b.box.yaw - original.box.yaw)))) < 2e-3
+
+
+@pytest.mark.parametrize("kitti", [{"geometry": "x"}, {"geometry": [1, 2, 3, 4, 5, 6, 7]}, {"bbox": [1, 2]},
+                                   {"occluded": "a"}, {"truncated": -3}, {"alpha": True}, "kitti"])
+def test_malformed_kitti_attributes_are_reported_not_a_crash(client, kitti):
+    good = {"id": "g", "label": "Car", "center": [12, 1, -0.9], "size": [4, 1.7, 1.5], "yaw": 0.1}
+    bad = {**good, "id": "b", "center": [15, -3, -0.9], "attributes": {"kitti": kitti}}
+    assert client.put(f"/api/frames/{SYN_SEQ}/0000000000/annotation",
+                      json={"revision": 0, "boxes": [good, bad]}).status_code == 200
+    r = client.get(f"/api/sequences/{SYN_SEQ}/export?format=kitti")
+    assert r.status_code == 200 and r.headers["X-Export-Notes"] == "1"
+    archive = zipfile.ZipFile(io.BytesIO(r.data))
+    assert len(archive.read("label_2/0000000000.txt").decode().splitlines()) == 1  # the good box
+    assert "box b: attributes.kitti is malformed" in archive.read("export_notes.txt").decode()

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 import torch
+import wire
 from synthetic_data import SYN_SEQ
 
 from latte.labels.classes import KEYWORDS, keyword_label
@@ -211,7 +212,7 @@ def test_segmentation_route_runs_the_model_where_a_frame_has_no_masks(tmp_path, 
     assert body["source"] == "maskrcnn" and body["instances"]
     assert {i["class_name"] for i in body["instances"]} == {"car"} and {i["label"] for i in body["instances"]} == {
         "Car"}
-    assert len(body["point_instances"]) == int(client.get(f"{base}/points").headers["X-Point-Count"])
+    assert len(wire.ids(body["point_instances"])) == int(client.get(f"{base}/points").headers["X-Point-Count"])
     assert client.get(body["masked_image_url"]).data[:4] == b"\x89PNG"
     cached = list((tmp_path / "a" / ".cache" / "segmentation" / drive.name).glob("*/0000000000.json"))
     assert len(cached) == 1 and len(load_instances(cached[0], (1242, 375))) == len(body["instances"])

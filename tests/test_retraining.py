@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 import torch
+import wire
 from synth_inputs import make_inputs
 
 from latte.labels.classes import keyword_label
@@ -87,9 +88,10 @@ def test_the_checkpoint_loads_as_the_apps_segmenter(trained, dataset, tmp_path):
     body = client.post(f"/api/frames/{drive.name}/0000000000/segmentation").get_json()
     # A few steps of training find little in a KITTI-sized street image; what it finds is named by the table.
     n = int(client.get(f"/api/frames/{drive.name}/0000000000/points").headers["X-Point-Count"])
-    assert body["source"] == "maskrcnn" and len(body["point_instances"]) == n  # one id per point
+    point_instances = wire.ids(body["point_instances"])
+    assert body["source"] == "maskrcnn" and len(point_instances) == n  # one id per point
     assert body["instances"] and {i["label"] for i in body["instances"]} <= {"Cyclist", "Truck"}
-    assert -1 <= min(body["point_instances"]) and max(body["point_instances"]) < len(body["instances"])
+    assert -1 <= point_instances.min() and point_instances.max() < len(body["instances"])
 
 
 def test_resume_goes_on_from_the_last_epoch(trained, dataset, tmp_path):

@@ -7,7 +7,7 @@ import uuid
 from flask import Blueprint, Response, jsonify, send_file
 
 from app.api.fusion import clicked_instance_label
-from app.api.requests import json_object, require
+from app.api.requests import int32_base64, json_object, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation, ValidationError, find_duplicate, parse_boxes, parse_point
@@ -107,7 +107,7 @@ def oneclick(seq: str, frame: str):
     box = None if duplicate else _new_box(seq, result.box, label, source, attributes)
     return jsonify({
         "box": box.to_json() if box else None,
-        "point_indices": result.point_indices.tolist(),
+        "point_indices": int32_base64(result.point_indices),
         "shape_class": result.shape_class,
         "label": label,
         "duplicate_of": duplicate.id if duplicate else None,

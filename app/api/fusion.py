@@ -16,7 +16,7 @@ import numpy as np
 from flask import Blueprint, Response, jsonify, request, url_for
 from PIL import Image
 
-from app.api.requests import json_object, require
+from app.api.requests import int32_base64, json_object, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation
@@ -64,7 +64,8 @@ def clicked_instance_label(seq: str, frame: str, point) -> str | None:
 
 @bp.post("/segmentation")
 def segmentation(seq: str, frame: str):
-    """``{source?}`` -> ``{source, instances, point_instances, masked_image_url}``."""
+    """``{source?}`` -> ``{source, instances, point_instances, masked_image_url}``; ``point_instances``:
+    each point's instance index (-1 none), base64 of little-endian int32 (N)."""
     source = _source(json_object().get("source") if request.get_data(cache=True) else None)
     try:
         _, fusion = _fusion(seq, frame, source)
@@ -74,7 +75,7 @@ def segmentation(seq: str, frame: str):
         "source": fusion.source,
         "instances": [{"class_name": i.class_name, "score": i.score, "label": keyword_label(i.class_name),
                        "box": list(i.box)} for i in fusion.instances],
-        "point_instances": fusion.ids.tolist(),
+        "point_instances": int32_base64(fusion.ids),
         "masked_image_url": url_for("fusion.segmentation_image", seq=seq, frame=frame, source=source),
     })
 

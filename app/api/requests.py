@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import base64
 import json
 from typing import Any
 
+import numpy as np
 from flask import request
 
 from app.errors import ApiError
@@ -32,3 +34,8 @@ def require(data: dict[str, Any], key: str) -> Any:
     if key not in data:
         raise ApiError(400, "bad_request", f"missing field {key!r}")
     return data[key]
+
+
+def int32_base64(values: np.ndarray) -> str:
+    """Per-point ids as base64 of little-endian int32 (N): 4 bytes a point instead of a JSON list."""
+    return base64.b64encode(np.ascontiguousarray(values, dtype="<i4").tobytes()).decode()

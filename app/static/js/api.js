@@ -19,6 +19,12 @@ export class ConflictError extends ApiError {
 
 const enc = encodeURIComponent;
 
+// Per-point ids sent as base64 of little-endian int32 (N) -> Int32Array.
+export function decodeInt32(base64) {
+  const bytes = Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
+  return new Int32Array(bytes.buffer);
+}
+
 export class Api {
   frameUrl(seq, frame, what) {
     return `/api/frames/${enc(seq)}/${enc(frame)}/${what}`;
@@ -66,8 +72,10 @@ export class Api {
   annotation(seq, frame) { return this.json(this.frameUrl(seq, frame, 'annotation')); }
 
   // boxes: the frame's boxes as the page has them (a click on one of them answers duplicate_of).
-  oneclick(seq, frame, point, boxes = [], label = null) {
-    return this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, boxes, label });
+  // {box, point_indices (Int32Array), shape_class, label, duplicate_of}
+  async oneclick(seq, frame, point, boxes = [], label = null) {
+    const result = await this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, boxes, label });
+    return { ...result, point_indices: decodeInt32(result.point_indices) };
   }
 
   // {center: [x, y], label, size?: [l, w], yaw?} -> {box} standing on the ground, unsaved.
@@ -84,9 +92,10 @@ export class Api {
   propagate(seq, frame, toFrame) { return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame }); }
 
   // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'model'.
-  // {source, instances, point_instances (one id per point, -1 for none), masked_image_url}
-  segmentation(seq, frame, source = 'auto') {
-    return this.send('POST', this.frameUrl(seq, frame, 'segmentation'), { source });
+  // {source, instances, point_instances (Int32Array: one id per point, -1 for none), masked_image_url}
+  async segmentation(seq, frame, source = 'auto') {
+    const result = await this.send('POST', this.frameUrl(seq, frame, 'segmentation'), { source });
+    return { ...result, point_instances: decodeInt32(result.point_instances) };
   }
 
   // {label, score, source ('masks', 'maskrcnn' or 'classifier'), in_fov, crop_url, classifier_top?, unavailable?}

@@ -265,7 +265,7 @@ async function setColour(mode) {
   if (mode !== 'instance') { viewer.setColourMode(mode); return; }
   try {
     const result = await api.segmentation(editor.seq, editor.frame, camera.maskSource);
-    viewer.setInstances(Int32Array.from(result.point_instances));
+    viewer.setInstances(result.point_instances);
     viewer.setColourMode('instance');
   } catch (error) {
     $('#colour').value = viewer.colourMode;
