@@ -17,7 +17,7 @@ from typing import Any
 from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import CLASSES
 
-SOURCES = ("oneclick", "tracked", "fusion", "manual", "imported")
+BOX_SOURCES = ("oneclick", "tracked", "fusion", "manual", "imported")  # who made a box
 BOX_KEYS = ("id", "track_id", "label", "center", "size", "yaw", "source", "verified", "attributes")
 _ID = re.compile(r"^[A-Za-z0-9_.:-]{1,64}$")
 MAX_ATTRIBUTES_BYTES = 4096
@@ -81,8 +81,8 @@ class BoxAnnotation:
         if track_id is not None and (isinstance(track_id, bool) or not isinstance(track_id, int) or track_id < 0):
             raise ValidationError(f"track_id must be a non-negative integer or null, got {track_id!r:.40}")
         source = data.get("source", "manual")
-        if source not in SOURCES:
-            raise ValidationError(f"source {source!r:.40} is not one of {list(SOURCES)}")
+        if source not in BOX_SOURCES:
+            raise ValidationError(f"source {source!r:.40} is not one of {list(BOX_SOURCES)}")
         verified = data.get("verified", False)
         if not isinstance(verified, bool):
             raise ValidationError(f"verified must be true or false, got {verified!r:.40}")

@@ -20,6 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+# One near-plane rule for every projection (python and the page): a point has a pixel only
+# this far (m, rectified depth) in front of the camera; box edges crossing it are cut there.
+NEAR_PLANE = 0.1
+KITTI_IMAGE_SIZE = (1242, 375)  # (width, height) of KITTI's colour camera, where a frame says nothing else
+
 
 class CalibrationError(ValueError):
     """A calibration file is missing, unreadable or lacks a needed matrix."""
@@ -133,14 +138,14 @@ class Calibration:
     def project_rect(self, xyz_rect: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project (N, 3) rect points; return pixels (N, 2) and depth (N,) along the optical axis.
 
-        Pixels of points at or behind the camera (depth <= 0) are NaN.
+        Pixels of points nearer the camera than :data:`NEAR_PLANE` (or behind it) are NaN.
         """
         xyz_rect = np.asarray(xyz_rect, dtype=np.float64)
         homo = xyz_rect @ self.P2[:, :3].T + self.P2[:, 3]
         depth = homo[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             uv = homo[:, :2] / depth[:, None]
-        uv[depth <= 1e-6] = np.nan
+        uv[xyz_rect[:, 2] < NEAR_PLANE] = np.nan
         return uv, xyz_rect[:, 2]
 
     def project_velo(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -151,7 +156,7 @@ class Calibration:
         """Return an (N,) bool mask of projections in front of the camera and inside the image."""
         with np.errstate(invalid="ignore"):
             return (
-                (depth > 0)
+                (depth >= NEAR_PLANE)
                 & (uv[:, 0] >= 0)
                 & (uv[:, 0] < width)
                 & (uv[:, 1] >= 0)

@@ -131,6 +131,7 @@ def _weights(args: argparse.Namespace) -> int:
 
 
 def add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> None:
+    from latte.segmentation.base import DEFAULT_MIN_SCORE  # a constant: no model library loads
     group = parser.add_argument_group(
         "models", "weights come from these flags, else LATTE_MASKRCNN_WEIGHTS / LATTE_CLASSIFIER_WEIGHTS, else "
                   "torchvision's cache ($TORCH_HOME/hub/checkpoints, where `latte weights download` puts them)")
@@ -140,8 +141,8 @@ def add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> 
     if classifier:
         group.add_argument("--classifier-weights", type=path_arg, metavar="FILE",
                            help="Inception v3 ImageNet weights for the crop classifier")
-    group.add_argument("--min-score", type=float, default=0.85,
-                       help="Mask R-CNN detections below this score are dropped (default: 0.85)")
+    group.add_argument("--min-score", type=float, default=DEFAULT_MIN_SCORE,
+                       help=f"Mask R-CNN detections below this score are dropped (default: {DEFAULT_MIN_SCORE})")
     group.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when there is one)")
 
 
@@ -152,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     parser.commands = sub  # app.cli adds the server's commands here
 
-    formats = ("kitti", "kitti_tracking", "json")
+    from latte.labels.formats import FORMATS as formats
     export = sub.add_parser("export", help="write saved annotations as label files",
                             description="Write the saved annotations of each sequence under OUT/<sequence>/: "
                                         "kitti (label_2/<frame>.txt), kitti_tracking (label_02/<sequence>.txt) "

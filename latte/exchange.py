@@ -23,10 +23,11 @@ import numpy as np
 from PIL import Image
 
 from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
-from latte.calibration import Calibration
+from latte.calibration import KITTI_IMAGE_SIZE, Calibration
 from latte.dataset import Dataset, FrameRef, Sequence, load_calibration
 from latte.geometry import Box3D
 from latte.labels.classes import CLASSES
+from latte.labels.formats import FORMATS, JSON_FORMAT
 from latte.labels.kitti import (
     KittiObject,
     box_to_object,
@@ -38,10 +39,6 @@ from latte.labels.kitti import (
 )
 from latte.labels.tracking import TrackedObject, format_tracking_line, read_tracking_file, truncation_level
 from latte.store import AnnotationStore
-
-FORMATS = ("kitti", "kitti_tracking", "json")
-JSON_FORMAT = "latte-annotations"
-DEFAULT_IMAGE_SIZE = (1242, 375)
 
 
 class ExchangeError(ValueError):
@@ -82,7 +79,7 @@ def _image_size(ref: FrameRef, calib: Calibration) -> tuple[int, int]:
                 return image.size
         except OSError:
             pass
-    return calib.image_size or DEFAULT_IMAGE_SIZE
+    return calib.image_size or KITTI_IMAGE_SIZE
 
 
 class NotWritten(ValueError):

@@ -22,7 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from latte.calibration import Calibration
+from latte.calibration import KITTI_IMAGE_SIZE, Calibration
 from latte.geometry import Box3D, wrap_angle
 
 # Detector words for each class: what Mask R-CNN (COCO) would call them.
@@ -128,7 +128,7 @@ def kitti_like_calibration() -> Calibration:
     """Return a calibration shaped like KITTI's (camera 0.27 m ahead of and 0.08 m below the LiDAR)."""
     P2 = np.array([[721.5, 0.0, 609.6, 44.9], [0.0, 721.5, 172.9, 0.2], [0.0, 0.0, 1.0, 0.003]])
     T = np.array([[0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, -0.08], [1.0, 0.0, 0.0, -0.27], [0.0, 0.0, 0.0, 1.0]])
-    return Calibration(P2=P2, R0_rect=np.eye(3), T_cam_velo=T, image_size=(1242, 375))
+    return Calibration(P2=P2, R0_rect=np.eye(3), T_cam_velo=T, image_size=KITTI_IMAGE_SIZE)
 
 
 def ray_directions(config: LidarConfig) -> np.ndarray:
@@ -223,7 +223,7 @@ def render_camera(
     objects: list[SceneObject], calibration: Calibration, ground: GroundShape
 ) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """Render the camera image (H, W, 3) uint8 RGB and each object's visible mask (H, W) bool."""
-    width, height = calibration.image_size or (1242, 375)
+    width, height = calibration.image_size or KITTI_IMAGE_SIZE
     image = np.zeros((height, width, 3), dtype=np.uint8)
     rows = np.linspace(0, 1, height)[:, None]
     horizon = int(calibration.P2[1, 2])
@@ -432,7 +432,7 @@ def _write_raw_calibration(date_dir: Path, calib: Calibration) -> None:
     def row(values: np.ndarray) -> str:
         return " ".join(f"{v:.6e}" for v in np.asarray(values).reshape(-1))
 
-    width, height = calib.image_size or (1242, 375)
+    width, height = calib.image_size or KITTI_IMAGE_SIZE
     cam = [
         "calib_time: synthetic",
         f"S_rect_02: {width:.6e} {height:.6e}",

@@ -224,7 +224,7 @@ def test_masks_win_over_the_model_unless_asked(client, app, tmp_path, maskrcnn_f
     app.config["MASKRCNN_WEIGHTS"] = str(maskrcnn_file)
     base = f"/api/frames/{SYN_SEQ}/0000000000"
     assert client.post(f"{base}/segmentation", json={}).get_json()["source"] == "masks"
-    asked = client.post(f"{base}/segmentation", json={"source": "model"}).get_json()
+    asked = client.post(f"{base}/segmentation", json={"source": "maskrcnn"}).get_json()
     assert asked["source"] == "maskrcnn" and {i["class_name"] for i in asked["instances"]} == {"car"}
 
 

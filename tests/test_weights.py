@@ -39,10 +39,10 @@ def _no_downloads(monkeypatch):
 def test_the_server_never_downloads_and_says_how_to_get_weights(client, monkeypatch):
     calls = _no_downloads(monkeypatch)
     base = f"/api/frames/{SYN_SEQ}/0000000000"
-    r = client.post(f"{base}/segmentation", json={"source": "model"})
+    r = client.post(f"{base}/segmentation", json={"source": "maskrcnn"})
     assert r.status_code == 503 and "latte weights download --maskrcnn" in r.get_json()["detail"]
     box = {"id": "a", "center": [10, 0, -0.9], "size": [4, 1.8, 1.5], "yaw": 0}
-    assert client.post(f"{base}/label", json={"box": box, "source": "model"}).status_code == 503
+    assert client.post(f"{base}/label", json={"box": box, "source": "maskrcnn"}).status_code == 503
     assert calls == []
     with pytest.raises(WeightsUnavailable, match="latte weights download --classifier"):
         resolve_weights(DOWNLOADABLE["classifier"])

@@ -11,6 +11,7 @@ from app.api.requests import int32_base64, json_object, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation, ValidationError, find_duplicate, parse_boxes, parse_point
+from latte.calibration import NEAR_PLANE
 from latte.dataset import load_calibration
 from latte.exchange import reference_boxes
 from latte.fusion.camera import click_box_label
@@ -67,6 +68,7 @@ def calibration(seq: str, frame: str):
         "T_cam_velo": calib.T_cam_velo.tolist(),
         "T_rect_velo": calib.T_rect_velo.tolist(),
         "image_size": list(calib.image_size) if calib.image_size else None,
+        "near": NEAR_PLANE,  # the one near-plane rule: points nearer the camera get no pixel
     })
 
 

@@ -2,7 +2,7 @@
 
 Masks come from the frame's precomputed COCO file (``instances/<frame>.json``) or from
 Mask R-CNN run on its image (``source``: ``auto`` takes the file when there is one,
-``masks`` or ``model`` one source only).  Where neither can be had the routes answer
+``masks`` or ``maskrcnn`` one source only).  Where neither can be had the routes answer
 503 saying how to provide weights; the rest of the tool keeps working.  The policy
 lives in :mod:`latte.fusion.camera`; these views parse and serialise.
 """
@@ -24,15 +24,15 @@ from latte.calibration import CalibrationError
 from latte.fusion.camera import CameraLabelUnavailable, NoImageError, camera_label, clicked_class
 from latte.fusion.render import masked_image
 from latte.labels.classes import keyword_label
-from latte.segmentation.sources import SOURCES, SegmentationUnavailable
+from latte.segmentation.sources import MASK_SOURCES, SegmentationUnavailable
 
 bp = Blueprint("fusion", __name__, url_prefix="/api/frames/<seq>/<frame>")
 
 
 def _source(value) -> str:
     value = "auto" if value is None else value
-    if value not in SOURCES:
-        raise ApiError(400, "bad_request", f"source must be one of {list(SOURCES)}, got {value!r:.40}")
+    if value not in MASK_SOURCES:
+        raise ApiError(400, "bad_request", f"source must be one of {list(MASK_SOURCES)}, got {value!r:.40}")
     return value
 
 

@@ -51,7 +51,7 @@ class FusionCache:
 
     def get(self, frame: Frame, ref: FrameRef, sequence_root: Path, source: str, segmenter: ModelSlot | None,
             cache_dir: Path | None, run_model: bool = True) -> FrameFusion:
-        """The frame's fusion by ``source`` ("auto", "masks", "model").
+        """The frame's fusion by ``source`` ("auto", "masks", "maskrcnn").
 
         ``run_model`` False: never start Mask R-CNN (a click must stay fast); only a masks
         file or a fusion already computed answers.  Raises SegmentationUnavailable,

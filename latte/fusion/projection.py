@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from latte.calibration import Calibration
+from latte.calibration import NEAR_PLANE, Calibration
 from latte.segmentation.base import Instance
 
 
@@ -41,7 +41,7 @@ def project_points(points: np.ndarray, calib: Calibration, image_size: tuple[int
     with np.errstate(divide="ignore", invalid="ignore"):
         u = (M[0, 0] * x + M[0, 1] * y + M[0, 2] * z + M[0, 3]) / w
         v = (M[1, 0] * x + M[1, 1] * y + M[1, 2] * z + M[1, 3]) / w
-        in_view = (depth > 0) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
+        in_view = (depth >= NEAR_PLANE) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
     cols = np.where(in_view, u, 0).astype(np.int64)
     rows = np.where(in_view, v, 0).astype(np.int64)
     return cols, rows, depth, in_view

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from latte.calibration import Calibration
+from latte.calibration import NEAR_PLANE, Calibration
 from latte.geometry import Box3D, wrap_angle
 
 
@@ -109,7 +109,6 @@ def _geometry_fields(obj: KittiObject, truncated: str) -> list[str]:
 
 # Box3D.corners() order: bottom 0-3 then top 4-7 around the footprint.
 BOX_EDGES = ((0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7))
-NEAR_PLANE = 0.1  # m in front of the camera: corners nearer than this are clipped
 
 
 def project_box_2d(

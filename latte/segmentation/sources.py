@@ -1,7 +1,7 @@
 """Which segmentation a frame gets: its precomputed masks file, or Mask R-CNN run on its image.
 
 ``auto`` (the default) takes the frame's ``instances/<frame>.json`` when it has one and
-the model otherwise; ``masks`` and ``model`` ask for one source only.  Model results
+the model otherwise; ``masks`` and ``maskrcnn`` ask for one source only.  Model results
 are cached on disk per frame (inference takes seconds on a CPU), under a folder named
 by the weights file and the score threshold, in the same COCO format.
 """
@@ -22,7 +22,7 @@ from latte.segmentation.coco import write_instances
 from latte.segmentation.precomputed import InstancesFileError, instances_path, load_instances
 from latte.segmentation.weights import CheckpointError, WeightsUnavailable
 
-SOURCES = ("auto", "masks", "model")
+MASK_SOURCES = ("auto", "masks", "maskrcnn")  # asked for; an answer says "masks" or "maskrcnn"
 T = TypeVar("T")
 
 
@@ -70,8 +70,8 @@ class FrameSegmentation:
 
 def resolved_source(sequence_root: Path, frame_id: str, source: str = "auto") -> str:
     """What ``source`` means for this frame: "masks" (its instances file) or "maskrcnn" (the model)."""
-    if source not in SOURCES:
-        raise ValueError(f"unknown segmentation source {source!r}: one of {', '.join(SOURCES)}")
+    if source not in MASK_SOURCES:
+        raise ValueError(f"unknown segmentation source {source!r}: one of {', '.join(MASK_SOURCES)}")
     if source == "masks" or (source == "auto" and instances_path(sequence_root, frame_id).is_file()):
         return "masks"
     return "maskrcnn"
@@ -98,7 +98,7 @@ def segment_frame(sequence_root: Path, frame_id: str, image: np.ndarray, source:
     try:
         segmenter = model.get()
     except (WeightsUnavailable, CheckpointError) as exc:
-        where = "" if source == "model" else f"this frame has no instance masks file ({path}), and "
+        where = "" if source == "maskrcnn" else f"this frame has no instance masks file ({path}), and "
         raise SegmentationUnavailable(f"{where}{exc}") from None
     cached = cache_dir / segmenter.tag / f"{frame_id}.json" if cache_dir is not None else None
     if cached is not None and cached.is_file():

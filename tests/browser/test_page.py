@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -184,7 +185,7 @@ def test_the_cameras_class_is_one_click_away(page, server, page_data):
     assert _boxes(page)[0]["label"] == "Car"
     page.keyboard.press("Control+z")  # one undoable step
     assert _boxes(page)[0]["label"] is None
-    page.select_option("select.mask-source", "model")  # no weights on the test server: said in words
+    page.select_option("select.mask-source", "maskrcnn")  # no weights on the test server: said in words
     page.click("button.show-masks")
     page.wait_for_function("document.querySelector('.masks').textContent.includes('No Mask R-CNN weights')")
     assert "--maskrcnn-weights" in page.locator(".masks .notice").inner_text()
@@ -254,3 +255,17 @@ def test_points_can_be_coloured_by_camera_instance(page, server):
     rgb = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055) * 255  # sRGB output
     drawn = np.abs(np.asarray(shot).reshape(-1, 3).astype(float) - rgb).sum(axis=1) < 30
     assert drawn.sum() > 50  # the biggest instance's colour is on the screen
+
+
+def test_every_shortcut_in_the_help_is_bound_to_an_action(page, server):
+    _open(page, server)
+    names = page.evaluate("""async () => {
+        const { SHORTCUTS } = await import('/static/js/keymap.js');
+        return SHORTCUTS.flatMap(row => Object.values(row.keys));
+    }""")
+    source = (Path(__file__).resolve().parents[2] / "app" / "static" / "js" / "main.js").read_text()
+    missing = sorted({n for n in names if f"    {n}: " not in source})
+    assert names and missing == []
+    page.keyboard.press("?")
+    rows = page.locator("#help dt").all_inner_texts()
+    assert "V" in rows and "D" in rows and "Q / E" in rows

@@ -30,6 +30,7 @@ from pycocotools.cocoeval import COCOeval
 from tqdm import tqdm
 
 from latte.atomic import atomic_write
+from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.coco import encode_rle, quiet_pycocotools
 from latte.segmentation.maskrcnn import MaskRCNNSegmenter, load_maskrcnn
 from latte.segmentation.weights import CheckpointError, WeightsUnavailable
@@ -65,7 +66,7 @@ def match(detections: list[dict], truths: list[dict], iou: float, same_class: bo
 
 
 def evaluate(segmenter: MaskRCNNSegmenter, images_dir: Path, annotation_file: Path, output: Path,
-             min_score: float = 0.85, iou: float = 0.5, progress: bool = True) -> dict:
+             min_score: float = DEFAULT_MIN_SCORE, iou: float = 0.5, progress: bool = True) -> dict:
     """Run the model over the set and write ``evaluation.json`` and ``confusion_matrix.png``."""
     dataset = CocoInstances(images_dir, annotation_file, max_instances=10**6)
     kept_score, segmenter.min_score = segmenter.min_score, AP_MIN_SCORE  # AP wants the low-scored ones too
@@ -173,7 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--images", type=Path, required=True)
     p.add_argument("--annotations", type=Path, required=True, help="COCO instances JSON")
     p.add_argument("--output", type=Path, required=True, help="folder for evaluation.json and the PNG")
-    p.add_argument("--min-score", type=float, default=0.85, help="detections counted for P/R (default 0.85)")
+    p.add_argument("--min-score", type=float, default=DEFAULT_MIN_SCORE,
+                   help=f"detections counted for P/R (default {DEFAULT_MIN_SCORE})")
     p.add_argument("--iou", type=float, default=0.5, help="mask IoU of a match (default 0.5)")
     p.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when there is one)")
     return p

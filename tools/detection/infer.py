@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoint", type=Path, required=True)
     p.add_argument("--images", type=Path, required=True)
     p.add_argument("--output", type=Path, required=True)
-    p.add_argument("--min-score", type=float, default=DEFAULT_MIN_SCORE, help="default: 0.85")
+    p.add_argument("--min-score", type=float, default=DEFAULT_MIN_SCORE, help=f"default: {DEFAULT_MIN_SCORE}")
     p.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when there is one)")
     args = p.parse_args(argv)
     try:

@@ -85,12 +85,13 @@ class TrainConfig:
     min_size: int = 480
     max_size: int = 640
     anchor_sizes: tuple[int, ...] = (8, 16, 32, 64, 128)
-    rois_per_image: int = 32
-    roi_positive_ratio: float = 0.33
-    detection_nms: float = 0.3
-    rpn_pre_nms: int = 6000  # proposals kept before the RPN's NMS, training and inference
-    rpn_post_nms_train: int = 1000
-    rpn_post_nms_test: int = 500
+    # The model's knobs carry MaskRCNNConfig's names (the checkpoint keeps them so).
+    box_batch_size_per_image: int = 32  # RoIs sampled per image for the heads
+    box_positive_fraction: float = 0.33
+    box_nms_thresh: float = 0.3
+    rpn_pre_nms_top_n: int = 6000  # proposals kept before the RPN's NMS, training and inference
+    rpn_post_nms_top_n_train: int = 1000
+    rpn_post_nms_top_n_test: int = 500
     max_instances: int = 50
     batch_size: int = 1
     workers: int = 0
@@ -122,11 +123,12 @@ def stages(config: TrainConfig) -> list[tuple[str, float]]:
 
 def _model_config(config: TrainConfig, **overrides) -> MaskRCNNConfig:
     return MaskRCNNConfig(min_size=config.min_size, max_size=config.max_size, anchor_sizes=tuple(config.anchor_sizes),
-                          box_batch_size_per_image=config.rois_per_image,
-                          box_positive_fraction=config.roi_positive_ratio, box_nms_thresh=config.detection_nms,
-                          rpn_pre_nms_top_n_train=config.rpn_pre_nms, rpn_pre_nms_top_n_test=config.rpn_pre_nms,
-                          rpn_post_nms_top_n_train=config.rpn_post_nms_train,
-                          rpn_post_nms_top_n_test=config.rpn_post_nms_test, **overrides)
+                          box_batch_size_per_image=config.box_batch_size_per_image,
+                          box_positive_fraction=config.box_positive_fraction, box_nms_thresh=config.box_nms_thresh,
+                          rpn_pre_nms_top_n_train=config.rpn_pre_nms_top_n,
+                          rpn_pre_nms_top_n_test=config.rpn_pre_nms_top_n,
+                          rpn_post_nms_top_n_train=config.rpn_post_nms_top_n_train,
+                          rpn_post_nms_top_n_test=config.rpn_post_nms_top_n_test, **overrides)
 
 
 def _new_heads(model, n_classes: int) -> None:
@@ -375,12 +377,12 @@ def build_parser() -> argparse.ArgumentParser:
         ("weight-decay", float, "SGD weight decay"), ("clip", float, "gradient norm clip"),
         ("min-size", int, "images resized so the short side is this..."), ("max-size", int, "...and the long "
                                                                             "side at most this"),
-        ("rois-per-image", int, "RoIs sampled per image for the heads"),
-        ("roi-positive-ratio", float, "share of positive RoIs among them"),
-        ("detection-nms", float, "NMS IoU of the final detections"),
-        ("rpn-pre-nms", int, "RPN proposals kept before NMS"),
-        ("rpn-post-nms-train", int, "RPN proposals kept after NMS in training"),
-        ("rpn-post-nms-test", int, "...and in inference"), ("max-instances", int,
+        ("box-batch-size-per-image", int, "RoIs sampled per image for the heads"),
+        ("box-positive-fraction", float, "share of positive RoIs among them"),
+        ("box-nms-thresh", float, "NMS IoU of the final detections"),
+        ("rpn-pre-nms-top-n", int, "RPN proposals kept before NMS"),
+        ("rpn-post-nms-top-n-train", int, "RPN proposals kept after NMS in training"),
+        ("rpn-post-nms-top-n-test", int, "...and in inference"), ("max-instances", int,
                                                                           "at most this many instances per image"),
         ("batch-size", int, "images per step"), ("workers", int, "data loader processes"),
         ("steps-per-epoch", int, "cap on steps per epoch (default: the whole set)"),

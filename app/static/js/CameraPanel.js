@@ -21,13 +21,14 @@ function corners(box) {
   return out;
 }
 
-// LiDAR point -> pixel through T_rect_velo then P2; null behind the camera.
+// LiDAR point -> pixel through T_rect_velo then P2; null nearer the camera than the server's
+// near plane (calibration.near, the rule every projection of the tool uses).
 export function project(calibration, xyz) {
   const T = calibration.T_rect_velo;
   const P = calibration.P2;
   const r = [0, 1, 2].map((i) => T[i][0] * xyz[0] + T[i][1] * xyz[1] + T[i][2] * xyz[2] + T[i][3]);
+  if (r[2] < calibration.near) return null;
   const q = [0, 1, 2].map((i) => P[i][0] * r[0] + P[i][1] * r[1] + P[i][2] * r[2] + P[i][3]);
-  if (q[2] <= 0.1) return null;
   return [q[0] / q[2], q[1] / q[2]];
 }
 
@@ -100,7 +101,7 @@ export class CameraPanel {
     const line = document.createElement('p');
     line.className = 'notice';
     if (error instanceof ApiError && error.status === 503) {
-      line.textContent = this.maskSource === 'model'
+      line.textContent = this.maskSource === 'maskrcnn'
         ? 'No Mask R-CNN weights: run `latte weights download --maskrcnn` or start with --maskrcnn-weights FILE.'
         : 'No camera masks for this frame: add instances/<frame>.json (latte prelabel) or Mask R-CNN weights.';
     } else if (error instanceof ApiError && error.status === 404) {

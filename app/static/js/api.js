@@ -91,7 +91,7 @@ export class Api {
   // {boxes (all of to_frame: its own and the tracked ones), refound, predicted, associated, notes}
   propagate(seq, frame, toFrame) { return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame }); }
 
-  // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'model'.
+  // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'maskrcnn' (the same names the answers use).
   // {source, instances, point_instances (Int32Array: one id per point, -1 for none), masked_image_url}
   async segmentation(seq, frame, source = 'auto') {
     const result = await this.send('POST', this.frameUrl(seq, frame, 'segmentation'), { source });

@@ -10,6 +10,7 @@ import { RemoveBoxCommand } from './commands/RemoveBoxCommand.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
 import { Editor } from './Editor.js';
+import { KEY_ACTIONS } from './keymap.js';
 import { FramePanel } from './FramePanel.js';
 import { ObjectTable } from './ObjectTable.js';
 import { ReferencePanel } from './ReferencePanel.js';
@@ -213,35 +214,33 @@ window.addEventListener('keydown', (event) => {
   if (ctrl && key.toLowerCase() === 'z') { event.preventDefault(); editor.undoOrRedo(event.shiftKey); return; }
   if (ctrl && key.toLowerCase() === 's') { event.preventDefault(); save(); return; }
   if (ctrl) return;
+  // The actions the shortcut table (keymap.js) names; the table says which key runs which.
   const actions = {
-    '?': () => help.toggle(),
-    Escape: () => { help.toggle(false); if (draw.active) draw.toggle(false); else editor.select(null); },
-    d: () => draw.toggle(),
-    v: () => { const box = table.toggleVerified(); if (box) status(`${box.id.slice(0, 6)} ${box.verified ? 'no longer verified' : 'verified'}.`); },
-    Delete: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
-    Backspace: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
-    ArrowUp: () => nudge(move(step, 0), 'move'),
-    ArrowDown: () => nudge(move(-step, 0), 'move'),
-    ArrowLeft: () => nudge(move(0, step), 'move'),
-    ArrowRight: () => nudge(move(0, -step), 'move'),
-    q: () => nudge(rotate(turn), 'rotate'),
-    e: () => nudge(rotate(-turn), 'rotate'),
-    r: () => nudge(resize(0, 0.05), 'size'),
-    f: () => nudge(resize(0, -0.05), 'size'),
-    t: () => nudge(resize(1, 0.05), 'size'),
-    g: () => nudge(resize(1, -0.05), 'size'),
-    y: () => nudge(resize(2, 0.05), 'size'),
-    h: () => nudge(resize(2, -0.05), 'size'),
-    p: () => track(),
-    n: () => go(1),
-    b: () => go(-1),
-    PageDown: () => go(1),
-    PageUp: () => go(-1),
-    z: () => editor.selected && viewer.frameBox(editor.selected),
-    x: () => { viewer.setShowGround(!viewer.showGround); $('#show-ground').checked = viewer.showGround; },
-    c: () => { const mode = viewer.colourMode === 'height' ? 'reflectance' : 'height'; setColour(mode); $('#colour').value = mode; },
+    help: () => help.toggle(),
+    escape: () => { help.toggle(false); if (draw.active) draw.toggle(false); else editor.select(null); },
+    draw: () => draw.toggle(),
+    verify: () => { const box = table.toggleVerified(); if (box) status(`${box.id.slice(0, 6)} ${box.verified ? 'no longer verified' : 'verified'}.`); },
+    remove: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
+    moveAhead: () => nudge(move(step, 0), 'move'),
+    moveBack: () => nudge(move(-step, 0), 'move'),
+    moveLeft: () => nudge(move(0, step), 'move'),
+    moveRight: () => nudge(move(0, -step), 'move'),
+    turnLeft: () => nudge(rotate(turn), 'rotate'),
+    turnRight: () => nudge(rotate(-turn), 'rotate'),
+    longer: () => nudge(resize(0, 0.05), 'size'),
+    shorter: () => nudge(resize(0, -0.05), 'size'),
+    wider: () => nudge(resize(1, 0.05), 'size'),
+    narrower: () => nudge(resize(1, -0.05), 'size'),
+    taller: () => nudge(resize(2, 0.05), 'size'),
+    lower: () => nudge(resize(2, -0.05), 'size'),
+    track: () => track(),
+    next: () => go(1),
+    previous: () => go(-1),
+    frameBox: () => editor.selected && viewer.frameBox(editor.selected),
+    toggleGround: () => { viewer.setShowGround(!viewer.showGround); $('#show-ground').checked = viewer.showGround; },
+    toggleColour: () => { const mode = viewer.colourMode === 'height' ? 'reflectance' : 'height'; setColour(mode); $('#colour').value = mode; },
   };
-  const action = actions[key.length === 1 ? key.toLowerCase() : key];
+  const action = actions[KEY_ACTIONS.get(key.length === 1 ? key.toLowerCase() : key)];
   if (action) { event.preventDefault(); action(); }
 });
 window.addEventListener('keyup', (event) => { if (event.key === 'a' || event.key === 'A') aHeld = false; });

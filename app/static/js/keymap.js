@@ -1,0 +1,29 @@
+// Every shortcut of the page, written once: the help's rows and the keys they bind.  `keys`
+// maps KeyboardEvent.key (lower case for letters) to the name of an action main.js defines;
+// rows without keys are mouse gestures, listed for the help only.
+
+export const SHORTCUTS = [
+  { label: 'a + click', help: 'one-click box on the object under the cursor', keys: {} },
+  { label: 'click a box', help: 'select it (a second a-click on a boxed object selects its box too)', keys: {} },
+  { label: 'drag a handle', help: 'resize a face (red: length, green: width, blue: height), rotate (yellow), move (white)', keys: {} },
+  { label: 'D', help: 'draw a box by hand: drag a rectangle on the ground (3D view or the top side view); a click places the class\'s usual size', keys: { d: 'draw' } },
+  { label: 'V', help: 'mark the selected box verified, or not ("accept all" verifies the whole frame)', keys: { v: 'verify' } },
+  { label: 'arrow keys', help: 'move the selected box 0.1 m (Shift: 0.5 m) in x / y', keys: { ArrowUp: 'moveAhead', ArrowDown: 'moveBack', ArrowLeft: 'moveLeft', ArrowRight: 'moveRight' } },
+  { label: 'Q / E', help: 'rotate the selected box 1° (Shift: 5°)', keys: { q: 'turnLeft', e: 'turnRight' } },
+  { label: 'R / F', help: 'longer / shorter (0.05 m)', keys: { r: 'longer', f: 'shorter' } },
+  { label: 'T / G', help: 'wider / narrower', keys: { t: 'wider', g: 'narrower' } },
+  { label: 'Y / H', help: 'taller / lower', keys: { y: 'taller', h: 'lower' } },
+  { label: 'Delete', help: 'delete the selected box', keys: { Delete: 'remove', Backspace: 'remove' } },
+  { label: 'Ctrl+Z / Ctrl+Shift+Z', help: 'undo / redo (in the numeric fields too)', keys: {} },
+  { label: 'Ctrl+S', help: 'save this frame', keys: {} },
+  { label: 'N / B (or PageDown / PageUp)', help: 'next / previous frame (saves first; an empty frame is tracked from the previous one)', keys: { n: 'next', b: 'previous', PageDown: 'next', PageUp: 'previous' } },
+  { label: 'P', help: 'track the previous frame\'s boxes into this one', keys: { p: 'track' } },
+  { label: 'Z', help: 'look at the selected box from the sensor\'s side', keys: { z: 'frameBox' } },
+  { label: 'X', help: 'show or hide the ground points', keys: { x: 'toggleGround' } },
+  { label: 'C', help: 'colour by height or reflectance (the colour menu has fusion instances too)', keys: { c: 'toggleColour' } },
+  { label: 'Escape', help: 'stop drawing, clear the selection, close this help', keys: { Escape: 'escape' } },
+  { label: '?', help: 'this help', keys: { '?': 'help' } },
+];
+
+// KeyboardEvent.key (letters lower-cased) -> action name.
+export const KEY_ACTIONS = new Map(SHORTCUTS.flatMap((row) => Object.entries(row.keys)));
