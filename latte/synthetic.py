@@ -24,6 +24,7 @@ import numpy as np
 
 from latte.calibration import KITTI_IMAGE_SIZE, Calibration
 from latte.geometry import Box3D, wrap_angle
+from latte.segmentation.coco import mask_annotation
 
 # Detector words for each class: what Mask R-CNN (COCO) would call them.
 DETECTOR_WORDS = {"Car": "car", "Van": "car", "Truck": "truck", "Pedestrian": "person", "Cyclist": "bicycle"}
@@ -368,18 +369,8 @@ def _coco_instances(scene: Scene, frame_id: str, image_name: str) -> dict:
         polygons = [c.reshape(-1).astype(float).tolist() for c in contours if len(c) >= 3]
         if not polygons:
             continue
-        ys, xs = np.nonzero(mask)
-        annotations.append({
-            "id": len(annotations) + 1,
-            "image_id": 1,
-            "category_id": cat_ids[DETECTOR_WORDS[obj.label]],
-            "segmentation": polygons,
-            "area": int(mask.sum()),
-            "bbox": [int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)],
-            "iscrowd": 0,
-            "score": 1.0,
-            "track_id": obj.track_id,
-        })
+        annotations.append(mask_annotation(len(annotations) + 1, 1, cat_ids[DETECTOR_WORDS[obj.label]], mask,
+                                           polygons, score=1.0, track_id=obj.track_id))
     return {
         "info": {"description": f"synthetic instance masks of frame {frame_id}"},
         "images": [{"id": 1, "file_name": image_name, "width": width, "height": height}],

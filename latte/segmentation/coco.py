@@ -30,6 +30,17 @@ def encode_rle(mask: np.ndarray) -> dict:
     return {"size": [int(v) for v in rle["size"]], "counts": rle["counts"].decode("ascii")}
 
 
+def mask_annotation(ann_id: int, image_id: int, category_id: int, mask: np.ndarray, segmentation,
+                    bbox: list[float] | None = None, **extra) -> dict:
+    """One COCO annotation of an (H, W) bool ``mask``: its area and, unless given, its pixel bbox
+    ``[x, y, w, h]``; ``segmentation`` as polygons or RLE; ``extra`` fields (score, track_id) appended."""
+    if bbox is None:
+        ys, xs = np.nonzero(mask)
+        bbox = [int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)]
+    return {"id": ann_id, "image_id": image_id, "category_id": category_id, "segmentation": segmentation,
+            "area": int(mask.sum()), "bbox": bbox, "iscrowd": 0, **extra}
+
+
 def instances_to_coco(instances: list[Instance], image_size: tuple[int, int], file_name: str,
                       info: dict | None = None) -> dict:
     """A COCO document of one image of ``(width, height)``: its instances as RLE with score and bbox."""
@@ -41,12 +52,9 @@ def instances_to_coco(instances: list[Instance], image_size: tuple[int, int], fi
         if inst.mask.shape != (height, width):
             raise ValueError(f"mask of {inst.mask.shape} for an image of {height} x {width}")
         left, top, right, bottom = inst.box
-        annotations.append({
-            "id": len(annotations) + 1, "image_id": 1, "category_id": cat_ids[inst.class_name],
-            "segmentation": encode_rle(inst.mask),
-            "area": int(inst.mask.sum()), "bbox": [left, top, right - left, bottom - top],
-            "iscrowd": 0, "score": round(float(inst.score), 4),
-        })
+        annotations.append(mask_annotation(len(annotations) + 1, 1, cat_ids[inst.class_name], inst.mask,
+                                           encode_rle(inst.mask), [left, top, right - left, bottom - top],
+                                           score=round(float(inst.score), 4)))
     return {
         "info": info or {},
         "images": [{"id": 1, "file_name": file_name, "width": width, "height": height}],

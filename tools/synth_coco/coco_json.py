@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from latte.atomic import atomic_write
 from latte.dataset import load_image
-from latte.segmentation.coco import quiet_pycocotools
+from latte.segmentation.coco import mask_annotation, quiet_pycocotools
 from tools.synth_coco.compose import colour_key, pack_rgb, unpack_rgb
 
 
@@ -137,12 +137,8 @@ def create_coco(dataset_dir: Path, definitions_path: Path | None = None, info_pa
                 notes.append(f"{entry['mask']}: instance {key} ({int(instance.sum())} px) is too small for a "
                              "polygon, left out")
                 continue
-            ys, xs = np.nonzero(instance)
-            doc["annotations"].append({
-                "segmentation": segmentation, "iscrowd": 0, "image_id": image_id, "category_id": cat,
-                "id": len(doc["annotations"]) + 1, "area": int(instance.sum()),
-                "bbox": [int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)],
-            })
+            doc["annotations"].append(mask_annotation(len(doc["annotations"]) + 1, image_id, cat, instance,
+                                                      segmentation))
     if missing:
         shown = "; ".join(missing[:20]) + (f"; and {len(missing) - 20} more" if len(missing) > 20 else "")
         raise CocoJsonError(f"{len(missing)} mask colour(s) are not in the mask definitions: {shown}")
