@@ -1,4 +1,5 @@
-"""The page in headless Chromium: navigation to first rendered frame, and a-click to box drawn.
+"""The page in headless Chromium: navigation to first rendered frame, a-click to box drawn, and a
+2 s handle drag on a frame of 30 boxes (frame times, JS heap before and after 100 drags).
 
     python bench/bench_page.py [--runs 7]
 
@@ -12,6 +13,7 @@ scan and removes the ground on that request; warm: the frame is in its cache.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import tempfile
 import threading
@@ -49,7 +51,7 @@ def main() -> None:
         url = f"http://127.0.0.1:{server.server_port}"
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=ARGS)
-            cold, warm, clicks = [], [], []
+            cold, warm, clicks, drag = [], [], [], None
             for run in range(args.runs):
                 frame = seq.frames[run].frame_id  # a new frame each run: cold on the server
                 for target in (cold, warm):
@@ -60,6 +62,8 @@ def main() -> None:
                     target.append(page.evaluate("window.latte.timings.firstRender"))
                     if target is warm:
                         clicks.append(_a_click(page))
+                        if drag is None:
+                            drag = _drag_figures(context, page)
                     context.close()
             browser.close()
         server.shutdown()
@@ -67,10 +71,66 @@ def main() -> None:
     print(f"page in headless Chromium (software WebGL), real KITTI raw frames (~{n} points), {args.runs} runs")
     print(f"  navigation -> first rendered frame, cold server cache   {statistics.median(cold):8.1f} ms median")
     print(f"  navigation -> first rendered frame, warm server cache   {statistics.median(warm):8.1f} ms median")
+    if drag:
+        print(f"  2 s handle drag, 30 boxes: frame time {drag['median']:.1f} ms median, {drag['p95']:.1f} ms p95 "
+              f"({drag['frames']} frames)")
+        print(f"  JS heap after GC: {drag['before'] / 1e6:.2f} MB before 100 drags, {drag['after'] / 1e6:.2f} MB "
+              f"after ({(drag['after'] - drag['before']) / 1e3:+.0f} kB, {drag['steps']} undo steps kept), "
+              f"{drag['cleared'] / 1e6:.2f} MB with the undo history cleared "
+              f"({(drag['cleared'] - drag['before']) / 1e3:+.0f} kB)")
     answered = [c for c in clicks if c is not None]
     if answered:
         print(f"  a-click -> box drawn                                     {statistics.median(answered):8.1f} ms median"
               f" ({len(answered)} of {len(clicks)} clicks found an object)")
+
+
+def _drag_figures(context, page) -> dict:
+    """30 boxes on the frame, the first selected; a 2 s drag of its length handle (frame times), then
+    100 more drags, the JS heap measured after a garbage collection before and after them."""
+    page.evaluate("""() => {
+        const e = window.latte.editor;
+        const boxes = [];
+        for (let k = 0; k < 30; k++) boxes.push({id: `b${k}`, track_id: k, label: 'Car', source: 'oneclick',
+            verified: false, attributes: {}, center: [8 + 3 * (k % 6), -6 + 3 * Math.floor(k / 6), -0.9],
+            size: [2.5, 1.6, 1.5], yaw: 0});
+        e.replaceAll(boxes);
+        e.select('b0');
+        window.latte.viewer.frameBox(e.box('b0'));
+    }""")
+    page.wait_for_timeout(200)
+    cdp = context.new_cdp_session(page)
+
+    def heap() -> float:
+        cdp.send("HeapProfiler.collectGarbage")
+        return cdp.send("Runtime.getHeapUsage")["usedSize"]
+
+    def one_drag(moves: int, pause_ms: int = 0) -> None:
+        handle = page.evaluate("""() => {
+            const h = window.latte.viewer.boxes.handles.children.find(m => m.userData.handle === '+l');
+            return window.latte.viewer.projectToScreen([h.position.x, h.position.y, h.position.z]);
+        }""")
+        page.mouse.move(handle["x"], handle["y"])
+        page.mouse.down()
+        for k in range(moves):
+            page.mouse.move(handle["x"] + 40 * math.sin(k / 8), handle["y"])  # out and back: the box returns
+            if pause_ms:
+                page.wait_for_timeout(pause_ms)
+        page.mouse.up()
+
+    page.evaluate("""() => { window.frameTimes = []; let last = performance.now();
+        const tick = (t) => { window.frameTimes.push(t - last); last = t; if (window.frameTimes.length < 100000)
+            window.dragFrame = requestAnimationFrame(tick); }; window.dragFrame = requestAnimationFrame(tick); }""")
+    one_drag(120, 16)  # about 2 s
+    times = page.evaluate("(() => { cancelAnimationFrame(window.dragFrame); return window.frameTimes.slice(2); })()")
+    before = heap()
+    for _ in range(100):
+        one_drag(10)
+    after = heap()
+    undo_steps = page.evaluate("window.latte.editor.history.undos.length")
+    page.evaluate("window.latte.editor.history.clear()")
+    cleared = heap()
+    return {"median": statistics.median(times), "p95": float(sorted(times)[int(0.95 * (len(times) - 1))]),
+            "frames": len(times), "before": before, "after": after, "cleared": cleared, "steps": undo_steps}
 
 
 def _a_click(page) -> float | None:

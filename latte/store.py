@@ -6,6 +6,8 @@ datasets work)::
     <sequence id>/<frame id>.json            {sequence, frame, revision, boxes}
     <sequence id>/history/<frame id>.jsonl   every saved revision, appended
     <sequence id>/tracks.json                {next}: the sequence's next unused track id
+    <sequence id>/revisions.log              "<frame> <revision>" per save, appended: the saved
+                                             revisions without reading every frame file
 
 A save names the revision it edits; when that is not the current one the save
 fails with :class:`ConflictError` and writes nothing.  Writes go to a temporary
@@ -85,6 +87,8 @@ class AnnotationStore:
     def __init__(self, root: Path | str):
         self.root = Path(root)
         self._lock = threading.Lock()
+        self._revisions: dict[str, dict[str, int]] = {}  # sequence -> {frame: revision}, as the log says
+        self._log_lines: dict[str, int] = {}  # lines in each sequence's log: rewritten whole when mostly stale
 
     def _path(self, sequence: str, frame: str) -> Path:
         return self.root / _check_id(sequence, "sequence") / f"{_check_id(frame, 'frame')}.json"
@@ -145,7 +149,62 @@ class AnnotationStore:
                 log.flush()
                 os.fsync(log.fileno())
             atomic_write(path, json.dumps(new.to_json(), indent=1, allow_nan=False).encode())
+            self._note_revision(sequence, frame, new.revision)
             return new
+
+    def _note_revision(self, sequence: str, frame: str, revision: int) -> None:
+        """Append the save to the sequence's revision log (after the frame file: the log never runs ahead)."""
+        index = self._index(sequence)
+        index[frame] = revision
+        path = self.root / sequence / "revisions.log"
+        if self._log_lines[sequence] > 2 * len(index) + 1000:  # mostly old revisions: write it anew
+            self._write_log(sequence, path, index)
+            return
+        with open(path, "ab") as log:
+            log.write(f"{frame} {revision}\n".encode())
+            log.flush()
+            os.fsync(log.fileno())
+        self._log_lines[sequence] += 1
+
+    def _write_log(self, sequence: str, path: Path, index: dict[str, int]) -> None:
+        atomic_write(path, "".join(f"{f} {r}\n" for f, r in sorted(index.items())).encode())
+        self._log_lines[sequence] = len(index)
+
+    def _index(self, sequence: str) -> dict[str, int]:
+        """The sequence's {frame: revision}, read once from its log (or, the first time, from the frames)."""
+        if sequence in self._revisions:
+            return self._revisions[sequence]
+        folder = self.root / sequence
+        log = folder / "revisions.log"
+        index: dict[str, int] = {}
+        self._log_lines[sequence] = 0
+        if log.is_file():
+            data = log.read_bytes()
+            lines = data[: data.rfind(b"\n") + 1].decode("utf-8", "replace").splitlines()  # a torn last line: not one
+            for line in lines:
+                frame, _, revision = line.partition(" ")
+                if _SAFE.match(frame) and revision.isdigit():
+                    index[frame] = int(revision)
+            self._log_lines[sequence] = len(lines)
+            if not data.endswith(b"\n") and data:
+                self._write_log(sequence, log, index)  # drop the torn tail before anything is appended
+        elif folder.is_dir():
+            index = self._scan_revisions(folder)
+            self._write_log(sequence, log, index)
+        self._revisions[sequence] = index
+        return index
+
+    @staticmethod
+    def _scan_revisions(folder: Path) -> dict[str, int]:
+        out = {}
+        for path in folder.glob("*.json"):
+            if path.name == "tracks.json":
+                continue
+            try:
+                out[path.stem] = int(json.loads(path.read_bytes())["revision"])
+            except (ValueError, KeyError, TypeError, OSError):
+                out[path.stem] = -1  # present but unreadable: the page marks it
+        return out
 
     def allocate_track_ids(self, sequence: str, count: int = 1) -> list[int]:
         """Reserve ``count`` new track ids of a sequence, never handed out before (survives restarts).
@@ -175,18 +234,10 @@ class AnnotationStore:
         return max(ids, default=-1)
 
     def revisions(self, sequence: str) -> dict[str, int]:
-        """Return ``{frame id: revision}`` of every saved frame of a sequence."""
-        folder = self.root / _check_id(sequence, "sequence")
-        out = {}
-        if folder.is_dir():
-            for path in folder.glob("*.json"):
-                if path.name == "tracks.json":
-                    continue
-                try:
-                    out[path.stem] = int(json.loads(path.read_bytes())["revision"])
-                except (ValueError, KeyError, TypeError, OSError):
-                    out[path.stem] = -1  # present but unreadable: the page marks it
-        return out
+        """Return ``{frame id: revision}`` of every saved frame of a sequence (from its revision log,
+        kept in memory: no frame file is read)."""
+        with self._lock:
+            return dict(self._index(_check_id(sequence, "sequence")))
 
     def history(self, sequence: str, frame: str) -> list[dict]:
         """Return every saved revision of a frame, oldest first."""

@@ -97,3 +97,54 @@ def test_box_validation_names_the_field(field, value, message):
 def test_duplicate_box_ids_are_refused():
     with pytest.raises(ValidationError, match="unique"):
         parse_boxes([_box().to_json(), _box().to_json()])
+
+
+def test_saved_revisions_come_from_the_log_not_the_frames(tmp_path):
+    store = AnnotationStore(tmp_path)
+    for frame in ("a", "b", "c"):
+        store.save("s", frame, 0, [])
+    store.save("s", "b", 1, [])
+    assert store.revisions("s") == {"a": 1, "b": 2, "c": 1}
+    (tmp_path / "s" / "a.json").unlink()  # the log is what is read: no frame file is opened
+    again = AnnotationStore(tmp_path)  # a restart reads the log
+    assert again.revisions("s") == {"a": 1, "b": 2, "c": 1}
+    with open(tmp_path / "s" / "revisions.log", "ab") as log:
+        log.write(b"c 7")  # a save torn mid-line: skipped
+    assert AnnotationStore(tmp_path).revisions("s")["c"] == 1
+    after = AnnotationStore(tmp_path)
+    after.save("s", "b", 2, [])
+    assert AnnotationStore(tmp_path).revisions("s") == {"a": 1, "b": 3, "c": 1}  # nothing glued to the tear
+    assert AnnotationStore(tmp_path).revisions("missing") == {}
+
+
+def test_a_store_without_a_log_builds_it_from_the_frames_once(tmp_path):
+    store = AnnotationStore(tmp_path)
+    store.save("s", "a", 0, [])
+    store.save("s", "a", 1, [])
+    (tmp_path / "s" / "revisions.log").unlink()  # as saved by an older version
+    fresh = AnnotationStore(tmp_path)
+    assert fresh.revisions("s") == {"a": 2}
+    assert (tmp_path / "s" / "revisions.log").read_text() == "a 2\n"
+    fresh.save("s", "b", 0, [])
+    assert AnnotationStore(tmp_path).revisions("s") == {"a": 2, "b": 1}
+
+
+def test_the_revision_log_is_compacted_when_mostly_stale(tmp_path):
+    store = AnnotationStore(tmp_path)
+    for revision in range(1100):
+        store.save("s", "a", revision, [])
+    lines = (tmp_path / "s" / "revisions.log").read_text().splitlines()
+    assert len(lines) < 1100 and lines[-1] == "a 1100"
+    assert AnnotationStore(tmp_path).revisions("s") == {"a": 1100}
+
+
+def test_track_ids_are_never_handed_out_twice(tmp_path):
+    from latte.annotation import BoxAnnotation
+    from latte.geometry import Box3D
+
+    store = AnnotationStore(tmp_path)
+    box = BoxAnnotation("x", Box3D((5, 0, -1), (4, 2, 1.5), 0), "Car", track_id=41)
+    store.save("s", "a", 0, [box])  # saved by an older version: no counter yet
+    assert store.allocate_track_ids("s", 2) == [42, 43]
+    assert AnnotationStore(tmp_path).allocate_track_ids("s") == [44]  # survives a restart
+    assert store.allocate_track_ids("s", 0) == []

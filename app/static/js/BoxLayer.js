@@ -22,7 +22,11 @@ export function boxStyle(box) {
 }
 
 const unitEdges = new THREE.EdgesGeometry(new THREE.BoxGeometry(1, 1, 1));
+new THREE.LineSegments(unitEdges).computeLineDistances(); // once: the dashes of every tracked box
 const unitBox = new THREE.BoxGeometry(1, 1, 1);
+// The heading tick: from the centre through the front face, in a unit box's coordinates
+// (scaled with the box, so one shared geometry serves every box).
+const tickGeometry = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(0, 0, 0), new THREE.Vector3(0.5, 0, 0)]);
 const handleGeometry = new THREE.SphereGeometry(1, 12, 8);
 
 export class BoxLayer {
@@ -33,6 +37,7 @@ export class BoxLayer {
     this.handles = new THREE.Group();
     this.group.add(this.handles);
     this.pickables = [];
+    this.drawn = new Map(); // box id -> {object, edges, fill, tick, pick, look}: updated in place
   }
 
   static colour(box, selected) {
@@ -41,67 +46,75 @@ export class BoxLayer {
     return COLOURS[box.label] ?? UNKNOWN;
   }
 
+  // Show `boxes`: a box already drawn moves and recolours in place; only its look (style,
+  // colour) changing makes new materials, and a box gone is disposed.  A drag moving one
+  // box touches one object, not every box.
   update(boxes, selectedId) {
-    for (const child of [...this.group.children]) {
-      if (child !== this.handles) {
-        this.group.remove(child);
-        child.traverse((o) => {
-          o.material?.dispose();
-          if (o.userData.ownGeometry) o.geometry.dispose();
-        });
-      }
-    }
-    this.pickables = [];
+    const seen = new Set();
     for (const box of boxes) {
-      const selected = box.id === selectedId;
-      const object = new THREE.Group();
-      object.position.set(...box.center);
-      object.rotation.z = box.yaw;
-      const colour = this.readOnly ? REFERENCE : BoxLayer.colour(box, selected);
+      seen.add(box.id);
+      const colour = this.readOnly ? REFERENCE : BoxLayer.colour(box, box.id === selectedId);
       const style = this.readOnly ? 'reference' : boxStyle(box);
-      const dashed = style !== 'solid';
-      const material = dashed
-        ? new THREE.LineDashedMaterial({ color: colour, ...DASH })
-        : new THREE.LineBasicMaterial({ color: colour });
-      const edges = new THREE.LineSegments(unitEdges, material);
-      edges.scale.set(...box.size);
-      if (dashed) edges.computeLineDistances();
-      object.add(edges);
-      if (style === 'tracked' || style === 'predicted') {
-        const fill = new THREE.Mesh(unitBox, new THREE.MeshBasicMaterial({
-          color: colour, transparent: true, opacity: style === 'predicted' ? 0.3 : 0.16, depthWrite: false,
-        }));
-        fill.scale.set(...box.size);
-        object.add(fill);
+      const look = `${style}:${colour}`;
+      let drawn = this.drawn.get(box.id);
+      if (drawn && drawn.look !== look) {
+        this.remove(box.id);
+        drawn = null;
       }
-      // The heading: a tick from the centre through the front face.
-      const [l] = box.size;
-      const tick = new THREE.BufferGeometry().setFromPoints([
-        new THREE.Vector3(0, 0, 0), new THREE.Vector3(l / 2 + 0.5, 0, 0),
-      ]);
-      const tickLine = new THREE.Line(tick, new THREE.LineBasicMaterial({ color: colour }));
-      tickLine.userData.ownGeometry = true;
-      object.add(tickLine);
-      if (this.readOnly) {
-        this.group.add(object);
-        continue;
-      }
-      const pick = new THREE.Mesh(unitBox, new THREE.MeshBasicMaterial({ visible: false }));
-      pick.scale.set(...box.size);
-      pick.userData = { boxId: box.id };
-      object.add(pick);
-      this.pickables.push(pick);
-      this.group.add(object);
+      if (!drawn) drawn = this.add(box, style, colour, look);
+      drawn.object.position.set(...box.center);
+      drawn.object.rotation.z = box.yaw;
+      drawn.body.scale.set(...box.size);
+      // The tick reaches 0.5 m past the front face whatever the length.
+      drawn.tick.scale.set((box.size[0] / 2 + 0.5) / 0.5, 1, 1);
     }
+    for (const id of [...this.drawn.keys()]) if (!seen.has(id)) this.remove(id);
+    this.pickables = [...this.drawn.values()].map((d) => d.pick).filter(Boolean);
     if (!this.readOnly) this.updateHandles(boxes.find((b) => b.id === selectedId) || null);
   }
 
-  // Handles: one on each side face and the top (resize), one ahead of the box (rotate).
-  updateHandles(box) {
-    for (const child of [...this.handles.children]) {
-      this.handles.remove(child);
-      child.material.dispose();
+  add(box, style, colour, look) {
+    const object = new THREE.Group();
+    const body = new THREE.Group(); // scaled to the box's size
+    object.add(body);
+    const dashed = style !== 'solid';
+    const material = dashed
+      ? new THREE.LineDashedMaterial({ color: colour, ...DASH })
+      : new THREE.LineBasicMaterial({ color: colour });
+    const edges = new THREE.LineSegments(unitEdges, material);
+    body.add(edges);
+    if (style === 'tracked' || style === 'predicted') {
+      body.add(new THREE.Mesh(unitBox, new THREE.MeshBasicMaterial({
+        color: colour, transparent: true, opacity: style === 'predicted' ? 0.3 : 0.16, depthWrite: false,
+      })));
     }
+    const tick = new THREE.Line(tickGeometry, new THREE.LineBasicMaterial({ color: colour }));
+    object.add(tick);
+    let pick = null;
+    if (!this.readOnly) {
+      pick = new THREE.Mesh(unitBox, new THREE.MeshBasicMaterial({ visible: false }));
+      pick.userData = { boxId: box.id };
+      body.add(pick);
+    }
+    this.group.add(object);
+    const drawn = { object, body, edges, tick, pick, look };
+    this.drawn.set(box.id, drawn);
+    return drawn;
+  }
+
+  // Geometries are shared (unit box, edges, tick); each box's materials are its own.
+  remove(id) {
+    const drawn = this.drawn.get(id);
+    if (!drawn) return;
+    this.group.remove(drawn.object);
+    drawn.object.traverse((o) => o.material?.dispose());
+    this.drawn.delete(id);
+  }
+
+  // Handles: one on each side face and the top (resize), one ahead of the box (rotate);
+  // made once, moved to the selected box.
+  updateHandles(box) {
+    this.handles.visible = Boolean(box);
     if (!box) return;
     const [l, w, h] = box.size;
     const specs = [
@@ -110,15 +123,21 @@ export class BoxLayer {
       ['+h', [0, 0, h / 2], 0x448aff], ['rotate', [l / 2 + 0.8, 0, 0], 0xffd740],
       ['move', [0, 0, h / 2 + 0.6], 0xffffff],
     ];
+    if (this.handles.children.length === 0) {
+      for (const [kind, , colour] of specs) {
+        const mesh = new THREE.Mesh(handleGeometry, new THREE.MeshBasicMaterial({ color: colour }));
+        mesh.userData = { handle: kind, boxId: null };
+        this.handles.add(mesh);
+      }
+    }
     const radius = Math.max(0.08, Math.min(l, w, h) * 0.08);
     const c = Math.cos(box.yaw);
     const s = Math.sin(box.yaw);
-    for (const [kind, [x, y, z], colour] of specs) {
-      const mesh = new THREE.Mesh(handleGeometry, new THREE.MeshBasicMaterial({ color: colour }));
+    specs.forEach(([kind, [x, y, z]], k) => {
+      const mesh = this.handles.children[k];
       mesh.scale.setScalar(kind === 'rotate' ? radius * 1.4 : radius);
       mesh.position.set(box.center[0] + c * x - s * y, box.center[1] + s * x + c * y, box.center[2] + z);
-      mesh.userData = { handle: kind, boxId: box.id };
-      this.handles.add(mesh);
-    }
+      mesh.userData.boxId = box.id;
+    });
   }
 }

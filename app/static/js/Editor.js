@@ -33,8 +33,9 @@ export class Editor extends EventTarget {
   get sequence() { return this.sequences.find((s) => s.id === this.seq) || null; }
 
   execute(command) { this.history.execute(command); }
-  undo() { if (this.history.undo()) this.markDirty(); }
-  redo() { if (this.history.redo()) this.markDirty(); }
+  // The commands' own mutations say what changed: nothing is announced twice.
+  undo() { this.history.undo(); }
+  redo() { this.history.redo(); }
 
   // Raw mutations, called by commands only.
   insertBox(box, index = this.boxes.length) {
@@ -60,10 +61,12 @@ export class Editor extends EventTarget {
     this.markDirty();
   }
 
+  // One 'boxesChanged' a mutation; 'dirtyChanged' only when the frame turns dirty.
   markDirty() {
+    const was = this.dirty;
     this.dirty = true;
     this.emit('boxesChanged');
-    this.emit('dirtyChanged');
+    if (!was) this.emit('dirtyChanged');
   }
 
   select(id) {

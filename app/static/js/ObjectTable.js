@@ -35,51 +35,67 @@ export class ObjectTable {
     return box;
   }
 
+  // Rows are made once per box and updated in place (a drag's many edits touch one row).
   render() {
     const body = this.element.querySelector('tbody');
-    body.replaceChildren(...this.editor.boxes.map((box) => this.row(box)));
+    this.rows ??= new Map();
+    const ids = this.editor.boxes.map((b) => b.id);
+    for (const [id, tr] of this.rows) if (!ids.includes(id)) { tr.remove(); this.rows.delete(id); }
+    this.editor.boxes.forEach((box, k) => {
+      let tr = this.rows.get(box.id);
+      if (!tr) { tr = this.row(box.id); this.rows.set(box.id, tr); }
+      this.fill(tr, box);
+      if (body.children[k] !== tr) body.insertBefore(tr, body.children[k] ?? null);
+    });
     this.element.querySelector('.count').textContent = `${this.editor.boxes.length} objects`;
     this.highlight();
   }
 
-  row(box) {
+  row(id) {
     const tr = document.createElement('tr');
-    tr.dataset.boxId = box.id;
+    tr.dataset.boxId = id;
     const label = document.createElement('select');
     label.className = 'label';
     label.append(new Option('(none)', ''), ...this.editor.classes.map((c) => new Option(c, c)));
-    if (box.attributes?.proposal === 'size') label.title = 'proposed from the box size: check it';
-    label.value = box.label ?? '';
     label.addEventListener('change', () => {
-      this.editor.execute(new SetBoxCommand(this.editor, box.id, { label: label.value || null }));
+      this.editor.execute(new SetBoxCommand(this.editor, id, { label: label.value || null }));
     });
     const verified = document.createElement('input');
     verified.type = 'checkbox';
     verified.className = 'verified';
-    verified.checked = box.verified;
-    verified.addEventListener('change', () => {
-      this.editor.execute(new SetBoxCommand(this.editor, box.id, { verified: verified.checked }));
-    });
     verified.title = 'verified (V)';
-    const cells = [[box.id.slice(0, 6), box.id], [box.track_id ?? '', `track ${box.track_id ?? '(none)'}`], [label, null],
-      [box.source, SOURCE_TITLES[box.source] ?? box.source], [verified, null]];
-    for (const [content, title] of cells) {
+    verified.addEventListener('change', () => {
+      this.editor.execute(new SetBoxCommand(this.editor, id, { verified: verified.checked }));
+    });
+    for (const content of [id.slice(0, 6), '', label, '', verified]) {
       const td = document.createElement('td');
       td.append(content);
-      if (title) td.title = title;
       tr.append(td);
     }
-    if (box.source === 'tracked' && !box.verified) tr.classList.add('unverified');
-    if (box.attributes?.predicted) {
-      tr.classList.add('predicted');
-      tr.title = 'predicted: the object was not re-found on the points; check it';
-    }
+    tr.cells[0].title = id;
     tr.addEventListener('click', (event) => {
       if (event.target.closest('select, input')) return;
-      this.editor.select(box.id);
+      const box = this.editor.box(id);
+      if (!box) return;
+      this.editor.select(id);
       this.viewer.frameBox(box);
     });
     return tr;
+  }
+
+  fill(tr, box) {
+    const [, track, labelCell, source] = tr.cells;
+    track.textContent = box.track_id ?? '';
+    track.title = `track ${box.track_id ?? '(none)'}`;
+    const label = labelCell.firstChild;
+    if (label.value !== (box.label ?? '')) label.value = box.label ?? '';
+    label.title = box.attributes?.proposal === 'size' ? 'proposed from the box size: check it' : '';
+    source.textContent = box.source;
+    source.title = SOURCE_TITLES[box.source] ?? box.source;
+    tr.cells[4].firstChild.checked = box.verified;
+    tr.classList.toggle('unverified', box.source === 'tracked' && !box.verified);
+    tr.classList.toggle('predicted', Boolean(box.attributes?.predicted));
+    tr.title = box.attributes?.predicted ? 'predicted: the object was not re-found on the points; check it' : '';
   }
 
   highlight() {

@@ -258,7 +258,8 @@ export class Viewer extends EventTarget {
       event.stopPropagation();
       return;
     }
-    const hit = this.ray(event).intersectObjects(this.boxes.handles.children, false)[0];
+    const handles = this.boxes.handles.visible ? this.boxes.handles.children : []; // none without a selection
+    const hit = this.ray(event).intersectObjects(handles, false)[0];
     if (!hit) return;
     this.drag = { handle: hit.object.userData.handle, boxId: hit.object.userData.boxId, id: performance.now() };
     this.controls.enabled = false;

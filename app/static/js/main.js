@@ -1,7 +1,6 @@
 // Wires the page: state, views, panels, keyboard and mouse.  No logic of its own beyond that.
 
 import { Api, ApiError } from './api.js';
-import { BoxDragger } from './BoxDragger.js';
 import { BoxForm } from './BoxForm.js';
 import { CameraPanel } from './CameraPanel.js';
 import { AddBoxCommand } from './commands/AddBoxCommand.js';
@@ -12,6 +11,7 @@ import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
 import { Editor } from './Editor.js';
 import { KEY_ACTIONS } from './keymap.js';
 import { FramePanel } from './FramePanel.js';
+import { HandleDrag } from './HandleDrag.js';
 import { ObjectTable } from './ObjectTable.js';
 import { ReferencePanel } from './ReferencePanel.js';
 import { ShortcutHelp } from './ShortcutHelp.js';
@@ -35,6 +35,7 @@ const sideViews = new SideViews($('#sideviews'), editor, viewer);
 const draw = new DrawTool(editor, viewer, $('#draw'), $('#draw-class'));
 sideViews.drawTool = draw;
 new BoxForm($('#boxform'), editor, $('.form-error'));
+new HandleDrag(viewer, editor);
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
 window.latte = { editor, viewer, sideViews, draw, timings };
 
@@ -171,17 +172,6 @@ function acceptAll() {
   status(n ? `${n} box(es) verified (Ctrl+Z undoes).` : 'Every box of this frame is already verified.');
 }
 
-// Handle drags: many small commands with one merge key make one undo step.
-let dragger = null;
-viewer.addEventListener('dragstart', (e) => { dragger = { ...e.detail, tool: null }; });
-viewer.addEventListener('drag', (e) => {
-  const box = editor.box(e.detail.boxId);
-  if (!box || !dragger) return;
-  dragger.tool ??= new BoxDragger(box, e.detail.handle, e.detail.ray);
-  const changes = dragger.tool.update(e.detail.ray);
-  if (changes) editor.execute(new SetBoxCommand(editor, box.id, changes, `drag-${dragger.id}`));
-});
-viewer.addEventListener('dragend', () => { dragger = null; });
 
 function nudge(changesFor, key) {
   const box = editor.selected;
