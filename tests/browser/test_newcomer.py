@@ -244,7 +244,7 @@ def test_the_object_table_fits_and_verifying_is_one_key(page, server, page_data)
     for checkbox in page.locator("#objects input.verified").all():
         r = checkbox.bounding_box()
         assert checkbox.is_visible() and section["x"] <= r["x"] <= section["x"] + section["width"] - r["width"]
-    clipped = page.evaluate("""[...document.querySelectorAll('#objects tbody td')]
+    clipped = page.evaluate("""[...document.querySelectorAll('#objects th, #objects tbody td')]
         .filter(td => !td.querySelector('select, input') && td.scrollWidth > td.clientWidth + 1).length""")
     assert clipped == 0
     page.locator("#objects tbody tr").nth(1).locator("td").first.click()  # select the second box
