@@ -11,7 +11,7 @@ from synthetic_data import SYN_SEQ
 from latte.dataset import load_points
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
-from latte.oneclick import SIZE_PRIORS, NoObjectError, OneClickConfig, one_click
+from latte.oneclick import SIZE_PRIORS, NoObjectError, OneClickConfig, one_click, propose
 from latte.placement import place_box
 
 FRAME = "0000000000"
@@ -158,3 +158,47 @@ def test_new_boxes_of_a_sequence_have_track_ids_of_their_own(client, synthetic_r
     frames = create_app({"DATA_DIR": str(kitti_object), "ANNOTATIONS_DIR": str(tmp_path / "a")}).test_client()
     box = frames.post("/api/frames/object-training/000001/place", json={"center": [9.0, 5.0], "label": "Car"})
     assert box.get_json()["box"]["track_id"] is None  # unrelated frames have no tracks
+
+
+def _matches(boxes, truth, min_iou=0.5):
+    """Pairs (proposal index, truth index) with BEV IoU >= min_iou, one to one (Hungarian)."""
+    from scipy.optimize import linear_sum_assignment
+
+    if not boxes or not truth:
+        return []
+    cost = -np.array([[bev_iou(b, t) for t in truth] for b in boxes])
+    return [(i, j) for i, j in zip(*linear_sum_assignment(cost), strict=True) if -cost[i, j] >= min_iou]
+
+
+def test_autolabel_proposes_every_object_and_saves_nothing(client, synthetic_root):
+    points, objects, ids = _frame(synthetic_root)
+    r = client.post(f"{BASE}/autolabel", json={})
+    assert r.status_code == 200, r.get_json()
+    body = r.get_json()
+    assert body["camera"] is True  # the synthetic recording ships masks: they propose first
+    boxes = body["boxes"]
+    assert all(b["source"] == "auto" and not b["verified"] and 0 <= b["attributes"]["score"] <= 1 for b in boxes)
+    assert all(b["track_id"] is not None for b in boxes) and len({b["track_id"] for b in boxes}) == len(boxes)
+    truth = [o for o in objects if o["label"] in SIZE_PRIORS and np.count_nonzero(ids == o["id"]) >= 30]
+    fitted = [Box3D(b["center"], b["size"], b["yaw"]) for b in boxes]
+    pairs = _matches(fitted, [Box3D(o["center"], o["size"], o["yaw"]) for o in truth])
+    assert len(pairs) >= 0.8 * len(truth)  # recall
+    sure = [k for k, b in enumerate(boxes) if b["attributes"]["score"] >= 0.5]
+    assert sum(1 for i, _ in pairs if i in sure) >= 0.7 * len(sure)  # precision of the sure ones
+    assert all(boxes[i]["label"] == truth[j]["label"] for i, j in pairs)
+    assert client.get(f"{BASE}/annotation").get_json()["revision"] == 0
+    again = client.post(f"{BASE}/autolabel", json={"boxes": boxes}).get_json()["boxes"]
+    assert again == []  # everything overlaps what the page has now
+    assert client.post(f"{BASE}/autolabel", json={"boxes": "x"}).status_code == 400
+
+
+def test_proposals_from_the_points_alone_skip_clutter(synthetic_root):
+    from latte.synthetic import make_scene
+
+    scene = make_scene(3)
+    frame = prepare_frame(scene.points)
+    proposals = propose(frame.index)
+    truth = [o for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= 30]
+    pairs = _matches([p.box for p in proposals], [o.box for o in truth])
+    assert len(pairs) == len(truth) == len(proposals)  # every object, and no wall or pole
+    assert all(p.source == "shape" for p in proposals)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import uuid
 
-from flask import Blueprint, Response, jsonify, send_file
+from flask import Blueprint, Response, jsonify, request, send_file
 
-from app.api.fusion import clicked_instance_label
+from app.api.fusion import clicked_instance_label, frame_fusion_or_none
 from app.api.requests import int32_base64, json_object, require
 from app.errors import ApiError
 from app.state import get_state
@@ -16,7 +16,7 @@ from latte.dataset import load_calibration
 from latte.exchange import reference_boxes
 from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
-from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
+from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click, propose
 from latte.placement import place_box, refused_click_offer
 from latte.tracking.sequence import propagate_frames
 
@@ -161,6 +161,33 @@ def reference(seq: str, frame: str):
     LiDAR frame; empty when it has none."""
     ref = get_state().dataset.frame(seq, frame)
     return jsonify({"boxes": [b.to_json() for b in reference_boxes(ref)]})
+
+
+PROPOSAL_OVERLAP = 0.3  # a proposal overlapping a box the page has this much (BEV) is skipped
+
+
+@bp.post("/autolabel")
+def autolabel(seq: str, frame: str):
+    """``{boxes?}`` -> ``{boxes, camera}``: a proposed box for every object of the frame, not saved.
+
+    Each has a ``label``, source "auto", unverified, and ``attributes.score`` in [0, 1] (how sure
+    the tool is that this is that class of object) and ``attributes.proposal`` ("masks": a camera
+    instance, "shape": a group of points shaped like the class).  ``boxes``: the frame's boxes as
+    the page has them; proposals overlapping one of them are left out.  ``camera``: whether masks
+    took part.
+    """
+    state = get_state()
+    ref = state.dataset.frame(seq, frame)
+    existing = parse_boxes(json_object().get("boxes", []) if request.get_data(cache=True) else [])
+    prepared = state.frames.get(ref).frame
+    fusion = frame_fusion_or_none(seq, frame)
+    camera = {} if fusion is None else {"instances": fusion.instances, "point_instances": fusion.ids,
+                                        "in_view": fusion.in_view}
+    boxes = []
+    for p in propose(prepared.index, **camera):
+        if find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
+            boxes.append(_new_box(seq, p.box, p.label, "auto", {"score": round(p.score, 3), "proposal": p.source}))
+    return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None})
 
 
 @bp.post("/propagate")

@@ -53,6 +53,14 @@ def _unavailable(exc: Exception) -> ApiError:
     return ApiError(503, "no_segmentation", str(exc))
 
 
+def frame_fusion_or_none(seq: str, frame: str):
+    """The frame's fusion ("auto": masks file, else Mask R-CNN), or None where none can be had."""
+    try:
+        return _fusion(seq, frame)[1]
+    except (SegmentationUnavailable, ApiError, CalibrationError):
+        return None
+
+
 def clicked_instance_label(seq: str, frame: str, point) -> str | None:
     """The class the camera gives the point nearest a click, or None (no masks, no instance, no keyword)."""
     try:

@@ -367,3 +367,22 @@ def test_the_current_frame_stays_in_view_in_a_long_list(page, serve, kitti_data)
     box, view = li.bounding_box(), page.locator("ol.frames").bounding_box()
     assert view["y"] <= box["y"] and box["y"] + box["height"] <= view["y"] + view["height"] + 1
     assert box["y"] + box["height"] <= 720
+
+
+def test_propose_all_adds_every_object_in_one_step(page, server, page_data):
+    _open(page, server)
+    page.click("#propose")
+    page.wait_for_function("window.latte.editor.boxes.length > 3", timeout=15000)
+    boxes = _boxes(page)
+    assert {b["source"] for b in boxes} == {"auto"} and not any(b["verified"] for b in boxes)
+    assert "proposed" in page.locator("#status").inner_text()
+    objects, ids, _ = _truth(page_data)
+    cars = [o for o in objects if o["label"] == "Car" and np.count_nonzero(ids == o["id"]) >= 30]
+    for car in cars:  # every well-seen car has its proposal
+        assert any(np.hypot(*np.subtract(b["center"][:2], car["center"][:2])) < 0.5 for b in boxes), car["id"]
+    page.locator("#viewer canvas").focus()
+    page.keyboard.press("o")  # again: everything overlaps what is there now
+    page.wait_for_function("document.querySelector('#status').textContent.includes('0 box(es) proposed')")
+    assert len(_boxes(page)) == len(boxes)
+    page.keyboard.press("Control+z")  # the proposals were one step
+    assert _boxes(page) == []

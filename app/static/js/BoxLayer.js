@@ -55,13 +55,14 @@ export class BoxLayer {
       seen.add(box.id);
       const colour = this.readOnly ? REFERENCE : BoxLayer.colour(box, box.id === selectedId);
       const style = this.readOnly ? 'reference' : boxStyle(box);
-      const look = `${style}:${colour}`;
+      const dim = !box.verified && box.source === 'auto' && box.attributes?.score < 0.5; // an unsure proposal
+      const look = `${style}:${colour}:${dim}`;
       let drawn = this.drawn.get(box.id);
       if (drawn && drawn.look !== look) {
         this.remove(box.id);
         drawn = null;
       }
-      if (!drawn) drawn = this.add(box, style, colour, look);
+      if (!drawn) drawn = this.add(box, style, colour, look, dim);
       drawn.object.position.set(...box.center);
       drawn.object.rotation.z = box.yaw;
       drawn.body.scale.set(...box.size);
@@ -73,14 +74,15 @@ export class BoxLayer {
     if (!this.readOnly) this.updateHandles(boxes.find((b) => b.id === selectedId) || null);
   }
 
-  add(box, style, colour, look) {
+  add(box, style, colour, look, dim = false) {
     const object = new THREE.Group();
     const body = new THREE.Group(); // scaled to the box's size
     object.add(body);
     const dashed = style !== 'solid';
+    const faint = dim ? { transparent: true, opacity: 0.4 } : {};
     const material = dashed
-      ? new THREE.LineDashedMaterial({ color: colour, ...DASH })
-      : new THREE.LineBasicMaterial({ color: colour });
+      ? new THREE.LineDashedMaterial({ color: colour, ...DASH, ...faint })
+      : new THREE.LineBasicMaterial({ color: colour, ...faint });
     const edges = new THREE.LineSegments(unitEdges, material);
     body.add(edges);
     if (style === 'tracked' || style === 'predicted') {

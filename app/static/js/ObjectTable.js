@@ -6,7 +6,7 @@ import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
 
 const SOURCE_TITLES = {
   oneclick: 'one-click', fusion: 'one-click, class from the camera', tracked: 'tracked from another frame',
-  manual: 'drawn by hand', imported: 'imported labels',
+  manual: 'drawn by hand', imported: 'imported labels', auto: 'proposed for the whole frame',
 };
 
 export class ObjectTable {

@@ -78,6 +78,10 @@ export class Api {
     return { ...result, point_indices: decodeInt32(result.point_indices) };
   }
 
+  // {boxes (source 'auto', attributes.score / .proposal), camera}: proposals for the whole frame, unsaved;
+  // those overlapping `boxes` (the page's) are left out.
+  autolabel(seq, frame, boxes = []) { return this.send('POST', this.frameUrl(seq, frame, 'autolabel'), { boxes }); }
+
   // {center: [x, y], label, size?: [l, w], yaw?} -> {box} standing on the ground, unsaved.
   place(seq, frame, footprint) { return this.send('POST', this.frameUrl(seq, frame, 'place'), footprint); }
 

@@ -7,6 +7,7 @@ export const SHORTCUTS = [
   { label: 'click a box', help: 'select it (a second a-click on a boxed object selects its box too)', keys: {} },
   { label: 'drag a handle', help: 'resize a face (red: length, green: width, blue: height), rotate (yellow), move (white)', keys: {} },
   { label: 'D', help: 'draw a box by hand: drag a rectangle on the ground (3D view or the top side view); a click places the class\'s usual size', keys: { d: 'draw' } },
+  { label: 'O', help: 'propose a box for every object of the frame (one undo step; dim boxes are the unsure ones)', keys: { o: 'propose' } },
   { label: 'V', help: 'mark the selected box verified, or not ("accept all" verifies the whole frame)', keys: { v: 'verify' } },
   { label: 'arrow keys', help: 'move the selected box 0.1 m (Shift: 0.5 m) in x / y', keys: { ArrowUp: 'moveAhead', ArrowDown: 'moveBack', ArrowLeft: 'moveLeft', ArrowRight: 'moveRight' } },
   { label: 'Q / E', help: 'rotate the selected box 1° (Shift: 5°)', keys: { q: 'turnLeft', e: 'turnRight' } },

@@ -167,6 +167,28 @@ draw.addEventListener('placed', (e) => status(`${e.detail.box.label} box drawn (
 draw.addEventListener('failed', (e) => status(`Could not place the box: ${e.detail.error.message}`, 'error'));
 reference.addEventListener('imported', (e) => status(e.detail.added ? `${e.detail.added} reference label(s) added as boxes.` : 'Every reference label is already a box here.'));
 
+// Proposals for every object of the frame, added as one undoable step.
+let proposing = false;
+async function proposeAll() {
+  if (proposing || !editor.frame) return;
+  proposing = true;
+  status('Proposing boxes for the whole frame…', 'info', 0);
+  try {
+    const result = await api.autolabel(editor.seq, editor.frame, editor.boxes);
+    if (result.boxes.length) {
+      editor.execute(new SetBoxesCommand(editor, [...editor.boxes, ...result.boxes], 'Propose all'));
+    }
+    const unsure = result.boxes.filter((b) => b.attributes.score < 0.5).length;
+    status(`${result.boxes.length} box(es) proposed${unsure ? `, ${unsure} unsure (dim)` : ''}`
+      + `${result.camera ? ', with the camera\'s masks' : ', from the points alone'}: check them (Ctrl+Z takes them back).`,
+    'info', 8000);
+  } catch (error) {
+    status(`Proposals failed: ${error.message}`, 'error');
+  } finally {
+    proposing = false;
+  }
+}
+
 function acceptAll() {
   const n = table.acceptAll();
   status(n ? `${n} box(es) verified (Ctrl+Z undoes).` : 'Every box of this frame is already verified.');
@@ -209,6 +231,7 @@ window.addEventListener('keydown', (event) => {
     help: () => help.toggle(),
     escape: () => { help.toggle(false); if (draw.active) draw.toggle(false); else editor.select(null); },
     draw: () => draw.toggle(),
+    propose: () => proposeAll(),
     verify: () => { const box = table.toggleVerified(); if (box) status(`${box.id.slice(0, 6)} ${box.verified ? 'no longer verified' : 'verified'}.`); },
     remove: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
     moveAhead: () => nudge(move(step, 0), 'move'),
@@ -242,6 +265,7 @@ window.addEventListener('beforeunload', (event) => {
 $('#save').addEventListener('click', save);
 $('#objects .accept-all').addEventListener('click', acceptAll);
 $('#track').addEventListener('click', track);
+$('#propose').addEventListener('click', proposeAll);
 $('#prev').addEventListener('click', () => go(-1));
 $('#next').addEventListener('click', () => go(1));
 $('#undo').addEventListener('click', () => editor.undo());

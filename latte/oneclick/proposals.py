@@ -1,0 +1,164 @@
+"""Whole-frame proposals: a box for every object the frame shows, with a class and a score.
+
+Camera instances propose first where a frame has masks: each instance's points (its
+depth cluster, as fusion gave them) are fitted with that class's prior.  The points no
+mask took are grouped into objects by connected cells of a bird's-eye grid (0.25 m:
+neighbouring cars a door's width apart stay apart), fitted like a one-click cluster,
+and kept when their shape is one of the classes': walls, hedges, poles and kerbs are
+not.  Nothing is saved; every proposal is unverified.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from latte.geometry import Box3D, bev_iou
+from latte.oneclick.boxfit import fit_box
+from latte.oneclick.index import FrameIndex
+
+
+@dataclass(frozen=True)
+class ProposalConfig:
+    """Settings of whole-frame proposals (metres unless said)."""
+
+    max_range: float = 60.0  # objects farther than this are not proposed
+    cell: float = 0.25  # bird's-eye grid cell: connected occupied cells are one object
+    min_height: float = 0.2  # points lower than this above the ground take no part (kerbs, ground residue)
+    max_height: float = 4.0  # ...nor higher ones (canopies, bridges, signs)
+    min_points: int = 12  # smaller groups are noise
+    min_mask_points: int = 8  # an instance with fewer points proposes no box
+    max_extent: float = 20.0  # groups longer than this are buildings or hedges
+    max_length_ratio: float = 1.6  # a box longer than its class's prior by this factor is not that class...
+    max_length_margin: float = 2.0  # ...plus this margin
+    min_mask_score: float = 0.3  # instances scored lower propose nothing
+    overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object
+    full_points: int = 60  # a proposal with this many points is as sure as its shape allows
+    truck_length: tuple[float, float] = (6.0, 18.0)  # a group this long (buses too),
+    truck_width: tuple[float, float] = (1.8, 3.2)  # this wide
+    truck_min_height: float = 2.2  # and this tall is a truck: one-click's size guess stops at 6 m
+    pedestrian_min_side: float = 0.3  # a pedestrian's points span at least this (poles span less)
+    pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
+
+
+@dataclass(frozen=True)
+class Proposal:
+    """A proposed ``box`` of class ``label`` with ``score`` in [0, 1], from ``source`` ("masks" or "shape"),
+    fitted to ``points`` frame points."""
+
+    box: Box3D
+    label: str
+    score: float
+    source: str
+    points: int
+
+
+def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[Box3D, str | None]:
+    xyz = index.object_xyz[positions]
+    ground_z = float(index.ground_model.ground_z(xyz[:, :2].mean(axis=0, keepdims=True))[0])
+    return fit_box(xyz, ground_z, index.config, label)
+
+
+def _shape_score(box: Box3D, label: str, priors: dict, config: ProposalConfig) -> float:
+    """How much a fitted box looks like its class: 1 at the prior's size, less the farther its sides are."""
+    length, width, height = priors[label]
+    err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
+    return float(math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2)))
+
+
+def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: ProposalConfig) -> str | None:
+    """The class a group's points and fitted box show, or None for clutter."""
+    local = box.to_local(xyz)
+    seen = np.ptp(local, axis=0)  # the points' own extent (before the prior completed the box)
+    long, wide = max(seen[0], seen[1]), min(seen[0], seen[1])
+    if label is None:
+        lo, hi = config.truck_length
+        w_lo, w_hi = config.truck_width
+        if lo <= long <= hi and seen[2] >= config.truck_min_height and (wide <= w_hi or wide >= w_lo):
+            return "Truck"
+        return None
+    if label == "Pedestrian" and (long < config.pedestrian_min_side or box.size[2] > config.pedestrian_max_height):
+        return None
+    return label
+
+
+def propose(index: FrameIndex, instances: list | None = None, point_instances: np.ndarray | None = None,
+            in_view: np.ndarray | None = None, config: ProposalConfig = ProposalConfig()) -> list[Proposal]:
+    """Propose a box for every object of a frame.
+
+    ``index``: the frame's one-click index (its config's priors and fitting).  ``instances``,
+    ``point_instances`` (N,) int (-1 none) and ``in_view`` (N,) bool: the camera's instances,
+    each frame point's instance and whether the camera sees it, where the frame has masks;
+    then the camera has the say in its view (groups of points it sees but no mask took are
+    not proposed) and shape alone proposes outside it.  Returns proposals, best score first.
+    """
+    from latte.labels.classes import keyword_label
+
+    priors = index.config.size_priors
+    xyz = index.object_xyz
+    n = len(xyz)
+    if n == 0:
+        return []
+    in_range = np.hypot(xyz[:, 0], xyz[:, 1]) <= config.max_range
+    height = xyz[:, 2] - index.ground_model.ground_z(xyz[:, :2])
+    usable = np.flatnonzero(in_range & (height >= config.min_height) & (height <= config.max_height))
+    groups = _groups(xyz[usable, :2], config.cell)  # (len(usable),) connected-cell group of each point
+    count = int(groups.max()) + 1 if len(groups) else 0
+    out: list[Proposal] = []
+    has_instance = np.zeros(count, dtype=bool)
+    camera = instances is not None and point_instances is not None and in_view is not None
+    if camera:
+        ids = np.asarray(point_instances)[index.object_indices][usable]
+        seen = np.asarray(in_view)[index.object_indices][usable]
+        for k, inst in enumerate(instances):
+            label = keyword_label(inst.class_name)
+            mine = ids == k
+            has_instance[np.unique(groups[mine])] = True
+            if label not in priors or inst.score < config.min_mask_score or mine.sum() < config.min_mask_points:
+                continue
+            # The instance's object goes on where the camera cannot see: its groups' unseen points.
+            members = mine | (np.isin(groups, np.unique(groups[mine])) & ~seen & (ids < 0))
+            box, _ = _fit(index, usable[members], label)
+            confidence = min(1.0, int(mine.sum()) / config.full_points)
+            out.append(Proposal(box, label, float(inst.score) * (0.5 + 0.5 * confidence), "masks",
+                                int(members.sum())))
+    order = np.argsort(groups, kind="stable")
+    bounds = np.searchsorted(groups[order], np.arange(count + 1))
+    for g in range(count):
+        members = order[bounds[g]:bounds[g + 1]]
+        if len(members) < config.min_points or has_instance[g]:
+            continue
+        if camera and seen[members].mean() >= 0.5:
+            continue  # the camera sees it and found no object there
+        positions = usable[members]
+        if np.ptp(xyz[positions, :2], axis=0).max() > config.max_extent:
+            continue
+        box, label = _fit(index, positions, None)
+        label = _shape_class(xyz[positions], box, label, config)
+        if label is None or label not in priors:
+            continue
+        if label == "Truck":
+            box, _ = _fit(index, positions, "Truck")
+        if box.size[0] > priors[label][0] * config.max_length_ratio + config.max_length_margin:
+            continue  # a wall or a hedge row that happens to be as high as a car
+        if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
+            continue
+        confidence = min(1.0, len(members) / config.full_points)
+        score = _shape_score(box, label, priors, config) * (0.4 + 0.6 * confidence)
+        out.append(Proposal(box, label, score, "shape", len(members)))
+    return sorted(out, key=lambda p: -p.score)
+
+
+def _groups(xy: np.ndarray, cell: float) -> np.ndarray:
+    """The connected group (8-neighbour occupied cells of size ``cell``) of each (N, 2) position."""
+    if len(xy) == 0:
+        return np.zeros(0, dtype=np.int64)
+    cells = np.floor(xy / cell).astype(np.int64)
+    cells -= cells.min(axis=0)
+    grid = np.zeros(cells.max(axis=0) + 1, dtype=bool)
+    grid[cells[:, 0], cells[:, 1]] = True
+    labels, _ = ndimage.label(grid, structure=np.ones((3, 3), dtype=bool))
+    return labels[cells[:, 0], cells[:, 1]].astype(np.int64) - 1
