@@ -42,6 +42,8 @@ class ProposalConfig:
     truck_min_height: float = 2.2  # and this tall is a truck: one-click's size guess stops at 6 m
     pedestrian_min_side: float = 0.3  # a pedestrian's points span at least this (poles span less)
     pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
+    skin: float = 0.25  # an object's points lie this near its faces turned to the sensor...
+    solid_share: tuple[float, float] = (0.4, 0.8)  # ...this share of them scores 0 .. 1 (vegetation is hollow)
 
 
 @dataclass(frozen=True)
@@ -62,11 +64,21 @@ def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[B
     return fit_box(xyz, ground_z, index.config, label)
 
 
-def _shape_score(box: Box3D, label: str, priors: dict, config: ProposalConfig) -> float:
-    """How much a fitted box looks like its class: 1 at the prior's size, less the farther its sides are."""
+def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig) -> float:
+    """How much a fitted box looks like its class: 1 at the prior's size, less the farther its sides
+    are; times how solid it is, the share of its points on the faces turned to the sensor (a vehicle
+    shows the LiDAR its sides, a bush or a tree scatters points through its volume)."""
     length, width, height = priors[label]
     err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
-    return float(math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2)))
+    size_score = math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2))
+    local = box.to_local(xyz)[:, :2]
+    sensor = box.to_local(np.zeros((1, 3)))[0, :2]
+    half = np.asarray(box.size[:2]) / 2
+    faces = np.where(sensor < 0, -half, half)  # the face on the sensor's side, along each axis
+    near = np.min(np.abs(local - faces), axis=1) <= config.skin
+    lo, hi = config.solid_share
+    solid = float(np.clip((near.mean() - lo) / (hi - lo), 0.0, 1.0))
+    return float(size_score * solid)
 
 
 def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: ProposalConfig) -> str | None:
@@ -147,7 +159,7 @@ def propose(index: FrameIndex, instances: list | None = None, point_instances: n
         if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
             continue
         confidence = min(1.0, len(members) / config.full_points)
-        score = _shape_score(box, label, priors, config) * (0.4 + 0.6 * confidence)
+        score = _shape_score(box, xyz[positions], label, priors, config) * (0.4 + 0.6 * confidence)
         out.append(Proposal(box, label, score, "shape", len(members)))
     return sorted(out, key=lambda p: -p.score)
 

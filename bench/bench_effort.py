@@ -1,0 +1,158 @@
+"""An annotator's effort on synthetic sequences: object-frames per correcting action.
+
+    python bench/bench_effort.py [--seeds 1,2,3] [--frames 10]
+
+The protocol: frame 0 starts from the tool's whole-frame proposals (camera masks from
+the recording's masks files, as the page's "propose all"); every later frame starts
+from the previous frame's corrected boxes tracked into it (as `N` does).  The annotator
+then spends one action on each box that is off (centre more than 0.3 m away or BEV IoU
+under 0.7 against the truth, or the wrong class), each object missing (one a-click) and
+each box extra (one delete), and the frame is saved corrected.  Objects count when they
+leave at least 30 points.  The figure is object-frames per action (LATTE's own level is
+about 7; the target is 20).  For comparison the same sequences started with one a-click
+per object in frame 0 (no proposals; each click counts as an action).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from common import REPO  # noqa: F401  (puts the repository on the path)
+from scipy.optimize import linear_sum_assignment
+
+from latte.annotation import BoxAnnotation
+from latte.dataset import Dataset, load_calibration, load_image
+from latte.frame import read_frame
+from latte.fusion.frame import FrameFusion
+from latte.geometry import bev_iou
+from latte.oneclick import NoObjectError, one_click, propose
+from latte.segmentation.precomputed import instances_path, load_instances
+from latte.store import AnnotationStore
+from latte.synthetic import make_sequence, write_raw_sequence
+from latte.tracking.sequence import propagate_frames
+
+MIN_POINTS = 30
+MAX_SHIFT = 0.3
+MIN_IOU = 0.7
+VERBOSE = False
+
+
+def _truth(scene):
+    return [o for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= MIN_POINTS]
+
+
+def _actions(boxes: list[BoxAnnotation], truth) -> tuple[int, dict[int, int], dict]:
+    """Actions to make ``boxes`` the truth; the truth object each kept box is (index -> box index)."""
+    counts = {"off": 0, "missing": 0, "extra": 0}
+    if not boxes or not truth:
+        counts["missing"], counts["extra"] = len(truth), len(boxes)
+        return len(truth) + len(boxes), {}, counts
+    cost = -np.array([[bev_iou(b.box, o.box) for o in truth] for b in boxes])
+    pairs = {j: i for i, j in zip(*linear_sum_assignment(cost), strict=True) if -cost[i, j] > 0.1}
+    for j, i in pairs.items():
+        box, obj = boxes[i].box, truth[j].box
+        shift = float(np.hypot(box.center[0] - obj.center[0], box.center[1] - obj.center[1]))
+        if shift > MAX_SHIFT or bev_iou(box, obj) < MIN_IOU or boxes[i].label != truth[j].label:
+            counts["off"] += 1
+    counts["missing"] = len(truth) - len(pairs)
+    counts["extra"] = len(boxes) - len(pairs)
+    return sum(counts.values()), pairs, counts
+
+
+def _first_frame(ref, scene, start: str) -> list[BoxAnnotation]:
+    frame = read_frame(ref.velodyne)
+    if start == "proposals":
+        image = load_image(ref.image)
+        instances = load_instances(instances_path(ref.velodyne.parents[2], ref.frame_id),
+                                   (image.shape[1], image.shape[0]))
+        fusion = FrameFusion.compute(frame.points, frame.ground, image, load_calibration(ref), instances, "masks")
+        return [BoxAnnotation(f"p{k}", p.box, p.label, source="auto")
+                for k, p in enumerate(propose(frame.index, fusion.instances, fusion.ids, fusion.in_view))]
+    boxes = []  # one a-click per object: on its non-ground point nearest its centre
+    for obj in _truth(scene):
+        xyz = frame.index.object_xyz
+        click = xyz[np.argmin(np.linalg.norm(xyz - np.asarray(obj.box.center), axis=1))]
+        try:
+            result = one_click(frame.index, click, label=obj.label)  # the camera gives the class
+        except NoObjectError:
+            continue
+        boxes.append(BoxAnnotation(f"c{obj.id}", result.box, obj.label, source="oneclick"))
+    return boxes
+
+
+def run(seed: int, n_frames: int, start: str, tmp: Path) -> tuple[int, int, dict]:
+    scenes = make_sequence(seed=seed, n_frames=n_frames)
+    root = tmp / f"{start}-{seed}"
+    drive = write_raw_sequence(scenes, root, date="2000_01_01", drive=seed)
+    dataset = Dataset.discover(root)
+    seq = dataset.sequence(drive.name)
+    store = AnnotationStore(tmp / f"ann-{start}-{seed}")
+    frames_cache = {}
+
+    def index_of(ref):
+        if ref.frame_id not in frames_cache:
+            frames_cache[ref.frame_id] = read_frame(ref.velodyne).index
+        return frames_cache[ref.frame_id]
+
+    total_objects, total_actions, kinds = 0, 0, {"off": 0, "missing": 0, "extra": 0, "clicks": 0}
+    next_track = 0
+    for t, ref in enumerate(seq.frames):
+        if t == 0:
+            boxes = _first_frame(ref, scenes[0], start)
+        else:
+            boxes = propagate_frames(dataset, store, index_of, seq.id, seq.frames[t - 1].frame_id, ref.frame_id).boxes
+        truth = _truth(scenes[t])
+        actions, pairs, counts = _actions(boxes, truth)
+        if t == 0 and start == "oneclick":
+            actions += len(boxes)  # each of those boxes cost its click
+            counts["clicks"] = len(boxes)
+        if VERBOSE:
+            print(f"    seed {seed} frame {t}: {counts}")
+        total_objects += len(truth)
+        total_actions += actions
+        for k, v in counts.items():
+            kinds[k] += v
+        corrected = []  # the truth, under the track ids the boxes carried (new objects get new ones)
+        for j, obj in enumerate(truth):
+            track = boxes[pairs[j]].track_id if j in pairs and boxes[pairs[j]].track_id is not None else None
+            if track is None:
+                track, next_track = next_track + 1000, next_track + 1
+            corrected.append(replace(BoxAnnotation(f"o{obj.id}-{t}", obj.box, obj.label), track_id=track,
+                                     verified=True))
+        store.save(seq.id, ref.frame_id, 0, corrected)
+    return total_objects, total_actions, kinds
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", default="1,2,3")
+    parser.add_argument("--frames", type=int, default=10)
+    parser.add_argument("--verbose", action="store_true", help="the actions of every frame")
+    args = parser.parse_args()
+    global VERBOSE
+    VERBOSE = args.verbose
+    seeds = [int(s) for s in args.seeds.split(",")]
+    print(f"annotator effort, synthetic sequences (seeds {args.seeds}, {args.frames} frames each), "
+          f"objects with >= {MIN_POINTS} points")
+    with tempfile.TemporaryDirectory() as tmp:
+        for start, name in (("proposals", "proposals in frame 0, then tracking"),
+                            ("oneclick", "one a-click per object in frame 0, then tracking")):
+            objects = actions = 0
+            kinds = {"off": 0, "missing": 0, "extra": 0, "clicks": 0}
+            for seed in seeds:
+                o, a, k = run(seed, args.frames, start, Path(tmp))
+                objects, actions = objects + o, actions + a
+                kinds = {key: kinds[key] + k.get(key, 0) for key in kinds}
+            per = objects / max(actions, 1)
+            print(f"  {name:<52} {objects} object-frames, {actions} actions "
+                  f"({kinds['clicks']} clicks, {kinds['off']} off, {kinds['missing']} missing, "
+                  f"{kinds['extra']} extra): "
+                  f"one action per {per:.1f} object-frames (target 20)")
+
+
+if __name__ == "__main__":
+    main()

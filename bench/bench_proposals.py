@@ -1,0 +1,122 @@
+"""Whole-frame proposals on real KITTI object frames and synthetic scenes: recall, precision, time.
+
+    python bench/bench_proposals.py
+
+Real object frames (no masks files: proposals from the points alone): cars with >= 50
+points in the camera's view within 50 m; a car is found by a proposal at BEV IoU >= 0.5
+(one to one); precision counts the proposals with score >= 0.5 in the camera's view
+within 50 m whose centre's pixel is outside every DontCare region.  Synthetic scenes
+(seeds 0-4): with the scenes' camera masks and without.  Time: in-process median per
+frame, the frame's index built (warm), as the route runs it.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+from common import real_frames
+from scipy.optimize import linear_sum_assignment
+
+from latte.dataset import load_calibration
+from latte.frame import prepare_frame, read_frame
+from latte.fusion.frame import FrameFusion
+from latte.geometry import bev_iou
+from latte.labels.kitti import object_to_box, read_label_file
+from latte.oneclick import propose
+from latte.segmentation.base import Instance
+from latte.synthetic import make_scene
+
+WORDS = {"Car": "car", "Van": "van", "Truck": "truck", "Pedestrian": "person", "Cyclist": "bicycle"}
+
+
+def _pairs(boxes, truth, min_iou=0.5):
+    if not boxes or not truth:
+        return []
+    cost = -np.array([[bev_iou(b, t) for t in truth] for b in boxes])
+    return [(i, j) for i, j in zip(*linear_sum_assignment(cost), strict=True) if -cost[i, j] >= min_iou]
+
+
+def _timed(fn):
+    fn()
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        out = fn()
+        times.append((time.perf_counter() - start) * 1000)
+    return out, statistics.median(times)
+
+
+def real() -> None:
+    found = cars = sure = sure_ok = 0
+    times = []
+    for _, ref in real_frames():
+        if ref.label is None:
+            continue
+        frame = read_frame(ref.velodyne)
+        calib = load_calibration(ref)
+        labels = read_label_file(ref.label)
+        dontcare = [o.bbox for o in labels if o.is_dontcare]
+        proposals, ms = _timed(lambda f=frame: propose(f.index))
+        times.append(ms)
+
+        def counted(box, calib=calib, dontcare=dontcare) -> bool:
+            uv, depth = calib.project_velo(np.array([box.center]))
+            u, v = uv[0]
+            if not (depth[0] > 0 and 0 <= u < 1242 and 0 <= v < 375) or np.hypot(*box.center[:2]) > 50:
+                return False
+            return not any(l <= u <= r and t <= v <= b for l, t, r, b in dontcare)
+
+        truth = [object_to_box(o, calib) for o in labels if o.type == "Car"]
+        truth = [b for b in truth if np.count_nonzero(b.contains(frame.points)) >= 50 and counted(b)]
+        mine = [p for p in proposals if counted(p.box)]
+        pairs = _pairs([p.box for p in mine], truth)
+        found += len(pairs)
+        cars += len(truth)
+        others = [object_to_box(o, calib) for o in labels if not o.is_dontcare]
+        for p in mine:
+            if p.score >= 0.5:
+                sure += 1
+                sure_ok += any(bev_iou(p.box, t) >= 0.5 for t in others)
+    if cars:
+        print(f"real KITTI object frames ({len(times)}), points alone: car recall {found}/{cars} = {found / cars:.2f} "
+              f"(target 0.90), precision of score >= 0.5: {sure_ok}/{sure} = {sure_ok / max(sure, 1):.2f} "
+              f"(target 0.80), {statistics.median(times):.0f} ms per frame median (target <= 300)")
+
+
+def synthetic() -> None:
+    for masks in (True, False):
+        found = objects = made = correct = 0
+        times = []
+        for seed in range(5):
+            scene = make_scene(seed)
+            frame = prepare_frame(scene.points)
+            camera = {}
+            if masks:
+                insts = []
+                for o in scene.objects:
+                    m = scene.masks.get(o.id)
+                    if m is not None and o.is_object:
+                        ys, xs = np.nonzero(m)
+                        insts.append(Instance(m, WORDS[o.label], 1.0, (xs.min(), ys.min(), xs.max(), ys.max())))
+                fusion = FrameFusion.compute(scene.points, frame.ground, scene.image, scene.calibration, insts,
+                                             "masks")
+                camera = {"instances": fusion.instances, "point_instances": fusion.ids, "in_view": fusion.in_view}
+            proposals, ms = _timed(lambda f=frame, c=camera: propose(f.index, **c))
+            times.append(ms)
+            truth = [o for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= 30]
+            pairs = _pairs([p.box for p in proposals], [o.box for o in truth])
+            found += len(pairs)
+            objects += len(truth)
+            made += len(proposals)
+            correct += sum(1 for i, j in pairs if proposals[i].label == truth[j].label)
+        how = "with camera masks" if masks else "points alone"
+        print(f"synthetic scenes (5), {how}: recall {found}/{objects} = {found / objects:.2f} (target 0.95), "
+              f"precision {found}/{made} = {found / max(made, 1):.2f} (target 0.90), class right {correct}/{found}, "
+              f"{statistics.median(times):.0f} ms per frame median")
+
+
+if __name__ == "__main__":
+    real()
+    synthetic()
