@@ -89,6 +89,7 @@ class AnnotationStore:
         self._lock = threading.Lock()
         self._revisions: dict[str, dict[str, int]] = {}  # sequence -> {frame: revision}, as the log says
         self._log_lines: dict[str, int] = {}  # lines in each sequence's log: rewritten whole when mostly stale
+        self._track_ids: dict[str, tuple[int, int]] = {}  # sequence -> (next id, end of the block on disk)
 
     def _path(self, sequence: str, frame: str) -> Path:
         return self.root / _check_id(sequence, "sequence") / f"{_check_id(frame, 'frame')}.json"
@@ -206,25 +207,35 @@ class AnnotationStore:
                 out[path.stem] = -1  # present but unreadable: the page marks it
         return out
 
+    TRACK_ID_BLOCK = 64  # ids reserved on disk at a time: one file write per block, not per new box
+
     def allocate_track_ids(self, sequence: str, count: int = 1) -> list[int]:
         """Reserve ``count`` new track ids of a sequence, never handed out before (survives restarts).
 
-        The counter is one small file, replaced atomically; a store without one (saved by an
-        older version) starts it above the largest track id its frames hold, read once.
+        The counter is one small file, replaced atomically, that names the end of the block of
+        ids this store hands out from memory (a restart skips the rest of a block: ids may have
+        gaps, never repeats).  A store without one (saved by an older version) starts above the
+        largest track id its frames hold, read once.
         """
         if count < 1:
             return []
         with self._lock:
             path = self.root / _check_id(sequence, "sequence") / "tracks.json"
-            try:
-                start = int(json.loads(path.read_bytes())["next"])
-            except FileNotFoundError:
-                start = self._max_saved_track_id(sequence) + 1
-            except (ValueError, KeyError, TypeError) as exc:
-                raise CorruptAnnotationError(f"track id counter {path} is corrupt ({exc}): move it away and "
-                                             "it is rebuilt from the saved frames") from None
-            path.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write(path, json.dumps({"next": start + count}).encode())
+            if sequence not in self._track_ids:
+                try:
+                    start = int(json.loads(path.read_bytes())["next"])
+                except FileNotFoundError:
+                    start = self._max_saved_track_id(sequence) + 1
+                except (ValueError, KeyError, TypeError) as exc:
+                    raise CorruptAnnotationError(f"track id counter {path} is corrupt ({exc}): move it away and "
+                                                 "it is rebuilt from the saved frames") from None
+                self._track_ids[sequence] = (start, start)
+            start, end = self._track_ids[sequence]
+            if start + count > end:
+                end = start + count + self.TRACK_ID_BLOCK
+                path.parent.mkdir(parents=True, exist_ok=True)
+                atomic_write(path, json.dumps({"next": end}).encode())  # on disk before any id of it is out
+            self._track_ids[sequence] = (start + count, end)
             return list(range(start, start + count))
 
     def _max_saved_track_id(self, sequence: str) -> int:

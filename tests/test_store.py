@@ -146,5 +146,11 @@ def test_track_ids_are_never_handed_out_twice(tmp_path):
     box = BoxAnnotation("x", Box3D((5, 0, -1), (4, 2, 1.5), 0), "Car", track_id=41)
     store.save("s", "a", 0, [box])  # saved by an older version: no counter yet
     assert store.allocate_track_ids("s", 2) == [42, 43]
-    assert AnnotationStore(tmp_path).allocate_track_ids("s") == [44]  # survives a restart
+    assert store.allocate_track_ids("s", 3) == [44, 45, 46]  # from the block in memory
     assert store.allocate_track_ids("s", 0) == []
+    restarted = AnnotationStore(tmp_path)  # the first store is gone: a restart
+    [after_restart] = restarted.allocate_track_ids("s")
+    assert after_restart > 46  # never an id handed out before (the rest of a block is skipped)
+    many = restarted.allocate_track_ids("s", 200)  # more than a block at once
+    assert many == list(range(after_restart + 1, after_restart + 201))
+    assert AnnotationStore(tmp_path).allocate_track_ids("s")[0] > many[-1]
