@@ -103,15 +103,20 @@ def _controls(page):
         .map(el => {
             const r = el.getBoundingClientRect();
             const hit = document.elementFromPoint(r.left + r.width / 2, r.top + r.height / 2);
-            return {name: el.id || el.className || el.name || el.tagName, covered: !(hit === el || el.contains(hit)),
+            const inside = r.left >= 0 && r.right <= window.innerWidth && r.top >= 0;
+            return {name: el.id || el.className || el.name || el.tagName,
+                    covered: !inside || !(hit === el || el.contains(hit)),
                     by: hit ? (hit.className || hit.tagName) : null};
         })""")
 
 
+@pytest.mark.parametrize("viewport", [{"width": 1280, "height": 720}, {"width": 1600, "height": 900}])
 def test_after_an_image_error_no_control_is_covered_and_every_button_clicks(page, server):
     page.route("**/image", lambda route: route.fulfill(status=500, body="gone"))
     _open(page, server)
     page.wait_for_function("document.querySelector('.camera-message').textContent.includes('no camera image')")
+    page.click("#propose")  # a frame with unsaved boxes: the header says "unsaved" too
+    page.wait_for_function("window.latte.editor.dirty && window.latte.editor.boxes.length > 0")
     covered = [c for c in _controls(page) if c["covered"]]
     assert covered == []
     for selector in ("#undo", "#redo", "#save", "#track", "#draw", "#draw", "button.show-masks",
