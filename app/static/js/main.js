@@ -110,6 +110,7 @@ editor.addEventListener('frameLoaded', () => {
   $('#conflict').hidden = true;
   $('#pointcount').textContent = `${viewer.count.toLocaleString('en')} points`;
   $('#frame-name').textContent = `${editor.seq} / ${editor.frame}`;
+  $('#frame-name').title = $('#frame-name').textContent; // the whole name, where the header shortens it
   status('');
   viewer.addEventListener('rendered', () => { timings.firstRender = performance.now(); }, { once: true });
 });
