@@ -72,11 +72,32 @@ def _import(data: Path, annotations: Path, fmt: str, sequence: str, labels: Path
     return 0
 
 
+def _propose(dataset, store, wanted: list[str]) -> int:
+    from latte.prelabel import propose_sequence
+
+    failed = 0
+    for seq_id in wanted:
+        try:
+            result = propose_sequence(dataset, store, seq_id)
+        except KeyboardInterrupt:
+            print(f"\n{seq_id}: interrupted; the frames done are saved, run the same command again to go on",
+                  file=sys.stderr)
+            return 130
+        for frame_id, why in result.failed:
+            print(f"  {frame_id}: {why}", file=sys.stderr)
+        failed += len(result.failed)
+        print(f"{seq_id}: {result.boxes} box(es) proposed in {len(result.written)} frame(s) "
+              f"({result.with_masks} with camera masks), {len(result.saved_before)} with saved work left alone, "
+              f"{len(result.empty)} with nothing to propose, {len(result.failed)} failed")
+    return 1 if failed else 0
+
+
 def _prelabel(args: argparse.Namespace) -> int:
     from latte.dataset import Dataset
     from latte.prelabel import prelabel_sequence
     from latte.segmentation.maskrcnn import load_maskrcnn
     from latte.segmentation.weights import CheckpointError, WeightsUnavailable
+    from latte.store import AnnotationStore
 
     dataset = Dataset.discover(args.data)
     wanted = args.sequence or list(dataset.sequences)
@@ -85,8 +106,11 @@ def _prelabel(args: argparse.Namespace) -> int:
     try:
         segmenter = load_maskrcnn(args.maskrcnn_weights, args.min_score, args.device)
     except (WeightsUnavailable, CheckpointError) as exc:
-        print(f"latte prelabel: {exc}", file=sys.stderr)
-        return 2
+        if not args.boxes:
+            print(f"latte prelabel: {exc}", file=sys.stderr)
+            return 2
+        print(f"no Mask R-CNN ({str(exc)[:120]}...): proposals from the masks files there are and the points")
+        return _propose(dataset, AnnotationStore(args.annotations), wanted)
     print(f"Mask R-CNN {segmenter.tag} on {segmenter.device}, minimum score {segmenter.min_score:g}")
     failed = 0
     for seq_id in wanted:
@@ -102,6 +126,10 @@ def _prelabel(args: argparse.Namespace) -> int:
         print(f"{seq_id}: {len(result.written)} frame(s) segmented ({result.instances} instances), "
               f"{len(result.skipped)} already done, {len(result.no_image)} without an image, "
               f"{len(result.failed)} failed")
+    if args.boxes:
+        code = _propose(dataset, AnnotationStore(args.annotations), wanted)
+        if code:
+            return code
     return 1 if failed else 0
 
 
@@ -187,6 +215,12 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--data", type=path_arg, required=True, help="the recordings")
     pre.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
     pre.add_argument("--overwrite", action="store_true", help="segment frames that already have a file again")
+    pre.add_argument("--boxes", action="store_true",
+                     help="then save whole-frame box proposals (source auto, unverified) as the first revision of "
+                          "every frame without saved work; without Mask R-CNN weights, from the masks files there "
+                          "are and the points")
+    pre.add_argument("--annotations", type=path_arg, default="annotations",
+                     help="where --boxes saves (default: ./annotations)")
     add_model_args(pre, classifier=False)
 
     weights = sub.add_parser("weights", help="download model weights into torchvision's cache",

@@ -1,21 +1,30 @@
-"""Pre-label whole sequences: run a segmenter over every frame's image, writing ``instances/<frame>.json``.
+"""Pre-label whole sequences: run a segmenter over every frame's image, writing ``instances/<frame>.json``;
+and propose boxes for every frame nobody annotated yet (``latte prelabel --boxes``).
 
 Each file is written atomically as soon as its frame is done, and frames that already
-have one are skipped, so an interrupted run continues where it stopped.
+have one are skipped, so an interrupted run continues where it stopped.  Proposals are
+saved as a frame's first revision (source "auto", unverified) only where the frame has
+no saved revision: saved work is never touched.
 """
 
 from __future__ import annotations
 
+import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
 from tqdm import tqdm
 
-from latte.dataset import Dataset, load_image
+from latte.annotation import BoxAnnotation
+from latte.dataset import Dataset, DatasetError, load_calibration, load_image
+from latte.frame import read_frame
+from latte.fusion.frame import FrameFusion
+from latte.oneclick import propose
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
-from latte.segmentation.precomputed import instances_path
+from latte.segmentation.precomputed import InstancesFileError, instances_path, load_instances
+from latte.store import AnnotationStore, ConflictError
 
 
 @dataclass
@@ -57,3 +66,71 @@ def prelabel_sequence(dataset: Dataset, sequence_id: str, segmenter: Segmenter, 
         if on_frame is not None:
             on_frame(ref.frame_id)
     return result
+
+
+@dataclass
+class ProposeResult:
+    written: list[str] = field(default_factory=list)  # frame ids whose proposals were saved now
+    saved_before: list[str] = field(default_factory=list)  # frame ids with saved work: left alone
+    empty: list[str] = field(default_factory=list)  # frame ids with nothing to propose (tried again next run)
+    failed: list[tuple[str, str]] = field(default_factory=list)  # (frame id, why)
+    boxes: int = 0
+    with_masks: int = 0  # frames whose masks file took part
+
+
+def _camera(ref, sequence_root) -> dict:
+    """The frame's masks-file instances on its points, for proposals; {} without masks, image or calibration."""
+    path = instances_path(sequence_root, ref.frame_id)
+    if not path.is_file() or ref.image is None or not ref.image.is_file():
+        return {}
+    try:
+        image = load_image(ref.image)
+        instances = load_instances(path, (image.shape[1], image.shape[0]))
+        return {"image": image, "instances": instances, "calib": load_calibration(ref)}
+    except (OSError, InstancesFileError, ValueError):  # CalibrationError is a ValueError
+        return {}
+
+
+def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, progress: bool = True,
+                     on_frame: Callable[[str], None] | None = None) -> ProposeResult:
+    """Save whole-frame proposals as the first revision of every frame of a sequence without saved work."""
+    sequence = dataset.sequence(sequence_id)
+    result = ProposeResult()
+    bar = tqdm(sequence.frames, desc=f"{sequence_id} boxes", unit="frame", disable=not progress)
+    for ref in bar:
+        if store.load(sequence.id, ref.frame_id).revision > 0:
+            result.saved_before.append(ref.frame_id)
+            continue
+        try:
+            frame = read_frame(ref.velodyne)
+        except DatasetError as exc:
+            result.failed.append((ref.frame_id, str(exc)))
+            continue
+        camera = _camera(ref, sequence.root)
+        masks = {}
+        if camera:
+            fusion = FrameFusion.compute(frame.points, frame.ground, camera["image"], camera["calib"],
+                                         camera["instances"], "masks")
+            masks = {"instances": fusion.instances, "point_instances": fusion.ids, "in_view": fusion.in_view}
+            result.with_masks += 1
+        proposals = propose(frame.index, **masks)
+        if not proposals:
+            result.empty.append(ref.frame_id)
+            continue
+        tracks = store.allocate_track_ids(sequence.id, len(proposals)) if sequence.is_sequence else [None] * len(
+            proposals)
+        boxes = [BoxAnnotation(id=uuid.uuid4().hex[:12], box=p.box, label=p.label, track_id=t, source="auto",
+                               attributes={"score": round(p.score, 3), "proposal": p.source})
+                 for p, t in zip(proposals, tracks, strict=True)]
+        try:
+            store.save(sequence.id, ref.frame_id, 0, boxes)
+        except ConflictError:  # someone saved the frame meanwhile: theirs stays
+            result.saved_before.append(ref.frame_id)
+            continue
+        result.written.append(ref.frame_id)
+        result.boxes += len(boxes)
+        bar.set_postfix(boxes=result.boxes)
+        if on_frame is not None:
+            on_frame(ref.frame_id)
+    return result
+

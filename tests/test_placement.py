@@ -202,3 +202,35 @@ def test_proposals_from_the_points_alone_skip_clutter(synthetic_root):
     pairs = _matches([p.box for p in proposals], [o.box for o in truth])
     assert len(pairs) == len(truth) == len(proposals)  # every object, and no wall or pole
     assert all(p.source == "shape" for p in proposals)
+
+
+def test_prelabel_boxes_proposes_where_nobody_saved_and_resumes(synthetic_root, tmp_path, capsys):
+    from latte.annotation import BoxAnnotation
+    from latte.cli import main
+    from latte.dataset import Dataset
+    from latte.prelabel import propose_sequence
+    from latte.store import AnnotationStore
+
+    store = AnnotationStore(tmp_path / "ann")
+    mine = BoxAnnotation("mine", Box3D((9, 0, -1), (4, 2, 1.5), 0), "Car")
+    store.save(SYN_SEQ, "0000000001", 0, [mine])  # someone's work
+    dataset = Dataset.discover(synthetic_root)
+
+    def stop(frame_id):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):  # stopped after the first frame: that one is saved
+        propose_sequence(dataset, store, SYN_SEQ, progress=False, on_frame=stop)
+    first = store.load(SYN_SEQ, "0000000000")
+    assert first.revision == 1 and first.boxes and {b.source for b in first.boxes} == {"auto"}
+    assert main(["prelabel", "--data", str(synthetic_root), "--annotations", str(tmp_path / "ann"), "--boxes"]) == 0
+    out = capsys.readouterr().out
+    assert "in 1 frame(s) (1 with camera masks), 2 with saved work left alone" in out
+    assert store.load(SYN_SEQ, "0000000000").revision == 1  # done before: not proposed again
+    assert store.load(SYN_SEQ, "0000000001").boxes == (mine,)  # saved work untouched
+    last = store.load(SYN_SEQ, "0000000002")
+    assert last.revision == 1 and all(not b.verified and b.track_id is not None for b in last.boxes)
+    points, objects, ids = _frame(synthetic_root)
+    truth = [Box3D(o["center"], o["size"], o["yaw"]) for o in objects
+             if o["label"] in SIZE_PRIORS and np.count_nonzero(ids == o["id"]) >= 30]
+    assert len(_matches([b.box for b in first.boxes], truth)) >= 0.8 * len(truth)  # the masks took part
