@@ -72,13 +72,13 @@ def _import(data: Path, annotations: Path, fmt: str, sequence: str, labels: Path
     return 0
 
 
-def _propose(dataset, store, wanted: list[str]) -> int:
-    from latte.prelabel import propose_sequence
-
+def _each_sequence(wanted: list[str], run, summary) -> int:
+    """``run(sequence id)`` for each sequence, printing its failures and ``summary(result)``; 130 when
+    interrupted (the frames done are kept), 1 when a frame failed, else 0."""
     failed = 0
     for seq_id in wanted:
         try:
-            result = propose_sequence(dataset, store, seq_id)
+            result = run(seq_id)
         except KeyboardInterrupt:
             print(f"\n{seq_id}: interrupted; the frames done are saved, run the same command again to go on",
                   file=sys.stderr)
@@ -86,10 +86,17 @@ def _propose(dataset, store, wanted: list[str]) -> int:
         for frame_id, why in result.failed:
             print(f"  {frame_id}: {why}", file=sys.stderr)
         failed += len(result.failed)
-        print(f"{seq_id}: {result.boxes} box(es) proposed in {len(result.written)} frame(s) "
-              f"({result.with_masks} with camera masks), {len(result.saved_before)} with saved work left alone, "
-              f"{len(result.empty)} with nothing to propose, {len(result.failed)} failed")
+        print(f"{seq_id}: {summary(result)}")
     return 1 if failed else 0
+
+
+def _propose(dataset, store, wanted: list[str]) -> int:
+    from latte.prelabel import propose_sequence
+
+    return _each_sequence(wanted, lambda seq_id: propose_sequence(dataset, store, seq_id), lambda r: (
+        f"{r.boxes} box(es) proposed in {len(r.written)} frame(s) ({r.with_masks} with camera masks), "
+        f"{len(r.saved_before)} with saved work left alone, {len(r.empty)} with nothing to propose, "
+        f"{len(r.failed)} failed"))
 
 
 def _prelabel(args: argparse.Namespace) -> int:
@@ -112,25 +119,13 @@ def _prelabel(args: argparse.Namespace) -> int:
         print(f"no Mask R-CNN ({str(exc)[:120]}...): proposals from the masks files there are and the points")
         return _propose(dataset, AnnotationStore(args.annotations), wanted)
     print(f"Mask R-CNN {segmenter.tag} on {segmenter.device}, minimum score {segmenter.min_score:g}")
-    failed = 0
-    for seq_id in wanted:
-        try:
-            result = prelabel_sequence(dataset, seq_id, segmenter, overwrite=args.overwrite, describe=segmenter.tag)
-        except KeyboardInterrupt:
-            print(f"\n{seq_id}: interrupted; the frames done are saved, run the same command again to go on",
-                  file=sys.stderr)
-            return 130
-        for frame_id, why in result.failed:
-            print(f"  {frame_id}: {why}", file=sys.stderr)
-        failed += len(result.failed)
-        print(f"{seq_id}: {len(result.written)} frame(s) segmented ({result.instances} instances), "
-              f"{len(result.skipped)} already done, {len(result.no_image)} without an image, "
-              f"{len(result.failed)} failed")
-    if args.boxes:
-        code = _propose(dataset, AnnotationStore(args.annotations), wanted)
-        if code:
-            return code
-    return 1 if failed else 0
+    code = _each_sequence(wanted, lambda seq_id: prelabel_sequence(
+        dataset, seq_id, segmenter, overwrite=args.overwrite, describe=segmenter.tag), lambda r: (
+        f"{len(r.written)} frame(s) segmented ({r.instances} instances), {len(r.skipped)} already done, "
+        f"{len(r.no_image)} without an image, {len(r.failed)} failed"))
+    if code == 130 or not args.boxes:
+        return code
+    return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
 
 
 def _weights(args: argparse.Namespace) -> int:
