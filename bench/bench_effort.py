@@ -71,7 +71,7 @@ def _first_frame(ref, scene, start: str) -> list[BoxAnnotation]:
                                    (image.shape[1], image.shape[0]))
         fusion = FrameFusion.compute(frame.points, frame.ground, image, load_calibration(ref), instances, "masks")
         return [BoxAnnotation(f"p{k}", p.box, p.label, source="auto")
-                for k, p in enumerate(propose(frame.index, fusion.instances, fusion.ids, fusion.in_view))]
+                for k, p in enumerate(propose(frame.index, fusion))]
     boxes = []  # one a-click per object: on its non-ground point nearest its centre
     for obj in _truth(scene):
         xyz = frame.index.object_xyz

@@ -92,7 +92,7 @@ def synthetic() -> None:
         for seed in range(5):
             scene = make_scene(seed)
             frame = prepare_frame(scene.points)
-            camera = {}
+            fusion = None
             if masks:
                 insts = []
                 for o in scene.objects:
@@ -102,8 +102,7 @@ def synthetic() -> None:
                         insts.append(Instance(m, WORDS[o.label], 1.0, (xs.min(), ys.min(), xs.max(), ys.max())))
                 fusion = FrameFusion.compute(scene.points, frame.ground, scene.image, scene.calibration, insts,
                                              "masks")
-                camera = {"instances": fusion.instances, "point_instances": fusion.ids, "in_view": fusion.in_view}
-            proposals, ms = _timed(lambda f=frame, c=camera: propose(f.index, **c))
+            proposals, ms = _timed(lambda f=frame, c=fusion: propose(f.index, c))
             times.append(ms)
             truth = [o for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= 30]
             pairs = _pairs([p.box for p in proposals], [o.box for o in truth])

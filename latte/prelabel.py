@@ -17,13 +17,14 @@ from datetime import UTC, datetime
 from tqdm import tqdm
 
 from latte.annotation import BoxAnnotation
-from latte.dataset import Dataset, DatasetError, load_calibration, load_image
+from latte.dataset import Dataset, DatasetError, load_image
 from latte.frame import read_frame
-from latte.fusion.frame import FrameFusion
+from latte.fusion.camera import FusionCache, NoImageError
 from latte.oneclick import propose
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
-from latte.segmentation.precomputed import InstancesFileError, instances_path, load_instances
+from latte.segmentation.precomputed import instances_path
+from latte.segmentation.sources import SegmentationUnavailable
 from latte.store import AnnotationStore, ConflictError
 
 
@@ -78,17 +79,14 @@ class ProposeResult:
     with_masks: int = 0  # frames whose masks file took part
 
 
-def _camera(ref, sequence_root) -> dict:
-    """The frame's masks-file instances on its points, for proposals; {} without masks, image or calibration."""
-    path = instances_path(sequence_root, ref.frame_id)
-    if not path.is_file() or ref.image is None or not ref.image.is_file():
-        return {}
+def _masks_fusion(frame, ref, sequence_root):
+    """The frame's fusion from its masks file (the "masks" source, as the server computes it), or None."""
+    if not instances_path(sequence_root, ref.frame_id).is_file():
+        return None  # no masks file: no image to read either
     try:
-        image = load_image(ref.image)
-        instances = load_instances(path, (image.shape[1], image.shape[0]))
-        return {"image": image, "instances": instances, "calib": load_calibration(ref)}
-    except (OSError, InstancesFileError, ValueError):  # CalibrationError is a ValueError
-        return {}
+        return FusionCache().get(frame, ref, sequence_root, "masks", None, None)
+    except (SegmentationUnavailable, NoImageError, ValueError, OSError):  # CalibrationError is a ValueError
+        return None
 
 
 def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, progress: bool = True,
@@ -106,14 +104,9 @@ def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str,
         except DatasetError as exc:
             result.failed.append((ref.frame_id, str(exc)))
             continue
-        camera = _camera(ref, sequence.root)
-        masks = {}
-        if camera:
-            fusion = FrameFusion.compute(frame.points, frame.ground, camera["image"], camera["calib"],
-                                         camera["instances"], "masks")
-            masks = {"instances": fusion.instances, "point_instances": fusion.ids, "in_view": fusion.in_view}
-            result.with_masks += 1
-        proposals = propose(frame.index, **masks)
+        fusion = _masks_fusion(frame, ref, sequence.root)
+        result.with_masks += fusion is not None
+        proposals = propose(frame.index, fusion)
         if not proposals:
             result.empty.append(ref.frame_id)
             continue

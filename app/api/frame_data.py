@@ -181,10 +181,8 @@ def autolabel(seq: str, frame: str):
     existing = parse_boxes(json_object().get("boxes", []) if request.get_data(cache=True) else [])
     prepared = state.frames.get(ref).frame
     fusion = frame_fusion_or_none(seq, frame)
-    camera = {} if fusion is None else {"instances": fusion.instances, "point_instances": fusion.ids,
-                                        "in_view": fusion.in_view}
     boxes = []
-    for p in propose(prepared.index, **camera):
+    for p in propose(prepared.index, fusion):
         if find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
             boxes.append(_new_box(seq, p.box, p.label, "auto", {"score": round(p.score, 3), "proposal": p.source}))
     return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None})

@@ -97,15 +97,14 @@ def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: Proposa
     return label
 
 
-def propose(index: FrameIndex, instances: list | None = None, point_instances: np.ndarray | None = None,
-            in_view: np.ndarray | None = None, config: ProposalConfig = ProposalConfig()) -> list[Proposal]:
+def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalConfig()) -> list[Proposal]:
     """Propose a box for every object of a frame.
 
-    ``index``: the frame's one-click index (its config's priors and fitting).  ``instances``,
-    ``point_instances`` (N,) int (-1 none) and ``in_view`` (N,) bool: the camera's instances,
-    each frame point's instance and whether the camera sees it, where the frame has masks;
-    then the camera has the say in its view (groups of points it sees but no mask took are
-    not proposed) and shape alone proposes outside it.  Returns proposals, best score first.
+    ``index``: the frame's one-click index (its config's priors and fitting).  ``fusion``: the
+    frame's camera fusion where it has masks (``latte.fusion.frame.FrameFusion``: ``instances``,
+    each frame point's instance ``ids`` (N,) and ``in_view`` (N,)); then the camera has the say in
+    its view (groups of points it sees but no mask took are not proposed) and shape alone
+    proposes outside it.  Returns proposals, best score first.
     """
     from latte.labels.classes import keyword_label
 
@@ -121,11 +120,11 @@ def propose(index: FrameIndex, instances: list | None = None, point_instances: n
     count = int(groups.max()) + 1 if len(groups) else 0
     out: list[Proposal] = []
     has_instance = np.zeros(count, dtype=bool)
-    camera = instances is not None and point_instances is not None and in_view is not None
+    camera = fusion is not None
     if camera:
-        ids = np.asarray(point_instances)[index.object_indices][usable]
-        seen = np.asarray(in_view)[index.object_indices][usable]
-        for k, inst in enumerate(instances):
+        ids = np.asarray(fusion.ids)[index.object_indices][usable]
+        seen = np.asarray(fusion.in_view)[index.object_indices][usable]
+        for k, inst in enumerate(fusion.instances):
             label = keyword_label(inst.class_name)
             mine = ids == k
             has_instance[np.unique(groups[mine])] = True
