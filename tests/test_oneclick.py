@@ -84,9 +84,13 @@ def test_a_lone_point_is_refused():
 
 
 def test_real_cars_quality(kitti_object):
-    """Cars with >= 50 points: mean BEV IoU and 3D IoU against the KITTI labels."""
+    """Cars with >= 50 points: BEV and 3D IoU against the KITTI labels, and every one a Car.
+
+    Five of the six are at BEV >= 0.75; the sixth (000002, 35 m, seen from behind between a
+    post and a low fence) is the known miss, as `bench/oneclick_quality.py --verbose` shows.
+    """
     seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
-    bev, iou3 = [], []
+    bev, iou3, classes = [], [], []
     for ref in seq.frames:
         points = load_points(ref.velodyne)
         calib = load_calibration(ref)
@@ -97,13 +101,81 @@ def test_real_cars_quality(kitti_object):
             box = object_to_box(obj, calib)
             if np.count_nonzero(box.contains(points)) < 50:
                 continue
-            try:
-                fitted = one_click(index, _click_near_centre(index, box)).box
-                bev.append(bev_iou(fitted, box))
-                iou3.append(iou_3d(fitted, box))
-            except NoObjectError:
-                bev.append(0.0)
-                iou3.append(0.0)
+            result = one_click(index, _click_near_centre(index, box))
+            bev.append(bev_iou(result.box, box))
+            iou3.append(iou_3d(result.box, box))
+            classes.append(result.shape_class)
     assert len(bev) == 6
-    assert np.mean(iou3) >= 0.60
-    assert np.mean(bev) >= 0.75
+    assert classes == ["Car"] * 6  # none a Van because its cluster was sparse or merged
+    assert np.mean(iou3) >= 0.64
+    assert sum(b >= 0.75 for b in bev) >= 5, bev
+    assert np.mean(bev) >= 0.74
+
+
+def _scene(*objects):
+    """A scene of exactly these ``(label, x, y, yaw, size)`` objects on flat ground."""
+    from latte.synthetic import GroundShape, SceneObject, on_ground, render_scene
+
+    ground = GroundShape()
+    made = [SceneObject(k, label, on_ground(ground, label, x, y, yaw, size), track_id=k)
+            for k, (label, x, y, yaw, size) in enumerate(objects)]
+    return render_scene(made, np.random.default_rng(7), ground=ground)
+
+
+def _click_on(index, scene, k):
+    """The point of object ``k`` nearest its box centre."""
+    own = scene.points[scene.point_ids == k, :3]
+    return own[np.argmin(np.linalg.norm(own - np.asarray(scene.objects[k].box.center), axis=1))]
+
+
+@pytest.mark.parametrize("x,length", [(9.0, 14.0), (20.0, 17.0), (30.0, 9.0)])
+def test_trucks_and_buses_are_never_refused_and_keep_their_length(x, length):
+    """A bus or a semi-trailer beside the sensor holds tens of thousands of points and its top is
+    above the highest beam: it is a Truck box with its own length and the prior's height at least."""
+    scene = _scene(("Truck", x, -5.0, 0.05, (length, 2.55, 3.6)))
+    index = _index(scene.points)
+    truth = scene.objects[0].box
+    result = one_click(index, _click_on(index, scene, 0))
+    assert result.shape_class == "Truck"
+    assert bev_iou(result.box, truth) >= 0.75, result.box
+    assert result.box.size[0] == pytest.approx(length, abs=1.0)
+    assert result.box.size[2] >= 3.3
+
+
+def test_a_car_beside_a_pole_is_a_car_not_a_van():
+    """The height profile decides van or car: a pole touching a car makes a few cells tall only."""
+    scene = _scene(("Car", 12.0, 4.0, 0.0, (4.2, 1.75, 1.5)), ("Pole", 12.5, 5.0, 0.0, (0.2, 0.2, 4.0)))
+    index = _index(scene.points)
+    result = one_click(index, _click_on(index, scene, 0))
+    assert result.shape_class == "Car"
+    assert bev_iou(result.box, scene.objects[0].box) >= 0.7
+
+
+def test_a_click_on_a_kerb_is_refused_with_its_reason():
+    scene = _scene(("Car", 15.0, 4.0, 0.0, None), ("Wall", 10.0, -4.0, 0.0, (8.0, 0.4, 0.3)))
+    index = _index(scene.points)
+    kerb = scene.points[scene.point_ids == 1, :3]
+    assert len(kerb) > 20
+    with pytest.raises(NoObjectError, match="rises only"):
+        one_click(index, kerb[len(kerb) // 2])
+
+
+def test_a_wall_is_still_refused():
+    scene = _scene(("Wall", 10.0, -6.0, 0.0, (40.0, 0.3, 2.5)))
+    index = _index(scene.points)
+    with pytest.raises(NoObjectError, match="building or vegetation") as refused:
+        one_click(index, _click_on(index, scene, 0))
+    assert refused.value.oversized
+
+
+def test_camera_instance_splits_two_touching_cars():
+    """Two cars bumper to bumper are one cluster; the camera instance under the click keeps its own."""
+    scene = _scene(("Car", 14.0, 3.0, 0.0, (4.2, 1.75, 1.5)), ("Car", 18.25, 3.0, 0.0, (4.2, 1.75, 1.5)))
+    index = _index(scene.points)
+    click = _click_on(index, scene, 0)
+    merged = one_click(index, click)
+    assert np.isin(merged.point_indices, np.flatnonzero(scene.point_ids == 1)).any()  # the problem
+    keep = scene.point_ids != 1  # the camera sees car 1 as another instance
+    result = one_click(index, click, keep=keep)
+    assert not np.isin(result.point_indices, np.flatnonzero(scene.point_ids == 1)).any()
+    assert bev_iou(result.box, scene.objects[0].box) >= 0.8

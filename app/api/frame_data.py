@@ -6,7 +6,7 @@ import uuid
 
 from flask import Blueprint, Response, jsonify, request, send_file
 
-from app.api.fusion import clicked_instance_label, frame_fusion_or_none
+from app.api.fusion import clicked_instance_of, frame_fusion_or_none
 from app.api.requests import int32_base64, json_object, require
 from app.errors import ApiError
 from app.state import get_state
@@ -95,11 +95,15 @@ def oneclick(seq: str, frame: str):
     if label is not None and label not in CLASSES:
         raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
     existing = parse_boxes(data.get("boxes", []))
-    # A click on a point inside a camera mask proposes that instance's class, and sizes by it.
-    camera = clicked_instance_label(seq, frame, point) if label is None else None
+    # A click on a point inside a camera mask keeps that instance's points only (a car merged
+    # with its neighbour or a wall is split where the camera tells them apart), proposes the
+    # instance's class and sizes by it.
+    instance = clicked_instance_of(seq, frame, point)
+    camera = instance.label if instance is not None and label is None else None
     prepared = state.frames.get(ref).frame
     try:
-        result = one_click(prepared.index, point, label=label or camera)
+        result = one_click(prepared.index, point, label=label or camera,
+                           keep=instance.keep if instance is not None else None)
     except NoObjectError as exc:
         guess, placed = refused_click_offer(prepared.ground_model, point[:2], label or camera, exc.oversized)
         box = _new_box(seq, placed, guess, "manual")

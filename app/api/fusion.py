@@ -21,7 +21,7 @@ from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation
 from latte.calibration import CalibrationError
-from latte.fusion.camera import CameraLabelUnavailable, NoImageError, camera_label, clicked_class
+from latte.fusion.camera import CameraLabelUnavailable, NoImageError, camera_label, ClickedInstance, clicked_instance
 from latte.fusion.render import masked_image
 from latte.labels.classes import keyword_label
 from latte.segmentation.sources import MASK_SOURCES, SegmentationUnavailable
@@ -61,13 +61,14 @@ def frame_fusion_or_none(seq: str, frame: str):
         return None
 
 
-def clicked_instance_label(seq: str, frame: str, point) -> str | None:
-    """The class the camera gives the point nearest a click, or None (no masks, no instance, no keyword)."""
+def clicked_instance_of(seq: str, frame: str, point) -> ClickedInstance | None:
+    """The camera instance under a click (its class and the points it keeps), or None (no masks,
+    no instance there)."""
     try:
         served, fusion = _fusion(seq, frame, run_model=False)
     except (SegmentationUnavailable, ApiError, CalibrationError):
         return None  # no camera help for this frame: one-click still works
-    return clicked_class(served.frame, fusion, point)
+    return clicked_instance(served.frame, fusion, point)
 
 
 @bp.post("/segmentation")

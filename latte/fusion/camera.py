@@ -75,13 +75,26 @@ class FusionCache:
         return fusion
 
 
-def clicked_class(frame: Frame, fusion: FrameFusion | None, point) -> str | None:
-    """The class the camera gives the frame's point nearest a (3,) click, or None."""
+@dataclass(frozen=True)
+class ClickedInstance:
+    """The camera instance under a click: its class (None when no keyword matches) and ``keep`` (N,)
+    the frame points one-click may take: the instance's own (its depth cluster) and those the
+    camera does not see (the object goes on outside the image)."""
+
+    label: str | None
+    keep: np.ndarray
+
+
+def clicked_instance(frame: Frame, fusion: FrameFusion | None, point) -> ClickedInstance | None:
+    """The camera instance of the frame's point nearest a (3,) click, or None."""
     if fusion is None:
         return None
     _, nearest = frame.index.all_tree.query(np.asarray(point, dtype=np.float64))  # one-click builds it anyway
-    k = fusion.ids[nearest]
-    return keyword_label(fusion.instances[k].class_name) if k >= 0 else None
+    k = int(fusion.ids[nearest])
+    if k < 0:
+        return None
+    keep = (np.asarray(fusion.ids) == k) | ~np.asarray(fusion.in_view)
+    return ClickedInstance(keyword_label(fusion.instances[k].class_name), keep)
 
 
 def click_box_label(explicit: str | None, camera: str | None, shape_class: str | None) -> tuple[str | None, str, dict]:

@@ -67,21 +67,47 @@ def _masked_var(d: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 def guess_shape_class(length: float, width: float, height: float,
-                      config: OneClickConfig = DEFAULT_CONFIG) -> str | None:
+                      config: OneClickConfig = DEFAULT_CONFIG, body: float | None = None,
+                      top_cut: bool = False) -> str | None:
     """Guess which size prior fits a cluster's observed extent (metres), or None for no prior.
 
-    ``length`` and ``width`` are the longer and shorter footprint extents.
+    ``length`` and ``width`` are the longer and shorter footprint extents, ``height`` the
+    top's above the bottom and ``body`` the height profile's (:func:`body_height`; the
+    height when not given): a van is tall over most of its footprint, a car beside a pole
+    or a fence only in a few cells.  ``top_cut``: the top is at the highest beam, so the
+    object is taller than seen (a long one near the sensor is a truck or a bus).
     """
     c = config
-    if height < c.shape_min_height or length > c.shape_max_length:
+    body = height if body is None else body
+    if height < c.shape_min_height:
         return None
+    if length > c.shape_max_length:
+        lo, hi = c.truck_length
+        if length <= hi and width <= c.truck_max_width and (body >= c.truck_min_height or top_cut):
+            return "Truck"
+        return None  # a wall, a hedge row, a building
     if length <= c.pedestrian_max_footprint and width <= c.pedestrian_max_footprint \
             and height >= c.pedestrian_min_height:
         return "Pedestrian"
     if c.cyclist_length[0] <= length <= c.cyclist_length[1] and width <= c.cyclist_max_width \
             and height >= c.cyclist_min_height:
         return "Cyclist"
-    return "Van" if height >= c.van_min_height else "Car"
+    if body >= c.truck_min_body and width >= c.truck_width_end_on:
+        return "Truck"  # seen end-on: the length is hidden, the height and width are a truck's
+    return "Van" if body >= c.van_min_height else "Car"
+
+
+def body_height(local: np.ndarray, bottom: float, config: OneClickConfig = DEFAULT_CONFIG) -> float:
+    """The height of a cluster's body above ``bottom``: the ``body_quantile`` of its bird's-eye
+    cells' tops, from (N, 3) points in the box's axes (any rotation of the footprint works)."""
+    cells = np.floor(local[:, :2] / config.body_cell).astype(np.int64)
+    cells -= cells.min(axis=0)
+    key = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
+    order = np.argsort(key, kind="stable")
+    key, z = key[order], local[order, 2]
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    tops = np.maximum.reduceat(z, starts)
+    return float(np.quantile(tops, config.body_quantile) - bottom)
 
 
 def fit_box(
@@ -90,11 +116,14 @@ def fit_box(
     config: OneClickConfig = DEFAULT_CONFIG,
     label: str | None = None,
     sensor: tuple[float, float] = (0.0, 0.0),
+    top_elevation: float | None = None,
 ) -> tuple[Box3D, str | None]:
     """Fit an oriented box to (N, 3) cluster points; return it and the class whose prior shaped it.
 
     ``label`` forces that class's size prior; otherwise one is guessed from the
-    observed extent.  ``ground_z`` is the local ground height under the cluster.
+    observed extent and height profile.  ``ground_z`` is the local ground height under
+    the cluster.  ``top_elevation`` (rad): the frame's highest beam; a top seen that high
+    was cut by the field of view (a truck near the sensor), so the prior's height is kept.
     """
     xy = xyz[:, :2]
     sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this
@@ -111,11 +140,18 @@ def fit_box(
     lo, hi = c.min(axis=0), c.max(axis=0)
     extent = hi - lo
     s = axes @ np.asarray(sensor)
-    zmin, top = float(xyz[:, 2].min()), float(xyz[:, 2].max())
+    top_at = int(np.argmax(xyz[:, 2]))
+    zmin, top = float(xyz[:, 2].min()), float(xyz[top_at, 2])
     bottom = min(zmin, max(ground_z, zmin - config.ground_gap))
     height = max(top - bottom, config.min_box_side)
     long_axis = int(np.argmax(extent))
-    shape = label if label is not None else guess_shape_class(extent.max(), extent.min(), height, config)
+    cut = top_elevation is not None and \
+        math.atan2(top, float(np.hypot(*xyz[top_at, :2]))) >= top_elevation - config.top_cut_margin
+    if label is not None:
+        shape = label
+    else:
+        body = body_height(np.column_stack([c, xyz[:, 2]]), bottom, config)
+        shape = guess_shape_class(extent.max(), extent.min(), height, config, body, cut)
     prior = config.size_priors.get(shape) if shape is not None else None
     if prior is not None and extent.max() <= prior[1] + config.one_face_margin \
             and prior[0] > prior[1] + config.one_face_margin:
@@ -125,10 +161,12 @@ def fit_box(
         centre_dir = (lo + hi) / 2 - s
         long_axis = int(np.argmax(np.abs(centre_dir)))
     if prior is not None:
-        if height < config.min_height_ratio * prior[2]:
-            height = prior[2]  # the top was not seen: glass lets the beams through
+        if height < config.min_height_ratio * prior[2] or (cut and height < prior[2]):
+            height = prior[2]  # the top was not seen: glass lets the beams through, or above the highest beam
         target = np.empty(2)
         target[long_axis], target[1 - long_axis] = prior[0], prior[1]
+        if shape in config.keeps_length and extent[long_axis] >= config.truck_length[0]:
+            target[long_axis] = extent[long_axis]  # a truck's length is its own: keep what was seen
         for k in range(2):
             if extent[k] < target[k]:
                 grow = target[k] - extent[k]

@@ -4,6 +4,12 @@ A point is a core point when at least ``min_samples`` non-ground points (itself
 included) lie within ``eps`` of it; the cluster grows outward from the seed through
 core points only, picking up the border points they reach.  ``eps`` widens with range
 because the beams spread (HDL-64E rings are ~0.4 degrees apart).
+
+The growth walks the index's voxels (``config.voxel`` cells, each standing at its
+points' centroid and counting them all) rather than single points: near the sensor a
+wall or a truck holds ten thousand points in a tenth as many cells, so finding (and
+refusing) a building costs milliseconds.  Far away, where it matters for DBSCAN's
+neighbour counts, a cell holds one point or two and the growth is the points' own.
 """
 
 from __future__ import annotations
@@ -11,44 +17,52 @@ from __future__ import annotations
 import numpy as np
 
 from latte.oneclick.config import NoObjectError, OneClickConfig
-from latte.oneclick.index import FrameIndex
+from latte.oneclick.index import FrameIndex, Voxels
 
 
-def _core_mask(index: FrameIndex, positions: np.ndarray, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
-    counts = index.object_tree.query_ball_point(index.tree_xyz(positions), radius[positions], return_length=True)
-    return np.asarray(counts) >= config.min_samples
+def _radius(vox: Voxels, config: OneClickConfig) -> np.ndarray:
+    # A cell stands at its points' centroid, up to half a cell from any of them: the radius allows for it.
+    return np.maximum(config.eps, config.eps_per_metre * vox.range) + config.voxel / 2
 
 
-def _grow(index: FrameIndex, start: int, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
-    """Return the boolean membership (M,) of the DBSCAN cluster grown from core point ``start``."""
-    xyz, tree = index.object_xyz, index.object_tree
-    in_cluster = np.zeros(len(xyz), dtype=bool)
+def _core(vox: Voxels, cells: np.ndarray, radius: np.ndarray, config: OneClickConfig) -> tuple[np.ndarray, list]:
+    """Which ``cells`` are core (their neighbourhood counts ``min_samples`` points), and their neighbour lists."""
+    neighbours = vox.tree.query_ball_point(vox.centroid[cells], radius[cells], return_sorted=False)
+    lengths = np.fromiter(map(len, neighbours), dtype=np.int64, count=len(neighbours))
+    flat = np.concatenate(neighbours).astype(np.int64) if len(neighbours) else np.zeros(0, np.int64)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    counts = np.add.reduceat(vox.count[flat], starts) if len(flat) else np.zeros(0, np.int64)
+    return counts >= config.min_samples, neighbours
+
+
+def _grow(vox: Voxels, start: int, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
+    """Return the boolean cell membership of the DBSCAN cluster grown from core cell ``start``."""
+    in_cluster = np.zeros(len(vox.count), dtype=bool)
     in_cluster[start] = True
     frontier = np.array([start])
-    reached = np.zeros(len(xyz), dtype=bool)
-    lo, hi = xyz[start, :2].copy(), xyz[start, :2].copy()
-    total = 1
+    reached = np.zeros(len(vox.count), dtype=bool)
+    lo, hi = vox.centroid[start, :2].copy(), vox.centroid[start, :2].copy()
+    total = int(vox.count[start])
     while len(frontier):
-        neighbours = tree.query_ball_point(index.tree_xyz(frontier), radius[frontier], return_sorted=False)
-        core = [n for n in neighbours if len(n) >= config.min_samples]
-        if not core:
+        core, neighbours = _core(vox, frontier, radius, config)
+        if not core.any():
             break
-        reached[np.concatenate(core)] = True  # marking beats np.unique on long neighbour lists
+        reached[np.concatenate([n for n, c in zip(neighbours, core, strict=True) if c])] = True
         reached &= ~in_cluster
         frontier = np.flatnonzero(reached)
         reached[frontier] = False
         in_cluster[frontier] = True
-        total += len(frontier)
+        total += int(vox.count[frontier].sum())
         if total > config.max_points:
             raise NoObjectError(
                 f"the cluster has more than {config.max_points} points: a building or vegetation, not an object",
                 oversized=True,
             )
         if len(frontier):
-            lo = np.minimum(lo, xyz[frontier, :2].min(axis=0))
-            hi = np.maximum(hi, xyz[frontier, :2].max(axis=0))
+            lo = np.minimum(lo, vox.centroid[frontier, :2].min(axis=0))
+            hi = np.maximum(hi, vox.centroid[frontier, :2].max(axis=0))
             if (hi - lo).max() > config.max_extent:
-                # Stop early: growing a whole building or hedge row costs seconds.
+                # Stop early: growing a whole building or hedge row is wasted work.
                 raise NoObjectError(
                     f"the cluster spans more than {config.max_extent:.0f} m: a building or vegetation, not an object",
                     oversized=True,
@@ -65,28 +79,32 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
     was tried: a click lands on such stray parts as often as on the surface.
     Raises :class:`NoObjectError` when no object is found that near.
     """
-    xyz = index.object_xyz
-    radius = np.maximum(config.eps, config.eps_per_metre * index.object_range)
-    near = index.near(xyz[seed], config.snap_radius)
-    cores = near[_core_mask(index, near, radius, config)] if len(near) else near
-    cores = cores[np.argsort(np.linalg.norm(xyz[cores] - xyz[seed], axis=1))]
+    vox = index.voxels
+    radius = _radius(vox, config)
+    home = int(vox.of[seed])
+    near = np.asarray(vox.tree.query_ball_point(vox.centroid[home], config.snap_radius), dtype=np.int64)
+    core, _ = _core(vox, near, radius, config)
+    cores = near[core]
+    cores = cores[np.argsort(np.linalg.norm(vox.centroid[cores] - vox.centroid[home], axis=1))]
     if len(cores) == 0:
+        points = int(vox.count[near].sum())
         raise NoObjectError(
-            f"only {len(near)} point(s) within {config.snap_radius} m of the click and none has "
-            f"{config.min_samples} neighbours within {radius[seed]:.2f} m: no object there"
+            f"only {points} point(s) within {config.snap_radius} m of the click and none has "
+            f"{config.min_samples} neighbours within {radius[home]:.2f} m: no object there"
         )
-    if _core_mask(index, np.array([seed]), radius, config)[0]:
-        cores = np.concatenate([[seed], cores[cores != seed]])
-    tried = np.zeros(len(xyz), dtype=bool)
+    if core[near == home].any():
+        cores = np.concatenate([[home], cores[cores != home]])
+    tried = np.zeros(len(vox.count), dtype=bool)
     best = np.array([seed])
     for start in cores[: config.max_restarts + 1]:
         if tried[start]:
             continue
-        members = _grow(index, int(start), radius, config)
+        cells = _grow(vox, int(start), radius, config)
+        members = cells[vox.of]
         if np.count_nonzero(members) >= config.min_points:
             members[seed] = True
             return np.flatnonzero(members)
-        tried |= members
+        tried |= cells
         if np.count_nonzero(members) > len(best):
             best = np.flatnonzero(members)
     return best

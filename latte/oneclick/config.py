@@ -35,6 +35,7 @@ class OneClickConfig:
     eps: float = 0.15  # m: neighbourhood radius near the sensor, where points are dense
     eps_per_metre: float = 0.02  # the radius grows to this fraction of the range
     min_samples: int = 4  # neighbours (self included) that make a core point
+    voxel: float = 0.1  # m (clustering metric): clusters grow over cells this big, each its points' centroid
     z_scale: float = 0.5  # heights count this much in the neighbourhood: beams are far apart vertically
     min_height_ratio: float = 0.75  # a cluster lower than this share of its prior's height gets the prior's
     merge_margin: float = 0.9  # m: a vehicle cluster this much over its prior has merged with clutter
@@ -49,7 +50,7 @@ class OneClickConfig:
     window_penalty: float = 2.0  # each band or hidden point counting this much
     window_points: int = 500  # footprints are scored on an evenly strided sample this big at most
     pick_radius: float = 0.6  # m: the click must be this close to a point
-    snap_radius: float = 1.5  # m: a click on a stray point joins the nearest core point this close
+    snap_radius: float = 2.5  # m: a click on a stray point joins the nearest core point this close
     max_restarts: int = 4  # clusters too small to be objects tried before giving up
     min_points: int = 5  # smaller clusters are noise, not objects
     max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
@@ -68,7 +69,22 @@ class OneClickConfig:
     cyclist_length: tuple[float, float] = (1.2, 2.2)  # a cyclist is this long,
     cyclist_max_width: float = 0.8  # at most this wide,
     cyclist_min_height: float = 1.6  # and at least this tall
-    van_min_height: float = 1.85  # a vehicle this tall is a van, else a car
+    van_min_height: float = 1.85  # a vehicle whose body (see body_quantile) is this tall is a van, else a car
+    truck_length: tuple[float, float] = (6.0, 18.0)  # a cluster this long (buses too: KITTI's Truck, up to 18 m)
+    truck_min_height: float = 2.2  # and at least this tall is a truck; longer ones are walls and hedges
+    truck_min_body: float = 2.6  # a shorter cluster whose body is this tall is a truck seen end-on
+    truck_max_width: float = 3.2  # no truck is wider
+    truck_width_end_on: float = 1.8  # a cluster at least this wide and truck_min_body tall is a truck's end
+    body_cell: float = 0.4  # m: the height profile's bird's-eye cells
+    body_quantile: float = 0.7  # the body's height: this quantile of the cells' tops (a pole or a fence
+    #                            beside a car makes a few cells tall, not the car a van)
+    keeps_length: tuple[str, ...] = ("Truck", "Tram")  # classes too varied for a length prior: a length
+    #                            seen at least the class's shortest (truck_length[0]) is kept as seen
+    top_cut_margin: float = 0.005  # rad: a top this near the frame's highest beam was cut by the sensor's
+    #                            field of view (a truck near the sensor): the height is at least the prior's
+    min_object_top: float = 0.45  # m above the ground: a lower cluster is a kerb, ground residue or litter
+    min_object_side: float = 0.25  # m: a cluster whose footprint spans less is a pole, a post or noise...
+    min_object_height: float = 1.0  # ...unless this tall (a pole is refused by proposals, not by a click)
     # Box completion (fit_box):
     ground_gap: float = 0.6  # m: a box's bottom reaches down to the ground plane from at most this above it
     min_box_side: float = 0.05  # m: no box side is thinner

@@ -27,12 +27,16 @@ class OneClickResult:
     shape_class: str | None
 
 
-def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None) -> OneClickResult:
+def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
+              keep: np.ndarray | None = None) -> OneClickResult:
     """Fit a box to the object under a clicked LiDAR-frame point (3,), with the index's config.
 
-    ``label`` forces that class's size prior.  Raises :class:`NoObjectError` with a readable
-    reason when there is no object: the click is far from every point, on the ground, or on
-    a lone point.
+    ``label`` forces that class's size prior.  ``keep`` (N,) bool over the frame's points:
+    the only points the cluster may hold (the camera instance under the click and what the
+    camera does not see), so a cluster merged with a neighbour or a wall is split where
+    the camera tells them apart.  Raises :class:`NoObjectError` with a readable reason when
+    there is no object: the click is far from every point, on the ground, on a lone point,
+    or on something lower or smaller than any object class (a kerb, ground residue, a post).
     """
     config = index.config
     click = np.asarray(click, dtype=np.float64).reshape(3)
@@ -45,26 +49,31 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None) ->
         raise NoObjectError("the clicked point is ground: click a point of the object itself")
     seed = int(index.object_position[nearest])
     members = grow_cluster(index, seed, config)
+    if keep is not None:
+        kept = members[np.asarray(keep, dtype=bool)[index.object_indices[members]]]
+        if len(kept) >= config.min_points:
+            members = kept
     if len(members) < config.min_points:
         raise NoObjectError(f"only {len(members)} points in the cluster: too few for an object")
+    _refuse_clutter(index, members, config)
     box, shape, observed = _fit_members(index, members, config, label)
     prior = config.size_priors.get(shape) if shape in config.vehicles else None
     too_big = prior is not None and max(observed[0] - prior[0], observed[1] - prior[1]) > config.merge_margin
     if too_big:
         # Merged with a wall, a hedge or a neighbour: keep the points of the
         # prior-sized footprint around the click that has free space around it.
-        inside = best_window(index.object_xyz[members], index.object_xyz[seed], prior[:2], config)
+        # Free space is free of every point, not only the cluster's: the footprint is scored
+        # on the cluster and the points around it.
+        pool = np.union1d(members, _around(index, index.object_xyz[seed], prior, config))
+        inside = np.isin(members, pool[best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2],
+                                                   config)])
         if config.min_points <= np.count_nonzero(inside) < len(members):
             members = members[inside]
             box, shape, observed = _fit_members(index, members, config, label)
     elif prior is not None and observed[0] < config.sparse_ratio * prior[0]:
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters.  Pool the points around it and keep the best footprint.
-        centre = index.object_xyz[members].mean(axis=0)
-        near = index.near(centre, float(np.hypot(prior[0], prior[1])) + config.gather_margin)
-        pts = index.object_xyz[near]
-        above = pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height
-        pool = np.union1d(members, near[above])
+        pool = np.union1d(members, _around(index, index.object_xyz[members].mean(axis=0), prior, config))
         inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
         gathered = np.union1d(members, pool[inside])
         if len(gathered) > len(members):
@@ -73,13 +82,36 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None) ->
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
 
 
+def _around(index: FrameIndex, centre: np.ndarray, prior, config: OneClickConfig) -> np.ndarray:
+    """The object-array positions of the points within the prior's diagonal (plus ``gather_margin``)
+    of (3,) ``centre`` that stand ``gather_min_height`` above the ground (no ground residue)."""
+    near = index.near(centre, float(np.hypot(prior[0], prior[1])) + config.gather_margin)
+    pts = index.object_xyz[near]
+    return near[pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height]
+
+
+def _refuse_clutter(index: FrameIndex, members: np.ndarray, config: OneClickConfig) -> None:
+    """Raise :class:`NoObjectError` for a cluster lower or smaller than the smallest object class."""
+    xyz = index.object_xyz[members]
+    ground = index.ground_model.ground_z(xyz[:, :2])
+    rise = float(np.max(xyz[:, 2] - ground))
+    if rise < config.min_object_top:
+        raise NoObjectError(f"the cluster rises only {rise:.2f} m above the ground: a kerb or ground residue, "
+                            "not an object")
+    span = float(np.ptp(xyz[:, :2], axis=0).max())
+    height = float(np.ptp(xyz[:, 2]))
+    if span < config.min_object_side and height < config.min_object_height:
+        raise NoObjectError(f"the cluster is only {span:.2f} m across and {height:.2f} m high: smaller than "
+                            "any object")
+
+
 def _fit_members(
     index: FrameIndex, members: np.ndarray, config: OneClickConfig, label: str | None
 ) -> tuple[Box3D, str | None, tuple[float, float]]:
     xyz = index.object_xyz[members]
     centre = xyz[:, :2].mean(axis=0, keepdims=True)
     ground_z = float(index.ground_model.ground_z(centre)[0])
-    box, shape = fit_box(xyz, ground_z, config, label)
+    box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation)
     local = box.to_local(xyz)
     observed = np.ptp(local[:, :2], axis=0)
     return box, shape, (float(observed[0]), float(observed[1]))

@@ -37,6 +37,9 @@ class ProposalConfig:
     min_mask_score: float = 0.3  # instances scored lower propose nothing
     overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object
     full_points: int = 60  # a proposal with this many points is as sure as its shape allows
+    sparse_floor: float = 0.2  # ...one with a handful of points this share of it
+    small_shape: float = 0.7  # points alone cannot tell a pedestrian or a cyclist from a post or a bush of
+    #                           its size: their shape scores are worth this much
     truck_length: tuple[float, float] = (6.0, 18.0)  # a group this long (buses too),
     truck_width: tuple[float, float] = (1.8, 3.2)  # this wide
     truck_min_height: float = 2.2  # and this tall is a truck: one-click's size guess stops at 6 m
@@ -44,6 +47,10 @@ class ProposalConfig:
     pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
     skin: float = 0.25  # an object's points lie this near its faces turned to the sensor...
     solid_share: tuple[float, float] = (0.4, 0.8)  # ...this share of them scores 0 .. 1 (vegetation is hollow)
+    ring: tuple[float, float] = (0.2, 0.8)  # an object stands in free space: points in this band around its box
+    above: tuple[float, float] = (0.15, 1.0)  # m over its top: points there count as in the band (a trunk)
+    ring_share: float = 0.3  # (m outside its sides) as many as this share of its own points score 0 (a piece of
+    #                          a wall or a hedge row the grid cut off; the structure goes on beside it)
 
 
 @dataclass(frozen=True)
@@ -61,7 +68,7 @@ class Proposal:
 def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[Box3D, str | None]:
     xyz = index.object_xyz[positions]
     ground_z = float(index.ground_model.ground_z(xyz[:, :2].mean(axis=0, keepdims=True))[0])
-    return fit_box(xyz, ground_z, index.config, label)
+    return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation)
 
 
 def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig) -> float:
@@ -70,6 +77,8 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     shows the LiDAR its sides, a bush or a tree scatters points through its volume)."""
     length, width, height = priors[label]
     err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
+    rise = float(np.ptp(xyz[:, 2]))  # the height the points show, before the prior completed the box
+    err[2] = max(err[2], abs(math.log(max(min(rise, height), 0.05) / height)))
     size_score = math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2))
     local = box.to_local(xyz)[:, :2]
     sensor = box.to_local(np.zeros((1, 3)))[0, :2]
@@ -79,6 +88,24 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     lo, hi = config.solid_share
     solid = float(np.clip((near.mean() - lo) / (hi - lo), 0.0, 1.0))
     return float(size_score * solid)
+
+
+def _free_space(index: FrameIndex, box: Box3D, own: int, config: ProposalConfig) -> float:
+    """1 when nothing stands in a band around the box's footprint, 0 when the band holds
+    ``ring_share`` of the box's own point count: walls and hedges go on past a piece of them."""
+    inner, outer = config.ring
+    half = np.asarray(box.size[:2]) / 2
+    near = index.near(np.asarray(box.center), float(np.hypot(*(half + outer))))
+    xyz = index.object_xyz[near]
+    rise = xyz[:, 2] - index.ground_model.ground_z(xyz[:, :2])
+    local = np.abs(box.to_local(xyz)[:, :2])
+    beside = (rise >= config.min_height) & (xyz[:, 2] <= box.top_z)
+    band = beside & np.all(local <= half + outer, axis=1) & np.any(local > half + inner, axis=1)
+    # Nothing stands on an object's top either: a tree trunk goes on up into its crown.
+    above = (xyz[:, 2] > box.top_z + config.above[0]) & (xyz[:, 2] <= box.top_z + config.above[1]) \
+        & np.all(local <= half + inner, axis=1)
+    crowded = band.sum() + above.sum()
+    return float(np.clip(1.0 - crowded / (config.ring_share * max(own, 1)), 0.0, 1.0))
 
 
 def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: ProposalConfig) -> str | None:
@@ -158,7 +185,10 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
             continue
         confidence = min(1.0, len(members) / config.full_points)
-        score = _shape_score(box, xyz[positions], label, priors, config) * (0.4 + 0.6 * confidence)
+        score = _shape_score(box, xyz[positions], label, priors, config) \
+            * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
+            * _free_space(index, box, len(members), config) \
+            * (config.small_shape if label in ("Pedestrian", "Cyclist") else 1.0)
         out.append(Proposal(box, label, score, "shape", len(members)))
     return sorted(out, key=lambda p: -p.score)
 
