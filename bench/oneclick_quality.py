@@ -19,6 +19,7 @@ from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, one_click
+from latte.reference import heading_error
 from latte.synthetic import make_scene
 
 
@@ -28,10 +29,10 @@ def _evaluate(index, boxes_by_class, verbose: bool, where: str) -> dict[str, lis
         click = index.object_xyz[np.argmin(np.linalg.norm(index.object_xyz - np.asarray(box.center), axis=1))]
         try:
             fitted = one_click(index, click).box
-            scores = (bev_iou(fitted, box), iou_3d(fitted, box))
+            scores = (bev_iou(fitted, box), iou_3d(fitted, box), heading_error(fitted.yaw, box.yaw))
             note = f"size {np.round(fitted.size, 2)} yaw {fitted.yaw:+.2f}"
         except NoObjectError as exc:
-            scores, note = (0.0, 0.0), f"refused: {exc}"
+            scores, note = (0.0, 0.0, 90.0), f"refused: {exc}"
         rows.setdefault(key, []).append(scores)
         if verbose:
             print(f"  {where:>18} {key:<14} {n:5d} pts  bev {scores[0]:.2f}  3d {scores[1]:.2f}  "
@@ -41,10 +42,11 @@ def _evaluate(index, boxes_by_class, verbose: bool, where: str) -> dict[str, lis
 
 def _print(title: str, rows: dict[str, list[tuple[float, float]]]) -> None:
     print(title)
-    print(f"  {'class':<16}{'n':>4}{'BEV IoU':>10}{'3D IoU':>10}")
+    print(f"  {'class':<16}{'n':>4}{'BEV IoU':>10}{'3D IoU':>10}{'BEV>=0.7':>10}{'head<=15':>10}")
     for key in sorted(rows):
         v = np.array(rows[key])
-        print(f"  {key:<16}{len(v):>4}{v[:, 0].mean():>10.3f}{v[:, 1].mean():>10.3f}")
+        print(f"  {key:<16}{len(v):>4}{v[:, 0].mean():>10.3f}{v[:, 1].mean():>10.3f}"
+              f"{(v[:, 0] >= 0.7).mean():>10.0%}{(v[:, 2] <= 15).mean():>10.0%}")
 
 
 def main() -> None:
@@ -69,7 +71,8 @@ def main() -> None:
         for key, scores in _evaluate(index, boxes, args.verbose, f"{seq.id}/{ref.frame_id}").items():
             rows.setdefault(key, []).extend(scores)
     if rows:
-        _print("one-click on real KITTI object labels (targets for Cars >= 50 pts: BEV 0.75, 3D 0.60)", rows)
+        _print("one-click on real KITTI object labels (issue 13's targets, Cars >= 50 pts: BEV 0.82, 3D 0.70, "
+               ">= 85 % at BEV 0.7, >= 90 % heading within 15 deg; Pedestrian and Cyclist BEV 0.65)", rows)
     syn: dict[str, list] = {}
     for seed in range(6):
         scene = make_scene(seed)
@@ -78,7 +81,8 @@ def main() -> None:
                  for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= 30]
         for key, scores in _evaluate(index, boxes, args.verbose, f"synthetic seed {seed}").items():
             syn.setdefault(key, []).extend(scores)
-    _print("one-click on synthetic scenes, seeds 0-5, objects with >= 30 points", syn)
+    _print("one-click on synthetic scenes, seeds 0-5, objects with >= 30 points (targets: Car and Van BEV 0.85, "
+           "Truck 0.75, Pedestrian 0.6, Cyclist 0.7)", syn)
 
 
 if __name__ == "__main__":

@@ -33,7 +33,8 @@ class GroundConfig:
     tolerance: float = 1e-2  # stop when no plane's normal or offset moves more than this
     ring_edges: tuple[float, ...] = (10.0, 20.0, 30.0, 45.0)  # m, xy range boundaries between rings
     sectors: int = 4  # azimuth sectors per ring
-    max_tilt_deg: float = 15.0  # steeper segment planes are rejected (walls, car sides)
+    max_tilt_deg: float = 8.0  # steeper segment planes are rejected (walls, car sides, a tanker's flank;
+    #                           roads are rarely steeper than 10 % = 5.7 degrees)
     max_offset: float = 0.6  # m: a ring's plane this far from the one inside it is rejected
     min_segment_points: int = 30  # fewer supporting points and the segment uses the global plane
     max_fit_points: int = 4000  # planes are fitted on an evenly strided sample this big at most

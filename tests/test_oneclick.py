@@ -169,8 +169,8 @@ def test_a_wall_is_still_refused():
 
 
 def test_camera_instance_splits_two_touching_cars():
-    """Two cars bumper to bumper are one cluster; the camera instance under the click keeps its own."""
-    scene = _scene(("Car", 14.0, 3.0, 0.0, (4.2, 1.75, 1.5)), ("Car", 18.25, 3.0, 0.0, (4.2, 1.75, 1.5)))
+    """Two cars side by side, a hand apart, are one cluster; the camera instance under the click keeps its own."""
+    scene = _scene(("Car", 14.0, 0.9, 0.0, (4.2, 1.75, 1.5)), ("Car", 14.0, -0.9, 0.0, (4.2, 1.75, 1.5)))
     index = _index(scene.points)
     click = _click_on(index, scene, 0)
     merged = one_click(index, click)
@@ -179,3 +179,24 @@ def test_camera_instance_splits_two_touching_cars():
     result = one_click(index, click, keep=keep)
     assert not np.isin(result.point_indices, np.flatnonzero(scene.point_ids == 1)).any()
     assert bev_iou(result.box, scene.objects[0].box) >= 0.8
+
+
+def test_raw_reference_frames_dense_traffic(kitti_data):
+    """The hand-checked boxes of raw frames 0, 10, 20 (tests/fixtures/raw_reference): no truck is
+    refused, most vehicles get a good box, and the proposals find the reference boxes."""
+    from latte.oneclick import propose
+    from latte.reference import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
+
+    seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
+    outcomes, found, total = [], 0, 0
+    for frame_id, refs in reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json").items():
+        points = load_points(seq.frame(frame_id).velodyne)
+        index = _index(points)
+        outcomes += click_each(index, points, refs)
+        found += len(matched([p.box for p in propose(index)], [b for _, b in refs]))
+        total += len(refs)
+    vehicles = [r for r in outcomes if r.label in VEHICLES]
+    assert total == 28 and len(vehicles) == 28
+    assert not [r for r in vehicles if r.label == "Truck" and r.refused], "a truck was refused"
+    assert sum(r.bev >= 0.7 for r in vehicles) >= 16  # 17 of 28 today; the issue's target is 80 %
+    assert found / total >= 0.85

@@ -70,11 +70,20 @@ def _grow(vox: Voxels, start: int, radius: np.ndarray, config: OneClickConfig) -
     return in_cluster
 
 
+def _object_sized(index: FrameIndex, members: np.ndarray, config: OneClickConfig) -> bool:
+    """Whether a cluster (M,) bool is at least as big as the smallest object (else it is a mirror,
+    a wheel, a stray point's neighbours: the click starts over from the next core point)."""
+    xyz = index.object_xyz[members]
+    return bool(np.ptp(xyz[:, :2], axis=0).max() >= config.min_object_side
+                or np.ptp(xyz[:, 2]) >= config.min_object_height)
+
+
 def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.ndarray:
     """Return the object-array positions (K,) of the seed's cluster, DBSCAN semantics.
 
     ``seed`` is a position in ``index.object_xyz``.  A seed that is not itself a
-    core point, or whose cluster is too small to be an object (a wheel, a mirror),
+    core point, or whose cluster is too small to be an object (fewer than ``min_points``, or
+    smaller than ``min_object_side`` across and ``min_object_height`` high: a wheel, a mirror),
     starts over from the nearest core point within ``snap_radius`` outside what
     was tried: a click lands on such stray parts as often as on the surface.
     Raises :class:`NoObjectError` when no object is found that near.
@@ -101,7 +110,7 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
             continue
         cells = _grow(vox, int(start), radius, config)
         members = cells[vox.of]
-        if np.count_nonzero(members) >= config.min_points:
+        if np.count_nonzero(members) >= config.min_points and _object_sized(index, members, config):
             members[seed] = True
             return np.flatnonzero(members)
         tried |= cells

@@ -35,7 +35,7 @@ class OneClickConfig:
     eps: float = 0.15  # m: neighbourhood radius near the sensor, where points are dense
     eps_per_metre: float = 0.02  # the radius grows to this fraction of the range
     min_samples: int = 4  # neighbours (self included) that make a core point
-    voxel: float = 0.1  # m (clustering metric): clusters grow over cells this big, each its points' centroid
+    voxel: float = 0.05  # m (clustering metric): clusters grow over cells this big, each its points' centroid
     z_scale: float = 0.5  # heights count this much in the neighbourhood: beams are far apart vertically
     min_height_ratio: float = 0.75  # a cluster lower than this share of its prior's height gets the prior's
     merge_margin: float = 0.9  # m: a vehicle cluster this much over its prior has merged with clutter
@@ -51,9 +51,9 @@ class OneClickConfig:
     window_points: int = 500  # footprints are scored on an evenly strided sample this big at most
     pick_radius: float = 0.6  # m: the click must be this close to a point
     snap_radius: float = 2.5  # m: a click on a stray point joins the nearest core point this close
-    max_restarts: int = 4  # clusters too small to be objects tried before giving up
+    max_restarts: int = 12  # clusters too small to be objects tried before giving up
     min_points: int = 5  # smaller clusters are noise, not objects
-    max_points: int = 15000  # more and the cluster is a building or vegetation (a bus at 5 m has ~8000)
+    max_points: int = 40000  # more and the cluster is a building or vegetation (a tanker at 6 m has ~28000)
     max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
     yaw_steps: int = 90
     yaw_points: int = 600  # the yaw search runs on an evenly strided sample this big at most

@@ -64,7 +64,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         # prior-sized footprint around the click that has free space around it.
         # Free space is free of every point, not only the cluster's: the footprint is scored
         # on the cluster and the points around it.
-        pool = np.union1d(members, _around(index, index.object_xyz[seed], prior, config))
+        pool = np.union1d(members, _around(index, index.object_xyz[seed], prior, config, keep))
         inside = np.isin(members, pool[best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2],
                                                    config)])
         if config.min_points <= np.count_nonzero(inside) < len(members):
@@ -73,7 +73,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
     elif prior is not None and observed[0] < config.sparse_ratio * prior[0]:
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters.  Pool the points around it and keep the best footprint.
-        pool = np.union1d(members, _around(index, index.object_xyz[members].mean(axis=0), prior, config))
+        pool = np.union1d(members, _around(index, index.object_xyz[members].mean(axis=0), prior, config, keep))
         inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
         gathered = np.union1d(members, pool[inside])
         if len(gathered) > len(members):
@@ -82,10 +82,14 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
 
 
-def _around(index: FrameIndex, centre: np.ndarray, prior, config: OneClickConfig) -> np.ndarray:
+def _around(index: FrameIndex, centre: np.ndarray, prior, config: OneClickConfig,
+            keep: np.ndarray | None = None) -> np.ndarray:
     """The object-array positions of the points within the prior's diagonal (plus ``gather_margin``)
-    of (3,) ``centre`` that stand ``gather_min_height`` above the ground (no ground residue)."""
+    of (3,) ``centre`` that stand ``gather_min_height`` above the ground (no ground residue), and
+    that ``keep`` (N,) allows where given."""
     near = index.near(centre, float(np.hypot(prior[0], prior[1])) + config.gather_margin)
+    if keep is not None:
+        near = near[np.asarray(keep, dtype=bool)[index.object_indices[near]]]
     pts = index.object_xyz[near]
     return near[pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height]
 
