@@ -105,9 +105,13 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
         cores = np.concatenate([[home], cores[cores != home]])
     tried = np.zeros(len(vox.count), dtype=bool)
     best = np.array([seed])
-    for start in cores[: config.max_restarts + 1]:
+    restarts = 0
+    for start in cores:
         if tried[start]:
-            continue
+            continue  # a core of a cluster already tried: not a restart of its own
+        if restarts > config.max_restarts:
+            break
+        restarts += 1
         cells = _grow(vox, int(start), radius, config)
         members = cells[vox.of]
         if np.count_nonzero(members) >= config.min_points and _object_sized(index, members, config):

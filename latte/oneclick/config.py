@@ -40,6 +40,7 @@ class OneClickConfig:
     min_height_ratio: float = 0.75  # a cluster lower than this share of its prior's height gets the prior's
     merge_margin: float = 0.9  # m: a vehicle cluster this much over its prior has merged with clutter
     sparse_ratio: float = 0.6  # a vehicle cluster shorter than this share of its prior is a sparse view
+    few_points: int = 15  # a cluster with fewer points is pooled with those around it like a sparse view
     gather_margin: float = 0.2  # m: a sparse view pools the points within its prior's diagonal plus this
     gather_min_height: float = 0.25  # m above the ground plane, so ground residue is not pooled
     # Both keep the best prior-sized footprint holding the click, searched over
@@ -51,7 +52,7 @@ class OneClickConfig:
     window_points: int = 500  # footprints are scored on an evenly strided sample this big at most
     pick_radius: float = 0.6  # m: the click must be this close to a point
     snap_radius: float = 2.5  # m: a click on a stray point joins the nearest core point this close
-    max_restarts: int = 12  # clusters too small to be objects tried before giving up
+    max_restarts: int = 4  # clusters too small to be objects tried before giving up
     min_points: int = 5  # smaller clusters are noise, not objects
     max_points: int = 40000  # more and the cluster is a building or vegetation (a tanker at 6 m has ~28000)
     max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)

@@ -58,6 +58,10 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
     _refuse_clutter(index, members, config)
     box, shape, observed = _fit_members(index, members, config, label)
     prior = config.size_priors.get(shape) if shape in config.vehicles else None
+    if prior is None and label is None and len(members) < config.few_points:
+        # A handful of points (a far roof, a rear seen through a gap) tells no class: look for
+        # the rest of a vehicle around it, as for a sparse view, and let the pooled points say.
+        prior = config.size_priors[config.vehicles[0]]
     too_big = prior is not None and max(observed[0] - prior[0], observed[1] - prior[1]) > config.merge_margin
     if too_big:
         # Merged with a wall, a hedge or a neighbour: keep the points of the
@@ -70,7 +74,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         if config.min_points <= np.count_nonzero(inside) < len(members):
             members = members[inside]
             box, shape, observed = _fit_members(index, members, config, label)
-    elif prior is not None and observed[0] < config.sparse_ratio * prior[0]:
+    elif prior is not None and (observed[0] < config.sparse_ratio * prior[0] or shape not in config.vehicles):
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters.  Pool the points around it and keep the best footprint.
         pool = np.union1d(members, _around(index, index.object_xyz[members].mean(axis=0), prior, config, keep))
