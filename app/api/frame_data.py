@@ -102,7 +102,7 @@ def oneclick(seq: str, frame: str):
     camera = instance.label if instance is not None and label is None else None
     prepared = state.frames.get(ref).frame
     try:
-        result = one_click(prepared.index, point, label=label or camera,
+        result = one_click(prepared.index, point, label=label, hint=camera,
                            keep=instance.keep if instance is not None else None)
     except NoObjectError as exc:
         guess, placed = refused_click_offer(prepared.ground_model, point[:2], label or camera, exc.oversized)

@@ -167,6 +167,10 @@ def fit_box(
         target[long_axis], target[1 - long_axis] = prior[0], prior[1]
         if shape in config.keeps_length and extent[long_axis] >= config.truck_length[0]:
             target[long_axis] = extent[long_axis]  # a truck's length is its own: keep what was seen
+        if shape in config.keeps_footprint and len(xyz) >= config.footprint_min_points:
+            # A person seen densely shows the footprint itself (a stride, a bag, arms), and a heading
+            # no L-shape can read: the prior is only the least each side may be.
+            target = np.maximum(extent, config.footprint_min_side)
         for k in range(2):
             if extent[k] < target[k]:
                 grow = target[k] - extent[k]

@@ -81,6 +81,9 @@ class OneClickConfig:
     #                            beside a car makes a few cells tall, not the car a van)
     keeps_length: tuple[str, ...] = ("Truck", "Tram")  # classes too varied for a length prior: a length
     #                            seen at least the class's shortest (truck_length[0]) is kept as seen
+    keeps_footprint: tuple[str, ...] = ("Pedestrian",)  # seen with footprint_min_points, the footprint is the
+    footprint_min_points: int = 60  # points' own, each side at least footprint_min_side
+    footprint_min_side: float = 0.45  # m
     top_cut_margin: float = 0.005  # rad: a top this near the frame's highest beam was cut by the sensor's
     #                            field of view (a truck near the sensor): the height is at least the prior's
     min_object_top: float = 0.45  # m above the ground: a lower cluster is a kerb, ground residue or litter

@@ -18,6 +18,9 @@ from latte.oneclick.index import FrameIndex
 from latte.oneclick.window import best_window
 
 
+VEHICLE_CLASSES = ("Car", "Van", "Truck")
+
+
 @dataclass(frozen=True)
 class OneClickResult:
     """A fitted box, the frame indices (K,) of its cluster's points, and the class guessed for its prior."""
@@ -28,16 +31,23 @@ class OneClickResult:
 
 
 def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
-              keep: np.ndarray | None = None) -> OneClickResult:
+              keep: np.ndarray | None = None, hint: str | None = None) -> OneClickResult:
     """Fit a box to the object under a clicked LiDAR-frame point (3,), with the index's config.
 
     ``label`` forces that class's size prior.  ``keep`` (N,) bool over the frame's points:
     the only points the cluster may hold (the camera instance under the click and what the
     camera does not see), so a cluster merged with a neighbour or a wall is split where
-    the camera tells them apart.  Raises :class:`NoObjectError` with a readable reason when
+    the camera tells them apart.  ``hint``: the camera's class, which tells a vehicle from a
+    person but not a car from a van (COCO's "car" is both, its "truck" a pickup too): among
+    vehicles the points choose, otherwise the hint's prior shapes the box.  Raises :class:`NoObjectError` with a readable reason when
     there is no object: the click is far from every point, on the ground, on a lone point,
     or on something lower or smaller than any object class (a kerb, ground residue, a post).
     """
+    if hint is not None and label is None:
+        result = one_click(index, click, keep=keep)
+        if hint in VEHICLE_CLASSES and result.shape_class in VEHICLE_CLASSES:
+            return result
+        return one_click(index, click, label=hint, keep=keep)
     config = index.config
     click = np.asarray(click, dtype=np.float64).reshape(3)
     if len(index.points) == 0:

@@ -19,6 +19,7 @@ from scipy import ndimage
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick.boxfit import fit_box
 from latte.oneclick.index import FrameIndex
+from latte.oneclick.policy import VEHICLE_CLASSES
 
 
 @dataclass(frozen=True)
@@ -159,7 +160,11 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
                 continue
             # The instance's object goes on where the camera cannot see: its groups' unseen points.
             members = mine | (np.isin(groups, np.unique(groups[mine])) & ~seen & (ids < 0))
-            box, _ = _fit(index, usable[members], label)
+            box, shape = _fit(index, usable[members], None)  # the camera's "car" is a van too: the points say
+            if not (label in VEHICLE_CLASSES and shape in VEHICLE_CLASSES):
+                box, _ = _fit(index, usable[members], label)
+            else:
+                label = shape
             confidence = min(1.0, int(mine.sum()) / config.full_points)
             out.append(Proposal(box, label, float(inst.score) * (0.5 + 0.5 * confidence), "masks",
                                 int(members.sum())))
