@@ -15,8 +15,9 @@ import argparse
 import numpy as np
 from common import KITTI_DATA
 
-from latte.dataset import Dataset, load_points
+from latte.dataset import Dataset, load_calibration, load_points
 from latte.frame import prepare_frame
+from latte.geometry import bev_iou
 from latte.oneclick import propose
 from latte.reference import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
 
@@ -31,7 +32,7 @@ def main() -> None:
         print(f"(real KITTI data not found at {KITTI_DATA}; set LATTE_KITTI_DATA)")
         return
     seq = Dataset.discover(KITTI_DATA).sequences[SEQUENCE]
-    outcomes, found, total = [], 0, 0
+    outcomes, found, total, sure, sure_ok = [], 0, 0, 0, 0
     for frame_id, refs in reference_frames(RAW_REFERENCE / f"{SEQUENCE}.json").items():
         points = load_points(seq.frame(frame_id).velodyne)
         index = prepare_frame(points).index
@@ -41,6 +42,14 @@ def main() -> None:
         pairs = matched([p.box for p in proposals], [b for _, b in refs])
         found += len(pairs)
         total += len(refs)
+        calib = load_calibration(seq.frame(frame_id))
+        for p in proposals:
+            uv, depth = calib.project_velo(np.array([p.box.center]))
+            u, v = uv[0]
+            seen = depth[0] > 0 and 0 <= u < calib.image_size[0] and 0 <= v < calib.image_size[1]
+            if p.score >= 0.5 and seen and np.hypot(*p.box.center[:2]) <= 40:
+                sure += 1
+                sure_ok += any(bev_iou(p.box, b) >= 0.5 for _, b in refs)
         if args.verbose:
             for (label, box), r in zip(refs, rows, strict=True):
                 print(f"  {frame_id} {label:<6} {r.points:5d} pts at {np.hypot(*box.center[:2]):4.1f} m  "
@@ -55,7 +64,8 @@ def main() -> None:
           f"= {good / len(vehicles):.2f} (target 0.80); trucks refused {refused_trucks} (target 0); "
           f"class right {right}/{len(vehicles)} = {right / len(vehicles):.2f} (target 0.90); mean BEV "
           f"{np.mean([r.bev for r in vehicles]):.3f}")
-    print(f"  proposals, points alone: recall {found}/{total} = {found / total:.2f} (target 0.85)")
+    print(f"  proposals, points alone: recall {found}/{total} = {found / total:.2f} (target 0.85); precision of "
+          f"score >= 0.5 in the camera's view within 40 m: {sure_ok}/{sure} = {sure_ok / max(sure, 1):.2f}")
 
 
 if __name__ == "__main__":

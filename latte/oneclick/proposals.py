@@ -47,6 +47,7 @@ class ProposalConfig:
     pedestrian_min_side: float = 0.3  # a pedestrian's points span at least this (poles span less)
     pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
     skin: float = 0.25  # an object's points lie this near its faces turned to the sensor...
+    top_cell: float = 0.3  # m: the bird's-eye cells whose top points are on the upper surface
     solid_share: tuple[float, float] = (0.4, 0.8)  # ...this share of them scores 0 .. 1 (vegetation is hollow)
     ring: tuple[float, float] = (0.2, 0.8)  # an object stands in free space: points in this band around its box
     above: tuple[float, float] = (0.15, 1.0)  # m over its top: points there count as in the band (a trunk)
@@ -74,8 +75,9 @@ def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[B
 
 def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig) -> float:
     """How much a fitted box looks like its class: 1 at the prior's size, less the farther its sides
-    are; times how solid it is, the share of its points on the faces turned to the sensor (a vehicle
-    shows the LiDAR its sides, a bush or a tree scatters points through its volume)."""
+    are; times how solid it is, the share of its points on the faces turned to the sensor or on its
+    upper surface (a vehicle shows the LiDAR its sides and roof, a bush or a tree scatters points
+    through its volume)."""
     length, width, height = priors[label]
     err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
     rise = float(np.ptp(xyz[:, 2]))  # the height the points show, before the prior completed the box
@@ -86,6 +88,14 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     half = np.asarray(box.size[:2]) / 2
     faces = np.where(sensor < 0, -half, half)  # the face on the sensor's side, along each axis
     near = np.min(np.abs(local - faces), axis=1) <= config.skin
+    # Seen from above (a roof, a bonnet under a sensor mounted higher), the surface is the top of
+    # each bird's-eye cell: those points are on a face too.
+    cells = np.floor(local / config.top_cell).astype(np.int64)
+    cells -= cells.min(axis=0)
+    key = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
+    tops = np.full(int(key.max()) + 1, -np.inf)
+    np.maximum.at(tops, key, xyz[:, 2])
+    near |= xyz[:, 2] >= tops[key] - config.skin
     lo, hi = config.solid_share
     solid = float(np.clip((near.mean() - lo) / (hi - lo), 0.0, 1.0))
     return float(size_score * solid)
