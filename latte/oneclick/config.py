@@ -55,7 +55,7 @@ class OneClickConfig:
     max_restarts: int = 4  # clusters too small to be objects tried before giving up
     min_points: int = 5  # smaller clusters are noise, not objects
     max_points: int = 40000  # more and the cluster is a building or vegetation (a tanker at 6 m has ~28000)
-    max_extent: float = 25.0  # m: bigger clusters are buildings or vegetation (a semi-trailer is ~17 m)
+    max_extent: float = 20.0  # m: bigger clusters are buildings or vegetation (a bus is up to 18 m)
     yaw_steps: int = 90
     yaw_points: int = 600  # the yaw search runs on an evenly strided sample this big at most
     yaw_criterion: str = "both"  # "variance" (LATTE), "closeness" (Zhang), or "both": the tighter rectangle wins
@@ -84,7 +84,7 @@ class OneClickConfig:
     keeps_footprint: tuple[str, ...] = ("Pedestrian",)  # seen with footprint_min_points, the footprint is the
     footprint_min_points: int = 60  # points' own, each side at least footprint_min_side
     footprint_min_side: float = 0.45  # m
-    top_cut_margin: float = 0.005  # rad: a top this near the frame's highest beam was cut by the sensor's
+    top_cut_margin: float = 0.015  # rad: a top this near the frame's highest beam was cut by the sensor's
     #                            field of view (a truck near the sensor): the height is at least the prior's
     min_object_top: float = 0.45  # m above the ground: a lower cluster is a kerb, ground residue or litter
     min_object_side: float = 0.25  # m: a cluster whose footprint spans less is a pole, a post or noise...

@@ -93,6 +93,10 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         if len(gathered) > len(members):
             members = gathered
             box, shape, observed = _fit_members(index, members, config, label)
+    if shape is None and box.size[0] > config.truck_length[1]:
+        raise NoObjectError(
+            f"the cluster is {box.size[0]:.1f} m long, longer than any vehicle ({config.truck_length[1]:.0f} m): "
+            "a wall, a hedge or a building, not an object", oversized=True)
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
 
 
