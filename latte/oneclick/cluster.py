@@ -89,7 +89,7 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
     Raises :class:`NoObjectError` when no object is found that near.
     """
     vox = index.voxels
-    radius = _radius(vox, config)
+    radius = index.voxel_radius if config is index.config else _radius(vox, config)
     home = int(vox.of[seed])
     near = np.asarray(vox.tree.query_ball_point(vox.centroid[home], config.snap_radius), dtype=np.int64)
     core, _ = _core(vox, near, radius, config)

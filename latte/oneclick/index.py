@@ -71,6 +71,13 @@ class FrameIndex:
         """The object points pooled in ``config.voxel`` cells of the clustering metric, for cluster growth."""
         return Voxels.build(self.object_xyz * np.array([1.0, 1.0, self.z_scale]), self.config.voxel)
 
+    @cached_property
+    def voxel_radius(self) -> np.ndarray:
+        """Each voxel's neighbourhood radius for cluster growth under the index's config."""
+        from latte.oneclick.cluster import _radius
+
+        return _radius(self.voxels, self.config)
+
     def tree_xyz(self, positions: np.ndarray) -> np.ndarray:
         """Return object points at ``positions`` in the clustering metric (z scaled)."""
         return self.object_xyz[positions] * np.array([1.0, 1.0, self.z_scale])
