@@ -8,6 +8,7 @@ from typing import Any
 from flask import Flask
 
 from latte.dataset import Dataset
+from latte.tracking.poses import PoseJobs
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
 from latte.segmentation.weights import CLASSIFIER_WEIGHTS, MASKRCNN_WEIGHTS, resolve_weights
@@ -79,7 +80,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"])),
         segmenter=ModelSlot(lambda: _load_maskrcnn(cfg)),
         classifier=ModelSlot(lambda: _load_classifier(cfg)),
-        cache_dir=Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache"),
+        cache_dir=(cache := Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache")),
+        poses=PoseJobs(cache),
     )
     app.json.sort_keys = False
     errors.init_app(app)

@@ -11,6 +11,7 @@ from app.frames import FrameCache
 from latte.dataset import Dataset
 from latte.segmentation.sources import ModelSlot
 from latte.store import AnnotationStore
+from latte.tracking.poses import PoseJobs
 
 
 @dataclass
@@ -20,7 +21,8 @@ class LatteState:
     frames: FrameCache
     segmenter: ModelSlot  # Mask R-CNN, loaded on first use
     classifier: ModelSlot  # the Inception v3 crop classifier, loaded on first use
-    cache_dir: Path  # model results per frame
+    cache_dir: Path  # model results per frame, odometry poses per sequence
+    poses: PoseJobs  # odometry computed in the background
 
 
 def get_state() -> LatteState:

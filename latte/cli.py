@@ -1,4 +1,4 @@
-"""The ``latte`` command's library half (export, import, prelabel, weights); ``app.cli`` adds the server.
+"""The ``latte`` command's library half (export, import, prelabel, poses, weights); ``app.cli`` adds the server.
 
 Run as ``latte`` (``app.cli``, which adds ``serve`` and ``demo``); ``main`` here takes the
 library's commands only, so that nothing in ``latte`` imports the web app.
@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+import numpy as np
 
 
 def path_arg(value: str) -> Path:
@@ -128,6 +130,41 @@ def _prelabel(args: argparse.Namespace) -> int:
     return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
 
 
+def _poses(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from latte.dataset import Dataset
+    from latte.tracking.poses import cached_poses, oxts_poses, sequence_poses
+
+    dataset = Dataset.discover(args.data)
+    wanted = args.sequence or list(dataset.sequences)
+    sequences = [dataset.sequence(s) for s in wanted]  # unknown ids fail before any work
+    cache = args.annotations / ".cache"  # where the server keeps them too
+    for seq in sequences:
+        if not seq.is_sequence:
+            print(f"{seq.id}: a set of unrelated frames, no poses")
+            continue
+        if oxts_poses(seq) is not None:
+            print(f"{seq.id}: OXTS poses, nothing to compute")
+            continue
+        if cached_poses(cache, seq) is not None:
+            print(f"{seq.id}: odometry already computed")
+            continue
+        with tqdm(total=len(seq.frames), desc=seq.id, unit="frame") as bar:
+            def step(done: int, total: int, bar=bar) -> None:
+                bar.update(done - bar.n)
+
+            try:
+                poses = sequence_poses(seq, cache, step)
+            except KeyboardInterrupt:
+                print(f"\ninterrupted: {seq.id} not saved (odometry runs over the whole sequence)", file=sys.stderr)
+                return 130
+        end = poses.poses[seq.frames[-1].frame_id]
+        print(f"{seq.id}: {len(poses.poses)} poses, {float(np.linalg.norm(end[:3, 3])):.1f} m travelled, "
+              f"saved under {cache / 'poses'}")
+    return 0
+
+
 def _weights(args: argparse.Namespace) -> int:
     from latte.segmentation.weights import DOWNLOADABLE, WeightsUnavailable, download_weights
 
@@ -218,6 +255,18 @@ def build_parser() -> argparse.ArgumentParser:
                      help="where --boxes saves (default: ./annotations)")
     add_model_args(pre, classifier=False)
 
+    poses = sub.add_parser("poses", help="compute each sequence's sensor poses (LiDAR odometry) ahead of time",
+                           description="Where a drive has no OXTS, the sensor's poses come from LiDAR odometry "
+                                       "(KISS-ICP, about 20 ms a frame here): tracking keeps parked cars still "
+                                       "while the ego car moves. The server computes them in the background on "
+                                       "first use; this command does it ahead of time, with a progress bar, into "
+                                       "<annotations>/.cache/poses/<sequence>.json (recomputed when the scans "
+                                       "change). Drives with OXTS and sets of unrelated frames are skipped.")
+    poses.add_argument("--data", type=path_arg, required=True, help="the recordings")
+    poses.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
+    poses.add_argument("--annotations", type=path_arg, default="annotations",
+                       help="whose .cache/poses keeps them (default: ./annotations; the server's --annotations)")
+
     weights = sub.add_parser("weights", help="download model weights into torchvision's cache",
                              description="Model weights are never downloaded by the server or by prelabel; this "
                                          "command fetches torchvision's files into torchvision's cache "
@@ -252,6 +301,8 @@ def run(args: argparse.Namespace) -> int:
             return _export(args.data, args.annotations, args.format, args.out, args.sequence)
         if args.command == "prelabel":
             return _prelabel(args)
+        if args.command == "poses":
+            return _poses(args)
         return _import(args.data, args.annotations, args.format, args.sequence, args.labels, args.force)
     except (DatasetError, UnknownIdError, ExchangeError, StoreError, ValueError, OSError) as exc:
         print(f"latte {args.command}: {exc}", file=sys.stderr)

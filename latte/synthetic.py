@@ -59,8 +59,13 @@ class GroundShape:
     amplitude: float = 0.08
     wavelength: float = 35.0
     base: float = -1.73
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the sensor's (x, y, yaw) on a world-fixed ground
 
     def z(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        if self.origin != (0.0, 0.0, 0.0):  # the roll stays where it is in the world as the sensor moves
+            ox, oy, yaw = self.origin
+            c, s = math.cos(yaw), math.sin(yaw)
+            x, y = ox + c * x - s * y, oy + s * x + c * y
         k = 2 * np.pi / self.wavelength
         return self.base + self.slope[0] * x + self.slope[1] * y + self.amplitude * np.sin(k * x) * np.cos(k * y)
 
@@ -433,3 +438,98 @@ def _write_raw_calibration(date_dir: Path, calib: Calibration) -> None:
     velo = ["calib_time: synthetic", f"R: {row(calib.T_cam_velo[:3, :3])}", f"T: {row(calib.T_cam_velo[:3, 3])}"]
     (date_dir / "calib_cam_to_cam.txt").write_text("\n".join(cam) + "\n")
     (date_dir / "calib_velo_to_cam.txt").write_text("\n".join(velo) + "\n")
+
+
+def _pose(x: float, y: float, yaw: float) -> np.ndarray:
+    T = np.eye(4)
+    c, s = math.cos(yaw), math.sin(yaw)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:2, 3] = (x, y)
+    return T
+
+
+def street_objects(rng: np.random.Generator, ground: GroundShape, length: float = 110.0) -> list[SceneObject]:
+    """A street along +x in the world frame: building fronts on both sides (with gaps), poles,
+    parked cars, pedestrians on the pavements and traffic in both directions, including an
+    oncoming car at 15 m/s and two cars that pass each other 1.2 m apart (ids of moving objects
+    are their track ids; :func:`street_motions` gives their motion)."""
+    objects: list[SceneObject] = []
+
+    def add(label: str, x: float, y: float, yaw: float, size=None, **kw) -> None:
+        box = on_ground(ground, label, x, y, yaw, size)
+        track = len(objects) if label in SIZES else None
+        objects.append(SceneObject(len(objects), label, box, track_id=track,
+                                   reflectance=float(rng.uniform(0.2, 0.9)),
+                                   colour=tuple(int(c) for c in rng.integers(40, 230, size=3)), **kw))
+
+    # Traffic first: the ids 0.. are the movers (see street_motions).
+    add("Car", 14.0, -1.8, 0.0)             # ahead in the ego lane, a little faster
+    add("Car", 45.0, 1.8, math.pi)          # oncoming at 15 m/s
+    add("Car", 4.0, 5.2, 0.0)               # these two pass each other 1.2 m apart
+    add("Car", 48.0, 8.15, math.pi, (4.2, 1.75, 1.5))
+    add("Pedestrian", 10.0, -9.0, 0.0)
+    add("Pedestrian", 30.0, 9.5, math.pi)
+    add("Cyclist", 20.0, -5.5, 0.0)
+    for k, x in enumerate(np.arange(-6.0, length, 13.0)):  # parked cars along both kerbs
+        side = -7.2 if k % 2 == 0 else 11.4
+        add("Car" if k % 3 else "Van", float(x + rng.uniform(-1, 1)), side, float(rng.uniform(-0.05, 0.05)))
+    x = -20.0
+    while x < length:  # building fronts, 4-6 m tall, with gaps between them
+        size = (float(rng.uniform(6, 14)), 0.6, float(rng.uniform(4, 6)))
+        for y, face, shift in ((-11.0, 0.55, 0.0), (15.0, -0.55, float(rng.uniform(-2, 2)))):
+            add("Wall", x + size[0] / 2 + shift, y, 0.0, size)
+            for px in np.arange(x + 1.0, x + size[0] - 0.5, 3.0):  # pillars and door frames: a facade's relief
+                add("Wall", float(px + shift), y + face, 0.0, (0.4, 0.5, size[2]))
+        x += size[0] + float(rng.uniform(2, 5))
+    for x in np.arange(-15.0, length, 11.0):
+        add("Pole", float(x), -9.8, 0.0, (0.2, 0.2, 4.0))
+        add("Pole", float(x + 5.0), 13.6, 0.0, (0.2, 0.2, 4.0))
+    return objects
+
+
+def street_motions() -> dict[int, Motion]:
+    """The motion of :func:`street_objects`' movers, by object id."""
+    return {0: Motion(9.0), 1: Motion(15.0), 2: Motion(11.0), 3: Motion(10.0),
+            4: Motion(1.4), 5: Motion(1.3), 6: Motion(4.5)}
+
+
+def make_drive(seed: int = 0, n_frames: int = 30, dt: float = 0.1, ego_speed: float = 8.0,
+               ego_yaw_rate: float = 0.03, lidar: LidarConfig = LidarConfig()) -> tuple[list[Scene], list[np.ndarray]]:
+    """A drive down :func:`street_objects`' street: the sensor moves at ``ego_speed`` (m/s), slowly
+    turning (``ego_yaw_rate`` rad/s), on flat ground; the traffic moves by :func:`street_motions`.
+
+    Returns the scenes (points and truth boxes in each frame's own LiDAR frame, no OXTS) and
+    the true ``T_world_velo`` (4 x 4) of each frame; the world is the first frame's LiDAR frame.
+    """
+    from latte.tracking.ego import transform_box
+
+    rng = np.random.default_rng(seed)
+    # Level on the whole, with a gentle roll fixed in the world (a perfectly flat ground would show
+    # the same rings in every scan, as no real road does).
+    ground = GroundShape(slope=(0.0, 0.0), amplitude=0.06, wavelength=9.0, base=-lidar.sensor_height)
+    world = street_objects(rng, ground)
+    motions = street_motions()
+    ex = ey = eyaw = 0.0
+    scenes, poses = [], []
+    for _ in range(n_frames):
+        pose = _pose(ex, ey, eyaw)
+        to_velo = np.linalg.inv(pose)
+        here = [replace(o, box=transform_box(o.box, to_velo)) for o in world]
+        scenes.append(render_scene(here, rng, lidar, replace(ground, origin=(ex, ey, eyaw))))
+        poses.append(pose)
+        moved = []
+        for obj in world:
+            m = motions.get(obj.id)
+            if m is None:
+                moved.append(obj)
+                continue
+            c = obj.box.center
+            heading = obj.box.yaw
+            moved.append(replace(obj, box=Box3D((c[0] + m.speed * math.cos(heading) * dt,
+                                                 c[1] + m.speed * math.sin(heading) * dt, c[2]),
+                                                obj.box.size, wrap_angle(heading + m.yaw_rate * dt))))
+        world = moved
+        ex += ego_speed * math.cos(eyaw) * dt
+        ey += ego_speed * math.sin(eyaw) * dt
+        eyaw += ego_yaw_rate * dt
+    return scenes, poses

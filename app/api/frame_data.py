@@ -209,8 +209,18 @@ def propagate(seq: str, frame: str):
     target = state.dataset.frame(seq, to_frame)
     if target.frame_id == ref.frame_id:
         raise ValidationError("to_frame must differ from the frame propagated from")
+    sequence = state.dataset.sequence(seq)
+    if not sequence.is_sequence:
+        raise ApiError(422, "not_a_sequence",
+                       f"{sequence.id} is a set of unrelated frames: nothing is tracked from one into another")
+    poses = state.poses.ready(sequence)
+    if poses is None:
+        try:
+            state.poses.get(sequence)  # start the odometry for the next time; this one goes without
+        except RuntimeError:
+            pass  # the poses route says why it failed
     result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).frame.index,
-                              seq, ref.frame_id, target.frame_id)
+                              seq, ref.frame_id, target.frame_id, poses=poses)
     return jsonify({
         "boxes": [b.to_json() for b in result.boxes],
         "refound": result.refound,

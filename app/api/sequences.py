@@ -24,12 +24,35 @@ def list_sequences():
         out.append({
             "id": seq.id,
             "layout": seq.layout,
+            "kind": "sequence" if seq.is_sequence else "frames",  # frames: unrelated, nothing is tracked
             "frames": seq.frame_ids,
             "has_images": seq.has_images,
             "has_calibration": seq.has_calibration,
             "revisions": state.store.revisions(seq.id),
         })
     return jsonify({"sequences": out})
+
+
+@bp.get("/sequences/<seq>/poses")
+def poses(seq: str):
+    """``{source: "oxts" | "odometry", poses: {frame_id: [16 numbers, row-major T_world_velo]}}``.
+
+    Without OXTS the poses come from LiDAR odometry (KISS-ICP), computed once in the
+    background and kept on disk: while it runs this answers 202 ``{state: "computing",
+    done, total}``.  A set of unrelated frames has none: 422.
+    """
+    state = get_state()
+    sequence = state.dataset.sequence(seq)
+    if not sequence.is_sequence:
+        raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: it has no poses")
+    try:
+        answer = state.poses.get(sequence)
+    except RuntimeError as exc:
+        raise ApiError(500, "odometry_failed", str(exc)) from None
+    if isinstance(answer, tuple):
+        done, total = answer
+        return jsonify({"state": "computing", "done": done, "total": total}), 202
+    return jsonify(answer.to_json())
 
 
 @bp.get("/classes")

@@ -12,6 +12,7 @@ from latte.dataset import Dataset, FrameRef, Sequence
 from latte.oneclick import FrameIndex
 from latte.store import AnnotationStore
 from latte.tracking.ego import read_oxts, transform_box, velo_poses
+from latte.tracking.poses import SequencePoses
 from latte.tracking.propagate import PropagationResult, TrackingConfig, propagate
 
 
@@ -34,16 +35,22 @@ def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | No
 def propagate_frames(
     dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex],
     sequence_id: str, from_frame: str, to_frame: str, config: TrackingConfig | None = None,
+    poses: SequencePoses | None = None,
 ) -> PropagationResult:
     """Track the saved boxes of ``from_frame`` into ``to_frame``; writes no annotation.
 
     New boxes get their track id when they are made (one-click, drawing); a saved box of
     ``from_frame`` without one (saved by an older version, or imported) is tracked under
     a new id from the sequence's counter, and the result says so: saving that frame with
-    the ids keeps the track the same next time.
+    the ids keeps the track the same next time.  ``poses``: the sequence's ``T_world_velo``
+    (OXTS or odometry, :mod:`latte.tracking.poses`); without them the drive's OXTS is read
+    where it has it, else the ego motion is not compensated (and a note says so).
+    A set of unrelated frames (KITTI object frames) propagates nothing: ValueError.
     """
     config = config or TrackingConfig()
     seq = dataset.sequence(sequence_id)
+    if not seq.is_sequence:
+        raise ValueError(f"{seq.id} is a set of unrelated frames, not a sequence: nothing is tracked between them")
     src, dst = seq.frame(from_frame), seq.frame(to_frame)
     source = store.load(seq.id, src.frame_id)
     untracked = [b for b in source.boxes if b.track_id is None]
@@ -52,7 +59,12 @@ def propagate_frames(
     step = 1 if dst.index >= src.index else -1
     history_refs = [seq.frames[i] for i in range(src.index, src.index - step * config.history_frames, -step)
                     if 0 <= i < len(seq.frames)]
-    poses = ego_poses(seq, history_refs + [dst])
+    if poses is not None:
+        poses_by_index = {r.index: poses.poses[r.frame_id] for r in history_refs + [dst]}
+    else:
+        poses_by_index = ego_poses(seq, history_refs + [dst])
+    poses_known = poses is not None
+    poses = poses_by_index
     tracks = {}
     for b in source_boxes:
         if b.track_id is not None:
@@ -75,6 +87,7 @@ def propagate_frames(
     result.source_track_ids = given
     for box_id, track_id in given.items():
         result.notes.append(f"box {box_id} of {src.frame_id} had no track id: tracked as {track_id}")
-    if poses is None and any(r.oxts is None for r in history_refs + [dst]) and seq.layout == "kitti_raw":
-        result.notes.append("no OXTS poses for these frames: the ego motion is not compensated")
+    if poses is None and not poses_known:
+        result.notes.append("no poses for these frames yet (no OXTS; odometry not computed): the ego motion "
+                            "is not compensated")
     return result

@@ -69,7 +69,8 @@ async function open(seq, frame) {
     timings.frameLoaded = performance.now();
     // The seed's behaviour: a frame with no boxes starts from the previous frame's, tracked.
     const previous = editor.neighbour(-1);
-    if (editor.boxes.length === 0 && editor.revision === 0 && previous && editor.sequence.revisions[previous] > 0) {
+    if (editor.sequence.kind === 'sequence' && editor.boxes.length === 0 && editor.revision === 0 && previous
+        && editor.sequence.revisions[previous] > 0) {
       await track();
     }
   } catch (error) {
@@ -79,6 +80,10 @@ async function open(seq, frame) {
 
 // Carry the previous frame's saved boxes into this one (its own boxes are kept and matched).
 async function track() {
+  if (editor.sequence?.kind !== 'sequence') {
+    status('These are unrelated frames (a frame set, not a recording): nothing is tracked between them.', 'warn');
+    return;
+  }
   const previous = editor.neighbour(-1);
   if (!previous) { status('The first frame has no previous frame to track from.', 'warn'); return; }
   if (editor.dirty && !(await editor.save())) return;

@@ -1,0 +1,104 @@
+"""Sensor poses without OXTS: KISS-ICP odometry, its cache, the poses route, frame sets."""
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+from latte.dataset import Dataset
+from latte.synthetic import make_drive, write_raw_sequence
+from latte.tracking.poses import cached_poses, fingerprint, odometry_poses, sequence_poses
+
+DRIVE_FRAMES = 8
+
+
+@pytest.fixture(scope="module")
+def drive(tmp_path_factory):
+    """A synthetic street drive (8 m/s, slowly turning, no OXTS) in the KITTI raw layout, and its true poses."""
+    scenes, truth = make_drive(n_frames=DRIVE_FRAMES)
+    root = tmp_path_factory.mktemp("drive")
+    write_raw_sequence(scenes, root)
+    return root, truth
+
+
+def _sequence(root):
+    return next(iter(Dataset.discover(root).sequences.values()))
+
+
+def test_odometry_follows_the_moving_sensor(drive):
+    root, truth = drive
+    poses = odometry_poses(_sequence(root))
+    assert poses.source == "odometry"
+    for k, ref in enumerate(_sequence(root).frames):
+        est = poses.poses[ref.frame_id]
+        assert np.linalg.norm(est[:3, 3] - truth[k][:3, 3]) <= 0.1, k
+        yaw = math.atan2(est[1, 0], est[0, 0]) - math.atan2(truth[k][1, 0], truth[k][0, 0])
+        assert abs(math.degrees(math.remainder(yaw, 2 * math.pi))) <= 0.5, k
+    assert np.linalg.norm(truth[-1][:3, 3]) > 5  # it did move
+
+
+def test_poses_are_cached_and_recomputed_when_a_scan_changes(drive, tmp_path):
+    root, _ = drive
+    seq = _sequence(root)
+    first = sequence_poses(seq, tmp_path)
+    path = tmp_path / "poses" / f"{seq.id}.json"
+    assert json.loads(path.read_text())["fingerprint"] == fingerprint(seq)
+    again = cached_poses(tmp_path, seq)
+    assert again is not None
+    assert all(np.allclose(again.poses[f], first.poses[f]) for f in first.poses)
+    scan = seq.frames[-1].velodyne
+    stat = scan.stat()
+    import os
+
+    os.utime(scan, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10**9))  # the scan was replaced
+    try:
+        assert cached_poses(tmp_path, _sequence(root)) is None
+    finally:
+        os.utime(scan, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    path.write_text("{not json")
+    assert cached_poses(tmp_path, seq) is None  # a torn file is recomputed, never trusted
+
+
+def test_a_frame_set_has_no_poses(kitti_object):
+    frames = next(iter(Dataset.discover(kitti_object).sequences.values()))
+    assert not frames.is_sequence
+    with pytest.raises(ValueError, match="unrelated frames"):
+        sequence_poses(frames, None)
+
+
+def test_poses_route_computes_in_the_background(drive, tmp_path):
+    from app import create_app
+
+    root, truth = drive
+    client = create_app({"DATA_DIR": str(root), "ANNOTATIONS_DIR": str(tmp_path / "ann"), "TESTING": True}).test_client()
+    seq = client.get("/api/sequences").get_json()["sequences"][0]
+    assert seq["kind"] == "sequence"
+    first = client.get(f"/api/sequences/{seq['id']}/poses")
+    assert first.status_code == 202
+    assert first.get_json()["state"] == "computing" and first.get_json()["total"] == DRIVE_FRAMES
+    deadline = time.monotonic() + 120
+    while (reply := client.get(f"/api/sequences/{seq['id']}/poses")).status_code == 202:
+        assert time.monotonic() < deadline, "odometry never finished"
+        time.sleep(0.2)
+    assert reply.status_code == 200
+    body = reply.get_json()
+    assert body["source"] == "odometry" and set(body["poses"]) == set(seq["frames"])
+    last = np.array(body["poses"][seq["frames"][-1]]).reshape(4, 4)
+    assert np.linalg.norm(last[:3, 3] - truth[-1][:3, 3]) <= 0.1
+    assert (tmp_path / "ann" / ".cache" / "poses" / f"{seq['id']}.json").is_file()
+    assert client.get("/api/sequences/nope/poses").status_code == 404
+
+
+def test_frame_sets_are_not_tracked_and_have_no_poses(kitti_object, tmp_path):
+    from app import create_app
+
+    client = create_app({"DATA_DIR": str(kitti_object.parent.parent), "ANNOTATIONS_DIR": str(tmp_path),
+                         "TESTING": True}).test_client()
+    frames = next(s for s in client.get("/api/sequences").get_json()["sequences"] if s["layout"] == "kitti_object")
+    assert frames["kind"] == "frames"
+    assert client.get(f"/api/sequences/{frames['id']}/poses").status_code == 422
+    reply = client.post(f"/api/frames/{frames['id']}/000003/propagate", json={"to_frame": "000004"})
+    assert reply.status_code == 422
+    assert "unrelated frames" in reply.get_json()["detail"]
