@@ -102,3 +102,43 @@ def test_frame_sets_are_not_tracked_and_have_no_poses(kitti_object, tmp_path):
     reply = client.post(f"/api/frames/{frames['id']}/000003/propagate", json={"to_frame": "000004"})
     assert reply.status_code == 422
     assert "unrelated frames" in reply.get_json()["detail"]
+
+
+def test_tracking_while_the_sensor_moves_from_a_single_keyframe(drive, tmp_path):
+    """One keyframe of truth (no velocity), tracked one frame on with the odometry poses: parked cars
+    stay put, the car coming at 15 m/s is followed (bench/bench_ego_tracking.py says how closely), and
+    no two tracks take the same object."""
+    from latte.annotation import BoxAnnotation
+    from latte.frame import read_frame
+    from latte.geometry import bev_iou
+    from latte.store import AnnotationStore
+    from latte.synthetic import make_drive
+    from latte.tracking.sequence import propagate_frames
+
+    root, _ = drive
+    dataset = Dataset.discover(root)
+    seq = next(iter(dataset.sequences.values()))
+    poses = sequence_poses(seq, tmp_path / "cache")
+    scenes, _ = make_drive(n_frames=DRIVE_FRAMES)  # the same drive's truth (deterministic)
+    good = total = 0
+    for t in (2, 5):
+        store = AnnotationStore(tmp_path / f"ann{t}")
+        store.save(seq.id, seq.frames[t].frame_id, 0, [
+            BoxAnnotation(f"o{o.id}", o.box, o.label, track_id=o.track_id, verified=True)
+            for o in scenes[t].objects if o.is_object])
+        result = propagate_frames(dataset, store, lambda r: read_frame(r.velodyne).index, seq.id,
+                                  seq.frames[t].frame_id, seq.frames[t + 1].frame_id, poses=poses)
+        truth = {o.track_id: o for o in scenes[t + 1].objects
+                 if o.is_object and np.count_nonzero(scenes[t + 1].point_ids == o.id) >= 30}
+        for box in result.boxes:
+            if box.track_id in truth:
+                obj = truth[box.track_id].box
+                ok = math.dist(box.box.center[:2], obj.center[:2]) <= 0.3 and bev_iou(box.box, obj) >= 0.7
+                good += ok
+                total += 1
+                if box.track_id == 1:  # the oncoming car, 1.5 m a frame: followed, not left where it was
+                    assert not box.attributes.get("predicted")
+                    assert math.dist(box.box.center[:2], obj.center[:2]) <= 1.0, (box.box, obj)
+        boxes = [b.box for b in result.boxes]
+        assert not [(i, j) for i in range(len(boxes)) for j in range(i) if bev_iou(boxes[i], boxes[j]) > 0.1]
+    assert total >= 20 and good / total >= 0.8, (good, total)

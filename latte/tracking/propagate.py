@@ -33,11 +33,22 @@ class TrackingConfig:
     history_frames: int = 5  # a track's filter is built from its boxes in this many earlier frames
     search_margin: float = 0.5  # m: points this far outside the predicted box may seed the re-fit
     region_margin: float = 1.5  # m: the re-fit sees only the points within the prediction grown by this...
-    max_refit_points: int = 1500  # ...evenly thinned to at most this many
+    max_refit_points: int = 4000  # ...evenly thinned to at most this many (thinner, a near car falls apart)
     max_refit_shift: float = 1.5  # m: a re-fit farther than this from the prediction is not the object
     associate_distance: float = 2.0  # m: an existing box this near a prediction is that track
     min_points: int = 5  # fewer points in and near the prediction and the object is not re-found
+    refit_starts: int = 3  # clusters near the prediction a re-fit starts from; a later one's box replaces the
+    refit_better: float = 1.3  # first's when it holds this many times as many of the points near the
+    refit_better_points: int = 5  # prediction, and this many more
+    refit_enough: float = 0.6  # a box holding this share of them ends the search
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
+    # A track seen once has no velocity: it may have moved as far as its class can in the time
+    # since (m/s; 10 Hz frames: a car up to 3 m a frame), along its heading, little across it.
+    max_speed: dict[str, float] = field(default_factory=lambda: {
+        "Car": 30.0, "Van": 30.0, "Truck": 25.0, "Tram": 20.0, "Cyclist": 10.0,
+        "Pedestrian": 3.0, "Person_sitting": 1.0, "Misc": 3.0})
+    unknown_speed: float = 15.0  # m/s: an unlabelled track's
+    lateral_reach: float = 0.6  # m: how far across its heading an object without a velocity may have moved
     # The re-fit of an unlabelled track is sized by the track's own box under this class's name
     # (the name only says that the vehicle repairs of one-click apply).
     unlabelled_shape: str = "Car"
@@ -66,20 +77,30 @@ def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> B
     return track
 
 
-def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: TrackingConfig) -> Box3D | None:
+def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: TrackingConfig,
+          reach: float | None = None, taken: list[Box3D] | None = None) -> Box3D | None:
     """Re-find the object near a predicted box on the target frame's points; None when it is not there.
 
     Only the points of a region around the prediction take part (the re-fit cannot
-    wander into walls or neighbours), evenly thinned where dense.
+    wander into walls or neighbours), evenly thinned where dense.  ``reach`` (m): how far
+    along its heading the object may be from the prediction (a track without a velocity:
+    as far as its class moves in the time since); None for a track whose velocity is
+    known.  ``taken``: other tracks' boxes in this frame, whose points this one may not take.
     """
     if len(index.object_xyz) == 0:
         return None
     margin = config.region_margin
-    region = Box3D(predicted.center, (predicted.size[0] + 2 * margin, predicted.size[1] + 2 * margin,
+    along = config.search_margin if reach is None else reach
+    across = config.search_margin if reach is None else min(reach, config.lateral_reach)
+    region = Box3D(predicted.center, (predicted.size[0] + 2 * (along + margin), predicted.size[1] + 2 * (across + margin),
                                       predicted.size[2] + 1.0), predicted.yaw)
     near = index.near(np.asarray(predicted.center), float(np.linalg.norm(region.size)) / 2)
     near = near[region.contains(index.object_xyz[near])] if len(near) else near
-    grown = Box3D(predicted.center, tuple(s + 2 * config.search_margin for s in predicted.size), predicted.yaw)
+    for other in taken or ():
+        if len(near):
+            near = near[~other.contains(index.object_xyz[near])]
+    grown = Box3D(predicted.center, (predicted.size[0] + 2 * along, predicted.size[1] + 2 * across,
+                                     predicted.size[2] + 2 * config.search_margin), predicted.yaw)
     seeds = near[grown.contains(index.object_xyz[near])] if len(near) else near
     if len(seeds) < config.min_points:
         return None
@@ -89,15 +110,39 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size})
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
-    xyz = local.object_xyz
-    seed = xyz[np.argmin(np.linalg.norm(xyz - np.asarray(predicted.center), axis=1))]
-    try:
-        fitted = one_click(local, seed, label=shape).box
-    except NoObjectError:
+    # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
+    # from the seed points' clusters nearest the prediction and keeps the box, of the track's
+    # size, that holds the most of them.
+    seed_xyz = index.object_xyz[seeds]
+    order = np.argsort(np.linalg.norm(seed_xyz - np.asarray(predicted.center), axis=1))
+    tried = np.zeros(len(index.object_xyz), dtype=bool)
+    best, best_key = None, None
+    limit = config.max_refit_shift if reach is None else reach + config.search_margin
+    starts = 0
+    for k in order:
+        if tried[seeds[k]] or starts >= config.refit_starts:
+            continue
+        starts += 1
+        try:
+            result = one_click(local, seed_xyz[k], label=shape)
+        except NoObjectError:
+            tried[seeds[k]] = True
+            continue
+        tried[keep[local.object_position[result.point_indices]]] = True
+        tried[seeds[k]] = True
+        fitted = result.box
+        shift = float(np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1]))
+        if shift > limit:
+            continue
+        held = int(np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(seed_xyz)))
+        # The nearest cluster's box stands unless another holds clearly more of the points.
+        if best_key is None or held >= config.refit_better * best_key + config.refit_better_points:
+            best, best_key = fitted, held
+        if held >= config.refit_enough * len(seeds):
+            break  # it holds most of what is there: no other start can beat it
+    if best is None:
         return None
-    shift = np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1])
-    if shift > config.max_refit_shift:
-        return None
+    fitted = best
     if max(predicted.size[:2]) < config.small_object:
         # A pedestrian's points say nothing about its heading: keep the track's.
         return Box3D(fitted.center, fitted.size, predicted.yaw)
@@ -132,11 +177,21 @@ def propagate(
                 result.boxes[k] = replace(existing[k], track_id=free_tracks[i])
                 taken.add(free_tracks[i])
                 result.associated += 1
-    for tid in predicted:
-        if tid in taken:
-            continue
+    # Tracks with a velocity first (they know where to look), then by distance: two tracks never
+    # take the same points.
+    held: list[Box3D] = []
+    order = sorted((t for t in predicted if t not in taken),
+                   key=lambda t: (len(tracks[t][1]) < 2, float(np.hypot(*predicted[t].center[:2]))))
+    for tid in order:
         ann, track = predictions[tid]
-        fitted = refit(index, predicted[tid], ann.label, config)
+        history = tracks[tid][1]
+        reach = None
+        if len(history) < 2:
+            gap = abs(target_time - max(time for time, _ in history))
+            reach = config.max_speed.get(ann.label, config.unknown_speed) * gap
+        fitted = refit(index, predicted[tid], ann.label, config, reach, held)
+        if fitted is not None:
+            held.append(Box3D(fitted.center, tuple(s + 0.2 for s in fitted.size), fitted.yaw))
         if fitted is None:
             box, is_predicted = predicted[tid], True
             result.predicted += 1

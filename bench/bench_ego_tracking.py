@@ -1,0 +1,116 @@
+"""Tracking while the sensor moves: the synthetic street drive, poses from odometry (no OXTS).
+
+    python bench/bench_ego_tracking.py [--frames 30]
+
+The drive (latte.synthetic.make_drive: ego 8 m/s slowly turning, parked cars, a car ahead,
+an oncoming car at 15 m/s, two cars passing each other 1.2 m apart, pedestrians, a cyclist)
+is written in the KITTI raw layout; poses come from latte.tracking.poses (KISS-ICP), and
+every step runs latte.tracking.sequence.propagate_frames through a store, as the server does.
+
+One step from a single keyframe: each frame's truth saved alone (no history, so no velocity),
+tracked into the next frame; the share of objects with >= 30 points within 0.3 m and BEV IoU
+>= 0.7 there (target 95 %).  Ten uncorrected steps: frame 0's truth tracked to frame 10, each
+step's output saved as the next step's input; the share within 0.5 m (target 90 %) and the
+id switches (a track ending on another object than it started on; target 0).  With and
+without the poses, to show what the ego motion costs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from common import REPO  # noqa: F401  (puts the repository on the path)
+
+from latte.annotation import BoxAnnotation
+from latte.dataset import Dataset
+from latte.frame import read_frame
+from latte.geometry import bev_iou
+from latte.store import AnnotationStore
+from latte.synthetic import make_drive, write_raw_sequence
+from latte.tracking.poses import sequence_poses
+from latte.tracking.sequence import propagate_frames
+
+MIN_POINTS = 30
+
+
+def _truth_boxes(scene) -> list[BoxAnnotation]:
+    return [BoxAnnotation(f"o{o.id}", o.box, o.label, track_id=o.track_id, verified=True)
+            for o in scene.objects if o.is_object]
+
+
+def _seen(scene) -> dict[int, object]:
+    return {o.track_id: o for o in scene.objects
+            if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= MIN_POINTS}
+
+
+def run(scenes, dataset, seq, tmp: Path, poses) -> None:
+    indexes = {}
+
+    def index_of(ref):
+        if ref.frame_id not in indexes:
+            indexes[ref.frame_id] = read_frame(ref.velodyne).index
+        return indexes[ref.frame_id]
+
+    good = total = 0
+    misses: dict[str, int] = {}
+    for t in range(len(seq.frames) - 1):
+        store = AnnotationStore(tmp / f"one-{poses is not None}-{t}")
+        store.save(seq.id, seq.frames[t].frame_id, 0, _truth_boxes(scenes[t]))
+        result = propagate_frames(dataset, store, index_of, seq.id, seq.frames[t].frame_id,
+                                  seq.frames[t + 1].frame_id, poses=poses)
+        seen = _seen(scenes[t + 1])
+        for box in result.boxes:
+            obj = seen.get(box.track_id)
+            if obj is None:
+                continue
+            total += 1
+            ok = math.dist(box.box.center[:2], obj.box.center[:2]) <= 0.3 and bev_iou(box.box, obj.box) >= 0.7
+            good += ok
+            if not ok:
+                misses[f"{obj.label} {obj.track_id}"] = misses.get(f"{obj.label} {obj.track_id}", 0) + 1
+    steps = min(10, len(seq.frames) - 1)
+    store = AnnotationStore(tmp / f"ten-{poses is not None}")
+    store.save(seq.id, seq.frames[0].frame_id, 0, _truth_boxes(scenes[0]))
+    for t in range(steps):
+        result = propagate_frames(dataset, store, index_of, seq.id, seq.frames[t].frame_id,
+                                  seq.frames[t + 1].frame_id, poses=poses)
+        store.save(seq.id, seq.frames[t + 1].frame_id, 0, result.boxes)
+    final = store.load(seq.id, seq.frames[steps].frame_id).boxes
+    seen = _seen(scenes[steps])
+    within = sum(1 for b in final if b.track_id in seen
+                 and math.dist(b.box.center[:2], seen[b.track_id].box.center[:2]) <= 0.5)
+    everything = {o.track_id: o for o in scenes[steps].objects if o.is_object}
+    switches = 0
+    for b in final:  # the nearest true object of a track's box is the track's own object
+        nearest = min(everything.values(), key=lambda o: math.dist(b.box.center[:2], o.box.center[:2]))
+        switches += nearest.track_id != b.track_id and b.track_id in seen
+    how = "with odometry poses" if poses is not None else "without poses   "
+    print(f"  {how}: one step from a single keyframe {good}/{total} = {good / max(total, 1):.1%} within 0.3 m "
+          f"and BEV 0.7 (target 95 %); after {steps} uncorrected steps {within}/{len(seen)} = "
+          f"{within / max(len(seen), 1):.0%} within 0.5 m (target 90 %), {switches} id switches (target 0)")
+    if misses:
+        print("    one-step misses (object: steps): " + ", ".join(f"{k}: {v}" for k, v in sorted(misses.items())))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--frames", type=int, default=30)
+    args = parser.parse_args()
+    scenes, _ = make_drive(n_frames=args.frames)
+    with tempfile.TemporaryDirectory() as tmp:
+        write_raw_sequence(scenes, Path(tmp) / "data")
+        dataset = Dataset.discover(Path(tmp) / "data")
+        seq = next(iter(dataset.sequences.values()))
+        poses = sequence_poses(seq, Path(tmp) / "cache")
+        print(f"tracking on the synthetic street drive ({args.frames} frames, ego 8 m/s, no OXTS), "
+              f"objects with >= {MIN_POINTS} points")
+        run(scenes, dataset, seq, Path(tmp), poses)
+        run(scenes, dataset, seq, Path(tmp), None)
+
+
+if __name__ == "__main__":
+    main()
