@@ -8,11 +8,11 @@ from typing import Any
 from flask import Flask
 
 from latte.dataset import Dataset
-from latte.tracking.poses import PoseJobs
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
 from latte.segmentation.weights import CLASSIFIER_WEIGHTS, MASKRCNN_WEIGHTS, resolve_weights
 from latte.store import AnnotationStore
+from latte.tracking.poses import PoseJobs
 
 
 # torch and torchvision are imported when a model is first loaded, not when the app starts; the weights

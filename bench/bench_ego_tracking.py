@@ -12,7 +12,9 @@ tracked into the next frame; the share of objects with >= 30 points within 0.3 m
 >= 0.7 there (target 95 %).  Ten uncorrected steps: frame 0's truth tracked to frame 10, each
 step's output saved as the next step's input; the share within 0.5 m (target 90 %) and the
 id switches (a track ending on another object than it started on; target 0).  With and
-without the poses, to show what the ego motion costs.
+without the poses, to show what the ego motion costs.  Interpolation: keyframes of truth 10
+frames apart, every frame between filled by latte.tracking.interpolate (target 95 % within
+0.3 m and BEV 0.7).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from latte.frame import read_frame
 from latte.geometry import bev_iou
 from latte.store import AnnotationStore
 from latte.synthetic import make_drive, write_raw_sequence
+from latte.tracking.interpolate import interpolate_track
 from latte.tracking.poses import sequence_poses
 from latte.tracking.sequence import propagate_frames
 
@@ -96,6 +99,40 @@ def run(scenes, dataset, seq, tmp: Path, poses) -> None:
         print("    one-step misses (object: steps): " + ", ".join(f"{k}: {v}" for k, v in sorted(misses.items())))
 
 
+def interpolation(scenes, dataset, seq, tmp: Path, poses, gap: int = 10) -> None:
+    """Keyframes of truth ``gap`` frames apart; every track's frames between them interpolated."""
+    store = AnnotationStore(tmp / "interpolation")
+    keys = list(range(0, len(seq.frames), gap))
+    for t in keys:
+        store.save(seq.id, seq.frames[t].frame_id, 0, _truth_boxes(scenes[t]))
+    indexes = {}
+
+    def index_of(ref):
+        if ref.frame_id not in indexes:
+            indexes[ref.frame_id] = read_frame(ref.velodyne).index
+        return indexes[ref.frame_id]
+
+    good = total = 0
+    misses: dict[str, int] = {}
+    tracks = {o.track_id for o in scenes[0].objects if o.is_object}
+    for track in sorted(tracks):
+        result = interpolate_track(dataset, store, index_of, seq.id, track, poses)
+        for frame_id, box in result.boxes.items():
+            t = seq.frame(frame_id).index
+            obj = _seen(scenes[t]).get(track)
+            if obj is None:
+                continue
+            total += 1
+            ok = math.dist(box.box.center[:2], obj.box.center[:2]) <= 0.3 and bev_iou(box.box, obj.box) >= 0.7
+            good += ok
+            if not ok:
+                misses[f"{obj.label} {track}"] = misses.get(f"{obj.label} {track}", 0) + 1
+    print(f"  interpolation, keyframes {gap} frames apart (frames {keys}): {good}/{total} = "
+          f"{good / max(total, 1):.1%} of the boxes between within 0.3 m and BEV 0.7 (target 95 %)")
+    if misses:
+        print("    misses (object: frames): " + ", ".join(f"{k}: {v}" for k, v in sorted(misses.items())))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=30)
@@ -110,6 +147,7 @@ def main() -> None:
               f"objects with >= {MIN_POINTS} points")
         run(scenes, dataset, seq, Path(tmp), poses)
         run(scenes, dataset, seq, Path(tmp), None)
+        interpolation(scenes, dataset, seq, Path(tmp), poses)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ from typing import Any
 from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import CLASSES
 
-BOX_SOURCES = ("oneclick", "tracked", "fusion", "manual", "imported", "auto")  # who made a box
+BOX_SOURCES = ("oneclick", "tracked", "fusion", "manual", "imported", "auto", "interpolated")  # who made a box
 BOX_KEYS = ("id", "track_id", "label", "center", "size", "yaw", "source", "verified", "attributes")
 _ID = re.compile(r"^[A-Za-z0-9_.:-]{1,64}$")
 MAX_ATTRIBUTES_BYTES = 4096

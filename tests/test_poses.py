@@ -72,7 +72,8 @@ def test_poses_route_computes_in_the_background(drive, tmp_path):
     from app import create_app
 
     root, truth = drive
-    client = create_app({"DATA_DIR": str(root), "ANNOTATIONS_DIR": str(tmp_path / "ann"), "TESTING": True}).test_client()
+    app = create_app({"DATA_DIR": str(root), "ANNOTATIONS_DIR": str(tmp_path / "ann"), "TESTING": True})
+    client = app.test_client()
     seq = client.get("/api/sequences").get_json()["sequences"][0]
     assert seq["kind"] == "sequence"
     first = client.get(f"/api/sequences/{seq['id']}/poses")
@@ -142,3 +143,53 @@ def test_tracking_while_the_sensor_moves_from_a_single_keyframe(drive, tmp_path)
         boxes = [b.box for b in result.boxes]
         assert not [(i, j) for i in range(len(boxes)) for j in range(i) if bev_iou(boxes[i], boxes[j]) > 0.1]
     assert total >= 20 and good / total >= 0.8, (good, total)
+
+
+def test_interpolation_fills_the_frames_between_keyframes(drive, tmp_path):
+    """Keyframes of truth in frames 0 and 7: the frames between are filled along each track's motion
+    and re-fitted; with save they become new revisions, never over a verified box."""
+    from app import create_app
+    from latte.annotation import BoxAnnotation
+    from latte.geometry import bev_iou
+    from latte.store import AnnotationStore
+    from latte.synthetic import make_drive
+
+    root, _ = drive
+    scenes, _ = make_drive(n_frames=DRIVE_FRAMES)
+    app = create_app({"DATA_DIR": str(root), "ANNOTATIONS_DIR": str(tmp_path / "ann"), "TESTING": True})
+    client = app.test_client()
+    seq = client.get("/api/sequences").get_json()["sequences"][0]
+    frames = seq["frames"]
+    store = AnnotationStore(tmp_path / "ann")
+    for t in (0, DRIVE_FRAMES - 1):
+        store.save(seq["id"], frames[t], 0, [BoxAnnotation(f"k{o.id}-{t}", o.box, o.label, track_id=o.track_id,
+                                                           verified=True) for o in scenes[t].objects if o.is_object])
+    held = [o for o in scenes[3].objects if o.track_id == 0][0]  # a verified box the save must keep
+    store.save(seq["id"], frames[3], 0, [BoxAnnotation("mine", held.box, "Car", track_id=0, verified=True)])
+    deadline = time.monotonic() + 120
+    while client.get(f"/api/sequences/{seq['id']}/poses").status_code == 202:
+        assert time.monotonic() < deadline
+        time.sleep(0.2)
+    good = total = 0
+    for track in (0, 1, 2, 8):  # the car ahead, the oncoming car, a passing car, a parked car
+        reply = client.post(f"/api/sequences/{seq['id']}/interpolate", json={"track_id": track})
+        assert reply.status_code == 200, reply.get_json()
+        body = reply.get_json()
+        assert body["keyframes"] == [frames[0], frames[3], frames[-1]] if track == 0 else [frames[0], frames[-1]]
+        assert body["written"] == []
+        for frame_id, box in body["boxes"].items():
+            assert box["source"] == "interpolated" and not box["verified"] and box["track_id"] == track
+            obj = [o for o in scenes[frames.index(frame_id)].objects if o.track_id == track][0].box
+            from latte.geometry import Box3D
+
+            mine = Box3D(box["center"], box["size"], box["yaw"])
+            total += 1
+            good += math.dist(mine.center[:2], obj.center[:2]) <= 0.3 and bev_iou(mine, obj) >= 0.7
+    assert total == 5 + 3 * 6 and good / total >= 0.85, (good, total)  # track 0 has a keyframe in frame 3 too
+    reply = client.post(f"/api/sequences/{seq['id']}/interpolate", json={"track_id": 0, "save": True})
+    assert frames[3] not in reply.get_json()["written"] and frames[1] in reply.get_json()["written"]
+    assert [b.id for b in store.load(seq["id"], frames[3]).boxes] == ["mine"]
+    assert [b.source for b in store.load(seq["id"], frames[1]).boxes if b.track_id == 0] == ["interpolated"]
+    for payload, status in (({"track_id": "0"}, 400), ({}, 400), ({"track_id": 0, "save": "yes"}, 400),
+                            ({"track_id": 999}, 422)):
+        assert client.post(f"/api/sequences/{seq['id']}/interpolate", json=payload).status_code == status, payload

@@ -21,7 +21,7 @@ from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation
 from latte.calibration import CalibrationError
-from latte.fusion.camera import CameraLabelUnavailable, NoImageError, camera_label, ClickedInstance, clicked_instance
+from latte.fusion.camera import CameraLabelUnavailable, ClickedInstance, NoImageError, camera_label, clicked_instance
 from latte.fusion.render import masked_image
 from latte.labels.classes import keyword_label
 from latte.segmentation.sources import MASK_SOURCES, SegmentationUnavailable

@@ -7,11 +7,14 @@ import zipfile
 
 from flask import Blueprint, Response, jsonify, request
 
+from app.api.requests import json_object, require
 from app.errors import ApiError
 from app.state import get_state
+from latte.annotation import ValidationError
 from latte.exchange import FORMATS, export_sequence
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS
+from latte.tracking.interpolate import interpolate_track, save_interpolation
 
 bp = Blueprint("sequences", __name__, url_prefix="/api")
 
@@ -53,6 +56,46 @@ def poses(seq: str):
         done, total = answer
         return jsonify({"state": "computing", "done": done, "total": total}), 202
     return jsonify(answer.to_json())
+
+
+@bp.post("/sequences/<seq>/interpolate")
+def interpolate(seq: str):
+    """``{track_id, save?}`` -> ``{boxes: {frame_id: box}, keyframes, not_refitted, written}``.
+
+    Fills the frames between the track's keyframes (boxes made or verified by hand) along
+    its motion in the world frame, each re-fitted on its points keeping the size; source
+    "interpolated", unverified.  Nothing is saved unless ``save`` is true: then each box is
+    written into its frame as a new revision (``written``), never over a verified box.
+    """
+    state = get_state()
+    sequence = state.dataset.sequence(seq)
+    if not sequence.is_sequence:
+        raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: nothing lies between them")
+    data = json_object()
+    track = require(data, "track_id")
+    if not isinstance(track, int) or isinstance(track, bool) or track < 0:
+        raise ValidationError(f"track_id must be a non-negative integer, got {track!r:.40}")
+    save = data.get("save", False)
+    if not isinstance(save, bool):
+        raise ValidationError(f"save must be true or false, got {save!r:.20}")
+    poses = state.poses.ready(sequence)
+    if poses is None:
+        try:
+            answer = state.poses.get(sequence)
+        except RuntimeError as exc:
+            raise ApiError(500, "odometry_failed", str(exc)) from None
+        if isinstance(answer, tuple):
+            raise ApiError(503, "poses_computing", f"the sensor's poses are being computed ({answer[0]} of "
+                           f"{answer[1]} frames): interpolate again in a moment", retry_after=2)
+        poses = answer
+    try:
+        result = interpolate_track(state.dataset, state.store, lambda r: state.frames.get(r).frame.index, seq,
+                                   track, poses)
+    except ValueError as exc:
+        raise ApiError(422, "cannot_interpolate", str(exc)) from None
+    written = save_interpolation(state.store, seq, result) if save else []
+    return jsonify({"boxes": {f: b.to_json() for f, b in result.boxes.items()}, "keyframes": result.keyframes,
+                    "not_refitted": result.not_refitted, "written": written})
 
 
 @bp.get("/classes")

@@ -17,7 +17,6 @@ from latte.oneclick.config import NoObjectError, OneClickConfig
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.window import best_window
 
-
 VEHICLE_CLASSES = ("Car", "Van", "Truck")
 
 
@@ -39,9 +38,10 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
     camera does not see), so a cluster merged with a neighbour or a wall is split where
     the camera tells them apart.  ``hint``: the camera's class, which tells a vehicle from a
     person but not a car from a van (COCO's "car" is both, its "truck" a pickup too): among
-    vehicles the points choose, otherwise the hint's prior shapes the box.  Raises :class:`NoObjectError` with a readable reason when
-    there is no object: the click is far from every point, on the ground, on a lone point,
-    or on something lower or smaller than any object class (a kerb, ground residue, a post).
+    vehicles the points choose, otherwise the hint's prior shapes the box.  Raises
+    :class:`NoObjectError` with a readable reason when there is no object: the click is far
+    from every point, on the ground, on a lone point, or on something lower or smaller than
+    any object class (a kerb, ground residue, a post).
     """
     if hint is not None and label is None:
         result = one_click(index, click, keep=keep)

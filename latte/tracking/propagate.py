@@ -41,6 +41,7 @@ class TrackingConfig:
     refit_better: float = 1.3  # first's when it holds this many times as many of the points near the
     refit_better_points: int = 5  # prediction, and this many more
     refit_enough: float = 0.6  # a box holding this share of them ends the search
+    prediction_holds: float = 0.98  # a prediction holding this share of what the re-fit box holds stays put
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
     # A track seen once has no velocity: it may have moved as far as its class can in the time
     # since (m/s; 10 Hz frames: a car up to 3 m a frame), along its heading, little across it.
@@ -92,8 +93,9 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     margin = config.region_margin
     along = config.search_margin if reach is None else reach
     across = config.search_margin if reach is None else min(reach, config.lateral_reach)
-    region = Box3D(predicted.center, (predicted.size[0] + 2 * (along + margin), predicted.size[1] + 2 * (across + margin),
-                                      predicted.size[2] + 1.0), predicted.yaw)
+    region = Box3D(predicted.center, (predicted.size[0] + 2 * (along + margin),
+                                      predicted.size[1] + 2 * (across + margin), predicted.size[2] + 1.0),
+                   predicted.yaw)
     near = index.near(np.asarray(predicted.center), float(np.linalg.norm(region.size)) / 2)
     near = near[region.contains(index.object_xyz[near])] if len(near) else near
     for other in taken or ():
@@ -137,12 +139,19 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
         held = int(np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(seed_xyz)))
         # The nearest cluster's box stands unless another holds clearly more of the points.
         if best_key is None or held >= config.refit_better * best_key + config.refit_better_points:
-            best, best_key = fitted, held
+            best, best_key, members = fitted, held, local.points[result.point_indices, :3]
         if held >= config.refit_enough * len(seeds):
             break  # it holds most of what is there: no other start can beat it
     if best is None:
         return None
     fitted = best
+    # A box placed by the faces it sees slides where a face is hidden (a parked car behind covers a
+    # van's rear): where the prediction holds the object's points as well, it is the better place.
+    # Only a track with a velocity predicts well enough: seen once, a moving car's old box still
+    # holds most of its points.
+    inside_fit = np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(members))
+    if reach is None and np.count_nonzero(predicted.contains(members)) >= config.prediction_holds * inside_fit:
+        fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
     if max(predicted.size[:2]) < config.small_object:
         # A pedestrian's points say nothing about its heading: keep the track's.
         return Box3D(fitted.center, fitted.size, predicted.yaw)

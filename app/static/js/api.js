@@ -93,6 +93,12 @@ export class Api {
   }
 
   // {boxes (all of to_frame: its own and the tracked ones), refound, predicted, associated, notes}
+  // {boxes: {frame: box}, keyframes, not_refitted, written}: the frames between a track's keyframes filled;
+  // with save, written into them as new revisions (never over a verified box).
+  interpolate(seq, trackId, save = false) {
+    return this.send('POST', `/api/sequences/${encodeURIComponent(seq)}/interpolate`, { track_id: trackId, save });
+  }
+
   propagate(seq, frame, toFrame) { return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame }); }
 
   // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'maskrcnn' (the same names the answers use).

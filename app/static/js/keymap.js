@@ -19,6 +19,7 @@ export const SHORTCUTS = [
   { label: 'Ctrl+S', help: 'save this frame', keys: {} },
   { label: 'N / B (or PageDown / PageUp)', help: 'next / previous frame (saves first; an empty frame is tracked from the previous one)', keys: { n: 'next', b: 'previous', PageDown: 'next', PageUp: 'previous' } },
   { label: 'P', help: 'track the previous frame\'s boxes into this one', keys: { p: 'track' } },
+  { label: 'I', help: 'interpolate the selected box\'s track: fill the frames between its keyframes (saved, unverified)', keys: { i: 'interpolate' } },
   { label: 'Z', help: 'look at the selected box from the sensor\'s side', keys: { z: 'frameBox' } },
   { label: 'X', help: 'show or hide the ground points', keys: { x: 'toggleGround' } },
   { label: 'C', help: 'colour by height or reflectance (the colour menu has fusion instances too)', keys: { c: 'toggleColour' } },

@@ -195,6 +195,40 @@ async function proposeAll() {
   }
 }
 
+// Fill the frames between the selected box's track's keyframes (saved, unverified: check them).
+async function interpolateTrack() {
+  if (editor.sequence?.kind !== 'sequence') {
+    status('These are unrelated frames (a frame set, not a recording): nothing lies between them.', 'warn');
+    return;
+  }
+  const box = editor.selected;
+  if (!box || box.track_id === null || box.track_id === undefined) {
+    status('Select a box of the track to interpolate (a track needs boxes in two frames).', 'warn');
+    return;
+  }
+  if (editor.dirty && !(await editor.save())) return;
+  try {
+    let result = null;
+    for (let tries = 0; !result; tries++) {
+      try {
+        result = await api.interpolate(editor.seq, box.track_id, true);
+      } catch (error) {
+        // Without OXTS the sensor's poses come from odometry, computed once in the background.
+        if (error.error !== 'poses_computing' || tries > 120) throw error;
+        status(`${error.message.split(':')[0]}…`, 'info', 0);
+        await new Promise((resolve) => setTimeout(resolve, 1000));
+      }
+    }
+    const made = Object.keys(result.boxes).length;
+    const kept = made - result.written.length;
+    await editor.loadSequences(); // the frame list shows the frames now saved
+    status(`Track ${box.track_id}: ${result.written.length} frame(s) filled between ${result.keyframes.join(', ')}`
+      + `${kept ? ` (${kept} kept: a verified box is there)` : ''}; they are unverified, check them.`, 'info', 10000);
+  } catch (error) {
+    status(`Interpolation failed: ${error.message}`, 'error', 8000);
+  }
+}
+
 function acceptAll() {
   const n = table.acceptAll();
   status(n ? `${n} box(es) verified (Ctrl+Z undoes).` : 'Every box of this frame is already verified.');
@@ -253,6 +287,7 @@ window.addEventListener('keydown', (event) => {
     taller: () => nudge(resize(2, 0.05), 'size'),
     lower: () => nudge(resize(2, -0.05), 'size'),
     track: () => track(),
+    interpolate: () => interpolateTrack(),
     next: () => go(1),
     previous: () => go(-1),
     frameBox: () => editor.selected && viewer.frameBox(editor.selected),
@@ -270,6 +305,7 @@ window.addEventListener('beforeunload', (event) => {
 
 $('#save').addEventListener('click', save);
 $('#objects .accept-all').addEventListener('click', acceptAll);
+$('.interpolate').addEventListener('click', interpolateTrack);
 $('#track').addEventListener('click', track);
 $('#propose').addEventListener('click', proposeAll);
 $('#prev').addEventListener('click', () => go(-1));
