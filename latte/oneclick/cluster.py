@@ -22,17 +22,20 @@ from latte.oneclick.index import FrameIndex, Voxels
 
 def _radius(vox: Voxels, config: OneClickConfig) -> np.ndarray:
     # A cell stands at its points' centroid, up to half a cell from any of them: the radius allows for it.
-    return np.maximum(config.eps, config.eps_per_metre * vox.range) + config.voxel / 2
+    return np.maximum(config.eps, config.eps_per_metre * vox.range) + config.voxel / 4
 
 
-def _core(vox: Voxels, cells: np.ndarray, radius: np.ndarray, config: OneClickConfig) -> tuple[np.ndarray, list]:
-    """Which ``cells`` are core (their neighbourhood counts ``min_samples`` points), and their neighbour lists."""
+def _core(vox: Voxels, cells: np.ndarray, radius: np.ndarray,
+          config: OneClickConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which ``cells`` are core (their neighbourhood counts ``min_samples`` points), with all their
+    neighbours in one array and each cell's count of them."""
     neighbours = vox.tree.query_ball_point(vox.centroid[cells], radius[cells], return_sorted=False)
     lengths = np.fromiter(map(len, neighbours), dtype=np.int64, count=len(neighbours))
     flat = np.concatenate(neighbours).astype(np.int64) if len(neighbours) else np.zeros(0, np.int64)
-    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-    counts = np.add.reduceat(vox.count[flat], starts) if len(flat) else np.zeros(0, np.int64)
-    return counts >= config.min_samples, neighbours
+    if not len(flat):
+        return np.zeros(len(cells), dtype=bool), flat, lengths
+    counts = np.add.reduceat(vox.count[flat], np.concatenate([[0], np.cumsum(lengths)[:-1]]))
+    return counts >= config.min_samples, flat, lengths
 
 
 def _grow(vox: Voxels, start: int, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
@@ -44,10 +47,10 @@ def _grow(vox: Voxels, start: int, radius: np.ndarray, config: OneClickConfig) -
     lo, hi = vox.centroid[start, :2].copy(), vox.centroid[start, :2].copy()
     total = int(vox.count[start])
     while len(frontier):
-        core, neighbours = _core(vox, frontier, radius, config)
+        core, flat, lengths = _core(vox, frontier, radius, config)
         if not core.any():
             break
-        reached[np.concatenate([n for n, c in zip(neighbours, core, strict=True) if c])] = True
+        reached[flat[np.repeat(core, lengths)]] = True
         reached &= ~in_cluster
         frontier = np.flatnonzero(reached)
         reached[frontier] = False
@@ -92,7 +95,7 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
     radius = index.voxel_radius if config is index.config else _radius(vox, config)
     home = int(vox.of[seed])
     near = np.asarray(vox.tree.query_ball_point(vox.centroid[home], config.snap_radius), dtype=np.int64)
-    core, _ = _core(vox, near, radius, config)
+    core, _, _ = _core(vox, near, radius, config)
     cores = near[core]
     cores = cores[np.argsort(np.linalg.norm(vox.centroid[cores] - vox.centroid[home], axis=1))]
     if len(cores) == 0:
