@@ -165,6 +165,35 @@ def _poses(args: argparse.Namespace) -> int:
     return 0
 
 
+def _track(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from latte.dataset import Dataset
+    from latte.frame import read_frame
+    from latte.store import AnnotationStore
+    from latte.tracking.poses import sequence_poses
+    from latte.tracking.sequence import track_through
+
+    dataset = Dataset.discover(args.data)
+    seq = dataset.sequence(args.sequence)
+    seq.frame(args.from_frame)  # an unknown frame fails before any work
+    if not seq.is_sequence:
+        raise ValueError(f"{seq.id} is a set of unrelated frames: nothing is tracked between them")
+    with tqdm(total=len(seq.frames), desc="poses", unit="frame", leave=False) as bar:
+        poses = sequence_poses(seq, args.annotations / ".cache", lambda done, _total: bar.update(done - bar.n))
+    with tqdm(total=args.frames, desc=f"tracking from {args.from_frame}", unit="frame") as bar:
+        result = track_through(dataset, AnnotationStore(args.annotations), lambda r: read_frame(r.velodyne).index,
+                               seq.id, args.from_frame, args.frames, -1 if args.backward else 1,
+                               set(args.track) if args.track else None, poses,
+                               lambda done, _total: bar.update(done - bar.n))
+    for tid, frame in sorted(result.lost.items()):
+        print(f"  track {tid} lost at {frame} (its predicted box is saved there; check it)")
+    for note in result.notes:
+        print(f"  {note}")
+    print(f"{seq.id}: {len(result.frames)} frame(s) saved ({poses.source} poses), {len(result.lost)} track(s) lost")
+    return 0
+
+
 def _weights(args: argparse.Namespace) -> int:
     from latte.segmentation.weights import DOWNLOADABLE, WeightsUnavailable, download_weights
 
@@ -267,6 +296,20 @@ def build_parser() -> argparse.ArgumentParser:
     poses.add_argument("--annotations", type=path_arg, default="annotations",
                        help="whose .cache/poses keeps them (default: ./annotations; the server's --annotations)")
 
+    track = sub.add_parser("track", help="carry a frame's tracks through the next (or previous) frames, saving each",
+                           description="Track the saved boxes of --from through the next --frames frames (--backward: "
+                                       "the previous ones), with the sensor's poses (OXTS, else odometry, computed "
+                                       "first if needed). Each frame is saved as a new revision as it is reached; "
+                                       "its own boxes stay and continue their tracks. A track that is not re-found "
+                                       "keeps its predicted box there and stops; the command says where.")
+    track.add_argument("--data", type=path_arg, required=True, help="the recordings")
+    track.add_argument("--annotations", type=path_arg, default="annotations", help="saved annotations")
+    track.add_argument("--sequence", required=True, help="the sequence id")
+    track.add_argument("--from", dest="from_frame", required=True, help="the frame whose boxes are carried")
+    track.add_argument("--frames", type=int, default=10, help="how many frames to carry them (default: 10)")
+    track.add_argument("--backward", action="store_true", help="towards the start of the sequence")
+    track.add_argument("--track", type=int, action="append", help="a track id to carry (repeatable; default: all)")
+
     weights = sub.add_parser("weights", help="download model weights into torchvision's cache",
                              description="Model weights are never downloaded by the server or by prelabel; this "
                                          "command fetches torchvision's files into torchvision's cache "
@@ -303,6 +346,8 @@ def run(args: argparse.Namespace) -> int:
             return _prelabel(args)
         if args.command == "poses":
             return _poses(args)
+        if args.command == "track":
+            return _track(args)
         return _import(args.data, args.annotations, args.format, args.sequence, args.labels, args.force)
     except (DatasetError, UnknownIdError, ExchangeError, StoreError, ValueError, OSError) as exc:
         print(f"latte {args.command}: {exc}", file=sys.stderr)

@@ -193,3 +193,39 @@ def test_interpolation_fills_the_frames_between_keyframes(drive, tmp_path):
     for payload, status in (({"track_id": "0"}, 400), ({}, 400), ({"track_id": 0, "save": "yes"}, 400),
                             ({"track_id": 999}, 422)):
         assert client.post(f"/api/sequences/{seq['id']}/interpolate", json=payload).status_code == status, payload
+
+
+def test_track_through_frames_both_ways(drive, tmp_path):
+    """latte track: frame 3's truth carried 4 frames on and 3 frames back, each frame saved; the
+    tracks follow their objects both ways."""
+    from app.cli import main
+    from latte.annotation import BoxAnnotation
+    from latte.geometry import bev_iou
+    from latte.store import AnnotationStore
+    from latte.synthetic import make_drive
+
+    root, _ = drive
+    seq = _sequence(root)
+    scenes, _ = make_drive(n_frames=DRIVE_FRAMES)
+    store = AnnotationStore(tmp_path / "ann")
+    store.save(seq.id, seq.frames[3].frame_id, 0, [
+        BoxAnnotation(f"o{o.id}", o.box, o.label, track_id=o.track_id, verified=True)
+        for o in scenes[3].objects if o.is_object])
+    base = ["track", "--data", str(root), "--annotations", str(tmp_path / "ann"), "--sequence", seq.id,
+            "--from", seq.frames[3].frame_id]
+    assert main(base + ["--frames", "4"]) == 0
+    assert main(base + ["--frames", "5", "--backward"]) == 0  # only 3 frames lie before: it stops there
+    good = total = 0
+    for t in (0, 1, 2, 4, 5, 6, 7):
+        saved = store.load(seq.id, seq.frames[t].frame_id)
+        assert saved.revision == 1 and saved.boxes, t
+        truth = {o.track_id: o for o in scenes[t].objects
+                 if o.is_object and np.count_nonzero(scenes[t].point_ids == o.id) >= 30}
+        for box in saved.boxes:
+            assert box.source == "tracked" and not box.verified
+            if box.track_id in truth:
+                total += 1
+                good += bev_iou(box.box, truth[box.track_id].box) >= 0.5
+    assert total >= 40 and good / total >= 0.85, (good, total)
+    assert main(["track", "--data", str(root), "--annotations", str(tmp_path / "ann"), "--sequence", seq.id,
+                 "--from", "nope"]) == 2

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -35,7 +35,7 @@ def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | No
 def propagate_frames(
     dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex],
     sequence_id: str, from_frame: str, to_frame: str, config: TrackingConfig | None = None,
-    poses: SequencePoses | None = None,
+    poses: SequencePoses | None = None, track_ids: set[int] | None = None,
 ) -> PropagationResult:
     """Track the saved boxes of ``from_frame`` into ``to_frame``; writes no annotation.
 
@@ -46,6 +46,7 @@ def propagate_frames(
     (OXTS or odometry, :mod:`latte.tracking.poses`); without them the drive's OXTS is read
     where it has it, else the ego motion is not compensated (and a note says so).
     A set of unrelated frames (KITTI object frames) propagates nothing: ValueError.
+    ``track_ids``: carry only these tracks (the others of ``from_frame`` stay behind).
     """
     config = config or TrackingConfig()
     seq = dataset.sequence(sequence_id)
@@ -56,7 +57,7 @@ def propagate_frames(
     untracked = [b for b in source.boxes if b.track_id is None]
     given = dict(zip((b.id for b in untracked), store.allocate_track_ids(seq.id, len(untracked)), strict=True))
     source_boxes = [replace(b, track_id=given[b.id]) if b.id in given else b for b in source.boxes]
-    step = 1 if dst.index >= src.index else -1
+    step = 1 if dst.index >= src.index else -1  # backwards, the filter's time runs the other way
     history_refs = [seq.frames[i] for i in range(src.index, src.index - step * config.history_frames, -step)
                     if 0 <= i < len(seq.frames)]
     if poses is not None:
@@ -67,7 +68,7 @@ def propagate_frames(
     poses = poses_by_index
     tracks = {}
     for b in source_boxes:
-        if b.track_id is not None:
+        if b.track_id is not None and (track_ids is None or b.track_id in track_ids):
             tracks[b.track_id] = (b, [])
     for ref in history_refs:
         for b in store.load(seq.id, ref.frame_id).boxes:
@@ -75,15 +76,15 @@ def propagate_frames(
                 box = b.box
                 if poses is not None:
                     box = transform_box(box, np.linalg.inv(poses[dst.index]) @ poses[ref.index])
-                tracks[b.track_id][1].append((ref.index * config.frame_period, box))
+                tracks[b.track_id][1].append((step * ref.index * config.frame_period, box))
     # A track whose only boxes were predictions still starts from its latest one.
     for ann, history in tracks.values():
         if not history:
             box = ann.box if poses is None else transform_box(
                 ann.box, np.linalg.inv(poses[dst.index]) @ poses[src.index])
-            history.append((src.index * config.frame_period, box))
+            history.append((step * src.index * config.frame_period, box))
     existing = list(store.load(seq.id, dst.frame_id).boxes)
-    result = propagate(tracks, dst.index * config.frame_period, index_of(dst), existing, config)
+    result = propagate(tracks, step * dst.index * config.frame_period, index_of(dst), existing, config)
     result.source_track_ids = given
     for box_id, track_id in given.items():
         result.notes.append(f"box {box_id} of {src.frame_id} had no track id: tracked as {track_id}")
@@ -91,3 +92,61 @@ def propagate_frames(
         result.notes.append("no poses for these frames yet (no OXTS; odometry not computed): the ego motion "
                             "is not compensated")
     return result
+
+
+@dataclass
+class ThroughResult:
+    """What tracking through frames wrote: the frames saved (in order), where each lost track was
+    lost (track id -> the frame whose box is only its prediction), and notes."""
+
+    frames: list[str] = field(default_factory=list)
+    lost: dict[int, str] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+def track_through(
+    dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex], sequence_id: str,
+    from_frame: str, count: int, step: int = 1, track_ids: set[int] | None = None,
+    poses: SequencePoses | None = None, progress: Callable[[int, int], None] | None = None,
+) -> ThroughResult:
+    """Carry the tracks of ``from_frame`` (all, or ``track_ids``) through the next ``count`` frames
+    (``step`` -1: the previous ones), saving each frame as a new revision as it goes.
+
+    Each frame keeps its own boxes (a box there continues its track); a track that is not
+    re-found keeps its predicted box in that frame, is reported in ``lost`` and carried no
+    further.  Stops at the sequence's end or when no track is left.
+    """
+    if step not in (1, -1) or count < 1:
+        raise ValueError(f"step must be 1 or -1 and count at least 1, got {step} and {count}")
+    seq = dataset.sequence(sequence_id)
+    current = seq.frame(from_frame)
+    out = ThroughResult()
+    alive = set(track_ids) if track_ids is not None else None
+    for k in range(count):
+        i = current.index + step
+        if not 0 <= i < len(seq.frames):
+            out.notes.append(f"stopped at {current.frame_id}: the sequence ends there")
+            break
+        target = seq.frames[i]
+        result = propagate_frames(dataset, store, index_of, seq.id, current.frame_id, target.frame_id,
+                                  poses=poses, track_ids=alive)
+        if result.source_track_ids:  # the source's boxes without a track id keep the ids they were given
+            source = store.load(seq.id, current.frame_id)
+            given = result.source_track_ids
+            store.save(seq.id, current.frame_id, source.revision,
+                       [replace(b, track_id=given[b.id]) if b.id in given else b for b in source.boxes])
+        if alive is None:  # every track of the first frame, with the ids its untracked boxes were given
+            alive = {b.track_id for b in store.load(seq.id, current.frame_id).boxes if b.track_id is not None}
+        lost = {b.track_id for b in result.boxes if b.attributes.get("predicted") and b.track_id in alive}
+        for tid in lost:
+            out.lost[tid] = target.frame_id
+        alive -= lost
+        store.save(seq.id, target.frame_id, store.load(seq.id, target.frame_id).revision, result.boxes)
+        out.frames.append(target.frame_id)
+        if progress is not None:
+            progress(k + 1, count)
+        if not alive:
+            out.notes.append(f"stopped at {target.frame_id}: no track left to carry")
+            break
+        current = target
+    return out
