@@ -281,3 +281,26 @@ def test_the_page_is_served_bundled_only_while_the_bundle_is_fresh(app, client, 
     assert "build/page.js" not in html and '<script type="module" src="/static/js/main.js">' in html
     app.config["PAGE_BUNDLE"] = True
     assert "build/page.js" in client.get("/").get_data(as_text=True)
+
+
+@pytest.mark.parametrize("payload", [{}, {"frames": 0}, {"frames": 51}, {"frames": "3"}, {"frames": True},
+                                     {"frames": 2, "backward": "yes"}, {"frames": 2, "track_ids": "all"},
+                                     {"frames": 2, "track_ids": [1.5]}])
+def test_bad_track_through_requests_change_nothing(client, payload):
+    reply = client.post(f"{BASE}/track_through", json=payload)
+    assert reply.status_code == 400, reply.get_json()
+    assert client.get(f"/api/frames/{SYN_SEQ}/0000000001/annotation").get_json()["revision"] == 0
+
+
+def test_track_through_route_saves_each_frame(client, synthetic_root):
+    truth = [o for o in _truth(synthetic_root) if o["label"] in ("Car", "Van", "Truck", "Pedestrian", "Cyclist")]
+    boxes = [{"id": f"o{o['id']}", "label": o["label"], "center": o["center"], "size": o["size"], "yaw": o["yaw"],
+              "track_id": k} for k, o in enumerate(truth)]
+    assert client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": boxes}).status_code == 200
+    reply = client.post(f"{BASE}/track_through", json={"frames": 5})
+    assert reply.status_code == 200
+    body = reply.get_json()
+    assert body["frames"] == ["0000000001", "0000000002"]
+    assert any("ends" in n for n in body["notes"])
+    saved = client.get(f"/api/frames/{SYN_SEQ}/0000000002/annotation").get_json()
+    assert saved["revision"] == 1 and {b["track_id"] for b in saved["boxes"]} >= {b["track_id"] for b in boxes}

@@ -18,7 +18,7 @@ from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click, propose
 from latte.placement import place_box, refused_click_offer
-from latte.tracking.sequence import propagate_frames
+from latte.tracking.sequence import propagate_frames, track_through
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
 IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
@@ -229,3 +229,42 @@ def propagate(seq: str, frame: str):
         "notes": result.notes,
         "source_track_ids": result.source_track_ids,
     })
+
+
+MAX_TRACK_THROUGH = 50  # frames one request carries tracks through (about 0.3 s a frame here)
+
+
+@bp.post("/track_through")
+def track_through_route(seq: str, frame: str):
+    """``{frames: K, backward?: bool, track_ids?: [N]}`` -> ``{frames, lost: {track_id: frame}, notes}``:
+    this frame's tracks (all, or those named) carried through the next (previous) K frames, each
+    frame saved as a new revision as it is reached; a lost track keeps its predicted box there and stops."""
+    state = get_state()
+    ref = state.dataset.frame(seq, frame)
+    sequence = state.dataset.sequence(seq)
+    if not sequence.is_sequence:
+        raise ApiError(422, "not_a_sequence",
+                       f"{sequence.id} is a set of unrelated frames: nothing is tracked from one into another")
+    data = json_object()
+    count = require(data, "frames")
+    if not isinstance(count, int) or isinstance(count, bool) or not 1 <= count <= MAX_TRACK_THROUGH:
+        raise ValidationError(f"frames must be an integer from 1 to {MAX_TRACK_THROUGH}, got {count!r:.20}")
+    backward = data.get("backward", False)
+    if not isinstance(backward, bool):
+        raise ValidationError(f"backward must be true or false, got {backward!r:.20}")
+    ids = data.get("track_ids")
+    if ids is not None and (not isinstance(ids, list) or len(ids) > 1000
+                            or not all(isinstance(i, int) and not isinstance(i, bool) for i in ids)):
+        raise ValidationError("track_ids must be a list of integers")
+    poses = state.poses.ready(sequence)
+    if poses is None:
+        try:
+            state.poses.get(sequence)
+        except RuntimeError:
+            pass
+    result = track_through(state.dataset, state.store, lambda r: state.frames.get(r).frame.index, seq,
+                           ref.frame_id, count, -1 if backward else 1, set(ids) if ids is not None else None, poses)
+    notes = list(result.notes)
+    if poses is None:
+        notes.append("the sensor's poses are still being computed: this run did not follow the ego motion")
+    return jsonify({"frames": result.frames, "lost": {str(k): v for k, v in result.lost.items()}, "notes": notes})

@@ -30,3 +30,24 @@ def test_interpolate_track_fills_the_frame_between_keyframes(page, server, page_
     assert [(b.track_id, b.source, b.verified) for b in between] == [(7, "interpolated", False)]
     truth1 = next(x for x in _truth(page_data, "0000000001")[0] if x["id"] == car["id"])
     assert sum((a - b) ** 2 for a, b in zip(between[0].box.center[:2], truth1["center"][:2], strict=True)) ** 0.5 < 0.3
+
+
+def test_track_ten_on_saves_the_frames_it_reaches(page, server, page_data):
+    """One-click a car in frame 0, then "track 10 on": the recording's two later frames get its track,
+    saved and unverified, and the status says how many frames."""
+    from pagehelpers import _best_car, _one_click
+
+    _open(page, server)
+    _, point = _best_car(page_data)
+    _one_click(page, point)
+    page.wait_for_function("window.latte.editor.boxes.length === 1")
+    track = page.evaluate("window.latte.editor.boxes[0].track_id")
+    page.click("#frames .track-through")
+    page.wait_for_function("document.querySelector('#status').textContent.includes('Tracked through')",
+                           timeout=120000)
+    assert "2 frame(s)" in page.inner_text("#status")
+    store = AnnotationStore(server["annotations"])
+    assert store.load(SEQ, FRAME0).revision == 1  # saved before tracking
+    for frame in ("0000000001", "0000000002"):
+        boxes = store.load(SEQ, frame).boxes
+        assert [(b.track_id, b.source, b.verified) for b in boxes] == [(track, "tracked", False)], frame

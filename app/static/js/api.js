@@ -99,6 +99,11 @@ export class Api {
     return this.send('POST', `/api/sequences/${encodeURIComponent(seq)}/interpolate`, { track_id: trackId, save });
   }
 
+  // {frames, lost: {track: frame}, notes}: this frame's tracks carried through `count` frames, each saved.
+  trackThrough(seq, frame, count, backward = false) {
+    return this.send('POST', this.frameUrl(seq, frame, 'track_through'), { frames: count, backward });
+  }
+
   propagate(seq, frame, toFrame) { return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame }); }
 
   // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'maskrcnn' (the same names the answers use).

@@ -229,6 +229,26 @@ async function interpolateTrack() {
   }
 }
 
+// Carry this frame's tracks through the next frames, each saved as it is reached.
+async function trackThrough(count = 10) {
+  if (editor.sequence?.kind !== 'sequence') {
+    status('These are unrelated frames (a frame set, not a recording): nothing is tracked between them.', 'warn');
+    return;
+  }
+  if (editor.dirty && !(await editor.save())) return;
+  status(`Tracking through the next ${count} frames…`, 'info', 0);
+  try {
+    const result = await api.trackThrough(editor.seq, editor.frame, count);
+    await editor.loadSequences(); // the frame list shows the frames now saved
+    const lost = Object.entries(result.lost).map(([track, frame]) => `${track} at ${frame}`);
+    status(`Tracked through ${result.frames.length} frame(s)${lost.length ? `; lost: track ${lost.join(', ')}` : ''}`
+      + `${result.notes.length ? ` (${result.notes.join('; ')})` : ''}. The boxes are unverified: check them.`,
+    lost.length ? 'warn' : 'info', 12000);
+  } catch (error) {
+    status(`Tracking failed: ${error.message}`, 'error', 8000);
+  }
+}
+
 function acceptAll() {
   const n = table.acceptAll();
   status(n ? `${n} box(es) verified (Ctrl+Z undoes).` : 'Every box of this frame is already verified.');
@@ -306,6 +326,7 @@ window.addEventListener('beforeunload', (event) => {
 $('#save').addEventListener('click', save);
 $('#objects .accept-all').addEventListener('click', acceptAll);
 $('.interpolate').addEventListener('click', interpolateTrack);
+$('#frames .track-through').addEventListener('click', () => trackThrough(10));
 $('#track').addEventListener('click', track);
 $('#propose').addEventListener('click', proposeAll);
 $('#prev').addEventListener('click', () => go(-1));
