@@ -50,14 +50,7 @@ def _seen(scene) -> dict[int, object]:
             if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= MIN_POINTS}
 
 
-def run(scenes, dataset, seq, tmp: Path, poses) -> None:
-    indexes = {}
-
-    def index_of(ref):
-        if ref.frame_id not in indexes:
-            indexes[ref.frame_id] = read_frame(ref.velodyne).index
-        return indexes[ref.frame_id]
-
+def run(scenes, dataset, seq, tmp: Path, poses, index_of) -> None:
     good = total = 0
     misses: dict[str, int] = {}
     for t in range(len(seq.frames) - 1):
@@ -99,19 +92,12 @@ def run(scenes, dataset, seq, tmp: Path, poses) -> None:
         print("    one-step misses (object: steps): " + ", ".join(f"{k}: {v}" for k, v in sorted(misses.items())))
 
 
-def interpolation(scenes, dataset, seq, tmp: Path, poses, gap: int = 10) -> None:
+def interpolation(scenes, dataset, seq, tmp: Path, poses, index_of, gap: int = 10) -> None:
     """Keyframes of truth ``gap`` frames apart; every track's frames between them interpolated."""
     store = AnnotationStore(tmp / "interpolation")
     keys = list(range(0, len(seq.frames), gap))
     for t in keys:
         store.save(seq.id, seq.frames[t].frame_id, 0, _truth_boxes(scenes[t]))
-    indexes = {}
-
-    def index_of(ref):
-        if ref.frame_id not in indexes:
-            indexes[ref.frame_id] = read_frame(ref.velodyne).index
-        return indexes[ref.frame_id]
-
     good = total = 0
     misses: dict[str, int] = {}
     tracks = {o.track_id for o in scenes[0].objects if o.is_object}
@@ -145,9 +131,16 @@ def main() -> None:
         poses = sequence_poses(seq, Path(tmp) / "cache")
         print(f"tracking on the synthetic street drive ({args.frames} frames, ego 8 m/s, no OXTS), "
               f"objects with >= {MIN_POINTS} points")
-        run(scenes, dataset, seq, Path(tmp), poses)
-        run(scenes, dataset, seq, Path(tmp), None)
-        interpolation(scenes, dataset, seq, Path(tmp), poses)
+        indexes = {}  # each frame's index, built once for all three runs
+
+        def index_of(ref):
+            if ref.frame_id not in indexes:
+                indexes[ref.frame_id] = read_frame(ref.velodyne).index
+            return indexes[ref.frame_id]
+
+        run(scenes, dataset, seq, Path(tmp), poses, index_of)
+        run(scenes, dataset, seq, Path(tmp), None, index_of)
+        interpolation(scenes, dataset, seq, Path(tmp), poses, index_of)
 
 
 if __name__ == "__main__":

@@ -192,6 +192,25 @@ def autolabel(seq: str, frame: str):
     return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None})
 
 
+def _tracked_recording(sequence) -> None:
+    """A 422 for a set of unrelated frames: nothing is tracked between them."""
+    if not sequence.is_sequence:
+        raise ApiError(422, "not_a_sequence",
+                       f"{sequence.id} is a set of unrelated frames: nothing is tracked from one into another")
+
+
+def _poses_or_start(sequence):
+    """The sequence's poses where they are known; else None, with the odometry started in the
+    background for the next request (this one goes without; the poses route says why it failed)."""
+    poses = get_state().poses.ready(sequence)
+    if poses is None:
+        try:
+            get_state().poses.get(sequence)
+        except RuntimeError:
+            pass
+    return poses
+
+
 @bp.post("/propagate")
 def propagate(seq: str, frame: str):
     """``{to_frame}`` -> ``{boxes, refound, predicted, associated, notes, source_track_ids}``: this frame's
@@ -210,15 +229,8 @@ def propagate(seq: str, frame: str):
     if target.frame_id == ref.frame_id:
         raise ValidationError("to_frame must differ from the frame propagated from")
     sequence = state.dataset.sequence(seq)
-    if not sequence.is_sequence:
-        raise ApiError(422, "not_a_sequence",
-                       f"{sequence.id} is a set of unrelated frames: nothing is tracked from one into another")
-    poses = state.poses.ready(sequence)
-    if poses is None:
-        try:
-            state.poses.get(sequence)  # start the odometry for the next time; this one goes without
-        except RuntimeError:
-            pass  # the poses route says why it failed
+    _tracked_recording(sequence)
+    poses = _poses_or_start(sequence)
     result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).frame.index,
                               seq, ref.frame_id, target.frame_id, poses=poses)
     return jsonify({
@@ -242,9 +254,7 @@ def track_through_route(seq: str, frame: str):
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     sequence = state.dataset.sequence(seq)
-    if not sequence.is_sequence:
-        raise ApiError(422, "not_a_sequence",
-                       f"{sequence.id} is a set of unrelated frames: nothing is tracked from one into another")
+    _tracked_recording(sequence)
     data = json_object()
     count = require(data, "frames")
     if not isinstance(count, int) or isinstance(count, bool) or not 1 <= count <= MAX_TRACK_THROUGH:
@@ -256,12 +266,7 @@ def track_through_route(seq: str, frame: str):
     if ids is not None and (not isinstance(ids, list) or len(ids) > 1000
                             or not all(isinstance(i, int) and not isinstance(i, bool) for i in ids)):
         raise ValidationError("track_ids must be a list of integers")
-    poses = state.poses.ready(sequence)
-    if poses is None:
-        try:
-            state.poses.get(sequence)
-        except RuntimeError:
-            pass
+    poses = _poses_or_start(sequence)
     result = track_through(state.dataset, state.store, lambda r: state.frames.get(r).frame.index, seq,
                            ref.frame_id, count, -1 if backward else 1, set(ids) if ids is not None else None, poses)
     notes = list(result.notes)

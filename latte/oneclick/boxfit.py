@@ -97,16 +97,21 @@ def guess_shape_class(length: float, width: float, height: float,
     return "Van" if body >= c.van_min_height else "Car"
 
 
+def cell_tops(xy: np.ndarray, z: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The highest ``z`` of each occupied ``cell``-sized bird's-eye cell of (N, 2) ``xy``, and each
+    point's cell: ``(tops (C,), cell of each point (N,))``."""
+    cells = np.floor(xy / cell).astype(np.int64)
+    cells -= cells.min(axis=0)
+    _, of = np.unique(cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1], return_inverse=True)
+    tops = np.full(int(of.max()) + 1, -np.inf)
+    np.maximum.at(tops, of, z)
+    return tops, of
+
+
 def body_height(local: np.ndarray, bottom: float, config: OneClickConfig = DEFAULT_CONFIG) -> float:
     """The height of a cluster's body above ``bottom``: the ``body_quantile`` of its bird's-eye
     cells' tops, from (N, 3) points in the box's axes (any rotation of the footprint works)."""
-    cells = np.floor(local[:, :2] / config.body_cell).astype(np.int64)
-    cells -= cells.min(axis=0)
-    key = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
-    order = np.argsort(key, kind="stable")
-    key, z = key[order], local[order, 2]
-    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-    tops = np.maximum.reduceat(z, starts)
+    tops, _ = cell_tops(local[:, :2], local[:, 2], config.body_cell)
     return float(np.quantile(tops, config.body_quantile) - bottom)
 
 

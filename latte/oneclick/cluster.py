@@ -73,12 +73,11 @@ def _grow(vox: Voxels, start: int, radius: np.ndarray, config: OneClickConfig) -
     return in_cluster
 
 
-def _object_sized(index: FrameIndex, members: np.ndarray, config: OneClickConfig) -> bool:
-    """Whether a cluster (M,) bool is at least as big as the smallest object (else it is a mirror,
-    a wheel, a stray point's neighbours: the click starts over from the next core point)."""
-    xyz = index.object_xyz[members]
-    return bool(np.ptp(xyz[:, :2], axis=0).max() >= config.min_object_side
-                or np.ptp(xyz[:, 2]) >= config.min_object_height)
+def smaller_than_any_object(xyz: np.ndarray, config: OneClickConfig) -> tuple[float, float] | None:
+    """``(span, height)`` of (K, 3) cluster points narrower than ``min_object_side`` and lower than
+    ``min_object_height`` (a mirror, a wheel, a stray point's neighbours), else None."""
+    span, height = float(np.ptp(xyz[:, :2], axis=0).max()), float(np.ptp(xyz[:, 2]))
+    return (span, height) if span < config.min_object_side and height < config.min_object_height else None
 
 
 def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.ndarray:
@@ -117,7 +116,8 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
         restarts += 1
         cells = _grow(vox, int(start), radius, config)
         members = cells[vox.of]
-        if np.count_nonzero(members) >= config.min_points and _object_sized(index, members, config):
+        if np.count_nonzero(members) >= config.min_points \
+                and smaller_than_any_object(index.object_xyz[members], config) is None:
             members[seed] = True
             return np.flatnonzero(members)
         tried |= cells

@@ -12,7 +12,7 @@ import numpy as np
 
 from latte.geometry import Box3D
 from latte.oneclick.boxfit import fit_box
-from latte.oneclick.cluster import grow_cluster
+from latte.oneclick.cluster import grow_cluster, smaller_than_any_object
 from latte.oneclick.config import NoObjectError, OneClickConfig
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.window import best_window
@@ -120,11 +120,10 @@ def _refuse_clutter(index: FrameIndex, members: np.ndarray, config: OneClickConf
     if rise < config.min_object_top:
         raise NoObjectError(f"the cluster rises only {rise:.2f} m above the ground: a kerb or ground residue, "
                             "not an object")
-    span = float(np.ptp(xyz[:, :2], axis=0).max())
-    height = float(np.ptp(xyz[:, 2]))
-    if span < config.min_object_side and height < config.min_object_height:
-        raise NoObjectError(f"the cluster is only {span:.2f} m across and {height:.2f} m high: smaller than "
-                            "any object")
+    small = smaller_than_any_object(xyz, config)
+    if small is not None:
+        raise NoObjectError(f"the cluster is only {small[0]:.2f} m across and {small[1]:.2f} m high: smaller "
+                            "than any object")
 
 
 def _fit_members(

@@ -17,7 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from latte.geometry import Box3D, bev_iou
-from latte.oneclick.boxfit import fit_box
+from latte.oneclick.boxfit import cell_tops, fit_box
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.policy import VEHICLE_CLASSES
 
@@ -90,12 +90,8 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     near = np.min(np.abs(local - faces), axis=1) <= config.skin
     # Seen from above (a roof, a bonnet under a sensor mounted higher), the surface is the top of
     # each bird's-eye cell: those points are on a face too.
-    cells = np.floor(local / config.top_cell).astype(np.int64)
-    cells -= cells.min(axis=0)
-    key = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
-    tops = np.full(int(key.max()) + 1, -np.inf)
-    np.maximum.at(tops, key, xyz[:, 2])
-    near |= xyz[:, 2] >= tops[key] - config.skin
+    tops, cell = cell_tops(local, xyz[:, 2], config.top_cell)
+    near |= xyz[:, 2] >= tops[cell] - config.skin
     lo, hi = config.solid_share
     solid = float(np.clip((near.mean() - lo) / (hi - lo), 0.0, 1.0))
     return float(size_score * solid)
@@ -189,11 +185,11 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         positions = usable[members]
         if np.ptp(xyz[positions, :2], axis=0).max() > config.max_extent:
             continue
-        box, label = _fit(index, positions, None)
-        label = _shape_class(xyz[positions], box, label, config)
+        box, guessed = _fit(index, positions, None)
+        label = _shape_class(xyz[positions], box, guessed, config)
         if label is None or label not in priors:
             continue
-        if label == "Truck":
+        if label == "Truck" and guessed != "Truck":
             box, _ = _fit(index, positions, "Truck")
         if box.size[0] > priors[label][0] * config.max_length_ratio + config.max_length_margin:
             continue  # a wall or a hedge row that happens to be as high as a car

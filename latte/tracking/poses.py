@@ -138,16 +138,17 @@ class PoseJobs:
         self.lock = threading.Lock()
         self.progress: dict[str, tuple[int, int]] = {}
         self.errors: dict[str, str] = {}
-        self.known: dict[tuple[str, str], SequencePoses] = {}
+        # Once found, a sequence's poses are kept for the server's life, as its frames are (the
+        # dataset is read once): no request pays for reading every OXTS packet or stat-ing every scan.
+        self.known: dict[str, SequencePoses] = {}
 
     def ready(self, seq: Sequence) -> SequencePoses | None:
         """The poses if they need no computing (OXTS, the cache), else None; never starts a job."""
-        key = (seq.id, fingerprint(seq))
-        if key in self.known:
-            return self.known[key]
+        if seq.id in self.known:
+            return self.known[seq.id]
         poses = oxts_poses(seq) or cached_poses(self.cache_dir, seq)
         if poses is not None:
-            self.known[key] = poses
+            self.known[seq.id] = poses
         return poses
 
     def get(self, seq: Sequence) -> SequencePoses | tuple[int, int]:
@@ -168,7 +169,7 @@ class PoseJobs:
 
         try:
             poses = sequence_poses(seq, self.cache_dir, step)
-            self.known[(seq.id, fingerprint(seq))] = poses
+            self.known[seq.id] = poses
         except Exception as exc:  # noqa: BLE001 - the next request reports it
             self.errors[seq.id] = f"odometry failed for {seq.id}: {exc}"
         finally:
