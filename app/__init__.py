@@ -8,6 +8,7 @@ from typing import Any
 from flask import Flask
 
 from latte.dataset import Dataset
+from latte.review import ReviewIndex
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
 from latte.segmentation.weights import CLASSIFIER_WEIGHTS, MASKRCNN_WEIGHTS, resolve_weights
@@ -74,14 +75,16 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     for key in ("DATA_DIR", "ANNOTATIONS_DIR", "CACHE_DIR", "MASKRCNN_WEIGHTS", "CLASSIFIER_WEIGHTS"):
         if cfg.get(key):
             cfg[key] = str(Path(cfg[key]).expanduser().absolute())
+    store = AnnotationStore(Path(cfg["ANNOTATIONS_DIR"]))
     app.extensions["latte"] = state.LatteState(
         dataset=Dataset.discover(Path(cfg["DATA_DIR"])),
-        store=AnnotationStore(Path(cfg["ANNOTATIONS_DIR"])),
+        store=store,
         frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"])),
         segmenter=ModelSlot(lambda: _load_maskrcnn(cfg)),
         classifier=ModelSlot(lambda: _load_classifier(cfg)),
         cache_dir=(cache := Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache")),
         poses=PoseJobs(cache),
+        review=ReviewIndex(store),
     )
     app.json.sort_keys = False
     errors.init_app(app)

@@ -9,6 +9,7 @@ from flask import current_app
 
 from app.frames import FrameCache
 from latte.dataset import Dataset
+from latte.review import ReviewIndex
 from latte.segmentation.sources import ModelSlot
 from latte.store import AnnotationStore
 from latte.tracking.poses import PoseJobs
@@ -23,6 +24,7 @@ class LatteState:
     classifier: ModelSlot  # the Inception v3 crop classifier, loaded on first use
     cache_dir: Path  # model results per frame, odometry poses per sequence
     poses: PoseJobs  # odometry computed in the background
+    review: ReviewIndex  # what is left to check, per sequence
 
 
 def get_state() -> LatteState:

@@ -11,6 +11,11 @@ each box extra (one delete), and the frame is saved corrected.  Objects count wh
 leave at least 30 points.  The figure is object-frames per action (LATTE's own level is
 about 7; the target is 20).  For comparison the same sequences started with one a-click
 per object in frame 0 (no proposals; each click counts as an action).
+
+Tracking proposes the objects that entered a frame (as `N` does in the page); the row "tracking
+alone" leaves that out.  Strictly, a box on an object that leaves 1-29 points is extra (and
+the annotator deletes it); with KITTI's don't-care rule such an object is neither required nor
+an error: a box on it stays and costs nothing, and no box on it costs nothing either.
 """
 
 from __future__ import annotations
@@ -45,33 +50,45 @@ def _truth(scene):
     return [o for o in scene.objects if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= MIN_POINTS]
 
 
-def _actions(boxes: list[BoxAnnotation], truth) -> tuple[int, dict[int, int], dict]:
-    """Actions to make ``boxes`` the truth; the truth object each kept box is (index -> box index)."""
+def _faint(scene):
+    """Objects that leave some points, fewer than MIN_POINTS (KITTI's don't-care)."""
+    return [o for o in scene.objects if o.is_object and 0 < np.count_nonzero(scene.point_ids == o.id) < MIN_POINTS]
+
+
+def _actions(boxes: list[BoxAnnotation], truth, faint=()) -> tuple[int, dict[int, int], dict, list[int]]:
+    """Actions to make ``boxes`` the truth; the truth object each kept box is (index -> box index),
+    and the boxes on ``faint`` objects (don't-care: neither extra nor required)."""
     counts = {"off": 0, "missing": 0, "extra": 0}
-    if not boxes or not truth:
-        counts["missing"], counts["extra"] = len(truth), len(boxes)
-        return len(truth) + len(boxes), {}, counts
-    cost = -np.array([[bev_iou(b.box, o.box) for o in truth] for b in boxes])
-    pairs = {j: i for i, j in zip(*linear_sum_assignment(cost), strict=True) if -cost[i, j] > 0.1}
+    pairs = {}
+    if boxes and truth:
+        cost = -np.array([[bev_iou(b.box, o.box) for o in truth] for b in boxes])
+        pairs = {j: i for i, j in zip(*linear_sum_assignment(cost), strict=True) if -cost[i, j] > 0.1}
     for j, i in pairs.items():
         box, obj = boxes[i].box, truth[j].box
         shift = float(np.hypot(box.center[0] - obj.center[0], box.center[1] - obj.center[1]))
         if shift > MAX_SHIFT or bev_iou(box, obj) < MIN_IOU or boxes[i].label != truth[j].label:
             counts["off"] += 1
+    paired = set(pairs.values())
+    dontcare = [i for i, b in enumerate(boxes) if i not in paired and any(bev_iou(b.box, o.box) > 0.1 for o in faint)]
     counts["missing"] = len(truth) - len(pairs)
-    counts["extra"] = len(boxes) - len(pairs)
-    return sum(counts.values()), pairs, counts
+    counts["extra"] = len(boxes) - len(pairs) - len(dontcare)
+    return sum(counts.values()), pairs, counts, dontcare
+
+
+def _proposals(ref):
+    """The frame's whole-frame proposals with the camera masks of the recording's masks files."""
+    frame = read_frame(ref.velodyne)
+    image = load_image(ref.image)
+    instances = load_instances(instances_path(ref.velodyne.parents[2], ref.frame_id),
+                               (image.shape[1], image.shape[0]))
+    fusion = FrameFusion.compute(frame.points, frame.ground, image, load_calibration(ref), instances, "masks")
+    return propose(frame.index, fusion)
 
 
 def _first_frame(ref, scene, start: str) -> list[BoxAnnotation]:
     frame = read_frame(ref.velodyne)
     if start == "proposals":
-        image = load_image(ref.image)
-        instances = load_instances(instances_path(ref.velodyne.parents[2], ref.frame_id),
-                                   (image.shape[1], image.shape[0]))
-        fusion = FrameFusion.compute(frame.points, frame.ground, image, load_calibration(ref), instances, "masks")
-        return [BoxAnnotation(f"p{k}", p.box, p.label, source="auto")
-                for k, p in enumerate(propose(frame.index, fusion))]
+        return [BoxAnnotation(f"p{k}", p.box, p.label, source="auto") for k, p in enumerate(_proposals(ref))]
     boxes = []  # one a-click per object: on its non-ground point nearest its centre
     for obj in _truth(scene):
         xyz = frame.index.object_xyz
@@ -84,13 +101,14 @@ def _first_frame(ref, scene, start: str) -> list[BoxAnnotation]:
     return boxes
 
 
-def run(seed: int, n_frames: int, start: str, tmp: Path) -> tuple[int, int, dict]:
+def run(seed: int, n_frames: int, start: str, tmp: Path, newcomers: bool = True,
+        dontcare: bool = False) -> tuple[int, int, dict]:
     scenes = make_sequence(seed=seed, n_frames=n_frames)
-    root = tmp / f"{start}-{seed}"
+    root = tmp / f"{start}-{seed}-{newcomers}-{dontcare}"
     drive = write_raw_sequence(scenes, root, date="2000_01_01", drive=seed)
     dataset = Dataset.discover(root)
     seq = dataset.sequence(drive.name)
-    store = AnnotationStore(tmp / f"ann-{start}-{seed}")
+    store = AnnotationStore(tmp / f"ann-{start}-{seed}-{newcomers}-{dontcare}")
     frames_cache = {}
 
     def index_of(ref):
@@ -104,9 +122,10 @@ def run(seed: int, n_frames: int, start: str, tmp: Path) -> tuple[int, int, dict
         if t == 0:
             boxes = _first_frame(ref, scenes[0], start)
         else:
-            boxes = propagate_frames(dataset, store, index_of, seq.id, seq.frames[t - 1].frame_id, ref.frame_id).boxes
+            boxes = propagate_frames(dataset, store, index_of, seq.id, seq.frames[t - 1].frame_id, ref.frame_id,
+                                     propose=_proposals if newcomers else None).boxes
         truth = _truth(scenes[t])
-        actions, pairs, counts = _actions(boxes, truth)
+        actions, pairs, counts, kept = _actions(boxes, truth, _faint(scenes[t]) if dontcare else ())
         if t == 0 and start == "oneclick":
             actions += len(boxes)  # each of those boxes cost its click
             counts["clicks"] = len(boxes)
@@ -123,6 +142,10 @@ def run(seed: int, n_frames: int, start: str, tmp: Path) -> tuple[int, int, dict
                 track, next_track = next_track + 1000, next_track + 1
             corrected.append(replace(BoxAnnotation(f"o{obj.id}-{t}", obj.box, obj.label), track_id=track,
                                      verified=True))
+        for i in kept:  # boxes on don't-care objects stay as they are
+            if boxes[i].track_id is None:
+                boxes[i], next_track = replace(boxes[i], track_id=next_track + 1000), next_track + 1
+            corrected.append(boxes[i])
         store.save(seq.id, ref.frame_id, 0, corrected)
     return total_objects, total_actions, kinds
 
@@ -139,12 +162,15 @@ def main() -> None:
     print(f"annotator effort, synthetic sequences (seeds {args.seeds}, {args.frames} frames each), "
           f"objects with >= {MIN_POINTS} points")
     with tempfile.TemporaryDirectory() as tmp:
-        for start, name in (("proposals", "proposals in frame 0, then tracking"),
-                            ("oneclick", "one a-click per object in frame 0, then tracking")):
+        for start, name, newcomers, dontcare in (
+                ("proposals", "proposals in frame 0, then tracking", True, False),
+                ("proposals", "  the same, KITTI's don't-care (1-29 points)", True, True),
+                ("proposals", "  the same, strict, tracking alone", False, False),
+                ("oneclick", "one a-click per object in frame 0, then tracking", True, False)):
             objects = actions = 0
             kinds = {"off": 0, "missing": 0, "extra": 0, "clicks": 0}
             for seed in seeds:
-                o, a, k = run(seed, args.frames, start, Path(tmp))
+                o, a, k = run(seed, args.frames, start, Path(tmp), newcomers, dontcare)
                 objects, actions = objects + o, actions + a
                 kinds = {key: kinds[key] + k.get(key, 0) for key in kinds}
             per = objects / max(actions, 1)

@@ -54,13 +54,16 @@ def synthetic() -> None:
                     good += error <= 0.3 and bev_iou(box.box, obj.box) >= 0.7
         tracks = {tid: (BoxAnnotation(f"b{tid}", o.box, o.label, track_id=tid),
                         [(0.0, _truth(scenes[0])[tid].box), (PERIOD, o.box)]) for tid, o in _truth(scenes[1]).items()}
+        where = {}  # each track's latest place: its box, or where it is predicted while hidden
         for t in range(2, 12):
-            for box in propagate(tracks, t * PERIOD, indexes[t], []).boxes:
+            result = propagate(tracks, t * PERIOD, indexes[t], [])
+            for box in result.boxes:
                 _, history = tracks[box.track_id]
                 tracks[box.track_id] = (box, (history + [(t * PERIOD, box.box)])[-5:])
+                where[box.track_id] = box.box
+            where.update(result.hidden)  # a hidden track keeps its history and is looked for next frame
         truth = _truth(scenes[11])
-        within += sum(math.dist(ann.box.center[:2], truth[tid].box.center[:2]) <= 0.5
-                      for tid, (ann, _) in tracks.items())
+        within += sum(math.dist(where[tid].center[:2], truth[tid].box.center[:2]) <= 0.5 for tid in tracks)
         tracks_n += len(tracks)
     print("synthetic sequences (seeds 1-3)")
     print(f"  one step from truth: {good}/{total} objects with >= 30 points within 0.3 m and BEV IoU >= 0.7"

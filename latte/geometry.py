@@ -98,6 +98,14 @@ def bev_iou(a: Box3D, b: Box3D) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
+def bev_overlap(a: Box3D, b: Box3D) -> float:
+    """Return the share of the smaller footprint that the other covers (bird's-eye view): 1 when
+    one box lies inside the other, whatever their sizes."""
+    pa, pb = _footprint(a), _footprint(b)
+    smaller = min(pa.area, pb.area)
+    return float(pa.intersection(pb).area / smaller) if smaller > 0 else 0.0
+
+
 def iou_3d(a: Box3D, b: Box3D) -> float:
     """Return the 3D IoU of two boxes rotated about z only."""
     inter_area = _footprint(a).intersection(_footprint(b)).area

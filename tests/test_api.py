@@ -165,7 +165,7 @@ def test_propagate_route_tracks_saved_boxes(client, synthetic_root):
     assert set(given) == {b["id"] for b in boxes} and sorted(given.values()) == list(range(len(boxes)))
     assert sorted(b["track_id"] for b in body["boxes"]) == sorted(given.values())
     assert all(b["source"] == "tracked" and not b["verified"] for b in body["boxes"])
-    assert body["refound"] + body["predicted"] == len(boxes)
+    assert body["refound"] + body["predicted"] + len(body["hidden"]) == len(boxes) and body["new"] == 0
     later = {o["id"]: o for o in _truth(synthetic_root, "0000000001")}
     object_of = {t: int(box_id[1:]) for box_id, t in given.items()}
     refound = [b for b in body["boxes"] if not b["attributes"]["predicted"]]
@@ -176,8 +176,28 @@ def test_propagate_route_tracks_saved_boxes(client, synthetic_root):
     assert client.get(f"/api/frames/{SYN_SEQ}/0000000001/annotation").get_json()["revision"] == 0
 
 
+def test_propagate_can_propose_the_objects_that_entered(client, synthetic_root):
+    truth = [o for o in _truth(synthetic_root) if o["label"] in ("Car", "Van", "Truck", "Pedestrian", "Cyclist")]
+    later = {o["id"]: o for o in _truth(synthetic_root, "0000000001")}
+    ids = np.load(synthetic_root / "2000_01_01" / SYN_SEQ / "truth" / "0000000001_point_ids.npy")
+    left_out = max((o for o in truth if o["label"] == "Car"), key=lambda o: np.count_nonzero(ids == o["id"]))
+    boxes = [{"id": f"o{o['id']}", "label": o["label"], "center": o["center"], "size": o["size"], "yaw": o["yaw"]}
+             for o in truth if o is not left_out]
+    assert client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": boxes}).status_code == 200
+    body = client.post(f"{BASE}/propagate", json={"to_frame": "0000000001", "propose_new": True}).get_json()
+    new = [b for b in body["boxes"] if b["attributes"].get("new")]
+    assert body["new"] == len(new) >= 1
+    target = later[left_out["id"]]["center"]
+    [found] = [b for b in new if np.hypot(*np.subtract(b["center"][:2], target[:2])) < 0.5]
+    assert found["source"] == "auto" and not found["verified"] and found["label"] == "Car"
+    assert found["track_id"] not in {b["track_id"] for b in body["boxes"] if b is not found}
+    assert 0 <= found["attributes"]["score"] <= 1
+    assert client.get(f"/api/frames/{SYN_SEQ}/0000000001/annotation").get_json()["revision"] == 0
+
+
 @pytest.mark.parametrize("payload, status", [({}, 400), ({"to_frame": 3}, 400), ({"to_frame": "nope"}, 404),
-                                             ({"to_frame": FRAME}, 400)])
+                                             ({"to_frame": FRAME}, 400),
+                                             ({"to_frame": "0000000001", "propose_new": "yes"}, 400)])
 def test_bad_propagate_requests(client, payload, status):
     assert client.post(f"{BASE}/propagate", json=payload).status_code == status
 
@@ -304,3 +324,13 @@ def test_track_through_route_saves_each_frame(client, synthetic_root):
     assert any("ends" in n for n in body["notes"])
     saved = client.get(f"/api/frames/{SYN_SEQ}/0000000002/annotation").get_json()
     assert saved["revision"] == 1 and {b["track_id"] for b in saved["boxes"]} >= {b["track_id"] for b in boxes}
+
+
+def test_review_route_says_what_is_left_to_check(client):
+    box = {"id": "r1", "label": "Car", "center": [10.0, 0.0, -1.0], "size": [4.0, 1.8, 1.5], "yaw": 0.0,
+           "track_id": 4, "source": "tracked"}
+    assert client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": [box]}).status_code == 200
+    body = client.get(f"/api/sequences/{SYN_SEQ}/review").get_json()
+    assert body["tracks"] == [{"track_id": 4, "label": "Car", "cells": "m.."}]
+    assert body["unverified"] == {FRAME: ["r1"]} and body["counts"]["machine-made"] == 1
+    assert client.get("/api/sequences/nope/review").status_code == 404

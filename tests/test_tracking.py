@@ -1,4 +1,5 @@
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -61,7 +62,10 @@ def test_one_step_follows_every_kind_of_motion(sequence):
     for t in range(1, 11):
         result = propagate(_tracks_from_truth(scenes, t), (t + 1) * PERIOD, indexes[t + 1], [])
         truth = _truth(scenes[t + 1])
-        assert sorted(b.track_id for b in result.boxes) == sorted(truth)  # no track lost or duplicated
+        # every track is a box or reported hidden (no points where predicted), none twice
+        assert sorted([b.track_id for b in result.boxes] + list(result.hidden)) == sorted(truth)
+        for tid in result.hidden:
+            assert np.count_nonzero(scenes[t + 1].point_ids == truth[tid].id) == 0
         for box in result.boxes:
             obj = truth[box.track_id]
             if np.count_nonzero(scenes[t + 1].point_ids == obj.id) < 30:
@@ -73,14 +77,27 @@ def test_one_step_follows_every_kind_of_motion(sequence):
     assert total > 50 and good / total >= 0.9
 
 
-def test_a_hidden_object_keeps_its_predicted_box(sequence):
+def test_a_hidden_object_gets_no_box_but_its_prediction_is_reported(sequence):
     scenes, indexes = sequence
     result = propagate(_tracks_from_truth(scenes, 3), 4 * PERIOD, indexes[4], [])
-    [hidden] = [b for b in result.boxes if b.track_id == 1]
-    assert hidden.attributes["predicted"] is True and hidden.verified is False
+    assert 1 not in {b.track_id for b in result.boxes}  # no box where the frame has no points
     truth = _truth(scenes[4])[1].box
-    assert math.hypot(hidden.box.center[0] - truth.center[0], hidden.box.center[1] - truth.center[1]) < 0.5
-    assert any("track 1" in note for note in result.notes)
+    hidden = result.hidden[1]
+    assert math.hypot(hidden.center[0] - truth.center[0], hidden.center[1] - truth.center[1]) < 0.5
+    assert any("track 1" in note and "hidden" in note for note in result.notes)
+
+
+def test_a_box_not_re_found_where_there_are_points_stays_predicted(sequence):
+    scenes, _ = sequence
+    ann, _ = _tracks_from_truth(scenes, 3)[0]
+    # the car's track is predicted where only a thin pole stands: points there, but nothing to fit
+    there = Box3D((60.0, -40.0, ann.box.center[2]), ann.box.size, ann.box.yaw)
+    pole = np.array([[60.0, -40.0, z, 0.5] for z in np.linspace(-1.4, 0.6, 12)])
+    index = prepare_frame(np.vstack([scenes[4].points, pole]).astype(np.float32)).index
+    tracks = {0: (replace(ann, box=there), [(2 * PERIOD, there), (3 * PERIOD, there)])}
+    result = propagate(tracks, 4 * PERIOD, index, [])
+    [box] = result.boxes
+    assert box.attributes["predicted"] is True and box.verified is False and not result.hidden
 
 
 def test_existing_boxes_are_associated_not_duplicated(sequence):
@@ -94,25 +111,27 @@ def test_existing_boxes_are_associated_not_duplicated(sequence):
 
 
 def _chain(scenes, indexes, steps):
-    """Propagate frame by frame from truth at frames 0-1, never correcting; return the last boxes."""
+    """Propagate frame by frame from truth at frames 0-1, never correcting; return each track's last
+    place (its box, or its prediction where it is hidden) and the last frame."""
     tracks = _tracks_from_truth(scenes, 1)
     for t in range(2, 2 + steps):
         result = propagate(tracks, t * PERIOD, indexes[t], [])
         for box in result.boxes:
             ann, history = tracks[box.track_id]
             tracks[box.track_id] = (box, (history + [(t * PERIOD, box.box)])[-5:])
-    return result.boxes, 1 + steps
+        # a hidden track is looked for again from its history (as propagate_frames does)
+        assert sorted(tracks) == sorted([b.track_id for b in result.boxes] + list(result.hidden))
+    return {**{b.track_id: b.box for b in result.boxes}, **result.hidden}, 1 + steps
 
 
 def test_ten_steps_without_correction(sequence):
     scenes, indexes = sequence
-    boxes, last = _chain(scenes, indexes, 10)
+    where, last = _chain(scenes, indexes, 10)
     truth = _truth(scenes[last])
-    within = [b for b in boxes
-              if math.hypot(*np.subtract(b.box.center[:2], truth[b.track_id].box.center[:2])) <= 0.5]
+    assert sorted(where) == sorted(truth)  # no id switches or losses
+    within = [t for t, box in where.items() if math.dist(box.center[:2], truth[t].box.center[:2]) <= 0.5]
     # Measured 6 of 8 on this sequence; bench/bench_tracking.py reports 20 of 24 over three.
     assert len(within) >= 6
-    assert len({b.track_id for b in boxes}) == len(truth)  # no id switches or losses
 
 
 def test_ego_motion_moves_boxes_into_the_new_frame():
@@ -157,3 +176,77 @@ def test_propagation_through_the_store(tmp_path):
     again = AnnotationStore(tmp_path / "ann")  # a restart: the counter hands out new ids only
     later = propagate_frames(dataset, again, index_of, seq.id, seq.frames[0].frame_id, seq.frames[1].frame_id)
     assert not set(later.source_track_ids.values()) & set(result.source_track_ids.values())
+
+
+def _recording(tmp_path, scenes, drive):
+    root = tmp_path / "data"
+    written = write_raw_sequence(scenes, root, date="2000_01_01", drive=drive)
+    dataset = Dataset.discover(root)
+    seq = dataset.sequence(written.name)
+    cache = {}
+
+    def index_of(ref):
+        if ref.frame_id not in cache:
+            cache[ref.frame_id] = read_frame(ref.velodyne).index
+        return cache[ref.frame_id]
+
+    return dataset, AnnotationStore(tmp_path / "ann"), seq, index_of
+
+
+def _saved_truth(store, seq, scenes, t, leave_out=()):
+    boxes = [BoxAnnotation(f"o{o.id}-{t}", o.box, o.label, track_id=tid, verified=True)
+             for tid, o in _truth(scenes[t]).items() if tid not in leave_out]
+    store.save(seq.id, seq.frames[t].frame_id, store.load(seq.id, seq.frames[t].frame_id).revision, boxes)
+
+
+def test_a_track_hidden_in_one_frame_is_looked_for_again_in_the_next(tmp_path):
+    scenes = make_sequence(seed=1, n_frames=4, hidden={2: {1}})
+    dataset, store, seq, index_of = _recording(tmp_path, scenes, 6)
+    for t in (0, 1):
+        _saved_truth(store, seq, scenes, t)
+    f = [r.frame_id for r in seq.frames]
+    into_hidden = propagate_frames(dataset, store, index_of, seq.id, f[1], f[2])
+    assert 1 in into_hidden.hidden and 1 not in {b.track_id for b in into_hidden.boxes}
+    store.save(seq.id, f[2], 0, into_hidden.boxes)  # accepted as tracked: the hidden car has no box there
+    after = propagate_frames(dataset, store, index_of, seq.id, f[2], f[3])
+    [back] = [b for b in after.boxes if b.track_id == 1]
+    truth = _truth(scenes[3])[1].box
+    assert not back.attributes["predicted"]
+    assert math.dist(back.box.center[:2], truth.center[:2]) < 0.3
+
+
+def test_a_deleted_box_where_its_object_is_seen_is_not_brought_back(tmp_path):
+    scenes = make_sequence(seed=1, n_frames=4)
+    dataset, store, seq, index_of = _recording(tmp_path, scenes, 7)
+    _saved_truth(store, seq, scenes, 0)
+    _saved_truth(store, seq, scenes, 1, leave_out={2})  # the annotator deleted track 2 in frame 1
+    assert np.count_nonzero(scenes[1].point_ids == _truth(scenes[1])[2].id) > 30
+    result = propagate_frames(dataset, store, index_of, seq.id, seq.frames[1].frame_id, seq.frames[2].frame_id)
+    assert 2 not in {b.track_id for b in result.boxes} and 2 not in result.hidden
+
+
+def test_objects_entering_a_frame_are_proposed_as_new_tracks(tmp_path):
+    from latte.oneclick import propose
+
+    scenes = make_sequence(seed=1, n_frames=2)
+    dataset, store, seq, index_of = _recording(tmp_path, scenes, 8)
+    truth = _truth(scenes[1])
+    newcomer = max((tid for tid, o in truth.items() if o.label == "Car"),
+                   key=lambda tid: np.count_nonzero(scenes[1].point_ids == truth[tid].id))
+    _saved_truth(store, seq, scenes, 0, leave_out={newcomer})  # as if the car were not there in frame 0
+    f = [r.frame_id for r in seq.frames]
+    plain = propagate_frames(dataset, store, index_of, seq.id, f[0], f[1])
+    result = propagate_frames(dataset, store, index_of, seq.id, f[0], f[1], propose=lambda r: propose(index_of(r)))
+    new = [b for b in result.boxes if b.attributes.get("new")]
+    assert not any(b.attributes.get("new") for b in plain.boxes)
+    assert sorted(b.track_id for b in result.boxes if not b.attributes.get("new")) == \
+        sorted(b.track_id for b in plain.boxes)  # the tracks are the same with proposals or without
+    car = truth[newcomer].box
+    [found] = [b for b in new if math.dist(b.box.center[:2], car.center[:2]) < 0.5]
+    assert found.source == "auto" and found.verified is False and found.label == "Car"
+    tracked_ids = {b.track_id for b in result.boxes if not b.attributes.get("new")}
+    assert found.track_id is not None and found.track_id not in tracked_ids
+    assert len({b.track_id for b in new}) == len(new)
+    for b in new:  # a proposal never doubles a tracked box
+        assert all(bev_iou(b.box, t.box) < 0.1 for t in result.boxes if not t.attributes.get("new"))
+    assert any("new object" in note for note in result.notes)

@@ -213,30 +213,45 @@ def _poses_or_start(sequence):
 
 @bp.post("/propagate")
 def propagate(seq: str, frame: str):
-    """``{to_frame}`` -> ``{boxes, refound, predicted, associated, notes, source_track_ids}``: this frame's
-    tracks carried there.  Writes no annotation; ``source_track_ids`` names the track ids given to this
-    frame's boxes that had none.
+    """``{to_frame, propose_new?}`` -> ``{boxes, refound, predicted, hidden, new, associated, notes,
+    source_track_ids}``: this frame's tracks carried there.  Writes no annotation;
+    ``source_track_ids`` names the track ids given to this frame's boxes that had none.
 
     ``boxes`` is the whole of ``to_frame``: its saved boxes (with track ids where they
-    continue a track) and the tracked ones, unsaved, for the annotator to check.
+    continue a track) and the tracked ones, unsaved, for the annotator to check.  ``hidden``:
+    the tracks with no points where they are predicted (no box; looked for again next frame).
+    ``propose_new``: also propose the objects that entered ``to_frame`` (whole-frame proposals
+    no box there covers, ``attributes.new``; the camera takes part where the frame has masks
+    already, the model is not run for this); ``new`` counts them.
     """
     state = get_state()
     ref = state.dataset.frame(seq, frame)
-    to_frame = require(json_object(), "to_frame")
+    data = json_object()
+    to_frame = require(data, "to_frame")
     if not isinstance(to_frame, str):
         raise ValidationError(f"to_frame must be a frame id string, got {to_frame!r:.40}")
+    propose_new = data.get("propose_new", False)
+    if not isinstance(propose_new, bool):
+        raise ValidationError(f"propose_new must be true or false, got {propose_new!r:.20}")
     target = state.dataset.frame(seq, to_frame)
     if target.frame_id == ref.frame_id:
         raise ValidationError("to_frame must differ from the frame propagated from")
     sequence = state.dataset.sequence(seq)
     _tracked_recording(sequence)
     poses = _poses_or_start(sequence)
+
+    def proposals(r):
+        return propose(state.frames.get(r).frame.index, frame_fusion_or_none(seq, r.frame_id, run_model=False))
+
     result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).frame.index,
-                              seq, ref.frame_id, target.frame_id, poses=poses)
+                              seq, ref.frame_id, target.frame_id, poses=poses,
+                              propose=proposals if propose_new else None)
     return jsonify({
         "boxes": [b.to_json() for b in result.boxes],
         "refound": result.refound,
         "predicted": result.predicted,
+        "hidden": sorted(result.hidden),
+        "new": sum(1 for b in result.boxes if b.attributes.get("new")),
         "associated": result.associated,
         "notes": result.notes,
         "source_track_ids": result.source_track_ids,

@@ -53,10 +53,11 @@ def _unavailable(exc: Exception) -> ApiError:
     return ApiError(503, "no_segmentation", str(exc))
 
 
-def frame_fusion_or_none(seq: str, frame: str):
-    """The frame's fusion ("auto": masks file, else Mask R-CNN), or None where none can be had."""
+def frame_fusion_or_none(seq: str, frame: str, run_model: bool = True):
+    """The frame's fusion ("auto": masks file, else Mask R-CNN unless ``run_model`` is false), or None
+    where none can be had."""
     try:
-        return _fusion(seq, frame)[1]
+        return _fusion(seq, frame, run_model=run_model)[1]
     except (SegmentationUnavailable, ApiError, CalibrationError):
         return None
 

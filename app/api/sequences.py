@@ -58,6 +58,16 @@ def poses(seq: str):
     return jsonify(answer.to_json())
 
 
+@bp.get("/sequences/<seq>/review")
+def review(seq: str):
+    """``{frames, tracks: [{track_id, label, cells}], untracked, unverified: {frame: [box ids]}, counts}``:
+    what is left to check.  ``cells``: one character a frame, "v" verified, "m" machine-made
+    (tracked, proposed, interpolated, one-clicked; unchecked), "p" predicted (not re-found), "-"
+    missing (between the track's first and last boxes), "." outside the track.  Saved boxes only."""
+    state = get_state()
+    return jsonify(state.review.overview(state.dataset.sequence(seq)))
+
+
 @bp.post("/sequences/<seq>/interpolate")
 def interpolate(seq: str):
     """``{track_id, save?}`` -> ``{boxes: {frame_id: box}, keyframes, not_refitted, written}``.

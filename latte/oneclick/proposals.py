@@ -165,7 +165,16 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
             if label not in priors or inst.score < config.min_mask_score or mine.sum() < config.min_mask_points:
                 continue
             # The instance's object goes on where the camera cannot see: its groups' unseen points.
-            members = mine | (np.isin(groups, np.unique(groups[mine])) & ~seen & (ids < 0))
+            # A mask's edge misses some of the object's points the camera does see (the mask is a
+            # little smaller than the object, the calibration a little off): a group no other
+            # instance takes, no longer than the class can be, gives them back.
+            own = np.unique(groups[mine])
+            members = mine | (np.isin(groups, own) & ~seen & (ids < 0))
+            others = np.unique(groups[(ids >= 0) & (ids != k)])
+            alone = np.isin(groups, np.setdiff1d(own, others)) & (ids < 0)
+            if alone.any() and np.ptp(xyz[usable[mine | alone], :2], axis=0).max() \
+                    <= priors[label][0] * config.max_length_ratio:
+                members |= alone
             box, shape = _fit(index, usable[members], None)  # the camera's "car" is a van too: the points say
             if not (label in VEHICLE_CLASSES and shape in VEHICLE_CLASSES):
                 box, _ = _fit(index, usable[members], label)

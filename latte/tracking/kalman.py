@@ -33,7 +33,9 @@ class KalmanConfig:
     centre_measurement: float = 0.15  # m: a re-fitted or annotated box's centre
     yaw_measurement: float = 0.05  # rad
     size_measurement: float = 0.1  # m
-    initial_velocity: float = 10.0  # m/s: unknown at a track's first box
+    initial_velocity: float = 10.0  # m/s: unknown at a track's first box...
+    initial_climb: float = 0.5  # m/s: ...but objects on a road barely climb (two boxes a few cm apart in
+    #                             height are noise: extrapolated over a second it would lift a car off the road)
 
 
 def transition(dt: float) -> np.ndarray:
@@ -80,7 +82,8 @@ class BoxTrack:
                        + [config.size_measurement**2] * 3)
         kf.x = np.concatenate([box_vector(box), np.zeros(DIM_X - DIM_Z)])
         kf.P = np.diag([config.centre_measurement**2] * 3 + [config.yaw_measurement**2]
-                       + [config.size_measurement**2] * 3 + [config.initial_velocity**2] * 3 + [1.0])
+                       + [config.size_measurement**2] * 3 + [config.initial_velocity**2] * 2
+                       + [config.initial_climb**2, 1.0])
         self.kf = kf
         self.time = time
 

@@ -7,8 +7,11 @@ track (Hungarian assignment on centre distance) instead of being duplicated.
 Otherwise the object is re-found as LATTE does: the non-ground points in and near
 the predicted box seed a one-click re-fit sized to the track's box; the fit must
 stay near the prediction.  A track whose object cannot be re-found keeps its
-predicted box, marked ``attributes.predicted`` and unverified: never dropped and
-never passed off as a verified box.
+predicted box, marked ``attributes.predicted`` and unverified, never passed off as a
+verified box, where the frame has points there; where it has (almost) none the object
+is hidden or out of view: the track gets no box in that frame (nothing to annotate
+there) and is reported as hidden with its prediction, so that it can be looked for
+again in the next frames.
 """
 
 from __future__ import annotations
@@ -31,17 +34,29 @@ class TrackingConfig:
 
     frame_period: float = 0.1  # s between frames (KITTI records at 10 Hz)
     history_frames: int = 5  # a track's filter is built from its boxes in this many earlier frames
+    revive_frames: int = 10  # a track hidden in the frames since (no box there) is looked for this long
+    stale_after: float = 0.15  # s: a track last seen longer ago searches as far as its filter's uncertainty
     search_margin: float = 0.5  # m: points this far outside the predicted box may seed the re-fit
     region_margin: float = 1.5  # m: the re-fit sees only the points within the prediction grown by this...
     max_refit_points: int = 4000  # ...evenly thinned to at most this many (thinner, a near car falls apart)
     max_refit_shift: float = 1.5  # m: a re-fit farther than this from the prediction is not the object
     associate_distance: float = 2.0  # m: an existing box this near a prediction is that track
     min_points: int = 5  # fewer points in and near the prediction and the object is not re-found
+    hidden_points: int = 3  # fewer non-ground points than this in the prediction, grown by hidden_margin,
+    hidden_margin: float = 0.3  # and the object is hidden or out of view: no box for it in this frame
     refit_starts: int = 3  # clusters near the prediction a re-fit starts from; a later one's box replaces the
     refit_better: float = 1.3  # first's when it holds this many times as many of the points near the
     refit_better_points: int = 5  # prediction, and this many more
     refit_enough: float = 0.6  # a box holding this share of them ends the search
     prediction_holds: float = 0.98  # a prediction holding this share of what the re-fit box holds stays put
+    # With proposals, an object that entered the frame is added when its proposal is scored at least
+    # new_object_score, holds new_object_points (fainter ones wait until they are better seen: a box
+    # on 20 points is mostly wrong and the next frames show more), and no box there covers more than
+    # new_object_overlap of the smaller footprint or has its centre within new_object_distance (m).
+    new_object_score: float = 0.5
+    new_object_points: int = 30
+    new_object_overlap: float = 0.1
+    new_object_distance: float = 1.0
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
     # A track seen once has no velocity: it may have moved as far as its class can in the time
     # since (m/s; 10 Hz frames: a car up to 3 m a frame), along its heading, little across it.
@@ -66,6 +81,7 @@ class PropagationResult:
     predicted: int = 0
     associated: int = 0
     notes: list[str] = field(default_factory=list)
+    hidden: dict[int, Box3D] = field(default_factory=dict)  # tracks with no points where predicted: their prediction
     source_track_ids: dict[str, int] = field(default_factory=dict)  # source boxes given a track id: box id -> id
 
 
@@ -76,6 +92,15 @@ def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> B
     for time, box in rest:
         track.observe(box, time)
     return track
+
+
+def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
+    """How many of the frame's non-ground points lie in ``box`` grown by ``margin`` on every side."""
+    if len(index.object_xyz) == 0:
+        return 0
+    grown = Box3D(box.center, tuple(s + 2 * margin for s in box.size), box.yaw)
+    near = index.near(np.asarray(box.center), float(np.linalg.norm(grown.size)) / 2)
+    return int(np.count_nonzero(grown.contains(index.object_xyz[near]))) if len(near) else 0
 
 
 def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: TrackingConfig,
@@ -195,12 +220,24 @@ def propagate(
         ann, track = predictions[tid]
         history = tracks[tid][1]
         reach = None
+        gap = abs(target_time - max(time for time, _ in history))
+        fastest = config.max_speed.get(ann.label, config.unknown_speed) * gap
         if len(history) < 2:
-            gap = abs(target_time - max(time for time, _ in history))
-            reach = config.max_speed.get(ann.label, config.unknown_speed) * gap
+            reach = fastest
+        elif gap > config.stale_after:
+            # Unseen for a while (hidden, or not re-found): it may be as far from the prediction as
+            # the filter's uncertainty says (3 sigma of the predicted centre), at most as far as its
+            # class moves in that time.
+            spread = 3.0 * float(np.sqrt(np.linalg.eigvalsh(track.kf.P[:2, :2]).max()))
+            reach = min(fastest, max(spread, config.search_margin))
         fitted = refit(index, predicted[tid], ann.label, config, reach, held)
         if fitted is not None:
             held.append(Box3D(fitted.center, tuple(s + 0.2 for s in fitted.size), fitted.yaw))
+        if fitted is None and points_in(index, predicted[tid], config.hidden_margin) < config.hidden_points:
+            result.hidden[tid] = predicted[tid]
+            result.notes.append(f"track {tid} ({ann.label or 'no label'}) has no points where it is predicted "
+                                "(hidden or out of view): no box in this frame")
+            continue
         if fitted is None:
             box, is_predicted = predicted[tid], True
             result.predicted += 1

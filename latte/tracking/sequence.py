@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from latte.annotation import BoxAnnotation
 from latte.calibration import read_rigid_transform
 from latte.dataset import Dataset, FrameRef, Sequence
-from latte.oneclick import FrameIndex
+from latte.geometry import bev_overlap
+from latte.oneclick import FrameIndex, Proposal
 from latte.store import AnnotationStore
 from latte.tracking.ego import read_oxts, transform_box, velo_poses
 from latte.tracking.poses import SequencePoses
-from latte.tracking.propagate import PropagationResult, TrackingConfig, propagate
+from latte.tracking.propagate import PropagationResult, TrackingConfig, build_track, points_in, propagate
 
 
 def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | None:
@@ -36,6 +39,7 @@ def propagate_frames(
     dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex],
     sequence_id: str, from_frame: str, to_frame: str, config: TrackingConfig | None = None,
     poses: SequencePoses | None = None, track_ids: set[int] | None = None,
+    propose: Callable[[FrameRef], list[Proposal]] | None = None,
 ) -> PropagationResult:
     """Track the saved boxes of ``from_frame`` into ``to_frame``; writes no annotation.
 
@@ -47,6 +51,10 @@ def propagate_frames(
     where it has it, else the ego motion is not compensated (and a note says so).
     A set of unrelated frames (KITTI object frames) propagates nothing: ValueError.
     ``track_ids``: carry only these tracks (the others of ``from_frame`` stay behind).
+    ``propose``: the whole-frame proposals of a frame (:func:`latte.oneclick.propose`); given, the
+    objects that entered ``to_frame`` (proposals scored at least ``config.new_object_score`` that
+    no box there covers) are added as new tracks, source "auto", unverified, with
+    ``attributes.new`` set.
     """
     config = config or TrackingConfig()
     seq = dataset.sequence(sequence_id)
@@ -58,40 +66,83 @@ def propagate_frames(
     given = dict(zip((b.id for b in untracked), store.allocate_track_ids(seq.id, len(untracked)), strict=True))
     source_boxes = [replace(b, track_id=given[b.id]) if b.id in given else b for b in source.boxes]
     step = 1 if dst.index >= src.index else -1  # backwards, the filter's time runs the other way
-    history_refs = [seq.frames[i] for i in range(src.index, src.index - step * config.history_frames, -step)
-                    if 0 <= i < len(seq.frames)]
+    reach = max(config.history_frames, config.revive_frames)
+    refs = [seq.frames[i] for i in range(src.index, src.index - step * reach, -step) if 0 <= i < len(seq.frames)]
     if poses is not None:
-        poses_by_index = {r.index: poses.poses[r.frame_id] for r in history_refs + [dst]}
+        poses_by_index = {r.index: poses.poses[r.frame_id] for r in refs + [dst]}
     else:
-        poses_by_index = ego_poses(seq, history_refs + [dst])
+        poses_by_index = ego_poses(seq, refs + [dst])
     poses_known = poses is not None
     poses = poses_by_index
+
+    def seen_from_dst(box, ref):
+        return box if poses is None else transform_box(box, np.linalg.inv(poses[dst.index]) @ poses[ref.index])
+
     tracks = {}
     for b in source_boxes:
         if b.track_id is not None and (track_ids is None or b.track_id in track_ids):
             tracks[b.track_id] = (b, [])
-    for ref in history_refs:
+    # Tracks of the earlier frames with no box in from_frame (hidden there, or deleted): their
+    # latest box, its frame and their history; newest frames first.
+    earlier: dict[int, tuple[BoxAnnotation, FrameRef, list]] = {}
+    for j, ref in enumerate(refs):
         for b in store.load(seq.id, ref.frame_id).boxes:
-            if b.track_id in tracks and not b.attributes.get("predicted"):
-                box = b.box
-                if poses is not None:
-                    box = transform_box(box, np.linalg.inv(poses[dst.index]) @ poses[ref.index])
-                tracks[b.track_id][1].append((step * ref.index * config.frame_period, box))
+            if b.track_id is None or (track_ids is not None and b.track_id not in track_ids):
+                continue
+            time = step * ref.index * config.frame_period
+            if b.track_id in tracks:
+                if j < config.history_frames and not b.attributes.get("predicted"):
+                    tracks[b.track_id][1].append((time, seen_from_dst(b.box, ref)))
+                continue
+            _, _, history = earlier.setdefault(b.track_id, (b, ref, []))
+            if not b.attributes.get("predicted") and len(history) < config.history_frames:
+                history.append((time, seen_from_dst(b.box, ref)))
+    if earlier:  # a track is looked for again where from_frame had no points at its place (it was hidden)
+        src_index = index_of(src)
+        to_src = np.eye(4) if poses is None else np.linalg.inv(poses[src.index]) @ poses[dst.index]
+        for tid, (ann, ref, history) in earlier.items():
+            if not history:  # only predictions: the latest one is where it was
+                history.append((step * ref.index * config.frame_period, seen_from_dst(ann.box, ref)))
+            there = transform_box(build_track(history, config).predict(step * src.index * config.frame_period),
+                                  to_src)
+            if points_in(src_index, there, config.hidden_margin) < config.hidden_points:
+                tracks[tid] = (ann, history)
     # A track whose only boxes were predictions still starts from its latest one.
     for ann, history in tracks.values():
         if not history:
-            box = ann.box if poses is None else transform_box(
-                ann.box, np.linalg.inv(poses[dst.index]) @ poses[src.index])
-            history.append((step * src.index * config.frame_period, box))
+            history.append((step * src.index * config.frame_period, seen_from_dst(ann.box, src)))
     existing = list(store.load(seq.id, dst.frame_id).boxes)
     result = propagate(tracks, step * dst.index * config.frame_period, index_of(dst), existing, config)
     result.source_track_ids = given
+    if propose is not None:
+        _add_newcomers(result, propose(dst), store, seq.id, config)
     for box_id, track_id in given.items():
         result.notes.append(f"box {box_id} of {src.frame_id} had no track id: tracked as {track_id}")
     if poses is None and not poses_known:
         result.notes.append("no poses for these frames yet (no OXTS; odometry not computed): the ego motion "
                             "is not compensated")
     return result
+
+
+def _add_newcomers(result: PropagationResult, proposals: list[Proposal], store: AnnotationStore,
+                   sequence_id: str, config: TrackingConfig) -> None:
+    """Add the proposals of objects no box of ``result`` covers (best score first), each a new track."""
+    fresh = []
+    for p in proposals:
+        if p.score < config.new_object_score or p.points < config.new_object_points:
+            continue
+        boxes = [b.box for b in result.boxes] + fresh
+        if any(bev_overlap(b, p.box) > config.new_object_overlap
+               or np.hypot(b.center[0] - p.box.center[0], b.center[1] - p.box.center[1]) < config.new_object_distance
+               for b in boxes):
+            continue
+        fresh.append(p.box)
+        [track] = store.allocate_track_ids(sequence_id)
+        result.boxes.append(BoxAnnotation(
+            id=f"n{track}-{uuid.uuid4().hex[:8]}", box=p.box, label=p.label, track_id=track, source="auto",
+            verified=False, attributes={"new": True, "score": round(p.score, 3), "proposal": p.source}))
+    if fresh:
+        result.notes.append(f"{len(fresh)} new object(s) proposed where no track was")
 
 
 @dataclass
@@ -114,7 +165,9 @@ def track_through(
 
     Each frame keeps its own boxes (a box there continues its track); a track that is not
     re-found keeps its predicted box in that frame, is reported in ``lost`` and carried no
-    further.  Stops at the sequence's end or when no track is left.
+    further.  A hidden track (no points where predicted) gets no box and is looked for in the
+    next frames while its last box is within the tracker's history; then it is lost where it
+    was last looked for.  Stops at the sequence's end or when no track is left.
     """
     if step not in (1, -1) or count < 1:
         raise ValueError(f"step must be 1 or -1 and count at least 1, got {step} and {count}")
@@ -122,6 +175,8 @@ def track_through(
     current = seq.frame(from_frame)
     out = ThroughResult()
     alive = set(track_ids) if track_ids is not None else None
+    unseen: dict[int, int] = {}  # frames in a row a track has been hidden
+    history = TrackingConfig().history_frames
     for k in range(count):
         i = current.index + step
         if not 0 <= i < len(seq.frames):
@@ -138,6 +193,10 @@ def track_through(
         if alive is None:  # every track of the first frame, with the ids its untracked boxes were given
             alive = {b.track_id for b in store.load(seq.id, current.frame_id).boxes if b.track_id is not None}
         lost = {b.track_id for b in result.boxes if b.attributes.get("predicted") and b.track_id in alive}
+        for tid in alive:  # hidden (no points where predicted): looked for again while its last box is in reach
+            unseen[tid] = unseen.get(tid, 0) + 1 if tid in result.hidden else 0
+            if unseen[tid] >= history - 1:
+                lost.add(tid)
         for tid in lost:
             out.lost[tid] = target.frame_id
         alive -= lost

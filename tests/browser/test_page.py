@@ -133,8 +133,8 @@ def test_stale_save_shows_the_conflict_and_keeps_the_edits(page, server, page_da
 
 def test_next_frame_saves_the_current_one(page, server, page_data):
     _open_with_a_box(page, server, page_data)
-    page.locator("#viewer canvas").focus()
-    page.keyboard.press("n")
+    page.locator("#propose-new").uncheck()  # tracking alone: the other objects are not proposed
+    page.keyboard.press("n")  # the keys still work after a click on a checkbox
     page.wait_for_function(f"window.latte.editor.frame === '{FRAME1}'")
     saved = AnnotationStore(server["annotations"]).load(SEQ, FRAME0)
     assert saved.revision >= 1 and len(saved.boxes) == 1
@@ -148,6 +148,30 @@ def test_next_frame_saves_the_current_one(page, server, page_data):
     assert "Tracked from" in page.locator("#status").inner_text()
     page.keyboard.press("Control+z")  # the tracking is one undoable step
     assert _boxes(page) == []
+
+
+def test_tracking_into_a_frame_proposes_the_objects_that_entered(page, server, page_data):
+    box = _open_with_a_box(page, server, page_data)
+    assert page.locator("#propose-new").is_checked()  # on unless the annotator turned it off
+    page.locator("#viewer canvas").focus()
+    page.keyboard.press("n")
+    page.wait_for_function(f"window.latte.editor.frame === '{FRAME1}'")
+    page.wait_for_function("window.latte.editor.boxes.length > 1")
+    boxes = _boxes(page)
+    [tracked] = [b for b in boxes if b["source"] == "tracked"]
+    assert tracked["track_id"] == box["track_id"]
+    new = [b for b in boxes if b["attributes"].get("new")]
+    assert len(new) == len(boxes) - 1 and all(b["source"] == "auto" and not b["verified"] for b in new)
+    assert len({b["track_id"] for b in boxes}) == len(boxes)  # each a track of its own
+    assert "new object(s) proposed" in page.locator("#status").inner_text()
+    page.keyboard.press("Control+z")  # one undoable step, as tracking alone
+    assert _boxes(page) == []
+    page.reload()  # the choice is kept for the next visit
+    page.wait_for_function("window.latte && window.latte.editor.frame")
+    page.locator("#propose-new").uncheck()
+    page.reload()
+    page.wait_for_function("window.latte && window.latte.editor.frame")
+    assert not page.locator("#propose-new").is_checked()
 
 
 def test_question_mark_lists_the_shortcuts(page, server):

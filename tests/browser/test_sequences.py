@@ -1,4 +1,5 @@
-"""Sequence work in the page: interpolating a track between keyframes, frame sets not tracked."""
+"""Sequence work in the page: interpolating a track between keyframes, tracking on, reviewing what is
+left to check (U, Enter, the unverified filter, the overview)."""
 
 from __future__ import annotations
 
@@ -51,3 +52,84 @@ def test_track_ten_on_saves_the_frames_it_reaches(page, server, page_data):
     for frame in ("0000000001", "0000000002"):
         boxes = store.load(SEQ, frame).boxes
         assert [(b.track_id, b.source, b.verified) for b in boxes] == [(track, "tracked", False)], frame
+
+
+def _review_boxes(server, page_data):
+    """Frame 0: two verified cars; frame 1: the first car tracked (unverified); frame 2: both cars,
+    the second predicted.  Returns the truth objects used."""
+    store = AnnotationStore(server["annotations"])
+    objects0, ids, _ = _truth(page_data)
+    cars = sorted((o for o in objects0 if o["label"] == "Car"), key=lambda o: -(ids == o["id"]).sum())[:2]
+
+    def box(name, o, track, **kw):
+        return BoxAnnotation(name, Box3D(o["center"], o["size"], o["yaw"]), "Car", track_id=track, **kw)
+
+    store.save(SEQ, FRAME0, 0, [box("k0a", cars[0], 1, verified=True), box("k0b", cars[1], 2, verified=True)])
+    store.save(SEQ, "0000000001", 0, [box("t1a", cars[0], 1, source="tracked")])
+    store.save(SEQ, "0000000002", 0, [box("t2a", cars[0], 1, source="tracked"),
+                                      box("t2b", cars[1], 2, source="tracked", attributes={"predicted": True})])
+    return store
+
+
+def test_u_walks_the_unverified_boxes_and_enter_accepts_them(page, server, page_data):
+    store = _review_boxes(server, page_data)
+    _open(page, server)
+    page.keyboard.press("u")  # frame 0 is all verified: on to frame 1
+    page.wait_for_function("window.latte.editor.frame === '0000000001' && window.latte.editor.selectedId === 't1a'")
+    assert "Unverified" in page.inner_text("#status")
+    page.keyboard.press("Enter")  # accepted, and on to frame 2's first
+    page.wait_for_function("window.latte.editor.frame === '0000000002' && window.latte.editor.selectedId === 't2a'")
+    assert [(b.id, b.verified) for b in store.load(SEQ, "0000000001").boxes] == [("t1a", True)]  # saved on leaving
+    page.keyboard.press("u")  # the next in the same frame
+    page.wait_for_function("window.latte.editor.selectedId === 't2b'")
+    page.keyboard.press("Enter")
+    page.keyboard.press("Enter")  # t2a is left: the search wraps round to this frame's first
+    page.wait_for_function("window.latte.editor.boxes.every(b => b.verified)")
+    page.keyboard.press("u")
+    page.wait_for_function("document.querySelector('#status').textContent.includes('Every box of this recording')")
+    page.keyboard.press("Control+z")  # each acceptance is an undoable step
+    assert page.evaluate("window.latte.editor.boxes.filter(b => !b.verified).length") == 1
+    assert page.errors == []
+
+
+def test_the_object_table_can_list_only_unverified_boxes(page, server, page_data):
+    _review_boxes(server, page_data)
+    page.goto(server["url"] + "/?seq=" + SEQ + "&frame=0000000002")
+    page.wait_for_function("window.latte && window.latte.editor.boxes.length === 2")
+    page.evaluate("window.latte.editor.boxes[0].verified = true; window.latte.editor.markDirty()")
+    page.check("#objects .only-unverified")
+    rows = page.locator("#objects tbody tr")
+    assert [r.is_visible() for r in rows.all()] == [False, True]
+    assert page.inner_text("#objects .count") == "1 of 2 unverified"
+    page.uncheck("#objects .only-unverified")
+    assert all(r.is_visible() for r in rows.all()) and page.inner_text("#objects .count") == "2 objects"
+
+
+def test_the_overview_shows_each_track_frame_by_frame_and_opens_a_cell(page, server, page_data):
+    _review_boxes(server, page_data)
+    _open(page, server)
+    page.click("#frames .open-review")
+    page.wait_for_selector("#review:not([hidden])")
+    summary = page.inner_text("#review .summary")
+    assert "2 track(s)" in summary and "2 verified" in summary and "3 to check in 2 frame(s)" in summary
+    assert "1 missing" in summary  # track 2 has no box in frame 1
+    data = page.evaluate("window.latte.review.data")
+    assert [(t["track_id"], t["cells"]) for t in data["tracks"]] == [(1, "vmm"), (2, "v-p")]
+    # the cells are drawn: a verified cell's green, a machine-made one's amber
+    cell = page.evaluate("window.latte.review.cell")
+    grid = page.locator("#review canvas.grid").bounding_box()
+
+    def pixel(k, row):
+        x, y = 120 + k * cell + cell / 2, 18 + row * 14 + 7
+        return page.evaluate(f"""(() => {{ const c = document.querySelector('#review canvas.grid');
+            const r = window.devicePixelRatio || 1;
+            return Array.from(c.getContext('2d').getImageData({x} * r, {y} * r, 1, 1).data.slice(0, 3)); }})()""")
+
+    assert pixel(0, 0) == [0x43, 0xA0, 0x47] and pixel(1, 0) == [0xF9, 0xA8, 0x25]
+    assert pixel(2, 1) == [0xEF, 0x53, 0x50] and pixel(1, 1) == [0x5D, 0x2A, 0x2A]
+    page.mouse.move(grid["x"] + 120 + 2 * cell + cell / 2, grid["y"] + 18 + 14 + 7)
+    assert "track 2" in page.inner_text("#review .hover") and "predicted" in page.inner_text("#review .hover")
+    page.mouse.click(grid["x"] + 120 + 2 * cell + cell / 2, grid["y"] + 18 + 14 + 7)
+    page.wait_for_function("window.latte.editor.frame === '0000000002' && window.latte.editor.selectedId === 't2b'")
+    assert page.locator("#review").is_hidden()
+    assert page.errors == []

@@ -1,5 +1,6 @@
 // The object table: id, track, label (editable), source, verified; a row selects its box.
-// "accept all" verifies every box of the frame in one undoable step.
+// "accept all" verifies every box of the frame in one undoable step; "unverified only" lists
+// the boxes still to check.
 
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
@@ -14,6 +15,11 @@ export class ObjectTable {
     this.element = element;
     this.editor = editor;
     this.viewer = viewer;
+    this.filter = element.querySelector('.only-unverified');
+    this.filter.addEventListener('change', () => {
+      element.classList.toggle('only-unverified', this.filter.checked);
+      this.render();
+    });
     editor.addEventListener('boxesChanged', () => this.render());
     editor.addEventListener('selectionChanged', () => this.highlight());
   }
@@ -47,7 +53,9 @@ export class ObjectTable {
       this.fill(tr, box);
       if (body.children[k] !== tr) body.insertBefore(tr, body.children[k] ?? null);
     });
-    this.element.querySelector('.count').textContent = `${this.editor.boxes.length} objects`;
+    const n = this.editor.boxes.length;
+    const open = this.editor.boxes.filter((b) => !b.verified).length;
+    this.element.querySelector('.count').textContent = this.filter.checked ? `${open} of ${n} unverified` : `${n} objects`;
     this.highlight();
   }
 
@@ -94,6 +102,7 @@ export class ObjectTable {
     source.title = SOURCE_TITLES[box.source] ?? box.source;
     tr.cells[4].firstChild.checked = box.verified;
     tr.classList.toggle('unverified', box.source === 'tracked' && !box.verified);
+    tr.classList.toggle('is-verified', box.verified);
     tr.classList.toggle('predicted', Boolean(box.attributes?.predicted));
     tr.title = box.attributes?.predicted ? 'predicted: the object was not re-found on the points; check it' : '';
   }

@@ -92,7 +92,9 @@ export class Api {
     return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), { revision, boxes });
   }
 
-  // {boxes (all of to_frame: its own and the tracked ones), refound, predicted, associated, notes}
+  // {frames, tracks: [{track_id, label, cells: one of 'vmp-.' a frame}], untracked, unverified: {frame: [box ids]}, counts}
+  review(seq) { return this.json(`/api/sequences/${enc(seq)}/review`); }
+
   // {boxes: {frame: box}, keyframes, not_refitted, written}: the frames between a track's keyframes filled;
   // with save, written into them as new revisions (never over a verified box).
   interpolate(seq, trackId, save = false) {
@@ -104,7 +106,11 @@ export class Api {
     return this.send('POST', this.frameUrl(seq, frame, 'track_through'), { frames: count, backward });
   }
 
-  propagate(seq, frame, toFrame) { return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame }); }
+  // {boxes (all of toFrame: its own and the tracked ones), refound, predicted, hidden: [track], new, associated,
+  // notes}; proposeNew: the objects that entered it are proposed too
+  propagate(seq, frame, toFrame, proposeNew = true) {
+    return this.send('POST', this.frameUrl(seq, frame, 'propagate'), { to_frame: toFrame, propose_new: proposeNew });
+  }
 
   // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'maskrcnn' (the same names the answers use).
   // {source, instances, point_instances (Int32Array: one id per point, -1 for none), masked_image_url}

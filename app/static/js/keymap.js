@@ -9,6 +9,8 @@ export const SHORTCUTS = [
   { label: 'D', help: 'draw a box by hand: drag a rectangle on the ground (3D view or the top side view); a click places the class\'s usual size', keys: { d: 'draw' } },
   { label: 'O', help: 'propose a box for every object of the frame (one undo step; dim boxes are the unsure ones)', keys: { o: 'propose' } },
   { label: 'V', help: 'mark the selected box verified, or not ("accept all" verifies the whole frame)', keys: { v: 'verify' } },
+  { label: 'U', help: 'next unverified box of the recording (this frame first, then the frames after it)', keys: { u: 'nextUnverified' } },
+  { label: 'Enter', help: 'accept the selected box (verified) and go on to the next unverified one', keys: { Enter: 'accept' } },
   { label: 'arrow keys', help: 'move the selected box 0.1 m (Shift: 0.5 m) in x / y', keys: { ArrowUp: 'moveAhead', ArrowDown: 'moveBack', ArrowLeft: 'moveLeft', ArrowRight: 'moveRight' } },
   { label: 'Q / E', help: 'rotate the selected box 1° (Shift: 5°)', keys: { q: 'turnLeft', e: 'turnRight' } },
   { label: 'R / F', help: 'longer / shorter (0.05 m)', keys: { r: 'longer', f: 'shorter' } },

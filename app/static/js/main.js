@@ -14,6 +14,7 @@ import { FramePanel } from './FramePanel.js';
 import { HandleDrag } from './HandleDrag.js';
 import { ObjectTable } from './ObjectTable.js';
 import { ReferencePanel } from './ReferencePanel.js';
+import { ReviewPanel } from './ReviewPanel.js';
 import { ShortcutHelp } from './ShortcutHelp.js';
 import { SideViews } from './SideViews.js';
 import { Viewer } from './Viewer.js';
@@ -37,7 +38,8 @@ sideViews.drawTool = draw;
 new BoxForm($('#boxform'), editor, $('.form-error'));
 new HandleDrag(viewer, editor);
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
-window.latte = { editor, viewer, sideViews, draw, timings };
+const review = new ReviewPanel($('#review'), editor, api, (frame, trackId) => openTrackBox(frame, trackId));
+window.latte = { editor, viewer, sideViews, draw, review, timings };
 
 // The status line; `action` ({label, run}) adds one button to it (a refused one-click's offer).
 let statusTimer = null;
@@ -88,9 +90,11 @@ async function track() {
   if (!previous) { status('The first frame has no previous frame to track from.', 'warn'); return; }
   if (editor.dirty && !(await editor.save())) return;
   try {
-    const result = await api.propagate(editor.seq, previous, editor.frame);
+    const result = await api.propagate(editor.seq, previous, editor.frame, $('#propose-new').checked);
     editor.execute(new SetBoxesCommand(editor, result.boxes, 'Track from previous frame'));
     const parts = [`${result.refound} re-found`, `${result.predicted} predicted (check them)`];
+    if (result.new) parts.push(`${result.new} new object(s) proposed`);
+    if (result.hidden?.length) parts.push(`${result.hidden.length} hidden here (no points; looked for next frame)`);
     if (result.associated) parts.push(`${result.associated} matched to boxes here`);
     status(`Tracked from ${previous}: ${parts.join(', ')}.`, 'info', 8000);
   } catch (error) {
@@ -249,6 +253,74 @@ async function trackThrough(count = 10) {
   }
 }
 
+// Select a box and bring it into view.
+function show(box) {
+  editor.select(box.id);
+  viewer.frameBox(box);
+}
+
+// From the overview: open the frame and select the track's box there (if it has one).
+async function openTrackBox(frame, trackId) {
+  if (frame !== editor.frame) await open(editor.seq, frame);
+  if (editor.frame !== frame) return; // the switch failed (a save conflict): said already
+  const box = editor.boxes.find((b) => b.track_id === trackId);
+  if (box) show(box);
+  else status(`Track ${trackId} has no box in ${frame}.`, 'warn');
+}
+
+// U: the next unverified box: after the selected one in this frame, then in the frames after
+// this one (saved boxes), wrapping round to the start of the recording.
+async function nextUnverified() {
+  const after = editor.boxes.slice(editor.boxes.findIndex((b) => b.id === editor.selectedId) + 1);
+  const here = after.find((b) => !b.verified);
+  if (here) { show(here); status(`Unverified: ${here.label ?? 'no label'} ${here.id.slice(0, 6)} (Enter accepts it).`); return; }
+  if (editor.dirty && !(await editor.save())) return;
+  let overview;
+  try {
+    overview = await api.review(editor.seq);
+  } catch (error) {
+    status(`Could not read the recording's boxes: ${error.message}`, 'error', 8000);
+    return;
+  }
+  const list = editor.sequence.frames;
+  const k = list.indexOf(editor.frame);
+  const order = [...list.slice(k + 1), ...list.slice(0, k + 1)];
+  const frame = order.find((f) => overview.unverified[f]?.length);
+  if (!frame) { status('Every box of this recording is verified.', 'info', 6000); return; }
+  if (frame !== editor.frame) await open(editor.seq, frame);
+  if (editor.frame !== frame) return;
+  const box = editor.boxes.find((b) => !b.verified);
+  if (box) {
+    show(box);
+    const left = Object.values(overview.unverified).reduce((n, ids) => n + ids.length, 0);
+    status(`Unverified: ${box.label ?? 'no label'} ${box.id.slice(0, 6)} in ${frame} (${left} left to check; Enter accepts).`);
+  }
+}
+
+// Enter: the selected box is right: verified, and on to the next one to check.
+async function accept() {
+  const box = editor.selected;
+  if (box && !box.verified) editor.execute(new SetBoxCommand(editor, box.id, { verified: true }));
+  await nextUnverified();
+}
+
+// U and Enter one after another, however fast they come (a second Enter acts on the box the
+// first one moved to).
+let reviewing = Promise.resolve();
+function inTurn(step) {
+  reviewing = reviewing.then(step, step);
+  return reviewing;
+}
+
+async function openReview() {
+  if (editor.dirty && !(await editor.save())) return; // the overview shows saved boxes
+  try {
+    await review.open();
+  } catch (error) {
+    status(`Could not open the overview: ${error.message}`, 'error', 8000);
+  }
+}
+
 function acceptAll() {
   const n = table.acceptAll();
   status(n ? `${n} box(es) verified (Ctrl+Z undoes).` : 'Every box of this frame is already verified.');
@@ -277,8 +349,11 @@ async function go(step) {
 }
 
 window.addEventListener('keydown', (event) => {
-  if (event.target.closest('input, select, textarea')) return;
+  // Typing into a field or a menu is not a shortcut; after a click on a checkbox the keys still are.
+  if (event.target.closest('input:not([type=checkbox]):not([type=radio]), select, textarea')) return;
   const key = event.key;
+  if (key === 'Enter' && event.target.closest('button')) return; // Enter on a button presses it
+  if (review.isOpen && key !== 'Escape') return; // the overview is on top: Escape closes it
   const ctrl = event.ctrlKey || event.metaKey;
   const step = event.shiftKey ? 0.5 : 0.1;
   const turn = ((event.shiftKey ? 5 : 1) * Math.PI) / 180;
@@ -289,7 +364,14 @@ window.addEventListener('keydown', (event) => {
   // The actions the shortcut table (keymap.js) names; the table says which key runs which.
   const actions = {
     help: () => help.toggle(),
-    escape: () => { help.toggle(false); if (draw.active) draw.toggle(false); else editor.select(null); },
+    escape: () => {
+      help.toggle(false);
+      if (review.isOpen) review.close();
+      else if (draw.active) draw.toggle(false);
+      else editor.select(null);
+    },
+    nextUnverified: () => inTurn(nextUnverified),
+    accept: () => inTurn(accept),
     draw: () => draw.toggle(),
     propose: () => proposeAll(),
     verify: () => { const box = table.toggleVerified(); if (box) status(`${box.id.slice(0, 6)} ${box.verified ? 'no longer verified' : 'verified'}.`); },
@@ -327,6 +409,7 @@ $('#save').addEventListener('click', save);
 $('#objects .accept-all').addEventListener('click', acceptAll);
 $('.interpolate').addEventListener('click', interpolateTrack);
 $('#frames .track-through').addEventListener('click', () => trackThrough(10));
+$('#frames .open-review').addEventListener('click', openReview);
 $('#track').addEventListener('click', track);
 $('#propose').addEventListener('click', proposeAll);
 $('#prev').addEventListener('click', () => go(-1));
@@ -349,6 +432,9 @@ async function setColour(mode) {
   }
 }
 $('#show-ground').addEventListener('change', (e) => viewer.setShowGround(e.target.checked));
+// Whether tracking into a frame also proposes the objects that entered it: kept for the next visit.
+$('#propose-new').checked = localStorage.getItem('latte.proposeNew') !== 'off';
+$('#propose-new').addEventListener('change', (e) => localStorage.setItem('latte.proposeNew', e.target.checked ? 'on' : 'off'));
 $('#conflict .keep').addEventListener('click', () => { $('#conflict').hidden = true; });
 $('#conflict .reload').addEventListener('click', async () => { await editor.reloadSaved(); });
 $('#conflict .overwrite').addEventListener('click', async () => {
