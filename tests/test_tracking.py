@@ -250,3 +250,29 @@ def test_objects_entering_a_frame_are_proposed_as_new_tracks(tmp_path):
     for b in new:  # a proposal never doubles a tracked box
         assert all(bev_iou(b.box, t.box) < 0.1 for t in result.boxes if not t.attributes.get("new"))
     assert any("new object" in note for note in result.notes)
+
+
+def test_a_single_keyframe_stays_put_only_where_the_part_it_left_is_hidden():
+    """Seen once, a box that slid 0.6 m away from the sensor keeps its old place only when the strip it
+    left is hidden behind something nearer (a parked car behind), not when that strip is in plain view."""
+    from latte.tracking.propagate import TrackingConfig, _left_part_hidden
+
+    predicted = Box3D((20.0, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)
+    fitted = Box3D((20.6, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)  # slid away from the sensor
+    rng = np.random.default_rng(0)
+    own = np.c_[rng.uniform(18.1, 23.1, 400), rng.uniform(-1, 1, 400), rng.uniform(-1.9, 0.0, 400)]
+    # rays towards the strip (x 17.5-18.1) hit a wall 30 m out: the strip is in view and empty
+    beyond = np.c_[np.full(300, 30.0), rng.uniform(-1.7, 1.7, 300), rng.uniform(-2.9, 0.1, 300)]
+    # ... or a car parked 2.6 m nearer hides it (and whatever is behind it)
+    occluder = np.c_[np.full(300, 15.5), rng.uniform(-1.5, 1.5, 300), rng.uniform(-1.6, 0.0, 300)]
+    config = TrackingConfig()
+
+    def index(*parts):
+        xyz = np.vstack(parts)
+        return prepare_frame(np.c_[xyz, np.zeros(len(xyz))].astype(np.float32)).index
+
+    assert not _left_part_hidden(index(own, beyond), predicted, fitted, config)
+    assert _left_part_hidden(index(own, occluder), predicted, fitted, config)
+    # a box that barely moved has nothing to decide
+    assert not _left_part_hidden(index(own, occluder), predicted,
+                                 Box3D((20.05, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0), config)

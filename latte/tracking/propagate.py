@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
-from latte.geometry import Box3D
+from latte.geometry import Box3D, bev_iou
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
 
@@ -57,6 +57,7 @@ class TrackingConfig:
     new_object_points: int = 30
     new_object_overlap: float = 0.1
     new_object_distance: float = 1.0
+    hidden_strip: float = 0.15  # m: a fit this far from a single keyframe's box may have slid off a hidden face
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
     # A track seen once has no velocity: it may have moved as far as its class can in the time
     # since (m/s; 10 Hz frames: a car up to 3 m a frame), along its heading, little across it.
@@ -101,6 +102,39 @@ def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     grown = Box3D(box.center, tuple(s + 2 * margin for s in box.size), box.yaw)
     near = index.near(np.asarray(box.center), float(np.linalg.norm(grown.size)) / 2)
     return int(np.count_nonzero(grown.contains(index.object_xyz[near]))) if len(near) else 0
+
+
+def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
+    """Whether the strip of ``predicted`` that ``fitted`` leaves (along the axis it slid on) is hidden
+    from the sensor: most of the frame's points in its directions, the object's own aside, lie
+    nearer than it does."""
+    local = predicted.to_local(np.asarray([fitted.center]))[0]
+    axis = int(np.argmax(np.abs(local[:2])))
+    shift = float(local[axis])
+    if abs(shift) < config.hidden_strip:
+        return False
+    half = np.asarray(predicted.size) / 2
+    lo, hi = -half.copy(), half.copy()
+    if shift > 0:  # the fit slid towards +axis: the strip is at the prediction's -axis end
+        hi[axis] = -half[axis] + shift
+    else:
+        lo[axis] = half[axis] + shift
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    world = corners @ predicted.rotation().T + np.asarray(predicted.center)
+    azimuth = np.arctan2(world[:, 1], world[:, 0])
+    if np.ptp(azimuth) > np.pi:  # the strip straddles the sensor's back: not worth the trouble
+        return False
+    reach = np.hypot(world[:, 0], world[:, 1])
+    elevation = np.arctan2(world[:, 2], reach)
+    xyz = index.points[:, :3]
+    along = np.arctan2(xyz[:, 1], xyz[:, 0])
+    ranges = np.hypot(xyz[:, 0], xyz[:, 1])
+    up = np.arctan2(xyz[:, 2], ranges)
+    rays = (along >= azimuth.min()) & (along <= azimuth.max()) & (up >= elevation.min()) & (up <= elevation.max())
+    rays[rays] = ~fitted.contains(xyz[rays], margin=0.1)  # the object itself hides nothing of where it was
+    if np.count_nonzero(rays) < config.min_points:
+        return False  # nothing seen that way: no evidence either way
+    return bool(np.mean(ranges[rays] < reach.min() - config.hidden_strip) >= 0.5)
 
 
 def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: TrackingConfig,
@@ -172,10 +206,12 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     fitted = best
     # A box placed by the faces it sees slides where a face is hidden (a parked car behind covers a
     # van's rear): where the prediction holds the object's points as well, it is the better place.
-    # Only a track with a velocity predicts well enough: seen once, a moving car's old box still
-    # holds most of its points.
     inside_fit = np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(members))
-    if reach is None and np.count_nonzero(predicted.contains(members)) >= config.prediction_holds * inside_fit:
+    holds = np.count_nonzero(predicted.contains(members)) >= config.prediction_holds * inside_fit
+    # Seen once, the prediction is the old place; it stands only where the part of it the fit
+    # left is hidden from the sensor by something nearer (a parked car behind a van): where that
+    # part is in plain view and empty, the object has moved.
+    if holds and (reach is None or _left_part_hidden(index, predicted, fitted, config)):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
     if max(predicted.size[:2]) < config.small_object:
         # A pedestrian's points say nothing about its heading: keep the track's.
@@ -214,6 +250,7 @@ def propagate(
     # Tracks with a velocity first (they know where to look), then by distance: two tracks never
     # take the same points.
     held: list[Box3D] = []
+    done: set[int] = set()  # tracks refitted already (their boxes are in held where re-found)
     order = sorted((t for t in predicted if t not in taken),
                    key=lambda t: (len(tracks[t][1]) < 2, float(np.hypot(*predicted[t].center[:2]))))
     for tid in order:
@@ -230,7 +267,12 @@ def propagate(
             # class moves in that time.
             spread = 3.0 * float(np.sqrt(np.linalg.eigvalsh(track.kf.P[:2, :2]).max()))
             reach = min(fastest, max(spread, config.search_margin))
-        fitted = refit(index, predicted[tid], ann.label, config, reach, held)
+        # Nor the points inside another track's prediction that is clear of this one's (a parked
+        # car's neighbours in the row): overlapping predictions (two cars passing) share theirs.
+        others = [predicted[o] for o in order if o != tid and o not in done
+                  and bev_iou(predicted[o], predicted[tid]) == 0.0]
+        fitted = refit(index, predicted[tid], ann.label, config, reach, held + others)
+        done.add(tid)
         if fitted is not None:
             held.append(Box3D(fitted.center, tuple(s + 0.2 for s in fitted.size), fitted.yaw))
         if fitted is None and points_in(index, predicted[tid], config.hidden_margin) < config.hidden_points:
