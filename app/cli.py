@@ -16,7 +16,9 @@ Model weights (Mask R-CNN, the Inception v3 crop classifier) come from --maskrcn
 cache (where `latte weights download` puts them).  Nothing downloads on its own.  Without
 weights the tool still works: recordings with instances/<frame>.json files use those masks.
 
-The server binds to 127.0.0.1 unless ``--host`` says otherwise.
+The server binds to 127.0.0.1 unless ``--host`` says otherwise.  It is waitress (threads, a
+request size limit, Ctrl+C or SIGTERM finish the requests under way first); ``--dev`` runs
+Flask's development server with its reloader instead.
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ def _model_settings(args: argparse.Namespace) -> dict:
             "MIN_SCORE": args.min_score, "DEVICE": args.device}
 
 
-def _serve(data: Path, annotations: Path, host: str, port: int, models: dict) -> int:
+def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, dev: bool = False,
+           threads: int = 8) -> int:
     from app import create_app  # heavy imports only when serving: --help stays instant
     from latte.dataset import DatasetError
 
@@ -49,9 +52,38 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict) ->
     for seq in dataset.sequences.values():
         print(f"  {seq.id}: {len(seq.frames)} frames ({seq.layout})")
     print(f"annotations are saved under {annotations.resolve()}")
-    print(f"open http://{host}:{port}/ in a browser (Ctrl+C stops)")
-    app.run(host=host, port=port, threaded=True)
+    if dev:  # Flask's development server, restarted on every code change
+        print(f"open http://{host}:{port}/ in a browser (Ctrl+C stops; development server)", flush=True)
+        app.run(host=host, port=port, threaded=True, use_reloader=True)
+        return 0
+    from app.server import Server
+
+    try:
+        server = Server(app, host, port, threads=threads)
+    except OSError as exc:
+        print(f"latte: cannot listen on {host}:{port}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    print(f"open {server.url}/ in a browser (Ctrl+C stops)", flush=True)
+    server.serve_forever(handle_signals=True)
+    print("stopped: every request under way was answered", flush=True)
     return 0
+
+
+def _server_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--threads", type=_threads, default=8,
+                        help="requests served at once by the production server (default: 8)")
+    parser.add_argument("--dev", action="store_true",
+                        help="Flask's development server with its reloader instead (for work on the code)")
+
+
+def _threads(value: str) -> int:
+    try:
+        n = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {value!r}") from None
+    if not 1 <= n <= 256:
+        raise argparse.ArgumentTypeError(f"between 1 and 256, got {n}")
+    return n
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--annotations", type=library.path_arg, default="annotations",
                        help="where annotations are saved (default: ./annotations)")
     serve.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
-    serve.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
+    serve.add_argument("--port", type=int, default=5000, help="port (default: 5000; 0: any free port, printed)")
+    _server_args(serve)
     library.add_model_args(serve)
 
     demo = sub.add_parser("demo", help="make synthetic demo data if missing, then serve it",
@@ -74,7 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--annotations", type=library.path_arg, default="demo_annotations",
                       help="where annotations are saved (default: ./demo_annotations)")
     demo.add_argument("--host", default="127.0.0.1", help="interface to bind (default: 127.0.0.1)")
-    demo.add_argument("--port", type=int, default=5000, help="port (default: 5000)")
+    demo.add_argument("--port", type=int, default=5000, help="port (default: 5000; 0: any free port, printed)")
+    _server_args(demo)
     library.add_model_args(demo)
     return parser
 
@@ -82,8 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "serve":
-        return _serve(args.data, args.annotations, args.host, args.port, _model_settings(args))
+        return _serve(args.data, args.annotations, args.host, args.port, _model_settings(args), args.dev,
+                      args.threads)
     if args.command == "demo":
         return _serve(library.make_demo_data(args.dir), args.annotations, args.host, args.port,
-                      _model_settings(args))
+                      _model_settings(args), args.dev, args.threads)
     return library.run(args)

@@ -10,7 +10,6 @@ import threading
 from pathlib import Path
 
 import pytest
-from werkzeug.serving import make_server
 
 from latte.synthetic import make_sequence, write_raw_sequence
 
@@ -42,24 +41,26 @@ def page_data(tmp_path_factory) -> Path:
 
 @pytest.fixture()
 def serve(tmp_path):
-    """Start a server on a recording folder: ``serve(data_dir) -> {url, annotations, app}``."""
+    """Start the production server (waitress, as `latte serve` runs it) on a recording folder:
+    ``serve(data_dir) -> {url, annotations, app}``."""
     from app import create_app
+    from app.server import Server
 
     running = []
 
     def start(data: Path) -> dict:
         annotations = tmp_path / f"annotations{len(running)}"
         app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations)})
-        srv = make_server("127.0.0.1", 0, app, threaded=True)
+        srv = Server(app, "127.0.0.1", 0)
         thread = threading.Thread(target=srv.serve_forever, daemon=True)
         thread.start()
         running.append((srv, thread))
-        return {"url": f"http://127.0.0.1:{srv.server_port}", "annotations": annotations, "app": app}
+        return {"url": srv.url, "annotations": annotations, "app": app}
 
     yield start
     for srv, thread in running:
         srv.shutdown()
-        thread.join()
+        thread.join(timeout=30)
 
 
 @pytest.fixture()
