@@ -111,6 +111,31 @@ class Calibration:
             image_size=size,
         )
 
+    @classmethod
+    def from_sustech_file(cls, path: Path) -> Calibration:
+        """Load a SUSTechPOINTS camera file (JSON: ``extrinsic``, 16 numbers row-major, LiDAR to
+        camera; ``intrinsic``, 9 numbers row-major): P2 = [K | 0], no rectification."""
+        import json
+
+        try:
+            data = json.loads(Path(path).read_text())
+        except OSError as exc:
+            raise CalibrationError(f"cannot read calibration file {path}: {exc.strerror}") from exc
+        except ValueError as exc:
+            raise CalibrationError(f"{path} is not JSON: {exc}") from None
+        if not isinstance(data, dict):
+            raise CalibrationError(f"{path}: a JSON object with 'extrinsic' and 'intrinsic' is expected")
+        values = {}
+        for key, n in (("extrinsic", 16), ("intrinsic", 9)):
+            raw = data.get(key)
+            if not isinstance(raw, list) or len(raw) != n or not all(
+                    isinstance(v, int | float) and not isinstance(v, bool) for v in raw):
+                raise CalibrationError(f"{path}: {key!r} must be {n} numbers")
+            values[key] = np.array(raw, dtype=np.float64)
+        p2 = np.zeros((3, 4))
+        p2[:, :3] = values["intrinsic"].reshape(3, 3)
+        return cls(P2=p2, R0_rect=np.eye(3), T_cam_velo=values["extrinsic"].reshape(4, 4))
+
     @property
     def T_rect_velo(self) -> np.ndarray:
         """Return the (4, 4) transform from velo to the rectified camera frame."""

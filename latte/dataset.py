@@ -1,6 +1,6 @@
 """Discover KITTI-style recordings on disk and load their frames by id.
 
-Three layouts are recognised anywhere under the data folder:
+Five layouts are recognised anywhere under the data folder:
 
 * ``kitti_object``: a folder (``training/``, ``testing/``) with ``velodyne/*.bin``
   and per-frame ``calib/*.txt``, ``image_2/*.png``, optional ``label_2/*.txt``.
@@ -11,6 +11,11 @@ Three layouts are recognised anywhere under the data folder:
 * ``latte``: the seed tool's ``<drive>/bin_data/*.bin`` + ``<drive>/image/*.png``,
   with raw-format calibration files in ``<drive>/calib/`` or a ``calib/`` folder
   next to the drive.
+* ``sustechpoints``: a SUSTechPOINTS scene, ``<scene>/lidar/<frame>.pcd``, with
+  ``camera/<camera>/<frame>.jpg`` and ``calib/camera/<camera>.json`` (the first camera
+  by name that has both) and ``label/<frame>.json``.
+* ``point_files``: a folder of ``.pcd`` / ``.ply`` scans (no camera), a sequence in
+  file-name order.
 
 Ids: a sequence id is a readable slug of its folder names, unique within the
 data folder; a frame id is the file stem (``000123``).  Request values are only
@@ -33,6 +38,7 @@ from latte.calibration import Calibration, CalibrationError
 _SAFE_ID = re.compile(r"^[A-Za-z0-9_.-]+$")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 RAW_CALIB = ("calib_cam_to_cam.txt", "calib_velo_to_cam.txt")
+POINT_FILE_SUFFIXES = (".pcd", ".ply")
 
 
 class DatasetError(ValueError):
@@ -56,7 +62,7 @@ class FrameRef:
     velodyne: Path
     image: Path | None
     calib: tuple[Path, ...]
-    calib_format: str  # "object" (one file) or "raw" (cam_to_cam, velo_to_cam)
+    calib_format: str  # "object" (one file), "raw" (cam_to_cam, velo_to_cam), "sustech" (camera JSON) or "none"
     label: Path | None = None
     oxts: Path | None = None
 
@@ -100,12 +106,20 @@ class Sequence:
 
 
 def load_points(path: Path) -> np.ndarray:
-    """Read a KITTI ``.bin`` scan into an (N, 4) float32 array [x, y, z, reflectance], LiDAR frame.
+    """Read a scan into an (N, 4) float32 array [x, y, z, reflectance], LiDAR frame: a KITTI
+    ``.bin``, or a ``.pcd`` / ``.ply`` file (:mod:`latte.pointfiles`).
 
-    Raises :class:`DatasetError` naming the file when it cannot be read, when its
-    size is not a multiple of 16 bytes (4 float32 per point) or when it holds
-    non-finite coordinates.
+    Raises :class:`DatasetError` naming the file when it cannot be read, when a ``.bin``'s
+    size is not a multiple of 16 bytes (4 float32 per point) or when it holds non-finite
+    coordinates (a PCD's NaN points, an organised cloud's missing returns, are left out).
     """
+    if Path(path).suffix.lower() in POINT_FILE_SUFFIXES:
+        from latte.pointfiles import PointFileError, load_point_file
+
+        try:
+            return load_point_file(path)
+        except PointFileError as exc:
+            raise DatasetError(str(exc)) from None
     try:
         data = Path(path).read_bytes()
     except OSError as exc:
@@ -134,6 +148,8 @@ def load_calibration(ref: FrameRef) -> Calibration:
         raise CalibrationError(f"frame {ref.sequence_id}/{ref.frame_id} has no calibration file")
     if ref.calib_format == "object":
         return Calibration.from_object_file(ref.calib[0])
+    if ref.calib_format == "sustech":
+        return Calibration.from_sustech_file(ref.calib[0])
     return Calibration.from_raw_files(*ref.calib)
 
 
@@ -184,6 +200,38 @@ def _latte_sequence(folder: Path) -> list[dict]:
     ]
 
 
+def _sustech_camera(folder: Path) -> tuple[str, Path] | None:
+    """The scene's first camera (by name) that has both images and a calibration file."""
+    for camera in sorted(p for p in (folder / "camera").glob("*") if p.is_dir()):
+        for calib in (folder / "calib" / "camera" / f"{camera.name}.json", folder / "calib" / f"{camera.name}.json"):
+            if calib.is_file():
+                return camera.name, calib
+    return None
+
+
+def _sustech_sequence(folder: Path) -> list[dict]:
+    camera = _sustech_camera(folder)
+    images = _stems(folder / "camera" / camera[0], IMAGE_SUFFIXES) if camera else {}
+    labels = _stems(folder / "label", (".json",))
+    return [
+        dict(frame_id=stem, velodyne=path, image=images.get(stem), calib=(camera[1],) if camera else (),
+             calib_format="sustech", label=labels.get(stem))
+        for stem, path in _stems(folder / "lidar", POINT_FILE_SUFFIXES + (".bin",)).items()
+    ]
+
+
+def _point_file_sequence(folder: Path) -> list[dict]:
+    return [dict(frame_id=stem, velodyne=path, image=None, calib=(), calib_format="none")
+            for stem, path in _stems(folder, POINT_FILE_SUFFIXES).items()]
+
+
+def _has_point_files(folder: Path) -> bool:
+    try:
+        return any(p.suffix.lower() in POINT_FILE_SUFFIXES and p.is_file() for p in folder.iterdir())
+    except OSError:
+        return False
+
+
 def _layout_of(folder: Path) -> str | None:
     if (folder / "velodyne").is_dir() and ((folder / "calib").is_dir() or (folder / "image_2").is_dir()):
         return "kitti_object"
@@ -191,10 +239,15 @@ def _layout_of(folder: Path) -> str | None:
         return "kitti_raw"
     if (folder / "bin_data").is_dir():
         return "latte"
+    if (folder / "lidar").is_dir() and _has_point_files(folder / "lidar"):
+        return "sustechpoints"
+    if _has_point_files(folder):
+        return "point_files"
     return None
 
 
-_READERS = {"kitti_object": _object_sequence, "kitti_raw": _raw_sequence, "latte": _latte_sequence}
+_READERS = {"kitti_object": _object_sequence, "kitti_raw": _raw_sequence, "latte": _latte_sequence,
+            "sustechpoints": _sustech_sequence, "point_files": _point_file_sequence}
 
 
 def _slug(parts: list[str]) -> str:

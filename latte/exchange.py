@@ -181,6 +181,13 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
         doc = {"format": JSON_FORMAT, "version": 1, "sequence": seq.id, "frames": frames}
         result.files[f"{seq.id}.json"] = json.dumps(doc, indent=1, allow_nan=False).encode()
         return result
+    if fmt == "sustechpoints":  # in the point cloud's own frame: no camera needed
+        from latte.labels.sustech import to_object
+
+        for ref, ann in saved:
+            objects = [to_object(b) for b in ann.boxes]
+            result.files[f"label/{ref.frame_id}.json"] = json.dumps(objects, indent=1, allow_nan=False).encode()
+        return result
     tracks = [b.track_id for _, ann in saved for b in ann.boxes if b.track_id is not None]
     next_track = max(tracks, default=-1) + 1
     tracking_lines: list[str] = []
@@ -238,6 +245,10 @@ def reference_boxes(ref: FrameRef) -> list[BoxAnnotation]:
     """
     if ref.label is None or not ref.label.is_file():
         return []
+    if ref.label.suffix == ".json":  # a SUSTechPOINTS scene's own labels
+        from latte.labels.sustech import read_label
+
+        return _sustech_boxes(ref.frame_id, read_label(ref.label), False)
     calib = load_calibration(ref)
     return [_imported_box(f"{ref.frame_id}-{k}", obj, calib, None)[0]
             for k, obj in enumerate(read_label_file(ref.label)) if not obj.is_dontcare]
@@ -270,13 +281,54 @@ def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: 
     result.imported.append(frame_id)
 
 
+def _sustech_boxes(frame_id: str, objects: list[dict], tracked: bool) -> list[BoxAnnotation]:
+    """SUSTechPOINTS objects as boxes: ids ``<frame>-<k>``, the class from the type (the keyword
+    table where it is not one of the tool's), numeric ``obj_id`` as the track id in a sequence."""
+    from latte.labels.classes import keyword_label
+
+    boxes = []
+    for k, obj in enumerate(objects):
+        label = obj["obj_type"] if obj["obj_type"] in CLASSES else keyword_label(obj["obj_type"])
+        track = int(obj["obj_id"]) if obj["obj_id"].isdigit() and tracked else None
+        kept = {"obj_type": obj["obj_type"], "obj_id": obj["obj_id"], "roll": obj["roll"], "pitch": obj["pitch"],
+                "label": label}
+        boxes.append(BoxAnnotation(id=f"{frame_id}-{k}", box=obj["box"], label=label, track_id=track,
+                                   source="imported", attributes={"sustech": kept}))
+    return boxes
+
+
+def _import_sustech(store: AnnotationStore, seq: Sequence, source: Path | None, force: bool,
+                    result: ImportResult) -> None:
+    """SUSTechPOINTS ``label/<frame>.json`` files (``source``: that folder; default the scene's own)."""
+    from latte.labels.sustech import SustechError, read_label
+
+    for ref in seq.frames:
+        path = source / f"{ref.frame_id}.json" if source is not None else ref.label
+        if path is None or not path.is_file() or path.suffix != ".json":
+            continue
+        try:
+            objects = read_label(path)
+        except SustechError as exc:
+            raise ExchangeError(str(exc)) from None
+        boxes = _sustech_boxes(ref.frame_id, objects, seq.is_sequence)
+        for box, obj in zip(boxes, objects, strict=True):
+            if box.label is None:
+                result.notes.append(f"{seq.id}/{ref.frame_id}: type {obj['obj_type']!r} is not a class; "
+                                    f"box {box.id} imported without a label")
+        _save_imported(store, seq, ref.frame_id, boxes, [], force, result)
+    if not result.imported and not result.notes:
+        raise ExchangeError(f"no SUSTechPOINTS label files for the frames of {seq.id} in "
+                            f"{source or 'the scene'}")
+
+
 def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, fmt: str,
                     source: Path | None = None, force: bool = False) -> ImportResult:
     """Import labels into a sequence's annotations.
 
     ``source``: for ``kitti`` a ``label_2`` folder (default: the recording's own
     ``label_2``), for ``kitti_tracking`` a ``label_02/<sequence>.txt`` file, for
-    ``json`` an exported file.  Frames with saved work are skipped unless ``force``.
+    ``json`` an exported file, for ``sustechpoints`` a ``label`` folder (default: the
+    scene's own).  Frames with saved work are skipped unless ``force``.
     """
     _check_format(fmt)
     seq = dataset.sequence(sequence_id)
@@ -290,6 +342,9 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
             _import_frame(store, seq, ref, objects, False, force, result)
         if not result.imported and not result.notes:
             raise ExchangeError(f"no KITTI label files for the frames of {seq.id} in {source or 'the recording'}")
+        return result
+    if fmt == "sustechpoints":
+        _import_sustech(store, seq, Path(source) if source is not None else None, force, result)
         return result
     if source is None:
         raise ExchangeError(f"importing {fmt} needs the file to read")

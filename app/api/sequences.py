@@ -116,7 +116,7 @@ def classes():
 
 @bp.get("/sequences/<seq>/export")
 def export(seq: str):
-    """``?format=kitti|kitti_tracking|json``: the sequence's saved labels as a zip download.
+    """``?format=kitti|kitti_tracking|json|sustechpoints``: the sequence's saved labels as a zip download.
 
     What was not written (boxes without a label, outside the camera) is listed in
     ``export_notes.txt`` inside the zip and counted in the ``X-Export-Notes`` header; boxes
