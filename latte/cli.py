@@ -112,6 +112,8 @@ def _prelabel(args: argparse.Namespace) -> int:
     wanted = args.sequence or list(dataset.sequences)
     for seq_id in wanted:
         dataset.sequence(seq_id)  # unknown ids fail before the model loads
+    if args.ray:
+        return _prelabel_on_ray(args, dataset, wanted)
     try:
         segmenter = load_maskrcnn(args.maskrcnn_weights, args.min_score, args.device)
     except (WeightsUnavailable, CheckpointError) as exc:
@@ -126,6 +128,44 @@ def _prelabel(args: argparse.Namespace) -> int:
         f"{len(r.written)} frame(s) segmented ({r.instances} instances), {len(r.skipped)} already done, "
         f"{len(r.no_image)} without an image, {len(r.failed)} failed"))
     if code == 130 or not args.boxes:
+        return code
+    return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
+
+
+def _summary(r) -> str:
+    return (f"{len(r.written)} frame(s) segmented ({r.instances} instances), {len(r.skipped)} already done, "
+            f"{len(r.no_image)} without an image, {len(r.failed)} failed")
+
+
+def _prelabel_on_ray(args: argparse.Namespace, dataset, wanted: list[str]) -> int:
+    from latte.cluster import ClusterError, ray_prelabel
+    from latte.segmentation.weights import MASKRCNN_WEIGHTS, WeightsUnavailable, resolve_weights
+    from latte.store import AnnotationStore
+
+    try:
+        weights = resolve_weights(MASKRCNN_WEIGHTS, args.maskrcnn_weights)  # fails here, not on every worker
+    except WeightsUnavailable as exc:
+        print(f"latte prelabel: {exc}", file=sys.stderr)
+        return 2
+    print(f"Mask R-CNN {weights.name} on Ray ({args.ray}): {args.workers} worker(s)"
+          + (f", {args.gpus_per_worker:g} GPU each" if args.gpus_per_worker else ", CPU"))
+    try:
+        results = ray_prelabel(dataset, wanted, weights, args.min_score, args.device, args.ray, args.workers,
+                               args.gpus_per_worker, args.overwrite)
+    except ClusterError as exc:
+        print(f"latte prelabel: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted; the frames done are saved, run the same command again to go on", file=sys.stderr)
+        return 130
+    failed = 0
+    for seq_id, r in results.items():
+        for frame_id, why in r.failed:
+            print(f"  {frame_id}: {why}", file=sys.stderr)
+        failed += len(r.failed)
+        print(f"{seq_id}: {_summary(r)}")
+    code = 1 if failed else 0
+    if not args.boxes:
         return code
     return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
 
@@ -219,6 +259,16 @@ def _weights(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _positive_int(value: str) -> int:
+    try:
+        n = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {value!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"at least 1, got {n}")
+    return n
+
+
 def add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> None:
     from latte.segmentation.base import DEFAULT_MIN_SCORE  # a constant: no model library loads
     group = parser.add_argument_group(
@@ -282,6 +332,16 @@ def build_parser() -> argparse.ArgumentParser:
                           "are and the points")
     pre.add_argument("--annotations", type=path_arg, default="annotations",
                      help="where --boxes saves (default: ./annotations)")
+    cluster = pre.add_argument_group(
+        "cluster", "run the segmentation on Ray Data (pip install 'latte[cluster]'); the files and the resume "
+                   "are the same as a local run's; on a cluster the data must lie on a filesystem every node sees")
+    cluster.add_argument("--ray", metavar="local|auto|ADDRESS",
+                         help="local: start Ray here with this machine's cores; auto: join the cluster `ray start "
+                              "--head` started on this machine; HOST:PORT or ray://HOST:PORT: join that one")
+    cluster.add_argument("--workers", type=_positive_int, default=2,
+                         help="Ray workers, each with its own copy of the model (default: 2)")
+    cluster.add_argument("--gpus-per-worker", type=float, default=0.0, metavar="G",
+                         help="GPUs each worker reserves (default: 0, CPU); fractions share a GPU")
     add_model_args(pre, classifier=False)
 
     poses = sub.add_parser("poses", help="compute each sequence's sensor poses (LiDAR odometry) ahead of time",
