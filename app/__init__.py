@@ -40,7 +40,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     kept loaded, default 8), ``MAX_CONTENT_LENGTH`` (request body limit, 2 MiB),
     ``NODE_MODULES`` (where ``npm ci`` put three.js; default: beside ``app/``),
     ``PAGE_BUNDLE`` ("auto": the built ``static/build/page.js`` while it is newer than every
-    module, else the modules; True or False to choose).
+    module, else the modules; True or False to choose), ``ACCESS_TOKEN`` (every route but
+    the static files then asks for it: :mod:`app.access`; default None).
 
     Models (see ``latte.segmentation.weights`` for where weights are looked for):
     ``MASKRCNN_WEIGHTS`` and ``CLASSIFIER_WEIGHTS`` (files; default: the environment
@@ -67,7 +68,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     if not app.config.get("DATA_DIR"):
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
-    from app import errors, frames, state
+    from app import access, errors, frames, state
     from app.api import annotations, frame_data, fusion, page, sequences
 
     cfg = app.config
@@ -88,6 +89,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     )
     app.json.sort_keys = False
     errors.init_app(app)
+    access.init_app(app)
     app.register_blueprint(sequences.bp)
     app.register_blueprint(frame_data.bp)
     app.register_blueprint(annotations.bp)

@@ -36,12 +36,22 @@ def _model_settings(args: argparse.Namespace) -> dict:
 
 
 def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, dev: bool = False,
-           threads: int = 8) -> int:
+           threads: int = 8, token: str | None = None) -> int:
+    import os
+
     from app import create_app  # heavy imports only when serving: --help stays instant
+    from app.access import is_loopback, new_token
     from latte.dataset import DatasetError
 
+    token = token if token is not None else os.environ.get("LATTE_TOKEN")
+    if token is not None and len(token) < 16:
+        print("latte: the access token must be at least 16 characters (--token or LATTE_TOKEN)", file=sys.stderr)
+        return 2
+    if token is None and not is_loopback(host):
+        token = new_token()  # beyond loopback nobody gets in without it
     try:
-        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations), **models})
+        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations), "ACCESS_TOKEN": token,
+                          **models})
     except DatasetError as exc:
         print(f"latte: {exc}", file=sys.stderr)
         return 2
@@ -53,7 +63,8 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
         print(f"  {seq.id}: {len(seq.frames)} frames ({seq.layout})")
     print(f"annotations are saved under {annotations.resolve()}")
     if dev:  # Flask's development server, restarted on every code change
-        print(f"open http://{host}:{port}/ in a browser (Ctrl+C stops; development server)", flush=True)
+        query = f"?token={token}" if token else ""
+        print(f"open http://{host}:{port}/{query} in a browser (Ctrl+C stops; development server)", flush=True)
         app.run(host=host, port=port, threaded=True, use_reloader=True)
         return 0
     from app.server import Server
@@ -63,7 +74,8 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
     except OSError as exc:
         print(f"latte: cannot listen on {host}:{port}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    print(f"open {server.url}/ in a browser (Ctrl+C stops)", flush=True)
+    query = f"?token={token}" if token else ""
+    print(f"open {server.url}/{query} in a browser (Ctrl+C stops)", flush=True)
     server.serve_forever(handle_signals=True)
     print("stopped: every request under way was answered", flush=True)
     return 0
@@ -74,6 +86,8 @@ def _server_args(parser: argparse.ArgumentParser) -> None:
                         help="requests served at once by the production server (default: 8)")
     parser.add_argument("--dev", action="store_true",
                         help="Flask's development server with its reloader instead (for work on the code)")
+    parser.add_argument("--token", help="the access token every request must carry (default: LATTE_TOKEN; beyond "
+                                        "127.0.0.1 one is made and printed in the URL to open; on loopback none)")
 
 
 def _threads(value: str) -> int:
@@ -117,8 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "serve":
         return _serve(args.data, args.annotations, args.host, args.port, _model_settings(args), args.dev,
-                      args.threads)
+                      args.threads, args.token)
     if args.command == "demo":
         return _serve(library.make_demo_data(args.dir), args.annotations, args.host, args.port,
-                      _model_settings(args), args.dev, args.threads)
+                      _model_settings(args), args.dev, args.threads, args.token)
     return library.run(args)

@@ -57,3 +57,15 @@ def init_app(app: Flask) -> None:
     def http_error(exc: HTTPException):
         name = (exc.name or "error").lower().replace(" ", "_")
         return _reply(exc.code or 500, name, exc.description or "")
+
+    @app.errorhandler(Exception)
+    def unexpected(exc: Exception):  # a bug: logged with its traceback, answered without it
+        app.logger.exception("unhandled error")
+        return _reply(500, "internal_error", "the server failed on this request; its log says why")
+
+    @app.after_request
+    def headers(response):
+        response.headers.setdefault("X-Content-Type-Options", "nosniff")
+        response.headers.setdefault("Referrer-Policy", "same-origin")
+        response.headers.setdefault("X-Frame-Options", "DENY")
+        return response

@@ -334,3 +334,22 @@ def test_review_route_says_what_is_left_to_check(client):
     assert body["tracks"] == [{"track_id": 4, "label": "Car", "cells": "m.."}]
     assert body["unverified"] == {FRAME: ["r1"]} and body["counts"]["machine-made"] == 1
     assert client.get("/api/sequences/nope/review").status_code == 404
+
+
+def test_errors_are_json_and_every_answer_says_nosniff(client, monkeypatch):
+    r = client.get("/api/nothing-here")
+    assert r.status_code == 404 and r.is_json and r.headers["X-Content-Type-Options"] == "nosniff"
+    r = client.get(f"{BASE}/oneclick")  # a POST route
+    assert r.status_code == 405 and r.is_json and r.get_json()["error"] == "method_not_allowed"
+    import app.api.sequences as sequences
+
+    def broken():
+        raise RuntimeError("secret internals /etc/passwd")
+
+    monkeypatch.setattr(sequences, "get_state", broken)
+    r = client.get("/api/sequences")
+    assert r.status_code == 500 and r.is_json and r.get_json()["error"] == "internal_error"
+    assert b"secret" not in r.data and b"Traceback" not in r.data
+    page = client.get("/")
+    assert "frame-ancestors 'none'" in page.headers["Content-Security-Policy"]
+    assert client.get("/api/sequences/x/export?format=kitti").headers["X-Frame-Options"] == "DENY"

@@ -194,3 +194,26 @@ def test_a_malformed_sustechpoints_label_is_refused_and_nothing_is_written(tmp_p
     with pytest.raises(ExchangeError, match="object 0: scale must be positive"):
         import_sequence(dataset, store, seq.id, "sustechpoints")
     assert store.load(seq.id, "000000").revision == 0
+
+
+def test_the_server_serves_a_folder_of_scans_without_a_camera(tmp_path):
+    from app import create_app
+
+    scene = make_scene(seed=3)
+    folder = tmp_path / "data" / "pcd-drive"
+    folder.mkdir(parents=True)
+    for k in range(2):
+        _write_pcd(folder / f"{k:06d}.pcd", scene.points)
+    client = create_app({"DATA_DIR": str(tmp_path / "data"), "ANNOTATIONS_DIR": str(tmp_path / "ann"),
+                         "TESTING": True}).test_client()
+    [seq] = client.get("/api/sequences").get_json()["sequences"]
+    assert seq["layout"] == "point_files" and seq["kind"] == "sequence" and not seq["has_images"]
+    r = client.get(f"/api/frames/{seq['id']}/000000/points")
+    assert r.status_code == 200 and int(r.headers["X-Point-Count"]) == len(scene.points)
+    assert client.get(f"/api/frames/{seq['id']}/000000/image").status_code == 404
+    car = max((o for o in scene.objects if o.label == "Car"), key=lambda o: np.count_nonzero(scene.point_ids == o.id))
+    mine = scene.points[scene.point_ids == car.id, :3]
+    click = mine[np.argmin(np.linalg.norm(mine - np.asarray(car.box.center), axis=1))]
+    body = client.post(f"/api/frames/{seq['id']}/000000/oneclick", json={"point": click.tolist()}).get_json()
+    fitted = Box3D(body["box"]["center"], body["box"]["size"], body["box"]["yaw"])
+    assert bev_iou(fitted, car.box) > 0.7 and body["box"]["track_id"] is not None

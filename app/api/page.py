@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import base64
+import hashlib
+import json
 from pathlib import Path
 
-from flask import Blueprint, current_app, render_template, send_file
+from flask import Blueprint, current_app, make_response, render_template, send_file
 
 from app.errors import ApiError
 
@@ -34,11 +37,24 @@ def bundle_is_fresh() -> bool:
     return all((STATIC / m).stat().st_mtime <= built for m in MODULES)
 
 
+# The modules' import map: the one inline script the page has (without the bundle), allowed by its hash.
+IMPORTMAP = json.dumps({"imports": {"three": "/vendor/three/three.module.js",
+                                    "three/addons/OrbitControls.js": "/vendor/three/OrbitControls.js"}})
+IMPORTMAP_HASH = "sha256-" + base64.b64encode(hashlib.sha256(IMPORTMAP.encode()).digest()).decode()
+# Only the app's own origin: no inline script (but the import map, by its hash), no other site,
+# no framing.  Images also from data: URLs (the camera crops and masks the API sends).
+CSP = ("default-src 'self'; script-src 'self' '{hash}'; style-src 'self'; img-src 'self' data: blob:; "
+       "connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'")
+
+
 @bp.get("/")
-def index() -> str:
+def index():
     use = current_app.config["PAGE_BUNDLE"]
     bundled = bundle_is_fresh() if use == "auto" else bool(use)
-    return render_template("index.html", modules=MODULES, vendor=sorted(VENDOR), bundle=BUNDLE if bundled else None)
+    response = make_response(render_template("index.html", modules=MODULES, vendor=sorted(VENDOR),
+                                             bundle=BUNDLE if bundled else None, importmap=IMPORTMAP))
+    response.headers["Content-Security-Policy"] = CSP.format(hash=IMPORTMAP_HASH)
+    return response
 
 
 @bp.get("/vendor/three/<name>")

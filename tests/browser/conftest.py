@@ -48,9 +48,9 @@ def serve(tmp_path):
 
     running = []
 
-    def start(data: Path) -> dict:
+    def start(data: Path, **config) -> dict:
         annotations = tmp_path / f"annotations{len(running)}"
-        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations)})
+        app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations), **config})
         srv = Server(app, "127.0.0.1", 0)
         thread = threading.Thread(target=srv.serve_forever, daemon=True)
         thread.start()
@@ -75,7 +75,9 @@ def viewport():
 
 @pytest.fixture()
 def page(browser, request, viewport):
-    context = browser.new_context(viewport=viewport)
+    # The tests reach into the page with Playwright's evaluations, which the page's Content-Security-
+    # Policy (no eval) would refuse; test_csp.py loads the page with the policy enforced.
+    context = browser.new_context(viewport=viewport, bypass_csp=True)
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))

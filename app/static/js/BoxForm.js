@@ -17,6 +17,7 @@ export class BoxForm {
     this.form = form;
     this.editor = editor;
     this.error = errorLine;
+    form.addEventListener('submit', (event) => event.preventDefault()); // Enter commits a field, never submits
     for (const [name] of FIELDS) {
       const input = form.elements[name];
       input.addEventListener('change', () => this.apply(name));
