@@ -10,7 +10,7 @@ from latte.calibration import CalibrationError
 from latte.dataset import DatasetError, UnknownIdError
 from latte.exchange import ExchangeError
 from latte.oneclick import NoObjectError
-from latte.store import ConflictError, CorruptAnnotationError
+from latte.store import ConflictError, CorruptAnnotationError, UnknownRevisionError
 
 
 class ApiError(Exception):
@@ -26,6 +26,7 @@ STATUS: dict[type[Exception], tuple[int, str]] = {
     ValidationError: (400, "bad_request"),
     ExchangeError: (400, "bad_request"),
     UnknownIdError: (404, "not_found"),
+    UnknownRevisionError: (404, "not_found"),
     ConflictError: (409, "conflict"),
     NoObjectError: (422, "no_object"),
     DatasetError: (422, "unreadable_frame"),

@@ -48,7 +48,10 @@ class Server:
         try:
             self._server.run()
         finally:
-            self._server.trigger.close()  # its pipe: the loop is over
+            try:
+                self._server.trigger.close()  # its pipe: the loop is over
+            except OSError:
+                pass
             self._stopped.set()
 
     def shutdown(self, wait: bool = True) -> None:
@@ -61,6 +64,12 @@ class Server:
             self._stopped.wait()
 
     def _drain(self) -> None:
+        try:
+            self._drain_steps()
+        except OSError:  # the loop ended meanwhile (its trigger is closed): nothing is left to stop
+            self._server._map.clear()  # noqa: SLF001
+
+    def _drain_steps(self) -> None:
         server = self._server
         server.trigger.pull_trigger(lambda: wasyncore.dispatcher.close(server))  # no new connections
         # Requests under way run to their end; none queued behind them is started.

@@ -170,6 +170,28 @@ def _prelabel_on_ray(args: argparse.Namespace, dataset, wanted: list[str]) -> in
     return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
 
 
+def _history(args: argparse.Namespace) -> int:
+    from latte.dataset import Dataset
+    from latte.store import AnnotationStore
+
+    dataset = Dataset.discover(args.data)
+    seq = dataset.sequence(args.sequence)
+    frames = [seq.frame(args.frame).frame_id] if args.frame else seq.frame_ids
+    store = AnnotationStore(args.annotations)
+    saved = store.revisions(seq.id)
+    shown = 0
+    for frame in frames:
+        if saved.get(frame, 0) == 0:
+            continue
+        for r in store.revision_list(seq.id, frame):
+            print(f"{frame}  revision {r['revision']:>3}  {r['time'] or '?':<25}  {r['user'] or '(no name)':<20}  "
+                  f"{r['boxes']} box(es)")
+            shown += 1
+    if not shown:
+        print(f"{seq.id}: nothing saved" + (f" in {args.frame}" if args.frame else ""))
+    return 0
+
+
 def _poses(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -344,6 +366,16 @@ def build_parser() -> argparse.ArgumentParser:
                          help="GPUs each worker reserves (default: 0, CPU); fractions share a GPU")
     add_model_args(pre, classifier=False)
 
+    hist = sub.add_parser("history", help="who saved each revision of a sequence's frames, and when",
+                          description="Print every saved revision of the frames (oldest first): the time (UTC), "
+                                      "the annotator who saved it and its number of boxes. An old revision is "
+                                      "restored in the page (Frames: history) or with POST .../restore.")
+    hist.add_argument("--data", type=path_arg, required=True, help="the recordings")
+    hist.add_argument("--annotations", type=path_arg, default="annotations",
+                      help="where the annotations are (default: ./annotations)")
+    hist.add_argument("--sequence", required=True, help="the sequence id")
+    hist.add_argument("--frame", help="one frame (default: every saved frame)")
+
     poses = sub.add_parser("poses", help="compute each sequence's sensor poses (LiDAR odometry) ahead of time",
                            description="Where a drive has no OXTS, the sensor's poses come from LiDAR odometry "
                                        "(KISS-ICP, about 20 ms a frame here): tracking keeps parked cars still "
@@ -406,6 +438,8 @@ def run(args: argparse.Namespace) -> int:
             return _prelabel(args)
         if args.command == "poses":
             return _poses(args)
+        if args.command == "history":
+            return _history(args)
         if args.command == "track":
             return _track(args)
         return _import(args.data, args.annotations, args.format, args.sequence, args.labels, args.force)

@@ -24,6 +24,7 @@ import re
 import threading
 import time
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
@@ -34,6 +35,13 @@ _SAFE = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 class StoreError(RuntimeError):
     """The store cannot do what was asked."""
+
+
+class UnknownRevisionError(KeyError):
+    """A revision a frame never had."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else "unknown revision"
 
 
 class ConflictError(StoreError):
@@ -79,6 +87,17 @@ def _check_id(value: str, what: str) -> str:
     if not isinstance(value, str) or not _SAFE.match(value) or value in (".", ".."):
         raise StoreError(f"{what} id {value!r} is not a safe name")
     return value
+
+
+_USER = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 ._@+-]{0,62}[A-Za-z0-9._-]?$")
+
+
+def check_user(name: str) -> str:
+    """An annotator's name: 1-64 letters, digits, spaces and ``._@+-``, starting with a letter or digit."""
+    if not isinstance(name, str) or not _USER.match(name) or name != name.strip():
+        raise ValidationError(f"an annotator's name is 1-64 letters, digits, spaces and ._@+- "
+                              f"(starting with a letter or digit), got {name!r:.80}")
+    return name
 
 
 class AnnotationStore:
@@ -127,12 +146,15 @@ class AnnotationStore:
 
     def save(
         self, sequence: str, frame: str, revision: int, boxes: list[BoxAnnotation],
-        dontcare: list[tuple[float, float, float, float]] | None = None,
+        dontcare: list[tuple[float, float, float, float]] | None = None, user: str | None = None,
     ) -> FrameAnnotation:
         """Save ``boxes`` as the revision after ``revision``; raise :class:`ConflictError` if stale.
 
         ``dontcare`` replaces the frame's DontCare regions; ``None`` keeps the saved ones.
+        ``user``: who saved it (:func:`check_user`), kept in the frame's history with the time.
         """
+        if user is not None:
+            check_user(user)
         with self._lock:
             current = self._read(sequence, frame)
             if revision != current.revision:
@@ -142,7 +164,7 @@ class AnnotationStore:
             path = self._path(sequence, frame)
             history = self._history_path(sequence, frame)
             history.parent.mkdir(parents=True, exist_ok=True)
-            record = dict(new.to_json(), saved_at=time.time())
+            record = dict(new.to_json(), saved_at=time.time(), user=user)
             # History first: a crash between the two writes leaves a revision in the
             # log that the frame file does not show yet, never the other way round.
             with open(history, "ab") as log:
@@ -249,6 +271,28 @@ class AnnotationStore:
         kept in memory: no frame file is read)."""
         with self._lock:
             return dict(self._index(_check_id(sequence, "sequence")))
+
+    def revision_list(self, sequence: str, frame: str) -> list[dict]:
+        """``[{revision, user, time, boxes}]`` of every saved revision of a frame, oldest first (``time``
+        an ISO 8601 UTC string, ``boxes`` their number; ``user`` None where nobody was named)."""
+        out = []
+        for record in self.history(sequence, frame):
+            stamp = record.get("saved_at")
+            when = (datetime.fromtimestamp(stamp, UTC).isoformat(timespec="seconds")
+                    if isinstance(stamp, int | float) else None)
+            out.append({"revision": record.get("revision"), "user": record.get("user"), "time": when,
+                        "boxes": len(record.get("boxes") or [])})
+        return out
+
+    def restore(self, sequence: str, frame: str, revision: int, old: int, user: str | None = None) -> FrameAnnotation:
+        """Save revision ``old``'s boxes and regions as the revision after ``revision`` (history is
+        never rewritten: the restored state is a new revision); ConflictError if ``revision`` is stale,
+        KeyError when ``old`` was never saved."""
+        record = next((r for r in self.history(sequence, frame) if r.get("revision") == old), None)
+        if record is None:
+            raise UnknownRevisionError(f"{sequence}/{frame} has no revision {old}")
+        return self.save(sequence, frame, revision, parse_boxes(record.get("boxes")),
+                         parse_regions(record.get("dontcare", [])), user=user)
 
     def history(self, sequence: str, frame: str) -> list[dict]:
         """Return every saved revision of a frame, oldest first."""

@@ -1,13 +1,16 @@
-"""``GET, PUT /api/frames/<seq>/<frame>/annotation``: the saved boxes, with revisions."""
+"""``GET, PUT /api/frames/<seq>/<frame>/annotation``: the saved boxes, with revisions; their history
+and restoring an old revision.  A save names its annotator in ``X-Latte-User`` (the page asks for
+the name once and keeps it); the history says who saved each revision and when."""
 
 from __future__ import annotations
 
-from flask import Blueprint, jsonify
+from flask import Blueprint, jsonify, request
 
 from app.api.requests import json_object, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import parse_boxes, parse_regions
+from latte.store import check_user
 
 bp = Blueprint("annotations", __name__, url_prefix="/api/frames/<seq>/<frame>")
 
@@ -33,5 +36,37 @@ def put_annotation(seq: str, frame: str):
         raise ApiError(400, "bad_request", f"revision must be a non-negative integer, got {revision!r:.40}")
     boxes = parse_boxes(require(data, "boxes"))
     dontcare = parse_regions(data["dontcare"]) if "dontcare" in data else None
-    saved = state.store.save(seq, frame, revision, boxes, dontcare)
+    saved = state.store.save(seq, frame, revision, boxes, dontcare, user=_user())
+    return jsonify(saved.to_json())
+
+
+def _user() -> str | None:
+    """The annotator the request names (``X-Latte-User``), checked; None without one."""
+    name = request.headers.get("X-Latte-User")
+    return None if name is None or name == "" else check_user(name)
+
+
+def _revision(data: dict, key: str) -> int:
+    value = require(data, key)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ApiError(400, "bad_request", f"{key} must be a non-negative integer, got {value!r:.40}")
+    return value
+
+
+@bp.get("/history")
+def history(seq: str, frame: str):
+    """``{revisions: [{revision, user, time, boxes}]}``, oldest first (``boxes``: how many)."""
+    state = get_state()
+    state.dataset.frame(seq, frame)
+    return jsonify({"revisions": state.store.revision_list(seq, frame)})
+
+
+@bp.post("/restore")
+def restore(seq: str, frame: str):
+    """``{revision, restore}``: revision ``restore``'s boxes saved again as the revision after
+    ``revision`` (409 when that is stale; 404 for a revision never saved).  History is never rewritten."""
+    state = get_state()
+    state.dataset.frame(seq, frame)
+    data = json_object()
+    saved = state.store.restore(seq, frame, _revision(data, "revision"), _revision(data, "restore"), user=_user())
     return jsonify(saved.to_json())

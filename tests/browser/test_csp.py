@@ -43,7 +43,8 @@ def test_the_page_opened_with_its_token_works_and_without_it_shows_nothing(page,
     server = serve(page_data, ACCESS_TOKEN=token)
     response = page.goto(server["url"] + "/")
     assert response.status == 401 and "2000_01_01" not in page.content()
-    page.errors.clear()  # the refused page's own 401s
+    page.wait_for_load_state("networkidle")  # the refused page's own 401s (its favicon too) come first
+    page.errors.clear()
     page.goto(server["url"] + f"/?token={token}")
     assert page.url == server["url"] + "/"  # the token left the address bar
     page.wait_for_function("window.latte && window.latte.viewer.count > 0", timeout=30000)

@@ -43,12 +43,13 @@ export class Api {
     return (await this.request(url, options)).json();
   }
 
+  // Who is annotating: sent with every request as X-Latte-User (the history names them); null: nobody.
+  user = null;
+
   send(method, url, body) {
-    return this.json(url, {
-      method,
-      headers: { 'Content-Type': 'application/json' },
-      body: JSON.stringify(body),
-    });
+    const headers = { 'Content-Type': 'application/json' };
+    if (this.user) headers['X-Latte-User'] = this.user;
+    return this.json(url, { method, headers, body: JSON.stringify(body) });
   }
 
   sequences() { return this.json('/api/sequences'); }
@@ -87,6 +88,14 @@ export class Api {
 
   // {boxes}: the recording's own labels of the frame (KITTI label_2), read-only.
   reference(seq, frame) { return this.json(this.frameUrl(seq, frame, 'reference')); }
+
+  // {revisions: [{revision, user, time, boxes}]}, oldest first.
+  history(seq, frame) { return this.json(this.frameUrl(seq, frame, 'history')); }
+
+  // Revision `old` saved again as the revision after `revision` (history is never rewritten).
+  restore(seq, frame, revision, old) {
+    return this.send('POST', this.frameUrl(seq, frame, 'restore'), { revision, restore: old });
+  }
 
   save(seq, frame, revision, boxes) {
     return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), { revision, boxes });

@@ -312,6 +312,68 @@ function inTurn(step) {
   return reviewing;
 }
 
+// The annotator's name, asked once and kept in this browser; every save goes under it.
+const annotator = $('#annotator');
+function setAnnotator(name) {
+  const clean = name.trim();
+  api.user = clean || null;
+  annotator.classList.toggle('missing', !clean);
+  if (clean) localStorage.setItem('latte.user', clean); else localStorage.removeItem('latte.user');
+}
+annotator.value = localStorage.getItem('latte.user') ?? '';
+setAnnotator(annotator.value);
+annotator.addEventListener('change', () => { setAnnotator(annotator.value); status(api.user ? `Saving as ${api.user}.` : 'Saving without a name.'); });
+
+// The frame's revisions: who saved each and when; any old one can be restored as a new revision.
+async function openHistory() {
+  if (editor.dirty && !(await editor.save())) return;
+  let listing;
+  try {
+    listing = await api.history(editor.seq, editor.frame);
+  } catch (error) {
+    status(`Could not read the history: ${error.message}`, 'error', 8000);
+    return;
+  }
+  const dialog = $('#history');
+  dialog.querySelector('.frame').textContent = `${editor.frame}: ${listing.revisions.length} revision(s)`;
+  const rows = [...listing.revisions].reverse().map((r) => {
+    const tr = document.createElement('tr');
+    tr.classList.toggle('current', r.revision === editor.revision);
+    for (const text of [r.revision, r.user ?? '(no name)', r.time ?? '', r.boxes]) {
+      const td = document.createElement('td');
+      td.textContent = String(text);
+      tr.append(td);
+    }
+    const td = document.createElement('td');
+    if (r.revision !== editor.revision) {
+      const button = document.createElement('button');
+      button.className = 'restore';
+      button.textContent = 'restore';
+      button.title = `save revision ${r.revision}'s boxes again as revision ${editor.revision + 1}`;
+      button.addEventListener('click', () => restoreRevision(r.revision));
+      td.append(button);
+    }
+    tr.append(td);
+    return tr;
+  });
+  dialog.querySelector('tbody').replaceChildren(...rows);
+  dialog.hidden = false;
+}
+
+async function restoreRevision(old) {
+  try {
+    const saved = await api.restore(editor.seq, editor.frame, editor.revision, old);
+    $('#history').hidden = true;
+    editor.dirty = false;
+    await editor.open(editor.seq, editor.frame);
+    status(`Revision ${old} restored as revision ${saved.revision}.`);
+  } catch (error) {
+    status(`Could not restore: ${error.message}`, 'error', 8000);
+  }
+}
+$('#frames .open-history').addEventListener('click', openHistory);
+$('#history .close').addEventListener('click', () => { $('#history').hidden = true; });
+
 async function openReview() {
   if (editor.dirty && !(await editor.save())) return; // the overview shows saved boxes
   try {
@@ -353,7 +415,8 @@ window.addEventListener('keydown', (event) => {
   if (event.target.closest('input:not([type=checkbox]):not([type=radio]), select, textarea')) return;
   const key = event.key;
   if (key === 'Enter' && event.target.closest('button')) return; // Enter on a button presses it
-  if (review.isOpen && key !== 'Escape') return; // the overview is on top: Escape closes it
+  const dialogOpen = review.isOpen || !$('#history').hidden;
+  if (dialogOpen && key !== 'Escape') return; // a dialog is on top: Escape closes it
   const ctrl = event.ctrlKey || event.metaKey;
   const step = event.shiftKey ? 0.5 : 0.1;
   const turn = ((event.shiftKey ? 5 : 1) * Math.PI) / 180;
@@ -366,6 +429,7 @@ window.addEventListener('keydown', (event) => {
     help: () => help.toggle(),
     escape: () => {
       help.toggle(false);
+      $('#history').hidden = true;
       if (review.isOpen) review.close();
       else if (draw.active) draw.toggle(false);
       else editor.select(null);

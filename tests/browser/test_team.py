@@ -1,0 +1,36 @@
+"""Team use in the page: the annotator's name is asked once and kept; the history says who saved
+each revision; an old revision comes back as a new one."""
+
+from __future__ import annotations
+
+from pagehelpers import FRAME0, SEQ, _open, _open_with_a_box
+
+from latte.store import AnnotationStore
+
+
+def test_saves_are_named_and_an_old_revision_can_be_restored(page, server, page_data):
+    _open(page, server)
+    assert "missing" in page.get_attribute("#annotator", "class")  # asked for until given
+    page.fill("#annotator", "ana")
+    page.press("#annotator", "Enter")  # a change commits it
+    _open_with_a_box(page, server, page_data)
+    page.keyboard.press("Control+s")
+    page.wait_for_function("window.latte.editor.revision === 1")
+    assert page.evaluate("window.latte.editor.selectedId")  # the new box is selected
+    page.keyboard.press("Delete")
+    page.keyboard.press("Control+s")
+    page.wait_for_function("window.latte.editor.revision === 2")
+    store = AnnotationStore(server["annotations"])
+    assert [(r["user"], r["boxes"]) for r in store.revision_list(SEQ, FRAME0)] == [("ana", 1), ("ana", 0)]
+    page.reload()  # the name is kept in the browser
+    page.wait_for_function("window.latte && window.latte.editor.frame")
+    assert page.input_value("#annotator") == "ana"
+    page.click("#frames .open-history")
+    page.wait_for_selector("#history:not([hidden])")
+    rows = page.locator("#history tbody tr")
+    assert rows.count() == 2 and "ana" in rows.nth(1).inner_text()
+    rows.nth(1).locator("button.restore").click()  # revision 1, the one with the car
+    page.wait_for_function("window.latte.editor.revision === 3 && window.latte.editor.boxes.length === 1")
+    assert page.locator("#history").is_hidden() and "restored as revision 3" in page.inner_text("#status")
+    assert [r["revision"] for r in store.revision_list(SEQ, FRAME0)] == [1, 2, 3]
+    assert page.errors == []
