@@ -3,7 +3,8 @@
     python bench/bench_server.py [--seconds 30] [--clients 8]
 
 Each server runs as `latte serve` does (a process of its own, on a synthetic recording):
-the production server (waitress), then Flask's development server (`--dev`).  Every
+the production server (waitress), the same with an access token (every request carries
+it), then Flask's development server (`--dev`).  Every
 client loops: GET the frame's points, POST a one-click, GET the annotation and PUT it back
 with one box changed (all clients race for the same frame, so many saves are stale: 409).
 Printed: requests a second, p50 and p99 latency, the saves answered 200 and 409, any other
@@ -34,8 +35,13 @@ from latte.synthetic import make_sequence, write_raw_sequence
 LATTE = Path(sys.executable).with_name("latte")
 
 
-def _start(data: Path, annotations: Path, dev: bool) -> tuple[subprocess.Popen, str]:
+TOKEN = "bench-access-token-0123456789"
+
+
+def _start(data: Path, annotations: Path, dev: bool, token: bool = False) -> tuple[subprocess.Popen, str]:
     cmd = [str(LATTE), "serve", "--data", str(data), "--annotations", str(annotations), "--port", "0"]
+    if token:
+        cmd += ["--token", TOKEN]
     if dev:  # the development server prints no chosen port: take a free one
         import socket
 
@@ -59,7 +65,7 @@ def _start(data: Path, annotations: Path, dev: bool) -> tuple[subprocess.Popen, 
     while time.monotonic() < deadline:  # the development server listens a moment after it prints
         try:
             conn = http.client.HTTPConnection(url.removeprefix("http://"), timeout=5)
-            conn.request("GET", "/api/sequences")
+            conn.request("GET", "/static/css/page.css")
             conn.getresponse().read()
             conn.close()
             return process, url
@@ -68,7 +74,7 @@ def _start(data: Path, annotations: Path, dev: bool) -> tuple[subprocess.Popen, 
     raise SystemExit("the server does not answer")
 
 
-def _load(url: str, seq: str, frame: str, seconds: float, clients: int) -> dict:
+def _load(url: str, seq: str, frame: str, seconds: float, clients: int, token: bool = False) -> dict:
     latencies: list[float] = []
     counts = {"200": 0, "409": 0, "other": 0, "saves_200": 0, "saves_409": 0}
     acknowledged: list[tuple[int, str]] = []
@@ -82,7 +88,10 @@ def _load(url: str, seq: str, frame: str, seconds: float, clients: int) -> dict:
         def call(method, path, body=None):
             data = json.dumps(body).encode() if body is not None else None
             start = time.perf_counter()
-            conn.request(method, path, body=data, headers={"Content-Type": "application/json"} if data else {})
+            headers = {"Content-Type": "application/json"} if data else {}
+            if token:
+                headers["Authorization"] = f"Bearer {TOKEN}"
+            conn.request(method, path, body=data, headers=headers)
             response = conn.getresponse()
             payload = response.read()
             with lock:
@@ -134,11 +143,13 @@ def main() -> None:
         seq, frame = "2000_01_01_drive_0001_sync", "0000000000"
         print(f"{args.clients} clients, {args.seconds:.0f} s on loopback: points, one-click, read and save "
               "(racing) in a loop")
-        for name, dev in (("production (waitress)", False), ("development (Flask, --dev)", True)):
-            annotations = Path(tmp) / f"annotations-{dev}"
-            process, url = _start(data, annotations, dev)
+        for name, dev, token in (("production (waitress)", False, False),
+                                 ("production, with the token", False, True),
+                                 ("development (Flask, --dev)", True, False)):
+            annotations = Path(tmp) / f"annotations-{dev}-{token}"
+            process, url = _start(data, annotations, dev, token)
             try:
-                r = _load(url, seq, frame, args.seconds, args.clients)
+                r = _load(url, seq, frame, args.seconds, args.clients, token)
             finally:
                 os.killpg(process.pid, signal.SIGTERM)
                 process.wait(timeout=60)

@@ -34,3 +34,35 @@ def test_saves_are_named_and_an_old_revision_can_be_restored(page, server, page_
     assert page.locator("#history").is_hidden() and "restored as revision 3" in page.inner_text("#status")
     assert [r["revision"] for r in store.revision_list(SEQ, FRAME0)] == [1, 2, 3]
     assert page.errors == []
+
+
+def test_two_annotators_in_two_browsers_save_the_same_frame(browser, server, page_data):
+    """Both open frame 0 and add a box; Ana saves first and wins; Ben's save finds her revision, sees the
+    dialog and keeps his edits; choosing to load hers shows her box."""
+    from pagehelpers import _best_car, _one_click
+
+    pages = []
+    for name in ("ana", "ben"):
+        context = browser.new_context(viewport={"width": 1600, "height": 900}, bypass_csp=True)
+        page = context.new_page()
+        page.add_init_script(f"localStorage.setItem('latte.user', '{name}')")
+        _open(page, server)
+        pages.append(page)
+    ana, ben = pages
+    _, point = _best_car(page_data)
+    for page in pages:
+        _one_click(page, point)
+        page.wait_for_function("window.latte.editor.boxes.length === 1")
+    ana.keyboard.press("Control+s")
+    ana.wait_for_function("window.latte.editor.revision === 1 && !window.latte.editor.dirty")
+    bens_box = ben.evaluate("window.latte.editor.boxes[0].id")
+    ben.keyboard.press("Control+s")
+    ben.wait_for_selector("#conflict:not([hidden])")
+    assert ben.evaluate("window.latte.editor.dirty") and ben.evaluate("window.latte.editor.boxes[0].id") == bens_box
+    store = AnnotationStore(server["annotations"])
+    assert [(r["revision"], r["user"]) for r in store.revision_list(SEQ, FRAME0)] == [(1, "ana")]
+    ben.click("#conflict button.reload")
+    ben.wait_for_function("window.latte.editor.revision === 1 && !window.latte.editor.dirty")
+    assert ben.evaluate("window.latte.editor.boxes[0].id") == store.load(SEQ, FRAME0).boxes[0].id != bens_box
+    for page in pages:
+        page.context.close()
