@@ -60,4 +60,9 @@ def app(synthetic_root: Path, tmp_path: Path):
 
 @pytest.fixture()
 def client(app):
-    return app.test_client()
+    """Real HTTP to the production server (waitress) serving ``app``, as `latte serve` runs it."""
+    from http_client import HttpClient
+
+    client = HttpClient(app)
+    yield client
+    client.close()

@@ -46,7 +46,7 @@ def test_history_and_restore_routes(client):
     assert client.put(f"{BASE}/annotation", json=body, headers={"X-Latte-User": "ana"}).status_code == 200
     assert client.put(f"{BASE}/annotation", json={"revision": 1, "boxes": []},
                       headers={"X-Latte-User": "ben"}).status_code == 200
-    for forged in ("<img src=x>", "ana\tX-Evil: 1", "x" * 100, " "):
+    for forged in ("<img src=x>", "ana\tX-Evil: 1", "x" * 100, "ana;rm"):
         r = client.put(f"{BASE}/annotation", json={"revision": 2, "boxes": []}, headers={"X-Latte-User": forged})
         assert r.status_code == 400 and r.is_json
     revisions = client.get(f"{BASE}/history").get_json()["revisions"]

@@ -106,9 +106,10 @@ def test_the_api_over_the_production_server(served):
 
 
 @pytest.mark.skipif(os.name != "posix", reason="SIGTERM")
-def test_sigterm_during_saves_loses_nothing_acknowledged(served):
+def test_sigterm_during_saves_loses_nothing_acknowledged(served, recording):
     """Two clients save the same frame as fast as they can (each re-reads on a conflict); SIGTERM
-    arrives in the middle: the process exits 0, and the frame on disk is the last save answered 200."""
+    arrives in the middle: the process exits 0, the frame on disk is the last save answered 200, and
+    the server started again goes on from it."""
     process, url, annotations = served
     path = f"/api/frames/{SEQ}/{FRAME}/annotation"
     acknowledged: list[tuple[int, str]] = []  # (revision, box id) of every 200
@@ -146,3 +147,14 @@ def test_sigterm_during_saves_loses_nothing_acknowledged(served):
     saved = AnnotationStore(annotations).load(SEQ, FRAME)
     last = max(acknowledged)
     assert saved.revision == last[0] and [b.id for b in saved.boxes] == [last[1]]
+    # restarted on the same annotations, the server answers with that revision and takes the next save
+    again, url = _start(recording, annotations)
+    try:
+        status, body, _ = _request(url, "GET", path)
+        assert status == 200 and body["revision"] == last[0] and [b["id"] for b in body["boxes"]] == [last[1]]
+        assert _request(url, "PUT", path, {"revision": last[0], "boxes": []})[1]["revision"] == last[0] + 1
+    finally:
+        again.send_signal(signal.SIGTERM)
+        assert again.wait(timeout=60) == 0
+        again.drain.join(timeout=10)
+        again.stdout.close()
