@@ -12,7 +12,11 @@ def test_saves_are_named_and_an_old_revision_can_be_restored(page, server, page_
     _open(page, server)
     assert "missing" in page.get_attribute("#annotator", "class")  # asked for until given
     page.fill("#annotator", "ana")
-    page.press("#annotator", "Enter")  # a change commits it
+    page.press("#annotator", "Enter")  # a change commits it, and the keys are the page's again
+    page.keyboard.press("o")
+    page.wait_for_function("window.latte.editor.boxes.length > 0")  # propose all ran, not an 'o' in the name
+    assert page.input_value("#annotator") == "ana"
+    page.keyboard.press("Control+z")
     _open_with_a_box(page, server, page_data)
     page.keyboard.press("Control+s")
     page.wait_for_function("window.latte.editor.revision === 1")

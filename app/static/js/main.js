@@ -323,6 +323,7 @@ function setAnnotator(name) {
 annotator.value = localStorage.getItem('latte.user') ?? '';
 setAnnotator(annotator.value);
 annotator.addEventListener('change', () => { setAnnotator(annotator.value); status(api.user ? `Saving as ${api.user}.` : 'Saving without a name.'); });
+annotator.addEventListener('keydown', (event) => { if (event.key === 'Enter') annotator.blur(); }); // the keys are the page's again
 
 // The frame's revisions: who saved each and when; any old one can be restored as a new revision.
 async function openHistory() {
@@ -356,6 +357,14 @@ async function openHistory() {
     tr.append(td);
     return tr;
   });
+  if (!rows.length) {
+    const tr = document.createElement('tr');
+    const td = document.createElement('td');
+    td.colSpan = 5;
+    td.textContent = 'Nothing saved in this frame yet.';
+    tr.append(td);
+    rows.push(tr);
+  }
   dialog.querySelector('tbody').replaceChildren(...rows);
   dialog.hidden = false;
 }
