@@ -144,4 +144,18 @@ def ray_prelabel(dataset: Dataset, sequence_ids: list[str], weights: str | Path 
         bar.close()
     finally:
         ray.shutdown()
+        _close_ray_log_files()
     return results
+
+
+def _close_ray_log_files() -> None:
+    """Ray Data logs to files of its session through handlers it leaves open after shutdown; closed,
+    they open a file again on their next record (the next run's session)."""
+    import logging
+
+    for name, logger in list(logging.Logger.manager.loggerDict.items()):
+        if not name.startswith("ray") or not isinstance(logger, logging.Logger):
+            continue
+        for handler in list(logger.handlers):
+            if isinstance(handler, logging.FileHandler) or type(handler).__name__ == "SessionFileHandler":
+                handler.close()
