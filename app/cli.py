@@ -82,22 +82,12 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
 
 
 def _server_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--threads", type=_threads, default=8,
+    parser.add_argument("--threads", type=library.int_arg(1, 256), default=8,
                         help="requests served at once by the production server (default: 8)")
     parser.add_argument("--dev", action="store_true",
                         help="Flask's development server with its reloader instead (for work on the code)")
     parser.add_argument("--token", help="the access token every request must carry (default: LATTE_TOKEN; beyond "
                                         "127.0.0.1 one is made and printed in the URL to open; on loopback none)")
-
-
-def _threads(value: str) -> int:
-    try:
-        n = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {value!r}") from None
-    if not 1 <= n <= 256:
-        raise argparse.ArgumentTypeError(f"between 1 and 256, got {n}")
-    return n
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -50,6 +50,14 @@ def _seen(scene) -> dict[int, object]:
             if o.is_object and np.count_nonzero(scene.point_ids == o.id) >= MIN_POINTS}
 
 
+def _scored(box: BoxAnnotation, obj, name: str, misses: dict[str, int]) -> bool:
+    """Whether the box is within 0.3 m and BEV IoU 0.7 of its object; a miss is counted under ``name``."""
+    ok = math.dist(box.box.center[:2], obj.box.center[:2]) <= 0.3 and bev_iou(box.box, obj.box) >= 0.7
+    if not ok:
+        misses[name] = misses.get(name, 0) + 1
+    return ok
+
+
 def run(scenes, dataset, seq, tmp: Path, poses, index_of) -> None:
     good = total = 0
     misses: dict[str, int] = {}
@@ -64,10 +72,7 @@ def run(scenes, dataset, seq, tmp: Path, poses, index_of) -> None:
             if obj is None:
                 continue
             total += 1
-            ok = math.dist(box.box.center[:2], obj.box.center[:2]) <= 0.3 and bev_iou(box.box, obj.box) >= 0.7
-            good += ok
-            if not ok:
-                misses[f"{obj.label} {obj.track_id}"] = misses.get(f"{obj.label} {obj.track_id}", 0) + 1
+            good += _scored(box, obj, f"{obj.label} {obj.track_id}", misses)
     steps = min(10, len(seq.frames) - 1)
     store = AnnotationStore(tmp / f"ten-{poses is not None}")
     store.save(seq.id, seq.frames[0].frame_id, 0, _truth_boxes(scenes[0]))
@@ -109,10 +114,7 @@ def interpolation(scenes, dataset, seq, tmp: Path, poses, index_of, gap: int = 1
             if obj is None:
                 continue
             total += 1
-            ok = math.dist(box.box.center[:2], obj.box.center[:2]) <= 0.3 and bev_iou(box.box, obj.box) >= 0.7
-            good += ok
-            if not ok:
-                misses[f"{obj.label} {track}"] = misses.get(f"{obj.label} {track}", 0) + 1
+            good += _scored(box, obj, f"{obj.label} {obj.track_id}", misses)
     print(f"  interpolation, keyframes {gap} frames apart (frames {keys}): {good}/{total} = "
           f"{good / max(total, 1):.1%} of the boxes between within 0.3 m and BEV 0.7 (target 95 %)")
     if misses:

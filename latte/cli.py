@@ -124,9 +124,7 @@ def _prelabel(args: argparse.Namespace) -> int:
         return _propose(dataset, AnnotationStore(args.annotations), wanted)
     print(f"Mask R-CNN {segmenter.tag} on {segmenter.device}, minimum score {segmenter.min_score:g}")
     code = _each_sequence(wanted, lambda seq_id: prelabel_sequence(
-        dataset, seq_id, segmenter, overwrite=args.overwrite, describe=segmenter.tag), lambda r: (
-        f"{len(r.written)} frame(s) segmented ({r.instances} instances), {len(r.skipped)} already done, "
-        f"{len(r.no_image)} without an image, {len(r.failed)} failed"))
+        dataset, seq_id, segmenter, overwrite=args.overwrite, describe=segmenter.tag), _summary)
     if code == 130 or not args.boxes:
         return code
     return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
@@ -158,13 +156,7 @@ def _prelabel_on_ray(args: argparse.Namespace, dataset, wanted: list[str]) -> in
     except KeyboardInterrupt:
         print("\ninterrupted; the frames done are saved, run the same command again to go on", file=sys.stderr)
         return 130
-    failed = 0
-    for seq_id, r in results.items():
-        for frame_id, why in r.failed:
-            print(f"  {frame_id}: {why}", file=sys.stderr)
-        failed += len(r.failed)
-        print(f"{seq_id}: {_summary(r)}")
-    code = 1 if failed else 0
+    code = _each_sequence(wanted, results.__getitem__, _summary)  # the same report as a local run's
     if not args.boxes:
         return code
     return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
@@ -281,14 +273,18 @@ def _weights(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def _positive_int(value: str) -> int:
-    try:
-        n = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {value!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"at least 1, got {n}")
-    return n
+def int_arg(lo: int, hi: int | None = None):
+    """An argparse type: a whole number from ``lo`` (to ``hi``), else a message saying so."""
+    def parse(value: str) -> int:
+        try:
+            n = int(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a whole number: {value!r}") from None
+        if n < lo or (hi is not None and n > hi):
+            raise argparse.ArgumentTypeError(f"at least {lo}, got {n}" if hi is None else
+                                             f"between {lo} and {hi}, got {n}")
+        return n
+    return parse
 
 
 def add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> None:
@@ -360,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     cluster.add_argument("--ray", metavar="local|auto|ADDRESS",
                          help="local: start Ray here with this machine's cores; auto: join the cluster `ray start "
                               "--head` started on this machine; HOST:PORT or ray://HOST:PORT: join that one")
-    cluster.add_argument("--workers", type=_positive_int, default=2,
+    cluster.add_argument("--workers", type=int_arg(1), default=2,
                          help="Ray workers, each with its own copy of the model (default: 2)")
     cluster.add_argument("--gpus-per-worker", type=float, default=0.0, metavar="G",
                          help="GPUs each worker reserves (default: 0, CPU); fractions share a GPU")

@@ -23,9 +23,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from latte.atomic import atomic_write
 from latte.dataset import Dataset
 from latte.prelabel import PrelabelResult
+from latte.segmentation.coco import write_document
 from latte.segmentation.precomputed import instances_path
 
 
@@ -133,9 +133,7 @@ def ray_prelabel(dataset: Dataset, sequence_ids: list[str], weights: str | Path 
             if "error" in doc:
                 result.failed.append((row["frame"], doc["error"]))
             else:
-                path = instances_path(seq.root, row["frame"])
-                path.parent.mkdir(parents=True, exist_ok=True)
-                atomic_write(path, row["doc"].encode())
+                write_document(instances_path(seq.root, row["frame"]), row["doc"])
                 result.written.append(row["frame"])
                 result.instances += len(doc.get("annotations", []))
                 if on_frame is not None:

@@ -66,5 +66,10 @@ def instances_to_coco(instances: list[Instance], image_size: tuple[int, int], fi
 def write_instances(path: Path, instances: list[Instance], image_size: tuple[int, int], file_name: str,
                     info: dict | None = None) -> None:
     """Write the document atomically (a reader never sees half a file; an interrupted run leaves none)."""
+    write_document(path, json.dumps(instances_to_coco(instances, image_size, file_name, info)))
+
+
+def write_document(path: Path, text: str) -> None:
+    """Write a COCO document's JSON text atomically, making its folder where needed."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, json.dumps(instances_to_coco(instances, image_size, file_name, info)).encode())
+    atomic_write(path, text.encode())

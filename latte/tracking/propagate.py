@@ -95,6 +95,14 @@ def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> B
     return track
 
 
+def _clear(a: Box3D, b: Box3D) -> bool:
+    """Whether two footprints do not overlap (far apart ones without intersecting polygons)."""
+    reach = (np.hypot(*a.size[:2]) + np.hypot(*b.size[:2])) / 2
+    if np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) > reach:
+        return True
+    return bev_iou(a, b) == 0.0
+
+
 def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     """How many of the frame's non-ground points lie in ``box`` grown by ``margin`` on every side."""
     if len(index.object_xyz) == 0:
@@ -270,7 +278,7 @@ def propagate(
         # Nor the points inside another track's prediction that is clear of this one's (a parked
         # car's neighbours in the row): overlapping predictions (two cars passing) share theirs.
         others = [predicted[o] for o in order if o != tid and o not in done
-                  and bev_iou(predicted[o], predicted[tid]) == 0.0]
+                  and _clear(predicted[o], predicted[tid])]
         fitted = refit(index, predicted[tid], ann.label, config, reach, held + others)
         done.add(tid)
         if fitted is not None:
