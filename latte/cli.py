@@ -92,13 +92,16 @@ def _each_sequence(wanted: list[str], run, summary) -> int:
     return 1 if failed else 0
 
 
+def _propose_summary(r) -> str:
+    return (f"{r.boxes} box(es) proposed in {len(r.written)} frame(s) ({r.with_masks} with camera masks), "
+            f"{len(r.saved_before)} with saved work left alone, {len(r.empty)} with nothing to propose, "
+            f"{len(r.failed)} failed")
+
+
 def _propose(dataset, store, wanted: list[str]) -> int:
     from latte.prelabel import propose_sequence
 
-    return _each_sequence(wanted, lambda seq_id: propose_sequence(dataset, store, seq_id), lambda r: (
-        f"{r.boxes} box(es) proposed in {len(r.written)} frame(s) ({r.with_masks} with camera masks), "
-        f"{len(r.saved_before)} with saved work left alone, {len(r.empty)} with nothing to propose, "
-        f"{len(r.failed)} failed"))
+    return _each_sequence(wanted, lambda seq_id: propose_sequence(dataset, store, seq_id), _propose_summary)
 
 
 def _prelabel(args: argparse.Namespace) -> int:
@@ -149,17 +152,18 @@ def _prelabel_on_ray(args: argparse.Namespace, dataset, wanted: list[str]) -> in
           + (f", {args.gpus_per_worker:g} GPU each" if args.gpus_per_worker else ", CPU"))
     try:
         results = ray_prelabel(dataset, wanted, weights, args.min_score, args.device, args.ray, args.workers,
-                               args.gpus_per_worker, args.overwrite)
+                               args.gpus_per_worker, args.overwrite,
+                               store=AnnotationStore(args.annotations) if args.boxes else None)
     except ClusterError as exc:
         print(f"latte prelabel: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("\ninterrupted; the frames done are saved, run the same command again to go on", file=sys.stderr)
         return 130
-    code = _each_sequence(wanted, results.__getitem__, _summary)  # the same report as a local run's
-    if not args.boxes:
+    code = _each_sequence(wanted, results.segmented.__getitem__, _summary)  # the same report as a local run's
+    if results.proposed is None:
         return code
-    return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
+    return max(code, _each_sequence(wanted, results.proposed.__getitem__, _propose_summary))
 
 
 def _history(args: argparse.Namespace) -> int:

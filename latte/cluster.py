@@ -4,8 +4,11 @@ The driver lists the frames still to do (those without an ``instances/<frame>.js
 with ``--overwrite``), hands them to a Ray Data pipeline whose workers each load Mask R-CNN
 once (an actor class under ``map_batches``) and send back each frame's COCO document, and
 writes every file atomically as it arrives, exactly as the single-process run does: a run
-interrupted on the cluster resumes like a local one.  The workers read the images by path:
-on a cluster the data must lie on a filesystem every node sees.
+interrupted on the cluster resumes like a local one.  With ``--boxes`` the workers also propose
+each unannotated frame's boxes (from its points and the masks they just made) and the driver
+saves them as the frame's first revision, as ``latte prelabel --boxes`` does in one process.
+The workers read the images and scans by path: on a cluster the data must lie on a filesystem
+every node sees.
 
 ``local`` starts Ray inside the command with this machine's cores; ``auto`` joins the
 cluster that ``ray start --head`` started on this machine, ``HOST:PORT`` (or ``ray://...``)
@@ -17,16 +20,18 @@ from __future__ import annotations
 import json
 import os
 import socket
-from collections.abc import Callable
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
 from tqdm import tqdm
 
-from latte.dataset import Dataset
-from latte.prelabel import PrelabelResult
+from latte.annotation import BoxAnnotation
+from latte.dataset import Dataset, FrameRef
+from latte.prelabel import PrelabelResult, ProposeResult, save_proposals
 from latte.segmentation.coco import write_document
 from latte.segmentation.precomputed import instances_path
+from latte.store import AnnotationStore
 
 
 class ClusterError(RuntimeError):
@@ -69,8 +74,24 @@ def start_ray(address: str, workers: int):
     return ray
 
 
+def _frame_item(seq, ref, segment: bool, propose: bool) -> dict:
+    """What a worker needs of one frame, in plain strings (Ray Data carries rows as Arrow tables)."""
+    return {"sequence": seq.id, "root": str(seq.root.resolve()), "frame": ref.frame_id, "index": ref.index,
+            "image": str(ref.image.resolve()) if ref.image is not None else "",
+            "name": ref.image.name if ref.image is not None else "", "velodyne": str(ref.velodyne.resolve()),
+            "calib": [str(p.resolve()) for p in ref.calib], "calib_format": ref.calib_format,
+            "segment": segment, "propose": propose}
+
+
+def _frame_ref(item) -> FrameRef:
+    return FrameRef(sequence_id=item["sequence"], frame_id=item["frame"], index=int(item["index"]),
+                    velodyne=Path(item["velodyne"]), image=Path(item["image"]) if item["image"] else None,
+                    calib=tuple(Path(p) for p in item["calib"]), calib_format=item["calib_format"])
+
+
 class _Segment:
-    """One worker: Mask R-CNN loaded once, each frame's image segmented into its COCO document."""
+    """One worker: Mask R-CNN loaded once; each frame's image segmented into its COCO document and,
+    where asked, the frame's whole-frame proposals made from its points and those masks."""
 
     def __init__(self, weights: str | None, min_score: float, device: str | None, threads: int):
         import torch
@@ -80,47 +101,87 @@ class _Segment:
         torch.set_num_threads(max(1, threads))
         self.segmenter = load_maskrcnn(weights, min_score, device)
 
-    def __call__(self, batch: dict) -> dict:
+    def _document(self, item) -> dict:
         from latte.dataset import load_image
         from latte.segmentation.coco import instances_to_coco
 
-        docs = []
-        for frame, image, name in zip(batch["frame"], batch["image"], batch["name"], strict=True):
-            try:
-                pixels = load_image(Path(image))
-            except OSError as exc:
-                docs.append(json.dumps({"error": f"unreadable image {image}: {exc}"}))
-                continue
-            instances = self.segmenter.segment(pixels)
-            info = {"description": f"instance masks of frame {frame} by {self.segmenter.tag}",
-                    "date_created": datetime.now(UTC).isoformat(timespec="seconds")}
-            docs.append(json.dumps(instances_to_coco(instances, (pixels.shape[1], pixels.shape[0]), name, info)))
-        return {"sequence": batch["sequence"], "frame": batch["frame"], "doc": docs}
+        try:
+            pixels = load_image(Path(item["image"]))
+        except OSError as exc:
+            return {"error": f"unreadable image {item['image']}: {exc}"}
+        instances = self.segmenter.segment(pixels)
+        info = {"description": f"instance masks of frame {item['frame']} by {self.segmenter.tag}",
+                "date_created": datetime.now(UTC).isoformat(timespec="seconds")}
+        return instances_to_coco(instances, (pixels.shape[1], pixels.shape[0]), item["name"], info)
+
+    @staticmethod
+    def _proposals(item, document: dict | None) -> dict:
+        from latte.dataset import DatasetError
+        from latte.frame import read_frame
+        from latte.prelabel import frame_proposals, masks_fusion
+
+        ref = _frame_ref(item)
+        try:
+            frame = read_frame(ref.velodyne)
+        except DatasetError as exc:
+            return {"error": str(exc)}
+        fusion = masks_fusion(frame, ref, Path(item["root"]), document)
+        return {"boxes": [b.to_json() for b in frame_proposals(frame, fusion)], "with_masks": fusion is not None}
+
+    def __call__(self, batch: dict) -> dict:
+        docs, proposals = [], []
+        for item in ({k: batch[k][i] for k in batch} for i in range(len(batch["frame"]))):
+            doc = self._document(item) if item["segment"] else None
+            docs.append(json.dumps(doc) if doc is not None else "")
+            usable = doc if doc is not None and "error" not in doc else None
+            proposals.append(json.dumps(self._proposals(item, usable)) if item["propose"] else "")
+        return {"sequence": batch["sequence"], "frame": batch["frame"], "doc": docs, "proposals": proposals}
+
+
+@dataclass
+class RayResults:
+    """What a Ray run did, per sequence: the segmentation (as ``prelabel_sequence`` reports it) and,
+    with ``boxes``, the proposals (as ``propose_sequence`` reports them)."""
+
+    segmented: dict[str, PrelabelResult]
+    proposed: dict[str, ProposeResult] | None = None
 
 
 def ray_prelabel(dataset: Dataset, sequence_ids: list[str], weights: str | Path | None, min_score: float,
                  device: str | None, address: str = "local", workers: int = 2, gpus_per_worker: float = 0.0,
-                 overwrite: bool = False, progress: bool = True,
-                 on_frame: Callable[[str, str], None] | None = None) -> dict[str, PrelabelResult]:
-    """Segment the sequences' frames on Ray; returns each sequence's result, as ``prelabel_sequence`` does."""
-    results = {s: PrelabelResult() for s in sequence_ids}
+                 overwrite: bool = False, progress: bool = True, store: AnnotationStore | None = None
+                 ) -> RayResults:
+    """Segment the sequences' frames on Ray; with a ``store``, the workers also propose boxes for the
+    frames nobody annotated yet, which the driver saves as their first revision (``latte prelabel
+    --boxes``: saved work is never touched)."""
+    results = RayResults({s: PrelabelResult() for s in sequence_ids},
+                         {s: ProposeResult() for s in sequence_ids} if store is not None else None)
     items = []
     for seq_id in sequence_ids:
         seq = dataset.sequence(seq_id)
         for ref in seq.frames:
+            segment = False
             if ref.image is None or not ref.image.is_file():
-                results[seq_id].no_image.append(ref.frame_id)
+                results.segmented[seq_id].no_image.append(ref.frame_id)
             elif instances_path(seq.root, ref.frame_id).is_file() and not overwrite:
-                results[seq_id].skipped.append(ref.frame_id)
+                results.segmented[seq_id].skipped.append(ref.frame_id)
             else:
-                items.append({"sequence": seq_id, "frame": ref.frame_id, "image": str(ref.image.resolve()),
-                              "name": ref.image.name})
+                segment = True
+            propose = False
+            if store is not None:
+                if store.load(seq.id, ref.frame_id).revision > 0:
+                    results.proposed[seq_id].saved_before.append(ref.frame_id)
+                else:
+                    propose = True
+            if segment or propose:
+                items.append(_frame_item(seq, ref, segment, propose))
     if not items:
         return results
     ray = start_ray(address, workers)
     try:
         cpus = max(1, (os.cpu_count() or 1) // workers) if address == "local" else 1
         resources = {"num_gpus": gpus_per_worker} if gpus_per_worker > 0 else {"num_cpus": cpus}
+        ray.data.DataContext.get_current().execution_options.preserve_order = True  # track ids in frame order
         pipeline = ray.data.from_items(items).map_batches(
             _Segment, fn_constructor_kwargs={"weights": None if weights is None else str(weights),
                                              "min_score": min_score, "device": device, "threads": cpus},
@@ -128,22 +189,41 @@ def ray_prelabel(dataset: Dataset, sequence_ids: list[str], weights: str | Path 
         bar = tqdm(total=len(items), desc="prelabel on Ray", unit="frame", disable=not progress)
         for row in pipeline.iter_rows():
             seq = dataset.sequence(row["sequence"])
-            result = results[seq.id]
-            doc = json.loads(row["doc"])
-            if "error" in doc:
-                result.failed.append((row["frame"], doc["error"]))
-            else:
-                write_document(instances_path(seq.root, row["frame"]), row["doc"])
-                result.written.append(row["frame"])
-                result.instances += len(doc.get("annotations", []))
-                if on_frame is not None:
-                    on_frame(seq.id, row["frame"])
+            if row["doc"]:
+                _take_document(results.segmented[seq.id], seq, row["frame"], row["doc"])
+            if row["proposals"]:
+                _take_proposals(results.proposed[seq.id], store, seq, row["frame"], json.loads(row["proposals"]))
             bar.update(1)
         bar.close()
     finally:
         ray.shutdown()
         _close_ray_log_files()
     return results
+
+
+def _take_document(result: PrelabelResult, seq, frame_id: str, text: str) -> None:
+    doc = json.loads(text)
+    if "error" in doc:
+        result.failed.append((frame_id, doc["error"]))
+        return
+    write_document(instances_path(seq.root, frame_id), text)
+    result.written.append(frame_id)
+    result.instances += len(doc.get("annotations", []))
+
+
+def _take_proposals(result: ProposeResult, store: AnnotationStore, seq, frame_id: str, answer: dict) -> None:
+    if "error" in answer:
+        result.failed.append((frame_id, answer["error"]))
+        return
+    result.with_masks += bool(answer["with_masks"])
+    boxes = [BoxAnnotation.from_json(b) for b in answer["boxes"]]
+    if not boxes:
+        result.empty.append(frame_id)
+    elif not save_proposals(store, seq, frame_id, boxes):
+        result.saved_before.append(frame_id)
+    else:
+        result.written.append(frame_id)
+        result.boxes += len(boxes)
 
 
 def _close_ray_log_files() -> None:

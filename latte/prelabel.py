@@ -9,6 +9,7 @@ no saved revision: saved work is never touched.
 
 from __future__ import annotations
 
+import dataclasses
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -17,14 +18,14 @@ from datetime import UTC, datetime
 from tqdm import tqdm
 
 from latte.annotation import BoxAnnotation
-from latte.dataset import Dataset, DatasetError, load_image
+from latte.dataset import Dataset, DatasetError, load_calibration, load_image
 from latte.frame import read_frame
-from latte.fusion.camera import FusionCache, NoImageError
+from latte.fusion.camera import NoImageError, frame_image
+from latte.fusion.frame import FrameFusion
 from latte.oneclick import propose
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
-from latte.segmentation.precomputed import instances_path
-from latte.segmentation.sources import SegmentationUnavailable
+from latte.segmentation.precomputed import instances_from_document, instances_path, load_instances
 from latte.store import AnnotationStore, ConflictError
 
 
@@ -79,14 +80,41 @@ class ProposeResult:
     with_masks: int = 0  # frames whose masks file took part
 
 
-def _masks_fusion(frame, ref, sequence_root):
-    """The frame's fusion from its masks file (the "masks" source, as the server computes it), or None."""
-    if not instances_path(sequence_root, ref.frame_id).is_file():
+def masks_fusion(frame, ref, sequence_root, document: dict | None = None):
+    """The frame's fusion from its masks file, or from ``document`` (its parsed COCO instances, as a
+    Ray worker has them before the driver writes the file): the "masks" source, as the server
+    computes it.  None where there are no masks, no image or no calibration."""
+    path = instances_path(sequence_root, ref.frame_id)
+    if document is None and not path.is_file():
         return None  # no masks file: no image to read either
     try:
-        return FusionCache().get(frame, ref, sequence_root, "masks", None, None)
-    except (SegmentationUnavailable, NoImageError, ValueError, OSError):  # CalibrationError is a ValueError
+        image = frame_image(ref)
+        size = (image.shape[1], image.shape[0])
+        instances = load_instances(path, size) if document is None else instances_from_document(document, size)
+        return FrameFusion.compute(frame.points, frame.ground, image, load_calibration(ref), instances, "masks")
+    except (NoImageError, ValueError, OSError):  # InstancesFileError and CalibrationError are ValueErrors
         return None
+
+
+def frame_proposals(frame, fusion) -> list[BoxAnnotation]:
+    """A frame's whole-frame proposals as unverified "auto" boxes without track ids (``save_proposals``
+    gives them theirs), best score first; ``fusion`` is its masks fusion or None."""
+    return [BoxAnnotation(id=uuid.uuid4().hex[:12], box=p.box, label=p.label, source="auto",
+                          attributes={"score": round(p.score, 3), "proposal": p.source})
+            for p in propose(frame.index, fusion)]
+
+
+def save_proposals(store: AnnotationStore, sequence, frame_id: str, boxes: list[BoxAnnotation]) -> bool:
+    """Save ``boxes`` as the frame's first revision, each a new track in a sequence; False (nothing
+    written) where someone saved the frame first: theirs stays."""
+    if sequence.is_sequence:
+        tracks = store.allocate_track_ids(sequence.id, len(boxes))
+        boxes = [dataclasses.replace(b, track_id=t) for b, t in zip(boxes, tracks, strict=True)]
+    try:
+        store.save(sequence.id, frame_id, 0, boxes)
+    except ConflictError:
+        return False
+    return True
 
 
 def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, progress: bool = True,
@@ -104,20 +132,13 @@ def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str,
         except DatasetError as exc:
             result.failed.append((ref.frame_id, str(exc)))
             continue
-        fusion = _masks_fusion(frame, ref, sequence.root)
+        fusion = masks_fusion(frame, ref, sequence.root)
         result.with_masks += fusion is not None
-        proposals = propose(frame.index, fusion)
-        if not proposals:
+        boxes = frame_proposals(frame, fusion)
+        if not boxes:
             result.empty.append(ref.frame_id)
             continue
-        tracks = store.allocate_track_ids(sequence.id, len(proposals)) if sequence.is_sequence else [None] * len(
-            proposals)
-        boxes = [BoxAnnotation(id=uuid.uuid4().hex[:12], box=p.box, label=p.label, track_id=t, source="auto",
-                               attributes={"score": round(p.score, 3), "proposal": p.source})
-                 for p, t in zip(proposals, tracks, strict=True)]
-        try:
-            store.save(sequence.id, ref.frame_id, 0, boxes)
-        except ConflictError:  # someone saved the frame meanwhile: theirs stays
+        if not save_proposals(store, sequence, ref.frame_id, boxes):
             result.saved_before.append(ref.frame_id)
             continue
         result.written.append(ref.frame_id)

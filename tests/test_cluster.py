@@ -12,8 +12,13 @@ ray = pytest.importorskip("ray", reason="Ray is the optional 'cluster' extra (ma
 
 from test_models import SMALL, _biased_maskrcnn  # noqa: E402  (a small random-weight model, as the model tests)
 
+from latte.annotation import BoxAnnotation  # noqa: E402
 from latte.cli import main  # noqa: E402
+from latte.dataset import Dataset  # noqa: E402
+from latte.geometry import Box3D  # noqa: E402
+from latte.prelabel import propose_sequence  # noqa: E402
 from latte.segmentation.maskrcnn import COCO_CATEGORIES, save_checkpoint  # noqa: E402
+from latte.store import AnnotationStore  # noqa: E402
 from latte.synthetic import make_sequence, write_raw_sequence  # noqa: E402
 
 
@@ -84,3 +89,36 @@ def test_a_cluster_nobody_runs_fails_at_once_and_clearly(tmp_path, weights, caps
                  str(weights)]) == 2
     assert "give local, auto, HOST:PORT" in capsys.readouterr().err
     assert not list((tmp_path / "c").rglob("instances/*.json"))  # nothing written
+
+
+def test_ray_workers_propose_what_one_process_proposes_from_the_same_masks(tmp_path, weights, capsys):
+    """``--ray local --boxes``: the workers make each frame's proposals from its points and the masks
+    they just made; the driver saves them as the frame's first revision, never over saved work."""
+    _recording(tmp_path / "d")
+    seq_id = next(iter(Dataset.discover(tmp_path / "d").sequences))
+    mine = BoxAnnotation(id="mine", box=Box3D((10.0, 2.0, -0.9), (3.9, 1.6, 1.5), 0.1), label="Car", track_id=1)
+    ray_store, local_store = AnnotationStore(tmp_path / "ann_ray"), AnnotationStore(tmp_path / "ann_local")
+    for store in (ray_store, local_store):
+        store.save(seq_id, "0000000001", 0, [mine])  # someone's work, before either run
+        store.allocate_track_ids(seq_id, 1)
+    capsys.readouterr()
+    assert main(["prelabel", "--data", str(tmp_path / "d"), "--ray", "local", "--workers", "2", "--boxes",
+                 "--annotations", str(tmp_path / "ann_ray"), "--maskrcnn-weights", str(weights),
+                 "--device", "cpu"]) == 0
+    out = capsys.readouterr().out
+    assert "4 frame(s) segmented" in out
+    # one process, proposing from the masks files the Ray run wrote
+    local = propose_sequence(Dataset.discover(tmp_path / "d"), local_store, seq_id, progress=False)
+    assert local.written == ["0000000000", "0000000002", "0000000003"] and local.with_masks == 3
+    assert (f"{local.boxes} box(es) proposed in 3 frame(s) (3 with camera masks), 1 with saved work left alone"
+            in out)
+    assert local.boxes >= 3
+    for ref in Dataset.discover(tmp_path / "d").sequence(seq_id).frames:
+        ours, theirs = ray_store.load(seq_id, ref.frame_id), local_store.load(seq_id, ref.frame_id)
+        assert ours.revision == theirs.revision == 1
+        assert [(b.box, b.label, b.source, b.verified, b.attributes) for b in ours.boxes] == \
+            [(b.box, b.label, b.source, b.verified, b.attributes) for b in theirs.boxes]
+    assert list(ray_store.load(seq_id, "0000000001").boxes) == [mine]  # saved work untouched
+    # each box a new track (the ids themselves differ: each store hands them out from its own block)
+    assert len({b.track_id for f in ("0000000000", "0000000002", "0000000003")
+                for b in ray_store.load(seq_id, f).boxes} | {1}) == local.boxes + 1

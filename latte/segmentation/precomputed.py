@@ -46,10 +46,19 @@ def load_instances(path: Path, image_size: tuple[int, int], min_score: float = 0
     """Read a COCO instances file for an image of ``(width, height)``; raise InstancesFileError."""
     try:
         doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise InstancesFileError(f"cannot read instances file {path}: {exc}") from None
+    return instances_from_document(doc, image_size, min_score, str(path))
+
+
+def instances_from_document(doc, image_size: tuple[int, int], min_score: float = 0.0,
+                            where: str = "instances document") -> list[Instance]:
+    """The instances of a parsed COCO instances document (as ``load_instances`` reads from a file)."""
+    try:
         names = {c["id"]: c["name"] for c in doc["categories"]}
         annotations = doc["annotations"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise InstancesFileError(f"cannot read instances file {path}: {exc}") from None
+    except (KeyError, TypeError) as exc:
+        raise InstancesFileError(f"cannot read instances file {where}: {exc}") from None
     width, height = image_size
     instances = []
     for ann in annotations:
@@ -60,7 +69,7 @@ def load_instances(path: Path, image_size: tuple[int, int], min_score: float = 0
             mask = _decode(ann["segmentation"], height, width)
             name = names[ann["category_id"]]
         except (KeyError, ValueError, TypeError) as exc:
-            raise InstancesFileError(f"{path}: annotation {ann.get('id')}: {exc}") from None
+            raise InstancesFileError(f"{where}: annotation {ann.get('id')}: {exc}") from None
         if mask.any():
             instances.append(Instance(mask, name, score, box_of(mask)))
     return instances
