@@ -175,7 +175,9 @@ def fit_box(
         if shape in config.keeps_footprint and len(xyz) >= config.footprint_min_points:
             # A person seen densely shows the footprint itself (a stride, a bag, arms), and a heading
             # no L-shape can read: the prior is only the least each side may be.
-            target = np.maximum(extent, config.footprint_min_side)
+            # A side that shows less than that is a face seen squarely (its depth is hidden): it gets
+            # the prior's width.
+            target = np.where(extent >= config.footprint_min_side, extent, prior[1])
         for k in range(2):
             if extent[k] < target[k]:
                 grow = target[k] - extent[k]

@@ -59,6 +59,8 @@ class TrackingConfig:
     new_object_distance: float = 1.0
     hidden_strip: float = 0.15  # m: a fit this far from a single keyframe's box may have slid off a hidden face
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
+    edge_on_view: float = 0.5  # an axis along which the line of sight runs less than this share is seen
+    #                            edge-on: there the re-fit stays near the prediction (within what the points allow)
     # A track seen once has no velocity: it may have moved as far as its class can in the time
     # since (m/s; 10 Hz frames: a car up to 3 m a frame), along its heading, little across it.
     max_speed: dict[str, float] = field(default_factory=lambda: {
@@ -145,6 +147,31 @@ def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config
     return bool(np.mean(ranges[rays] < reach.min() - config.hidden_strip) >= 0.5)
 
 
+def _edge_on_follows_prediction(fitted: Box3D, predicted: Box3D, members: np.ndarray,
+                                config: TrackingConfig) -> Box3D:
+    """Along an axis whose faces the sensor sees edge-on (a car side-on: its ends), the points do
+    not say where the box lies within what they allow (sparse, both ends may be short): there
+    the box stays as near the prediction as holding the points lets it.  Along an axis whose near
+    face is seen squarely the fit's place stands (it lies on that face)."""
+    yaw = fitted.yaw
+    axes = np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]])
+    coords = members[:, :2] @ axes.T
+    lo, hi = coords.min(axis=0), coords.max(axis=0)
+    centre = axes @ np.asarray(fitted.center[:2])
+    view = centre  # the sensor at the origin: the line of sight to the box, in its axes
+    view = np.abs(view) / max(float(np.hypot(*view)), 1e-6)
+    goal = axes @ np.asarray(predicted.center[:2])
+    size = np.asarray(fitted.size[:2])
+    out = centre.copy()
+    for k in range(2):
+        if view[k] >= config.edge_on_view:
+            continue
+        low, high = hi[k] - size[k] / 2, lo[k] + size[k] / 2  # centres whose box holds the points
+        out[k] = (low + high) / 2 if low > high else float(np.clip(goal[k], low, high))
+    xy = axes.T @ out
+    return Box3D((float(xy[0]), float(xy[1]), fitted.center[2]), fitted.size, fitted.yaw)
+
+
 def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: TrackingConfig,
           reach: float | None = None, taken: list[Box3D] | None = None) -> Box3D | None:
     """Re-find the object near a predicted box on the target frame's points; None when it is not there.
@@ -221,6 +248,8 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     # part is in plain view and empty, the object has moved.
     if holds and (reach is None or _left_part_hidden(index, predicted, fitted, config)):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
+    else:
+        fitted = _edge_on_follows_prediction(fitted, predicted, members, config)
     if max(predicted.size[:2]) < config.small_object:
         # A pedestrian's points say nothing about its heading: keep the track's.
         return Box3D(fitted.center, fitted.size, predicted.yaw)
