@@ -56,7 +56,7 @@ def _page_figures(url: str, seq: str, runs: int) -> tuple[float, float]:
     nexts, saves = [], []
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=ARGS)
-        page = browser.new_page(viewport={"width": 1600, "height": 900})
+        page = browser.new_page(viewport={"width": 1600, "height": 900}, bypass_csp=True)  # its waits evaluate strings
         page.goto(f"{url}/?seq={seq}&frame={5:010d}")
         page.wait_for_function("window.latte && window.latte.timings.firstRender", timeout=120000)
         page.evaluate("window.latte.viewer.addEventListener('rendered', () => { window.drawnAt = performance.now(); })")

@@ -55,7 +55,7 @@ def main() -> None:
             for run in range(args.runs):
                 frame = seq.frames[run].frame_id  # a new frame each run: cold on the server
                 for target in (cold, warm):
-                    context = browser.new_context(viewport={"width": 1600, "height": 900})
+                    context = browser.new_context(viewport={"width": 1600, "height": 900}, bypass_csp=True)
                     page = context.new_page()
                     page.goto(f"{url}/?seq={seq.id}&frame={frame}")
                     page.wait_for_function("window.latte && window.latte.timings.firstRender", timeout=60000)
