@@ -6,25 +6,32 @@ Synthetic (seeds 1-3, 12 frames, a car hidden in frame 4 of each): after one ste
 from truth, the share of objects with >= 30 points within 0.3 m and BEV IoU 0.7;
 after 10 uncorrected steps, how many tracks are within 0.5 m.  Real KITTI raw
 (30 frames): one-click boxes on the vehicles of frame 0 propagated frame by frame
-to frame 29, never corrected; survival (re-found on the points, not predicted) and
-drift from a fresh one-click at the tracked place.  Speed: 20 boxes one frame.
+to frame 29 as the page does (saved boxes, ``propagate_frames``), never corrected, without
+poses and with KISS-ICP odometry poses; survival (re-found on the points, not predicted)
+and drift from a fresh one-click at the tracked place.  Speed: 20 boxes from one keyframe
+each into the next frame.
 """
 
 from __future__ import annotations
 
 import math
 import statistics
+import tempfile
+from pathlib import Path
 
 import numpy as np
-from common import median_ms, real_frames
+from common import KITTI_DATA, median_ms, real_frames
 
 from latte.annotation import BoxAnnotation
-from latte.dataset import load_points
+from latte.dataset import Dataset, load_points
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick import NoObjectError, one_click
+from latte.store import AnnotationStore
 from latte.synthetic import make_sequence
+from latte.tracking.poses import odometry_poses
 from latte.tracking.propagate import propagate
+from latte.tracking.sequence import propagate_frames
 
 PERIOD = 0.1
 
@@ -72,12 +79,15 @@ def synthetic() -> None:
 
 
 def real() -> None:
-    refs = [r for s, r in real_frames() if s.layout == "kitti_raw"]
-    if not refs:
+    found = [(s, r) for s, r in real_frames() if s.layout == "kitti_raw"]
+    if not found:
         return
-    indexes = [_index(load_points(r.velodyne)) for r in refs]
+    seq = found[0][0]
+    dataset = Dataset.discover(KITTI_DATA)
+    refs = list(seq.frames)
+    indexes = {r.frame_id: _index(load_points(r.velodyne)) for r in refs}
     # Vehicles of frame 0: one-click on a grid of seeds in front, keep distinct vehicle-sized boxes.
-    first = indexes[0]
+    first = indexes[refs[0].frame_id]
     boxes: list[Box3D] = []
     xyz = first.object_xyz
     height = xyz[:, 2] - first.ground_model.ground_z(xyz[:, :2])
@@ -90,43 +100,41 @@ def real() -> None:
         if result.shape_class in ("Car", "Van") and len(result.point_indices) >= 50 and all(
                 bev_iou(result.box, b) < 0.1 for b in boxes):
             boxes.append(result.box)
-    tracks = {tid: (BoxAnnotation(f"v{tid}", b, "Car", track_id=tid), [(0.0, b)]) for tid, b in enumerate(boxes)}
-    predicted_last = {}
-    for t in range(1, len(refs)):
-        result = propagate(tracks, t * PERIOD, indexes[t], [])
-        for box in result.boxes:
-            _, history = tracks[box.track_id]
-            if not box.attributes["predicted"]:
-                history = (history + [(t * PERIOD, box.box)])[-5:]
-            tracks[box.track_id] = (box, history)
-            predicted_last[box.track_id] = box.attributes["predicted"]
-    last = indexes[-1]
-    drifts = []
-    for ann, _ in tracks.values():
-        near = last.object_xyz[np.argmin(np.linalg.norm(last.object_xyz - np.asarray(ann.box.center), axis=1))]
-        try:
-            fresh = one_click(last, near, label="Car").box
-            drifts.append(math.dist(fresh.center[:2], ann.box.center[:2]))
-        except NoObjectError:
-            drifts.append(float("nan"))
-    alive = sum(not p for p in predicted_last.values())
-    print(f"real KITTI raw, {len(boxes)} vehicles one-clicked in frame 0, propagated to frame {len(refs) - 1}")
-    print(f"  tracks re-found on the points in the last frame: {alive}/{len(boxes)}")
-    finite = [d for d in drifts if math.isfinite(d)]
-    if finite:
-        print(f"  drift from a fresh one-click at the tracked place: median {statistics.median(finite):.2f} m,"
-              f" max {max(finite):.2f} m ({len(finite)} re-clicked)")
-    # Speed: 20 boxes one frame.
-    sample = (list(tracks.items()) * 20)[:20]
-    twenty = {k: (replace_id(ann, k), history) for k, (_, (ann, history)) in enumerate(sample)}
-    ms = median_ms(lambda: propagate(twenty, len(refs) * PERIOD, last, []), repeat=15, warmup=2)
-    print(f"speed: propagating 20 boxes one frame (real frame, cached)   {ms:7.1f} ms median   target <= 100")
-
-
-def replace_id(ann: BoxAnnotation, tid: int) -> BoxAnnotation:
-    from dataclasses import replace
-
-    return replace(ann, track_id=tid)
+    print(f"real KITTI raw, {len(boxes)} vehicles one-clicked in frame 0, propagated frame by frame to frame "
+          f"{len(refs) - 1}, never corrected (issue 14's target: >= 10 of 11 re-found, median drift <= 0.3 m)")
+    odometry = odometry_poses(seq)
+    last = indexes[refs[-1].frame_id]
+    for name, poses in (("without poses", None), ("with odometry poses", odometry)):
+        with tempfile.TemporaryDirectory() as tmp:
+            store = AnnotationStore(Path(tmp))
+            tids = store.allocate_track_ids(seq.id, len(boxes))
+            store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, "Car", track_id=t, source="oneclick")
+                                                     for t, b in zip(tids, boxes, strict=True)])
+            for t in range(1, len(refs)):
+                result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id,
+                                          refs[t - 1].frame_id, refs[t].frame_id, poses=poses)
+                store.save(seq.id, refs[t].frame_id, 0, result.boxes)
+            final = {b.track_id: b for b in store.load(seq.id, refs[-1].frame_id).boxes}
+        alive = [final[t] for t in tids if t in final and not final[t].attributes.get("predicted")]
+        drifts = []
+        for ann in alive:
+            near = last.object_xyz[np.argmin(np.linalg.norm(last.object_xyz - np.asarray(ann.box.center), axis=1))]
+            try:
+                fresh = one_click(last, near, label="Car").box
+                drifts.append(math.dist(fresh.center[:2], ann.box.center[:2]))
+            except NoObjectError:
+                pass
+        drift = (f"median {statistics.median(drifts):.2f} m, max {max(drifts):.2f} m ({len(drifts)} re-clicked)"
+                 if drifts else "none re-clicked")
+        print(f"  {name:<20} re-found on the points in the last frame: {len(alive)}/{len(boxes)}; "
+              f"drift from a fresh one-click at the tracked place: {drift}")
+    # Speed: 20 boxes one frame, tracks with a velocity (seen in two frames) and seen once.
+    sample = (boxes * 2)[:20]
+    for name, history in (("tracks with a velocity", lambda b: [(-PERIOD, b), (0.0, b)]),
+                          ("tracks seen once", lambda b: [(0.0, b)])):
+        tracks = {t: (BoxAnnotation(f"v{t}", b, "Car", track_id=t), history(b)) for t, b in enumerate(sample)}
+        ms = median_ms(lambda tracks=tracks: propagate(tracks, PERIOD, last, []), repeat=15, warmup=2)
+        print(f"speed: propagating 20 boxes one frame, {name:<24} {ms:7.1f} ms median   target <= 60")
 
 
 if __name__ == "__main__":

@@ -39,6 +39,7 @@ class TrackingConfig:
     search_margin: float = 0.5  # m: points this far outside the predicted box may seed the re-fit
     region_margin: float = 1.5  # m: the re-fit sees only the points within the prediction grown by this...
     max_refit_points: int = 4000  # ...evenly thinned to at most this many (thinner, a near car falls apart)
+    refit_voxel: float = 0.1  # m: the re-fit's clusters grow over cells this big (see latte.oneclick.cluster)
     max_refit_shift: float = 1.5  # m: a re-fit farther than this from the prediction is not the object
     associate_distance: float = 2.0  # m: an existing box this near a prediction is that track
     min_points: int = 5  # fewer points in and near the prediction and the object is not re-found
@@ -203,7 +204,8 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     # The track's own size is the prior: a verified size carries over, not the class average.
     shape = label if label is not None else config.unlabelled_shape
-    sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size})
+    sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size},
+                    voxel=max(config.oneclick.voxel, config.refit_voxel))
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
     # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
