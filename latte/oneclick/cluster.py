@@ -80,6 +80,16 @@ def smaller_than_any_object(xyz: np.ndarray, config: OneClickConfig) -> tuple[fl
     return (span, height) if span < config.min_object_side and height < config.min_object_height else None
 
 
+def _cores_nearest_first(vox: Voxels, cells: np.ndarray, radius: np.ndarray, config: OneClickConfig,
+                         chunk: int = 32):
+    """The core cells among ``cells`` (nearest the click first), tested a few at a time: beside a
+    wall a snap radius holds thousands of cells and the first core is usually among the first few."""
+    for k in range(0, len(cells), chunk):
+        part = cells[k:k + chunk]
+        core, _, _ = _core(vox, part, radius, config)
+        yield from part[core].tolist()
+
+
 def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.ndarray:
     """Return the object-array positions (K,) of the seed's cluster, DBSCAN semantics.
 
@@ -94,21 +104,14 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
     radius = index.voxel_radius if config is index.config else _radius(vox, config)
     home = int(vox.of[seed])
     near = np.asarray(vox.tree.query_ball_point(vox.centroid[home], config.snap_radius), dtype=np.int64)
-    core, _, _ = _core(vox, near, radius, config)
-    cores = near[core]
-    cores = cores[np.argsort(np.linalg.norm(vox.centroid[cores] - vox.centroid[home], axis=1))]
-    if len(cores) == 0:
-        points = int(vox.count[near].sum())
-        raise NoObjectError(
-            f"only {points} point(s) within {config.snap_radius} m of the click and none has "
-            f"{config.min_samples} neighbours within {radius[home]:.2f} m: no object there"
-        )
-    if core[near == home].any():
-        cores = np.concatenate([[home], cores[cores != home]])
+    near = near[np.argsort(np.linalg.norm(vox.centroid[near] - vox.centroid[home], axis=1), kind="stable")]
+    near = np.concatenate([[home], near[near != home]])
     tried = np.zeros(len(vox.count), dtype=bool)
     best = np.array([seed])
     restarts = 0
-    for start in cores:
+    found = False
+    for start in _cores_nearest_first(vox, near, radius, config):
+        found = True
         if tried[start]:
             continue  # a core of a cluster already tried: not a restart of its own
         if restarts > config.max_restarts:
@@ -123,4 +126,10 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
         tried |= cells
         if np.count_nonzero(members) > len(best):
             best = np.flatnonzero(members)
+    if not found:
+        points = int(vox.count[near].sum())
+        raise NoObjectError(
+            f"only {points} point(s) within {config.snap_radius} m of the click and none has "
+            f"{config.min_samples} neighbours within {radius[home]:.2f} m: no object there"
+        )
     return best
