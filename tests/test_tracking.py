@@ -276,3 +276,30 @@ def test_a_single_keyframe_stays_put_only_where_the_part_it_left_is_hidden():
     # a box that barely moved has nothing to decide
     assert not _left_part_hidden(index(own, occluder), predicted,
                                  Box3D((20.05, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0), config)
+
+
+def test_a_single_keyframe_stays_put_where_the_part_the_fit_left_still_holds_points():
+    """Seen once, a fit that slid 0.6 m onto a pole beside a parked van (the van's rear still in the
+    strip it left) keeps the van's old place; where that strip is empty the object moved."""
+    from latte.tracking.propagate import TrackingConfig, _left_part_occupied
+
+    predicted = Box3D((20.0, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)
+    fitted = Box3D((20.6, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)
+    rng = np.random.default_rng(0)
+    van = np.c_[rng.uniform(17.5, 22.5, 400), rng.uniform(-1, 1, 400), rng.uniform(-1.9, 0.0, 400)]
+    moved = van + [0.6, 0.0, 0.0]  # the same van 0.6 m on: nothing left behind
+    pole = np.c_[rng.normal(22.9, 0.03, 60), rng.normal(0.0, 0.03, 60), rng.uniform(-1.9, 2.0, 60)]
+    config = TrackingConfig()
+
+    def index(*parts):
+        xyz = np.vstack(parts)
+        return prepare_frame(np.c_[xyz, np.zeros(len(xyz))].astype(np.float32)).index
+
+    assert _left_part_occupied(index(van, pole), predicted, fitted, config, [])
+    assert not _left_part_occupied(index(moved, pole), predicted, fitted, config, [])
+    # points of another track's box in that strip are that object's, not this one's
+    behind = Box3D((17.0, 0.0, -1.0), (2.0, 2.2, 2.2), 0.0)
+    assert not _left_part_occupied(index(moved, pole, van[van[:, 0] < 18.1]), predicted, fitted, config, [behind])
+    # a box that barely moved has nothing to decide
+    assert not _left_part_occupied(index(van, pole), predicted, Box3D((20.05, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0),
+                                   config, [])

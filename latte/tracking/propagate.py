@@ -59,6 +59,12 @@ class TrackingConfig:
     new_object_overlap: float = 0.1
     new_object_distance: float = 1.0
     hidden_strip: float = 0.15  # m: a fit this far from a single keyframe's box may have slid off a hidden face
+    # ...or taken in something beside the object: where the part of the old box it left still holds
+    # occupied_points, and occupied_share of what the fit holds, (occupied_margin m clear of the fit),
+    # the object is where it was.
+    occupied_points: int = 5
+    occupied_share: float = 0.05
+    occupied_margin: float = 0.1
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
     edge_on_view: float = 0.5  # an axis along which the line of sight runs less than this share is seen
     #                            edge-on: there the re-fit stays near the prediction (within what the points allow)
@@ -146,6 +152,23 @@ def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config
     if np.count_nonzero(rays) < config.min_points:
         return False  # nothing seen that way: no evidence either way
     return bool(np.mean(ranges[rays] < reach.min() - config.hidden_strip) >= 0.5)
+
+
+def _left_part_occupied(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig,
+                        taken) -> bool:
+    """Whether the part of ``predicted`` that ``fitted`` leaves holds points still (no other track's):
+    an object of the track's size cannot have moved off points of its own, so the fit took in
+    something beside it (a pole, a facade) rather than the object moving."""
+    shift = float(np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1]))
+    if shift < config.hidden_strip:
+        return False
+    near = index.near(np.asarray(predicted.center), float(np.linalg.norm(predicted.size)) / 2)
+    xyz = index.object_xyz[near]
+    left = predicted.contains(xyz) & ~fitted.contains(xyz, margin=config.occupied_margin)
+    for other in taken:
+        left &= ~other.contains(xyz)
+    inside = int(np.count_nonzero(fitted.contains(xyz)))
+    return int(np.count_nonzero(left)) >= max(config.occupied_points, config.occupied_share * inside)
 
 
 def _edge_on_follows_prediction(fitted: Box3D, predicted: Box3D, members: np.ndarray,
@@ -248,7 +271,8 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     # Seen once, the prediction is the old place; it stands only where the part of it the fit
     # left is hidden from the sensor by something nearer (a parked car behind a van): where that
     # part is in plain view and empty, the object has moved.
-    if holds and (reach is None or _left_part_hidden(index, predicted, fitted, config)):
+    if (holds and (reach is None or _left_part_hidden(index, predicted, fitted, config))) or \
+            (reach is not None and _left_part_occupied(index, predicted, fitted, config, taken or ())):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
     else:
         fitted = _edge_on_follows_prediction(fitted, predicted, members, config)
