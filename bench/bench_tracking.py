@@ -29,6 +29,7 @@ from latte.geometry import Box3D, bev_iou
 from latte.oneclick import NoObjectError, one_click
 from latte.store import AnnotationStore
 from latte.synthetic import make_sequence
+from latte.tracking.ego import transform_box
 from latte.tracking.poses import odometry_poses
 from latte.tracking.propagate import propagate
 from latte.tracking.sequence import propagate_frames
@@ -128,6 +129,16 @@ def real() -> None:
                  if drifts else "none re-clicked")
         print(f"  {name:<20} re-found on the points in the last frame: {len(alive)}/{len(boxes)}; "
               f"drift from a fresh one-click at the tracked place: {drift}")
+        if poses is not None:  # where the tracks went in the world: a parked car's stays put
+            first_pose = poses.poses[refs[0].frame_id]
+            start = {t: transform_box(b, first_pose).center for t, b in zip(tids, boxes, strict=True)}
+            moved = sorted(math.dist(start[a.track_id][:2],
+                                     transform_box(a.box, poses.poses[refs[-1].frame_id]).center[:2]) for a in alive)
+            still = [m for m in moved if m < 0.5]
+            if still:
+                print(f"  {'':<20} in the world: {len(still)} of the {len(alive)} stayed within 0.5 m of their frame-0 "
+                      f"box (parked), median {statistics.median(still):.2f} m; the others moved "
+                      + ", ".join(f"{m:.1f}" for m in moved if m >= 0.5) + " m")
     # Speed: 20 boxes one frame, tracks with a velocity (seen in two frames) and seen once.
     sample = (boxes * 2)[:20]
     for name, history in (("tracks with a velocity", lambda b: [(-PERIOD, b), (0.0, b)]),
