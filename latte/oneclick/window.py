@@ -37,29 +37,29 @@ def best_window(
     rel_all = xyz[:, :2] - seed[:2]
     rel = rel_all[:: max(1, len(rel_all) // config.window_points)]  # scoring needs no more points than this
     rel_sensor = np.asarray(sensor) - seed[:2]
-    best, best_score = (0.0, 0.0, 0.0), -np.inf
-    for yaw in yaws:
-        axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
-        in_axis, skin_axis, near_axis = [], [], []
-        for k, offs in enumerate((offs_l, offs_w)):
-            coord = rel @ axes[k]  # (N,) along this axis
-            s = float(rel_sensor @ axes[k])
-            d = np.abs(coord[None, :] - offs[:, None])  # (O, N): from each window centre
-            in_axis.append(d <= half[k])
-            # The face turned to the sensor along this axis (none when the sensor is level with the window).
-            face = np.where(s < offs - half[k], offs - half[k], np.where(s > offs + half[k], offs + half[k], np.nan))
-            skin_axis.append(np.abs(coord[None, :] - face[:, None]) <= config.window_skin)
-            near_axis.append(d <= half[k] + config.window_margin)
-        in_u, in_v = (m.astype(np.float64) for m in in_axis)
-        skin_u = (in_axis[0] & skin_axis[0]).astype(np.float64)
-        skin_v = (in_axis[1] & skin_axis[1]).astype(np.float64)
-        inside = in_u @ in_v.T  # (L, W) point counts
-        surface = skin_u @ in_v.T + in_u @ skin_v.T - skin_u @ skin_v.T
-        band = near_axis[0].astype(np.float64) @ near_axis[1].T.astype(np.float64) - inside
-        score = surface - config.window_penalty * ((inside - surface) + band)
-        k = np.unravel_index(int(np.argmax(score)), score.shape)
-        if score[k] > best_score:
-            best_score, best = score[k], (yaw, offs_l[k[0]], offs_w[k[1]])
+    c, s = np.cos(yaws), np.sin(yaws)
+    # Every heading at once: (Y, 2) the window's axes, each point's coordinate along them (Y, N).
+    in_axis, skin_axis, near_axis = [], [], []
+    for k, (offs, axis) in enumerate(((offs_l, np.stack([c, s], axis=1)), (offs_w, np.stack([-s, c], axis=1)))):
+        coord = axis @ rel.T  # (Y, N) along this axis
+        sensor_at = axis @ rel_sensor  # (Y,)
+        d = np.abs(coord[:, None, :] - offs[None, :, None])  # (Y, O, N): from each window centre
+        in_axis.append(d <= half[k])
+        # The face turned to the sensor along this axis (none when the sensor is level with the window).
+        lo, hi = offs[None, :] - half[k], offs[None, :] + half[k]
+        face = np.where(sensor_at[:, None] < lo, lo, np.where(sensor_at[:, None] > hi, hi, np.nan))  # (Y, O)
+        skin_axis.append(np.abs(coord[:, None, :] - face[:, :, None]) <= config.window_skin)
+        near_axis.append(d <= half[k] + config.window_margin)
+    in_u, in_v = (m.astype(np.float64) for m in in_axis)
+    skin_u = (in_axis[0] & skin_axis[0]).astype(np.float64)
+    skin_v = (in_axis[1] & skin_axis[1]).astype(np.float64)
+    t_in_v, t_skin_v = in_v.transpose(0, 2, 1), skin_v.transpose(0, 2, 1)
+    inside = in_u @ t_in_v  # (Y, L, W) point counts
+    surface = skin_u @ t_in_v + in_u @ t_skin_v - skin_u @ t_skin_v
+    band = near_axis[0].astype(np.float64) @ near_axis[1].astype(np.float64).transpose(0, 2, 1) - inside
+    score = surface - config.window_penalty * ((inside - surface) + band)
+    y, i, j = np.unravel_index(int(np.argmax(score)), score.shape)  # the first best, heading by heading
+    best = (yaws[y], offs_l[i], offs_w[j])
     yaw, cu, cv = best
     axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
     local = rel_all @ axes.T
