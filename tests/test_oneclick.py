@@ -3,7 +3,7 @@ import pytest
 
 from latte.dataset import Dataset, load_calibration, load_points
 from latte.frame import prepare_frame
-from latte.geometry import bev_iou, iou_3d
+from latte.geometry import Box3D, bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, fit_yaw, one_click
 from latte.synthetic import make_scene
@@ -200,3 +200,18 @@ def test_raw_reference_frames_dense_traffic(kitti_data):
     assert not [r for r in vehicles if r.label == "Truck" and r.refused], "a truck was refused"
     assert sum(r.bev >= 0.7 for r in vehicles) >= 16  # 17 of 28 today; the issue's target is 80 %
     assert found / total >= 0.85
+
+
+def test_a_tractor_and_its_trailer_are_one_truck_and_a_car_behind_is_not():
+    """A semi-trailer falls apart at the gap behind its cab; the parts in line join into one Truck box.
+    A car parked in line behind it, as near, is too low to be part of it."""
+    scene = _scene(("Truck", 13.9, -5.0, 0.0, (10.0, 2.55, 3.6)),  # the trailer, 8.9-18.9 m
+                   ("Truck", 7.4, -5.0, 0.0, (2.2, 2.5, 3.0)),  # the cab, 6.3-8.5 m: a 0.4 m gap
+                   ("Car", 21.1, -5.0, 0.0, (3.9, 1.7, 1.5)))  # 19.15-23.05 m: 0.25 m behind
+    index = _index(scene.points)
+    whole = Box3D((12.6, -5.0, scene.objects[0].box.center[2]), (12.6, 2.55, 3.6), 0.0)
+    result = one_click(index, _click_on(index, scene, 0))
+    assert result.shape_class == "Truck"
+    assert result.box.size[0] == pytest.approx(12.6, abs=0.8), result.box
+    assert bev_iou(result.box, whole) >= 0.75, result.box
+    assert not np.isin(result.point_indices, np.flatnonzero(scene.point_ids == 2)).any()  # not the car

@@ -150,8 +150,10 @@ def fit_box(
     bottom = min(zmin, max(ground_z, zmin - config.ground_gap))
     height = max(top - bottom, config.min_box_side)
     long_axis = int(np.argmax(extent))
+    # The points reach the highest beam (a long vehicle alongside: its far end's top is the highest
+    # point, its near end's the one at the highest beam's elevation).
     cut = top_elevation is not None and \
-        math.atan2(top, float(np.hypot(*xyz[top_at, :2]))) >= top_elevation - config.top_cut_margin
+        float(np.max(np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])))) >= top_elevation - config.top_cut_margin
     if label is not None:
         shape = label
     else:

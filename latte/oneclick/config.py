@@ -76,6 +76,9 @@ class OneClickConfig:
     truck_min_body: float = 2.6  # a shorter cluster whose body is this tall is a truck seen end-on
     truck_max_width: float = 3.2  # no truck is wider
     truck_width_end_on: float = 1.8  # a cluster at least this wide and truck_min_body tall is a truck's end
+    line_gap: float = 1.5  # m: a long vehicle's parts in line (tractor, trailer) join across gaps this wide...
+    line_margin: float = 0.15  # m: ...when within its width and height plus this,
+    line_min_height: float = 0.75  # and at least this share of its height (or cut by the highest beam)
     body_cell: float = 0.4  # m: the height profile's bird's-eye cells
     body_quantile: float = 0.7  # the body's height: this quantile of the cells' tops (a pole or a fence
     #                            beside a car makes a few cells tall, not the car a van)

@@ -93,6 +93,15 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         if len(gathered) > len(members):
             members = gathered
             box, shape, observed = _fit_members(index, members, config, label)
+    if shape in (None, "Truck") and label in (None, "Truck") and box.size[0] >= config.truck_length[0]:
+        # A long vehicle falls apart where its parts leave a gap (a tractor and its trailer): the
+        # clusters in line with it, as wide, join it up to the longest vehicle, where together
+        # they are a truck.
+        joined = _in_line(index, members, box, config, keep)
+        if len(joined) > len(members):
+            fit = _fit_members(index, joined, config, label)
+            if fit[1] == "Truck":
+                members, (box, shape, observed) = joined, fit
     if shape is None and box.size[0] > config.truck_length[1]:
         raise NoObjectError(
             f"the cluster is {box.size[0]:.1f} m long, longer than any vehicle ({config.truck_length[1]:.0f} m): "
@@ -110,6 +119,53 @@ def _around(index: FrameIndex, centre: np.ndarray, prior, config: OneClickConfig
         near = near[np.asarray(keep, dtype=bool)[index.object_indices[near]]]
     pts = index.object_xyz[near]
     return near[pts[:, 2] - index.ground_model.ground_z(pts[:, :2]) >= config.gather_min_height]
+
+
+def _in_line(index: FrameIndex, members: np.ndarray, box: Box3D, config: OneClickConfig,
+             keep: np.ndarray | None) -> np.ndarray:
+    """``members`` and the points in line with the box's long axis beyond either end: within its
+    width and height, at least ``gather_min_height`` above the ground, reached across gaps of at
+    most ``line_gap`` m, and no farther than makes the whole ``truck_length[1]`` long; a part
+    lower than ``line_min_height`` of the cluster's own height is something else, unless the
+    highest beam cut its top too."""
+    length = box.size[0]
+    reach = config.truck_length[1] - length
+    if reach <= 0:
+        return members
+    near = index.near(np.asarray(box.center), length / 2 + reach + 1.0)
+    if keep is not None:
+        near = near[np.asarray(keep, dtype=bool)[index.object_indices[near]]]
+    xyz = index.object_xyz[near]
+    local = box.to_local(xyz)
+    band = (np.abs(local[:, 1]) <= box.size[1] / 2 + config.line_margin) & \
+        (np.abs(local[:, 2]) <= box.size[2] / 2 + config.line_margin) & \
+        (xyz[:, 2] - index.ground_model.ground_z(xyz[:, :2]) >= config.gather_min_height)
+    along = local[band, 0]
+    rise = local[band, 2] + box.size[2] / 2  # above the box's bottom
+    elevation = np.arctan2(xyz[band, 2], np.hypot(xyz[band, 0], xyz[band, 1]))
+    own = box.to_local(index.object_xyz[members])
+    mine = own[:, 0]
+    tall = config.line_min_height * float(own[:, 2].max() + box.size[2] / 2)
+    lo, hi = float(mine.min()), float(mine.max())
+    for sign in (1.0, -1.0):  # walk each end outwards over the gaps
+        start = hi if sign > 0 else -lo
+        ahead = np.sort(along[along * sign > start] * sign)
+        end = start
+        for x in ahead:
+            if x - end > config.line_gap or (x - (-lo if sign > 0 else hi)) > config.truck_length[1]:
+                break
+            end = x
+        part = (along * sign > start) & (along * sign <= end)
+        cut = index.top_elevation is not None and \
+            elevation[part].max(initial=-np.inf) >= index.top_elevation - config.top_cut_margin
+        if not part.any() or (rise[part].max() < tall and not cut):
+            continue  # nothing there, or lower than a part of this vehicle (a car parked behind a truck)
+        if sign > 0:
+            hi = end
+        else:
+            lo = -end
+    extra = near[band][(along >= lo) & (along <= hi)]
+    return np.union1d(members, extra)
 
 
 def _refuse_clutter(index: FrameIndex, members: np.ndarray, config: OneClickConfig) -> None:
