@@ -137,9 +137,9 @@ def _in_line(index: FrameIndex, members: np.ndarray, box: Box3D, config: OneClic
         near = near[np.asarray(keep, dtype=bool)[index.object_indices[near]]]
     xyz = index.object_xyz[near]
     local = box.to_local(xyz)
-    band = (np.abs(local[:, 1]) <= box.size[1] / 2 + config.line_margin) & \
-        (np.abs(local[:, 2]) <= box.size[2] / 2 + config.line_margin) & \
-        (xyz[:, 2] - index.ground_model.ground_z(xyz[:, :2]) >= config.gather_min_height)
+    band = np.flatnonzero((np.abs(local[:, 1]) <= box.size[1] / 2 + config.line_margin)
+                          & (np.abs(local[:, 2]) <= box.size[2] / 2 + config.line_margin))
+    band = band[xyz[band, 2] - index.ground_model.ground_z(xyz[band, :2]) >= config.gather_min_height]
     along = local[band, 0]
     rise = local[band, 2] + box.size[2] / 2  # above the box's bottom
     elevation = np.arctan2(xyz[band, 2], np.hypot(xyz[band, 0], xyz[band, 1]))
