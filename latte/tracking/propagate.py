@@ -272,7 +272,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     # left is hidden from the sensor by something nearer (a parked car behind a van): where that
     # part is in plain view and empty, the object has moved.
     if (holds and (reach is None or _left_part_hidden(index, predicted, fitted, config))) or \
-            (reach is not None and _left_part_occupied(index, predicted, fitted, config, taken or ())):
+            _left_part_occupied(index, predicted, fitted, config, taken or ()):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
     else:
         fitted = _edge_on_follows_prediction(fitted, predicted, members, config)
