@@ -303,3 +303,26 @@ def test_a_single_keyframe_stays_put_where_the_part_the_fit_left_still_holds_poi
     # a box that barely moved has nothing to decide
     assert not _left_part_occupied(index(van, pole), predicted, Box3D((20.05, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0),
                                    config, [])
+
+
+def test_along_an_axis_seen_edge_on_the_re_fit_stays_near_the_prediction():
+    """A car side-on at 20 m shows 2 m of its 4.2 m side: where along its length the box lies the points
+    do not say, so it stays as near the prediction as holding them allows; across (the side seen
+    squarely) the fit's place stands."""
+    from latte.tracking.propagate import TrackingConfig, _edge_on_follows_prediction
+
+    rng = np.random.default_rng(0)
+    side = np.c_[rng.uniform(-1.0, 1.0, 200), np.full(200, 19.2), rng.uniform(-1.5, -0.2, 200)]
+    fitted = Box3D((1.1, 20.0, -0.9), (4.2, 1.6, 1.5), 0.0)  # grown away along its length: lo face at -1
+    predicted = Box3D((0.3, 20.1, -0.9), (4.2, 1.6, 1.5), 0.0)
+    config = TrackingConfig()
+    out = _edge_on_follows_prediction(fitted, predicted, side, config)
+    assert out.center[0] == pytest.approx(0.3, abs=1e-6)  # the prediction, within [-1.1, 1.1]
+    assert out.center[1] == pytest.approx(20.0, abs=1e-6)  # across: the fit's
+    far = Box3D((5.0, 20.1, -0.9), (4.2, 1.6, 1.5), 0.0)  # a prediction the points do not allow
+    assert _edge_on_follows_prediction(fitted, far, side, config).center[0] == pytest.approx(1.1, abs=0.02)
+    # seen end-on instead (the car ahead, its rear squarely): the fit stands
+    ahead = Box3D((20.0, 0.0, -0.9), (4.2, 1.6, 1.5), 0.0)
+    rear = np.c_[np.full(100, 17.9), rng.uniform(-0.8, 0.8, 100), rng.uniform(-1.5, -0.2, 100)]
+    assert _edge_on_follows_prediction(ahead, Box3D((20.4, 0.0, -0.9), (4.2, 1.6, 1.5), 0.0), rear,
+                                       config).center[0] == pytest.approx(20.0, abs=1e-6)
