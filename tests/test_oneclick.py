@@ -215,3 +215,19 @@ def test_a_tractor_and_its_trailer_are_one_truck_and_a_car_behind_is_not():
     assert result.box.size[0] == pytest.approx(12.6, abs=0.8), result.box
     assert bev_iou(result.box, whole) >= 0.75, result.box
     assert not np.isin(result.point_indices, np.flatnonzero(scene.point_ids == 2)).any()  # not the car
+
+
+def test_a_pedestrian_seen_face_on_gets_the_prior_depth_not_the_least_side():
+    """Dense points of a person seen squarely show their width, not their depth: the side the points
+    barely span takes the prior's width (0.6 m), the other keeps its own (no less than 0.45 m)."""
+    from latte.oneclick.boxfit import fit_box
+    from latte.oneclick.config import DEFAULT_CONFIG
+
+    rng = np.random.default_rng(3)
+    n = 150
+    face = np.c_[rng.normal(12.0, 0.01, n), rng.uniform(-0.25, 0.25, n), rng.uniform(-1.7, 0.0, n)]  # 0.5 wide
+    box, shape = fit_box(face, -1.73, DEFAULT_CONFIG, label="Pedestrian")
+    assert shape == "Pedestrian"
+    sides = sorted(box.size[:2])
+    assert sides[0] == pytest.approx(0.5, abs=0.03) and sides[1] == pytest.approx(0.6, abs=0.01), box
+    assert box.center[0] > 12.0 + 0.2  # grown away from the sensor, behind the face seen
