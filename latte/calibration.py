@@ -115,14 +115,9 @@ class Calibration:
     def from_sustech_file(cls, path: Path) -> Calibration:
         """Load a SUSTechPOINTS camera file (JSON: ``extrinsic``, 16 numbers row-major, LiDAR to
         camera; ``intrinsic``, 9 numbers row-major): P2 = [K | 0], no rectification."""
-        import json
+        from latte.jsonfile import read_json
 
-        try:
-            data = json.loads(Path(path).read_text())
-        except OSError as exc:
-            raise CalibrationError(f"cannot read calibration file {path}: {exc.strerror}") from exc
-        except ValueError as exc:
-            raise CalibrationError(f"{path} is not JSON: {exc}") from None
+        data = read_json(path, CalibrationError, "calibration file ")
         if not isinstance(data, dict):
             raise CalibrationError(f"{path}: a JSON object with 'extrinsic' and 'intrinsic' is expected")
         values = {}

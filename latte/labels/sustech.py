@@ -11,12 +11,12 @@ keeps what the tool does not edit.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D
+from latte.jsonfile import read_json
 
 
 class SustechError(ValueError):
@@ -37,12 +37,7 @@ def _xyz(value, what: str) -> tuple[float, float, float]:
 
 def read_label(path: Path) -> list[dict]:
     """The objects of a label file, each ``{obj_type, obj_id, box, roll, pitch}``."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except OSError as exc:
-        raise SustechError(f"cannot read {path}: {exc.strerror or exc}") from exc
-    except ValueError as exc:
-        raise SustechError(f"{path} is not JSON: {exc}") from None
+    data = read_json(path, SustechError)
     if isinstance(data, dict):
         data = data.get("objs")
     if not isinstance(data, list):
