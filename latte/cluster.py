@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset, FrameRef
-from latte.prelabel import PrelabelResult, ProposeResult, save_proposals
+from latte.prelabel import PrelabelResult, ProposeResult, record_proposals
 from latte.segmentation.coco import write_document
 from latte.segmentation.precomputed import instances_path
 from latte.store import AnnotationStore
@@ -101,21 +101,22 @@ class _Segment:
         torch.set_num_threads(max(1, threads))
         self.segmenter = load_maskrcnn(weights, min_score, device)
 
-    def _document(self, item) -> dict:
+    def _document(self, item) -> tuple[dict, object]:
+        """The frame's COCO document (or ``{"error": ...}``) and its image (None where unreadable)."""
         from latte.dataset import load_image
         from latte.segmentation.coco import instances_to_coco
 
         try:
             pixels = load_image(Path(item["image"]))
         except OSError as exc:
-            return {"error": f"unreadable image {item['image']}: {exc}"}
+            return {"error": f"unreadable image {item['image']}: {exc}"}, None
         instances = self.segmenter.segment(pixels)
         info = {"description": f"instance masks of frame {item['frame']} by {self.segmenter.tag}",
                 "date_created": datetime.now(UTC).isoformat(timespec="seconds")}
-        return instances_to_coco(instances, (pixels.shape[1], pixels.shape[0]), item["name"], info)
+        return instances_to_coco(instances, (pixels.shape[1], pixels.shape[0]), item["name"], info), pixels
 
     @staticmethod
-    def _proposals(item, document: dict | None) -> dict:
+    def _proposals(item, document: dict | None, image) -> dict:
         from latte.dataset import DatasetError
         from latte.frame import read_frame
         from latte.prelabel import frame_proposals, masks_fusion
@@ -125,16 +126,16 @@ class _Segment:
             frame = read_frame(ref.velodyne)
         except DatasetError as exc:
             return {"error": str(exc)}
-        fusion = masks_fusion(frame, ref, Path(item["root"]), document)
+        fusion = masks_fusion(frame, ref, Path(item["root"]), document, image)
         return {"boxes": [b.to_json() for b in frame_proposals(frame, fusion)], "with_masks": fusion is not None}
 
     def __call__(self, batch: dict) -> dict:
         docs, proposals = [], []
         for item in ({k: batch[k][i] for k in batch} for i in range(len(batch["frame"]))):
-            doc = self._document(item) if item["segment"] else None
+            doc, image = self._document(item) if item["segment"] else (None, None)
             docs.append(json.dumps(doc) if doc is not None else "")
-            usable = doc if doc is not None and "error" not in doc else None
-            proposals.append(json.dumps(self._proposals(item, usable)) if item["propose"] else "")
+            usable = doc if image is not None else None  # a document, not an error
+            proposals.append(json.dumps(self._proposals(item, usable, image)) if item["propose"] else "")
         return {"sequence": batch["sequence"], "frame": batch["frame"], "doc": docs, "proposals": proposals}
 
 
@@ -215,15 +216,8 @@ def _take_proposals(result: ProposeResult, store: AnnotationStore, seq, frame_id
     if "error" in answer:
         result.failed.append((frame_id, answer["error"]))
         return
-    result.with_masks += bool(answer["with_masks"])
-    boxes = [BoxAnnotation.from_json(b) for b in answer["boxes"]]
-    if not boxes:
-        result.empty.append(frame_id)
-    elif not save_proposals(store, seq, frame_id, boxes):
-        result.saved_before.append(frame_id)
-    else:
-        result.written.append(frame_id)
-        result.boxes += len(boxes)
+    record_proposals(result, store, seq, frame_id, [BoxAnnotation.from_json(b) for b in answer["boxes"]],
+                     bool(answer["with_masks"]))
 
 
 def _close_ray_log_files() -> None:

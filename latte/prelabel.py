@@ -80,15 +80,16 @@ class ProposeResult:
     with_masks: int = 0  # frames whose masks file took part
 
 
-def masks_fusion(frame, ref, sequence_root, document: dict | None = None):
+def masks_fusion(frame, ref, sequence_root, document: dict | None = None, image=None):
     """The frame's fusion from its masks file, or from ``document`` (its parsed COCO instances, as a
     Ray worker has them before the driver writes the file): the "masks" source, as the server
-    computes it.  None where there are no masks, no image or no calibration."""
+    computes it.  ``image``: the frame's (H, W, 3) image where the caller has read it already.
+    None where there are no masks, no image or no calibration."""
     path = instances_path(sequence_root, ref.frame_id)
     if document is None and not path.is_file():
         return None  # no masks file: no image to read either
     try:
-        image = frame_image(ref)
+        image = frame_image(ref) if image is None else image
         size = (image.shape[1], image.shape[0])
         instances = load_instances(path, size) if document is None else instances_from_document(document, size)
         return FrameFusion.compute(frame.points, frame.ground, image, load_calibration(ref), instances, "masks")
@@ -117,6 +118,22 @@ def save_proposals(store: AnnotationStore, sequence, frame_id: str, boxes: list[
     return True
 
 
+def record_proposals(result: ProposeResult, store: AnnotationStore, sequence, frame_id: str,
+                     boxes: list[BoxAnnotation], with_masks: bool) -> bool:
+    """Save a frame's proposals (``save_proposals``) and count what became of them in ``result``;
+    True where they were written."""
+    result.with_masks += with_masks
+    if not boxes:
+        result.empty.append(frame_id)
+        return False
+    if not save_proposals(store, sequence, frame_id, boxes):
+        result.saved_before.append(frame_id)
+        return False
+    result.written.append(frame_id)
+    result.boxes += len(boxes)
+    return True
+
+
 def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, progress: bool = True,
                      on_frame: Callable[[str], None] | None = None) -> ProposeResult:
     """Save whole-frame proposals as the first revision of every frame of a sequence without saved work."""
@@ -133,16 +150,9 @@ def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str,
             result.failed.append((ref.frame_id, str(exc)))
             continue
         fusion = masks_fusion(frame, ref, sequence.root)
-        result.with_masks += fusion is not None
-        boxes = frame_proposals(frame, fusion)
-        if not boxes:
-            result.empty.append(ref.frame_id)
+        if not record_proposals(result, store, sequence, ref.frame_id, frame_proposals(frame, fusion),
+                                fusion is not None):
             continue
-        if not save_proposals(store, sequence, ref.frame_id, boxes):
-            result.saved_before.append(ref.frame_id)
-            continue
-        result.written.append(ref.frame_id)
-        result.boxes += len(boxes)
         bar.set_postfix(boxes=result.boxes)
         if on_frame is not None:
             on_frame(ref.frame_id)
