@@ -115,6 +115,16 @@ def body_height(local: np.ndarray, bottom: float, config: OneClickConfig = DEFAU
     return float(np.quantile(tops, config.body_quantile) - bottom)
 
 
+def reaches_top_beam(xyz: np.ndarray, top_elevation: float | None, config: OneClickConfig = DEFAULT_CONFIG) -> bool:
+    """Whether any of (N, 3) points lies at the frame's highest beam (``top_elevation``, rad), so the
+    field of view cut the object's top.  Any point, not only the highest: alongside a long vehicle
+    the highest point is its far end's, below that beam, and the near end's top is at it."""
+    if top_elevation is None or len(xyz) == 0:
+        return False
+    elevation = np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1]))
+    return float(elevation.max()) >= top_elevation - config.top_cut_margin
+
+
 def fit_box(
     xyz: np.ndarray,
     ground_z: float,
@@ -150,10 +160,7 @@ def fit_box(
     bottom = min(zmin, max(ground_z, zmin - config.ground_gap))
     height = max(top - bottom, config.min_box_side)
     long_axis = int(np.argmax(extent))
-    # The points reach the highest beam (a long vehicle alongside: its far end's top is the highest
-    # point, its near end's the one at the highest beam's elevation).
-    cut = top_elevation is not None and \
-        float(np.max(np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])))) >= top_elevation - config.top_cut_margin
+    cut = reaches_top_beam(xyz, top_elevation, config)
     if label is not None:
         shape = label
     else:

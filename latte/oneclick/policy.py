@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from latte.geometry import Box3D
-from latte.oneclick.boxfit import fit_box
+from latte.oneclick.boxfit import fit_box, reaches_top_beam
 from latte.oneclick.cluster import grow_cluster, smaller_than_any_object
 from latte.oneclick.config import NoObjectError, OneClickConfig
 from latte.oneclick.index import FrameIndex
@@ -142,7 +142,6 @@ def _in_line(index: FrameIndex, members: np.ndarray, box: Box3D, config: OneClic
     band = band[xyz[band, 2] - index.ground_model.ground_z(xyz[band, :2]) >= config.gather_min_height]
     along = local[band, 0]
     rise = local[band, 2] + box.size[2] / 2  # above the box's bottom
-    elevation = np.arctan2(xyz[band, 2], np.hypot(xyz[band, 0], xyz[band, 1]))
     own = box.to_local(index.object_xyz[members])
     mine = own[:, 0]
     tall = config.line_min_height * float(own[:, 2].max() + box.size[2] / 2)
@@ -156,9 +155,8 @@ def _in_line(index: FrameIndex, members: np.ndarray, box: Box3D, config: OneClic
                 break
             end = x
         part = (along * sign > start) & (along * sign <= end)
-        cut = index.top_elevation is not None and \
-            elevation[part].max(initial=-np.inf) >= index.top_elevation - config.top_cut_margin
-        if not part.any() or (rise[part].max() < tall and not cut):
+        if not part.any() or (rise[part].max() < tall
+                              and not reaches_top_beam(xyz[band[part]], index.top_elevation, config)):
             continue  # nothing there, or lower than a part of this vehicle (a car parked behind a truck)
         if sign > 0:
             hi = end

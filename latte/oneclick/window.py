@@ -59,8 +59,7 @@ def best_window(
     band = near_axis[0].astype(np.float64) @ near_axis[1].astype(np.float64).transpose(0, 2, 1) - inside
     score = surface - config.window_penalty * ((inside - surface) + band)
     y, i, j = np.unravel_index(int(np.argmax(score)), score.shape)  # the first best, heading by heading
-    best = (yaws[y], offs_l[i], offs_w[j])
-    yaw, cu, cv = best
+    yaw, cu, cv = yaws[y], offs_l[i], offs_w[j]
     axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
     local = rel_all @ axes.T
     return (np.abs(local[:, 0] - cu) <= half[0]) & (np.abs(local[:, 1] - cv) <= half[1])

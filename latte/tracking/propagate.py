@@ -181,9 +181,8 @@ def _edge_on_follows_prediction(fitted: Box3D, predicted: Box3D, members: np.nda
     axes = np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]])
     coords = members[:, :2] @ axes.T
     lo, hi = coords.min(axis=0), coords.max(axis=0)
-    centre = axes @ np.asarray(fitted.center[:2])
-    view = centre  # the sensor at the origin: the line of sight to the box, in its axes
-    view = np.abs(view) / max(float(np.hypot(*view)), 1e-6)
+    centre = axes @ np.asarray(fitted.center[:2])  # also the line of sight to it (the sensor at the origin)
+    view = np.abs(centre) / max(float(np.hypot(*centre)), 1e-6)
     goal = axes @ np.asarray(predicted.center[:2])
     size = np.asarray(fitted.size[:2])
     out = centre.copy()
@@ -270,7 +269,8 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     holds = np.count_nonzero(predicted.contains(members)) >= config.prediction_holds * inside_fit
     # Seen once, the prediction is the old place; it stands only where the part of it the fit
     # left is hidden from the sensor by something nearer (a parked car behind a van): where that
-    # part is in plain view and empty, the object has moved.
+    # part is in plain view and empty, the object has moved.  And for every track it stands where
+    # that part still holds points (the fit took in a pole or a facade beside the object).
     if (holds and (reach is None or _left_part_hidden(index, predicted, fitted, config))) or \
             _left_part_occupied(index, predicted, fitted, config, taken or ()):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
