@@ -55,8 +55,10 @@ def main() -> None:
         weights = Path(tmp) / "maskrcnn.pth"
         save_checkpoint(weights, build_maskrcnn(COCO_CATEGORIES, SMALL), COCO_CATEGORIES, SMALL)
         model = ["--maskrcnn-weights", str(weights), "--device", "cpu"]
-        boxes = (lambda root: ["--boxes", "--annotations", str(root / "annotations")]) if args.boxes else (
-            lambda root: [])
+
+        def boxes(root: Path) -> list[str]:
+            return ["--boxes", "--annotations", str(root / "annotations")] if args.boxes else []
+
         times = {"one process": [], f"Ray local, {args.workers} workers": [], "Ray, 1 frame": []}
         for run in range(args.runs):
             root = Path(tmp) / f"one{run}"
