@@ -231,3 +231,18 @@ def test_a_pedestrian_seen_face_on_gets_the_prior_depth_not_the_least_side():
     sides = sorted(box.size[:2])
     assert sides[0] == pytest.approx(0.5, abs=0.03) and sides[1] == pytest.approx(0.6, abs=0.01), box
     assert box.center[0] > 12.0 + 0.2  # grown away from the sensor, behind the face seen
+
+
+def test_a_car_seen_side_on_grows_towards_the_end_something_nearer_hides():
+    """A car side-on at 30 m whose near end a post at 15 m hides: the sensor sees through where its
+    far end would go on (the ground behind it), not where its near end is hidden, so the box grows
+    towards the hidden end, not away from the sensor."""
+    scene = _scene(("Car", 30.0, 2.0, np.pi / 2, (4.2, 1.75, 1.5)), ("Wall", 15.0, 0.15, 0.0, (0.3, 1.0, 2.2)))
+    index = _index(scene.points)
+    own = scene.points[scene.point_ids == 0, :3]
+    truth = scene.objects[0].box
+    assert own[:, 1].min() > truth.center[1] - 1.6  # the post hides the car's near end...
+    result = one_click(index, _click_on(index, scene, 0), label="Car")
+    assert result.box.size[0] == pytest.approx(3.9)  # ...so the prior completes it...
+    assert abs(result.box.center[1] - truth.center[1]) <= 0.3, result.box  # ...at the hidden end
+    assert bev_iou(result.box, truth) >= 0.7

@@ -125,6 +125,46 @@ def reaches_top_beam(xyz: np.ndarray, top_elevation: float | None, config: OneCl
     return float(elevation.max()) >= top_elevation - config.top_cut_margin
 
 
+def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tuple[float, float], k: int,
+                  grow: float, far: float, bottom: float, top: float, config: OneClickConfig) -> float:
+    """The share of ``grow`` (m along axis ``k``, of the points' ``along`` extent there and the
+    box's ``across`` the other axis) to add at the high end, the rest at the low end.
+
+    ``far`` (0 or 1) is the share away from the sensor: the object's own body hides its far end.
+    Where the sensor saw through the strip one end would add (most of the rays that cross it
+    end well past it) and not through the other's, the box grows at the other end; where it saw
+    through both, evenly.  Along an axis seen broadside (a car side-on: its length) the body
+    hides neither end, and a part missing is hidden by something nearer: the box grows at the
+    end something hides (most rays end well short of it), evenly where both are hidden.  The
+    strips span the other axis less ``see_through_inset`` each side and the heights from
+    ``see_through_clearance`` over the bottom (rays pass under a car) to just under the top."""
+    other = 1 - k
+    z_lo, z_hi = bottom + config.see_through_clearance, top - config.see_through_inset
+    if z_hi <= z_lo or across[1] - across[0] <= 2 * config.see_through_inset:
+        return far
+    state = []
+    for a, b in ((along[1], along[1] + grow), (along[0] - grow, along[0])):  # the high end, then the low
+        lo, hi = np.empty(2), np.empty(2)
+        lo[k], hi[k] = a, b
+        lo[other], hi[other] = across[0] + config.see_through_inset, across[1] - config.see_through_inset
+        through, hidden, stopped = rays.rays_at(axes, lo, hi, z_lo, z_hi, config.see_through_beyond)
+        crossing = through + hidden + stopped
+        state.append("empty" if through >= config.see_through_min and 2 * through > crossing else
+                      "hidden" if hidden >= config.see_through_min and 2 * hidden > crossing else None)
+    high, low = state
+    if (high == "empty") != (low == "empty"):
+        return 0.0 if high == "empty" else 1.0
+    if high == "empty":
+        return 0.5
+    centre = np.array([(along[0] + along[1]) / 2, (across[0] + across[1]) / 2])  # the line of sight to it
+    if abs(centre[0]) < config.broadside_view * float(np.hypot(*centre)):
+        if (high == "hidden") != (low == "hidden"):
+            return 1.0 if high == "hidden" else 0.0
+        if high == "hidden":
+            return 0.5
+    return far
+
+
 def fit_box(
     xyz: np.ndarray,
     ground_z: float,
@@ -132,6 +172,7 @@ def fit_box(
     label: str | None = None,
     sensor: tuple[float, float] = (0.0, 0.0),
     top_elevation: float | None = None,
+    rays=None,
 ) -> tuple[Box3D, str | None]:
     """Fit an oriented box to (N, 3) cluster points; return it and the class whose prior shaped it.
 
@@ -139,6 +180,9 @@ def fit_box(
     observed extent and height profile.  ``ground_z`` is the local ground height under
     the cluster.  ``top_elevation`` (rad): the frame's highest beam; a top seen that high
     was cut by the field of view (a truck near the sensor), so the prior's height is kept.
+    ``rays``: the frame's points as a :class:`~latte.oneclick.index.FrameIndex` (its
+    ``seen_through``); with them a side shorter than the prior grows where the sensor did not
+    see through (an end hidden behind a nearer car), not always away from the sensor.
     """
     xy = xyz[:, :2]
     sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this
@@ -187,13 +231,16 @@ def fit_box(
             # A side that shows less than that is a face seen squarely (its depth is hidden): it gets
             # the prior's width.
             target = np.where(extent >= config.footprint_min_side, extent, prior[1])
-        for k in range(2):
-            if extent[k] < target[k]:
-                grow = target[k] - extent[k]
-                if abs(lo[k] - s[k]) <= abs(hi[k] - s[k]):
-                    hi[k] += grow  # the near face is lo: grow away from the sensor
-                else:
-                    lo[k] -= grow
+        grow = np.maximum(target - extent, 0.0)
+        far = np.where(np.abs(lo - s) <= np.abs(hi - s), 1.0, 0.0)  # away from the sensor: keep the near faces
+        if rays is not None:
+            for k in np.flatnonzero(grow >= config.see_through_min_grow):
+                # The strips an end adds span the other side as it will be grown.
+                wide_lo, wide_hi = lo - grow * (1.0 - far), hi + grow * far
+                far[k] = _growth_share(rays, axes, (lo[k], hi[k]), (wide_lo[1 - k], wide_hi[1 - k]), k,
+                                       float(grow[k]), float(far[k]), bottom, min(top, bottom + height), config)
+        hi += grow * far
+        lo -= grow * (1.0 - far)
     extent = np.maximum(hi - lo, config.min_box_side)
     centre_xy = ((lo + hi) / 2) @ axes
     yaw = theta if long_axis == 0 else theta + math.pi / 2

@@ -96,6 +96,14 @@ class OneClickConfig:
     ground_gap: float = 0.6  # m: a box's bottom reaches down to the ground plane from at most this above it
     min_box_side: float = 0.05  # m: no box side is thinner
     one_face_margin: float = 0.5  # m: a cluster no longer than the prior's width plus this shows one face only
+    # A side shorter than its prior grows away from the sensor, unless the rays say otherwise (_growth_share):
+    see_through_min_grow: float = 0.15  # m: less growth goes away from the sensor (not worth the rays)
+    see_through_min: int = 3  # rays: fewer say nothing about a strip
+    see_through_beyond: float = 0.5  # m: a ray ending this far past a strip went through it, this far short was
+    #                              hidden from it
+    see_through_clearance: float = 0.4  # m over the bottom: lower rays pass under a car
+    see_through_inset: float = 0.1  # m: the strips' sides and top stay this far in (grazing rays)
+    broadside_view: float = 0.5  # an axis the line of sight meets at less than this cosine is seen broadside
 
 
 DEFAULT_CONFIG = OneClickConfig()  # frozen: one shared default

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -81,6 +82,66 @@ class FrameIndex:
     def tree_xyz(self, positions: np.ndarray) -> np.ndarray:
         """Return object points at ``positions`` in the clustering metric (z scaled)."""
         return self.object_xyz[positions] * np.array([1.0, 1.0, self.z_scale])
+
+    @cached_property
+    def _by_azimuth(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every frame point (ground too) sorted by azimuth: ``(azimuths (N,), elevations (N,), xyz (N, 3))``."""
+        xyz = np.asarray(self.points[:, :3], dtype=np.float64)
+        azimuth = np.arctan2(xyz[:, 1], xyz[:, 0])
+        order = np.argsort(azimuth)
+        xyz = xyz[order]
+        return azimuth[order], np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])), xyz
+
+    def rays_at(self, axes: np.ndarray, lo: np.ndarray, hi: np.ndarray, z_lo: float, z_hi: float,
+                margin: float, most: int = 400) -> tuple[int, int, int]:
+        """What the sensor (the origin) saw of a region, the box ``lo <= xy @ axes.T <= hi``,
+        ``z_lo <= z <= z_hi``: ``(through, hidden, stopped)``, how many of the frame's rays (ground
+        points too) crossed it and ended at least ``margin`` m past it (a solid object there would
+        have stopped them), how many would have reached it but ended at least ``margin`` m short of
+        it (something nearer hides it), and how many ended in it or within ``margin`` of it.  Of
+        more than ``most`` rays in its directions an evenly strided sample that big is counted."""
+        corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]]) @ axes
+        reach = np.hypot(corners[:, 0], corners[:, 1])
+        if reach.min() < 1e-9:
+            return 0, 0, 0
+        angles = np.arctan2(corners[:, 1], corners[:, 0])
+        mid = float(angles[0])
+        rel = (angles - mid + np.pi) % (2 * np.pi) - np.pi
+        if np.ptp(rel) >= np.pi:
+            return 0, 0, 0  # the region holds the sensor
+        azimuth, elevation, xyz = self._by_azimuth
+        a, b = mid + float(rel.min()), mid + float(rel.max())
+        r_min, r_max = float(reach.min()), float(reach.max())
+        up_lo = min(math.atan2(z_lo, r_min), math.atan2(z_lo, r_max))
+        up_hi = max(math.atan2(z_hi, r_min), math.atan2(z_hi, r_max))
+        spans = [(a, b)]
+        if a < -np.pi:  # the span wraps past +-pi
+            spans = [(-np.pi, b), (a + 2 * np.pi, np.pi)]
+        elif b > np.pi:
+            spans = [(a, np.pi), (-np.pi, b - 2 * np.pi)]
+        parts = []
+        for start, stop in spans:
+            i, j = np.searchsorted(azimuth, (start, stop))
+            up = elevation[i:j]
+            parts.append(xyz[i:j][(up >= up_lo) & (up <= up_hi)])
+        pts = parts[0] if len(parts) == 1 else np.concatenate(parts)
+        if len(pts) == 0:
+            return 0, 0, 0
+        pts = pts[:: max(1, -(-len(pts) // most))]
+        d = np.column_stack([pts[:, :2] @ axes.T, pts[:, 2]])  # each ray's end in the region's axes
+        low, high = np.array([lo[0], lo[1], z_lo]), np.array([hi[0], hi[1], z_hi])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = low / d, high / d
+        finite = np.isfinite(t1) & np.isfinite(t2)
+        t_in = np.max(np.where(finite, np.minimum(t1, t2), -np.inf), axis=1)
+        t_out = np.min(np.where(finite, np.maximum(t1, t2), np.inf), axis=1)
+        # An axis the ray runs parallel to: crossed only where the sensor lies within that slab.
+        crosses = ~np.any(~finite & ((low > 0) | (high < 0)), axis=1) & (t_in <= t_out) & (t_in > 0)
+        length = np.linalg.norm(d, axis=1)
+        through = crosses & ((1.0 - t_out) * length >= margin)
+        hidden = crosses & ((t_in - 1.0) * length >= margin)
+        n_through, n_hidden = int(np.count_nonzero(through)), int(np.count_nonzero(hidden))
+        return n_through, n_hidden, int(np.count_nonzero(crosses)) - n_through - n_hidden
 
     def near(self, xyz: np.ndarray, radius: float) -> np.ndarray:
         """Return the object-array positions of the points within ``radius`` of (3,) ``xyz`` (z scaled)."""

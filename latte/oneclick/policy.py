@@ -186,7 +186,8 @@ def _fit_members(
     xyz = index.object_xyz[members]
     centre = xyz[:, :2].mean(axis=0, keepdims=True)
     ground_z = float(index.ground_model.ground_z(centre)[0])
-    box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation)
+    box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation,
+                         rays=index)
     local = box.to_local(xyz)
     observed = np.ptp(local[:, :2], axis=0)
     return box, shape, (float(observed[0]), float(observed[1]))

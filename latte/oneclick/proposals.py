@@ -70,7 +70,7 @@ class Proposal:
 def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[Box3D, str | None]:
     xyz = index.object_xyz[positions]
     ground_z = float(index.ground_model.ground_z(xyz[:, :2].mean(axis=0, keepdims=True))[0])
-    return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation)
+    return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index)
 
 
 def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig) -> float:
