@@ -246,3 +246,14 @@ def test_a_car_seen_side_on_grows_towards_the_end_something_nearer_hides():
     assert result.box.size[0] == pytest.approx(3.9)  # ...so the prior completes it...
     assert abs(result.box.center[1] - truth.center[1]) <= 0.3, result.box  # ...at the hidden end
     assert bev_iou(result.box, truth) >= 0.7
+
+
+def test_a_van_with_a_long_bonnet_is_a_van_and_a_car_beside_a_pole_is_not():
+    """Seen wider than cars are and as tall as a van, a vehicle is a van even where most of its
+    cells are lower (its bonnet); a car's cells are lower still, whatever a pole beside it adds."""
+    from latte.oneclick.boxfit import guess_shape_class
+
+    assert guess_shape_class(3.15, 1.99, 1.96, body=1.62) == "Van"  # a van from behind, three quarters on
+    assert guess_shape_class(3.8, 1.75, 1.96, body=1.62) == "Car"  # as tall, but a car's width
+    assert guess_shape_class(4.0, 1.95, 3.5, body=1.3) == "Car"  # a pole beside a car
+    assert guess_shape_class(4.5, 1.8, 1.95, body=1.9) == "Van"  # tall over most of it

@@ -94,7 +94,11 @@ def guess_shape_class(length: float, width: float, height: float,
         return "Cyclist"
     if body >= c.truck_min_body and width >= c.truck_width_end_on:
         return "Truck"  # seen end-on: the length is hidden, the height and width are a truck's
-    return "Van" if body >= c.van_min_height else "Car"
+    if body >= c.van_min_height:
+        return "Van"
+    # Wider than cars are, as tall as a van and not low in body: a van whose bonnet is long.
+    wide_van = width >= c.van_min_width and height >= c.van_min_height and body >= c.van_min_body
+    return "Van" if wide_van else "Car"
 
 
 def cell_tops(xy: np.ndarray, z: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:

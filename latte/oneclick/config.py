@@ -70,7 +70,9 @@ class OneClickConfig:
     cyclist_length: tuple[float, float] = (1.2, 2.2)  # a cyclist is this long,
     cyclist_max_width: float = 0.8  # at most this wide,
     cyclist_min_height: float = 1.6  # and at least this tall
-    van_min_height: float = 1.85  # a vehicle whose body (see body_quantile) is this tall is a van, else a car
+    van_min_height: float = 1.85  # a vehicle whose body (see body_quantile) is this tall is a van, else a car,
+    van_min_width: float = 1.9  # and so is one seen this wide (KITTI's cars are 1.6 +- 0.1 m) with its top
+    van_min_body: float = 1.5  # van_min_height tall and its body at least this (a car is lower over most cells)
     truck_length: tuple[float, float] = (6.0, 18.0)  # a cluster this long (buses too: KITTI's Truck, up to 18 m)
     truck_min_height: float = 2.2  # and at least this tall is a truck; longer ones are walls and hedges
     truck_min_body: float = 2.6  # a shorter cluster whose body is this tall is a truck seen end-on
