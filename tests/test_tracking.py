@@ -326,3 +326,21 @@ def test_along_an_axis_seen_edge_on_the_re_fit_stays_near_the_prediction():
     rear = np.c_[np.full(100, 17.9), rng.uniform(-0.8, 0.8, 100), rng.uniform(-1.5, -0.2, 100)]
     assert _edge_on_follows_prediction(ahead, Box3D((20.4, 0.0, -0.9), (4.2, 1.6, 1.5), 0.0), rear,
                                        config).center[0] == pytest.approx(20.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("x", [13.0, 15.15, 20.0])
+def test_an_oncoming_car_seen_once_is_re_found_where_it_came_to(x):
+    """An oncoming car falls apart into its front and its cabin (the bonnet, seen grazing, leaves a gap);
+    seen once, its prediction is its old place 1.5 m on, nearest the cabin.  The re-fit's next start is
+    a cluster the first box does not hold (the front), whose box holds more: the car where it is."""
+    from test_oneclick import _index, _scene
+
+    from latte.tracking.propagate import TrackingConfig, refit
+
+    scene = _scene(("Car", x, 1.0, 3.1, (4.2, 1.75, 1.5)))
+    truth = scene.objects[0].box
+    predicted = Box3D((truth.center[0] + 1.5, truth.center[1], truth.center[2]), truth.size, truth.yaw)
+    fitted = refit(_index(scene.points), predicted, "Car", TrackingConfig(), reach=3.0, taken=[])
+    assert fitted is not None
+    assert math.dist(fitted.center[:2], truth.center[:2]) <= 0.3, fitted
+    assert bev_iou(fitted, truth) >= 0.7

@@ -251,6 +251,8 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
         tried[keep[local.object_position[result.point_indices]]] = True
         tried[seeds[k]] = True
         fitted = result.box
+        # Seeds the box holds start nothing new (thinned out of the region, a stray point snaps to it).
+        tried[seeds[fitted.contains(seed_xyz)]] = True
         shift = float(np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1]))
         if shift > limit:
             continue
