@@ -44,9 +44,7 @@ class OneClickConfig:
     gather_margin: float = 0.2  # m: a sparse view pools the points within its prior's diagonal plus this
     gather_min_height: float = 0.25  # m above the ground plane, so ground residue is not pooled
     # Both keep the best prior-sized footprint holding the click, searched over
-    window_yaws: int = 36  # these headings in [0, pi) (or, where a heading is known, window_heading,
-    window_heading: float | None = None  # those within window_heading_spread of it: a re-fit knows
-    window_heading_spread: float = 0.6  # rad: its track's heading),
+    window_yaws: int = 36  # these headings,
     window_step: float = 0.2  # m, these positions,
     window_margin: float = 0.3  # m: scored by its face points less hidden ones and those in a band this wide,
     window_skin: float = 0.8  # m: how deep a visible face's points may lie (sloped rears, windscreens)

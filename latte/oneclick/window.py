@@ -23,20 +23,14 @@ def best_window(
     """Return the (N,) mask of points in the best prior-sized footprint holding the seed.
 
     Footprints of ``size`` (length, width) are tried over ``window_yaws`` headings
-    in [0, pi) (those within ``window_heading_spread`` of ``window_heading`` where it is
-    given) and positions on a ``window_step`` grid that keep the seed inside.
+    in [0, pi) and positions on a ``window_step`` grid that keep the seed inside.
     A solid object shows the sensor only its near faces, so a footprint scores the
     points within ``window_skin`` of a face turned to the sensor, less
     ``window_penalty`` for each point deeper inside it (those would be hidden
     behind the object) and for each point in a ``window_margin`` band around it
     (an object stands in free space).
     """
-    step = np.pi / config.window_yaws
-    if config.window_heading is None:
-        yaws = np.arange(config.window_yaws) * step
-    else:  # a known heading: only the headings near it, at the same spacing
-        side = int(config.window_heading_spread // step)
-        yaws = config.window_heading + np.arange(-side, side + 1) * step
+    yaws = np.arange(config.window_yaws) * (np.pi / config.window_yaws)
     half = np.asarray(size) / 2
     offs_l = np.arange(-half[0], half[0] + 1e-9, config.window_step)
     offs_w = np.arange(-half[1], half[1] + 1e-9, config.window_step)

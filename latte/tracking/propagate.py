@@ -227,7 +227,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     # The track's own size is the prior: a verified size carries over, not the class average.
     shape = label if label is not None else config.unlabelled_shape
     sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size},
-                    voxel=max(config.oneclick.voxel, config.refit_voxel), window_heading=predicted.yaw)
+                    voxel=max(config.oneclick.voxel, config.refit_voxel))
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
     # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
