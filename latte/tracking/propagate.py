@@ -112,6 +112,12 @@ def _clear(a: Box3D, b: Box3D) -> bool:
     return bev_iou(a, b) == 0.0
 
 
+def _may_overlap(a: Box3D, b: Box3D) -> bool:
+    """Whether two boxes' footprints may overlap: their centres are nearer than their half-diagonals."""
+    reach = (np.hypot(*a.size[:2]) + np.hypot(*b.size[:2])) / 2
+    return bool(np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= reach)
+
+
 def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     """How many of the frame's non-ground points lie in ``box`` grown by ``margin`` on every side."""
     if len(index.object_xyz) == 0:
@@ -215,7 +221,8 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
                    predicted.yaw)
     near = index.near(np.asarray(predicted.center), float(np.linalg.norm(region.size)) / 2)
     near = near[region.contains(index.object_xyz[near])] if len(near) else near
-    for other in taken or ():
+    taken = [other for other in taken or () if _may_overlap(other, region)]
+    for other in taken:
         if len(near):
             near = near[~other.contains(index.object_xyz[near])]
     grown = Box3D(predicted.center, (predicted.size[0] + 2 * along, predicted.size[1] + 2 * across,
@@ -274,7 +281,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     # part is in plain view and empty, the object has moved.  And for every track it stands where
     # that part still holds points (the fit took in a pole or a facade beside the object).
     if (holds and (reach is None or _left_part_hidden(index, predicted, fitted, config))) or \
-            _left_part_occupied(index, predicted, fitted, config, taken or ()):
+            _left_part_occupied(index, predicted, fitted, config, taken):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
     else:
         fitted = _edge_on_follows_prediction(fitted, predicted, members, config)
