@@ -185,8 +185,9 @@ def fit_box(
     the cluster.  ``top_elevation`` (rad): the frame's highest beam; a top seen that high
     was cut by the field of view (a truck near the sensor), so the prior's height is kept.
     ``rays``: the frame's points as a :class:`~latte.oneclick.index.FrameIndex` (its
-    ``seen_through``); with them a side shorter than the prior grows where the sensor did not
-    see through (an end hidden behind a nearer car), not always away from the sensor.
+    ``rays_at``, the sensor at the origin); with them a side shorter than the prior grows where
+    the sensor did not see through, or where something nearer hides it (see :func:`_growth_share`),
+    not always away from the sensor.
     """
     xy = xyz[:, :2]
     sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this

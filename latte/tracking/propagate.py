@@ -104,18 +104,15 @@ def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> B
     return track
 
 
-def _clear(a: Box3D, b: Box3D) -> bool:
-    """Whether two footprints do not overlap (far apart ones without intersecting polygons)."""
-    reach = (np.hypot(*a.size[:2]) + np.hypot(*b.size[:2])) / 2
-    if np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) > reach:
-        return True
-    return bev_iou(a, b) == 0.0
-
-
 def _may_overlap(a: Box3D, b: Box3D) -> bool:
     """Whether two boxes' footprints may overlap: their centres are nearer than their half-diagonals."""
     reach = (np.hypot(*a.size[:2]) + np.hypot(*b.size[:2])) / 2
     return bool(np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= reach)
+
+
+def _clear(a: Box3D, b: Box3D) -> bool:
+    """Whether two footprints do not overlap (far apart ones without intersecting polygons)."""
+    return not _may_overlap(a, b) or bev_iou(a, b) == 0.0
 
 
 def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
