@@ -9,7 +9,7 @@ from latte.dataset import Dataset
 from latte.frame import prepare_frame, read_frame
 from latte.geometry import Box3D, bev_iou
 from latte.store import AnnotationStore
-from latte.synthetic import make_sequence, write_raw_sequence
+from latte.synthetic import make_drive, make_sequence, write_raw_sequence
 from latte.tracking.ego import transform_box, velo_poses
 from latte.tracking.kalman import BoxTrack, align_yaw
 from latte.tracking.propagate import propagate
@@ -344,3 +344,20 @@ def test_an_oncoming_car_seen_once_is_re_found_where_it_came_to(x):
     assert fitted is not None
     assert math.dist(fitted.center[:2], truth.center[:2]) <= 0.3, fitted
     assert bev_iou(fitted, truth) >= 0.7
+
+
+def test_a_far_car_s_rear_read_as_its_side_does_not_turn_the_track():
+    """A parked car 58 m away leaves 17 points on its rear: a car-sized footprint fits them as its side
+    too, turned a quarter.  No car turns that far in a frame: that re-fit is not the object, and the
+    track keeps its place (the world-frame prediction of a parked car is right)."""
+    from latte.tracking.ego import transform_box
+
+    scenes, poses = make_drive(n_frames=2)
+    before, after = ([o for o in s.objects if o.label == "Car" and o.track_id == 12][0] for s in scenes)
+    assert np.count_nonzero(scenes[1].point_ids == after.id) < 30  # far and sparse
+    predicted = transform_box(before.box, np.linalg.inv(poses[1]) @ poses[0])
+    tracks = {12: (BoxAnnotation("b", predicted, "Car", track_id=12), [(0.0, predicted)])}
+    result = propagate(tracks, 0.1, prepare_frame(scenes[1].points).index, [])
+    (box,) = [b for b in result.boxes if b.track_id == 12]
+    assert math.dist(box.box.center[:2], after.box.center[:2]) <= 0.3, box.box
+    assert abs(math.remainder(box.box.yaw - after.box.yaw, math.pi)) <= 0.1

@@ -66,6 +66,7 @@ class TrackingConfig:
     occupied_share: float = 0.05
     occupied_margin: float = 0.1
     small_object: float = 1.0  # m: footprints smaller than this keep the track's heading
+    max_turn: float = 0.6  # rad: a larger one's re-fit turned further than this from the prediction is not it
     edge_on_view: float = 0.5  # an axis along which the line of sight runs less than this share is seen
     #                            edge-on: there the re-fit stays near the prediction (within what the points allow)
     # A track seen once has no velocity: it may have moved as far as its class can in the time
@@ -258,8 +259,9 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
         # Seeds the box holds start nothing new (thinned out of the region, a stray point snaps to it).
         tried[seeds[fitted.contains(seed_xyz)]] = True
         shift = float(np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1]))
-        if shift > limit:
-            continue
+        turn = abs((fitted.yaw - predicted.yaw + np.pi / 2) % np.pi - np.pi / 2)  # a box's heading is mod pi
+        if shift > limit or (turn > config.max_turn and max(predicted.size[:2]) >= config.small_object):
+            continue  # not the object: too far, or turned further than it can (a face read as the wrong side)
         held = int(np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(seed_xyz)))
         # The nearest cluster's box stands unless another holds clearly more of the points.
         if best_key is None or held >= config.refit_better * best_key + config.refit_better_points:
