@@ -92,6 +92,22 @@ class FrameIndex:
         xyz = xyz[order]
         return azimuth[order], np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])), xyz
 
+    def in_directions(self, a: float, b: float, up_lo: float, up_hi: float) -> np.ndarray:
+        """The frame's points (M, 3), ground too, seen at azimuths ``a`` to ``b`` (rad, ``a <= b``, at
+        most one turn past +-pi) and elevations ``up_lo`` to ``up_hi``."""
+        azimuth, elevation, xyz = self._by_azimuth
+        spans = [(a, b)]
+        if a < -np.pi:  # the span wraps past +-pi
+            spans = [(-np.pi, b), (a + 2 * np.pi, np.pi)]
+        elif b > np.pi:
+            spans = [(a, np.pi), (-np.pi, b - 2 * np.pi)]
+        parts = []
+        for start, stop in spans:
+            i, j = np.searchsorted(azimuth, (start, stop))
+            up = elevation[i:j]
+            parts.append(xyz[i:j][(up >= up_lo) & (up <= up_hi)])
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
     def rays_at(self, axes: np.ndarray, lo: np.ndarray, hi: np.ndarray, z_lo: float, z_hi: float,
                 margin: float, most: int = 400) -> tuple[int, int, int]:
         """What the sensor (the origin) saw of a region, the box ``lo <= xy @ axes.T <= hi``,
@@ -109,22 +125,10 @@ class FrameIndex:
         rel = (angles - mid + np.pi) % (2 * np.pi) - np.pi
         if np.ptp(rel) >= np.pi:
             return 0, 0, 0  # the region holds the sensor
-        azimuth, elevation, xyz = self._by_azimuth
-        a, b = mid + float(rel.min()), mid + float(rel.max())
         r_min, r_max = float(reach.min()), float(reach.max())
-        up_lo = min(math.atan2(z_lo, r_min), math.atan2(z_lo, r_max))
-        up_hi = max(math.atan2(z_hi, r_min), math.atan2(z_hi, r_max))
-        spans = [(a, b)]
-        if a < -np.pi:  # the span wraps past +-pi
-            spans = [(-np.pi, b), (a + 2 * np.pi, np.pi)]
-        elif b > np.pi:
-            spans = [(a, np.pi), (-np.pi, b - 2 * np.pi)]
-        parts = []
-        for start, stop in spans:
-            i, j = np.searchsorted(azimuth, (start, stop))
-            up = elevation[i:j]
-            parts.append(xyz[i:j][(up >= up_lo) & (up <= up_hi)])
-        pts = parts[0] if len(parts) == 1 else np.concatenate(parts)
+        pts = self.in_directions(mid + float(rel.min()), mid + float(rel.max()),
+                                 min(math.atan2(z_lo, r_min), math.atan2(z_lo, r_max)),
+                                 max(math.atan2(z_hi, r_min), math.atan2(z_hi, r_max)))
         if len(pts) == 0:
             return 0, 0, 0
         pts = pts[:: max(1, -(-len(pts) // most))]

@@ -147,15 +147,12 @@ def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config
         return False
     reach = np.hypot(world[:, 0], world[:, 1])
     elevation = np.arctan2(world[:, 2], reach)
-    xyz = index.points[:, :3]
-    along = np.arctan2(xyz[:, 1], xyz[:, 0])
-    ranges = np.hypot(xyz[:, 0], xyz[:, 1])
-    up = np.arctan2(xyz[:, 2], ranges)
-    rays = (along >= azimuth.min()) & (along <= azimuth.max()) & (up >= elevation.min()) & (up <= elevation.max())
-    rays[rays] = ~fitted.contains(xyz[rays], margin=0.1)  # the object itself hides nothing of where it was
-    if np.count_nonzero(rays) < config.min_points:
+    xyz = index.in_directions(float(azimuth.min()), float(azimuth.max()), float(elevation.min()),
+                              float(elevation.max()))
+    xyz = xyz[~fitted.contains(xyz, margin=0.1)]  # the object itself hides nothing of where it was
+    if len(xyz) < config.min_points:
         return False  # nothing seen that way: no evidence either way
-    return bool(np.mean(ranges[rays] < reach.min() - config.hidden_strip) >= 0.5)
+    return bool(np.mean(np.hypot(xyz[:, 0], xyz[:, 1]) < reach.min() - config.hidden_strip) >= 0.5)
 
 
 def _left_part_occupied(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig,
@@ -259,7 +256,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
         # Seeds the box holds start nothing new (thinned out of the region, a stray point snaps to it).
         tried[seeds[fitted.contains(seed_xyz)]] = True
         shift = float(np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1]))
-        turn = abs((fitted.yaw - predicted.yaw + np.pi / 2) % np.pi - np.pi / 2)  # a box's heading is mod pi
+        turn = abs(align_yaw(fitted.yaw, predicted.yaw) - predicted.yaw)  # a box's heading is mod pi
         if shift > limit or (turn > config.max_turn and max(predicted.size[:2]) >= config.small_object):
             continue  # not the object: too far, or turned further than it can (a face read as the wrong side)
         held = int(np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(seed_xyz)))
