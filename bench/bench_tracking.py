@@ -6,10 +6,11 @@ Synthetic (seeds 1-3, 12 frames, a car hidden in frame 4 of each): after one ste
 from truth, the share of objects with >= 30 points within 0.3 m and BEV IoU 0.7;
 after 10 uncorrected steps, how many tracks are within 0.5 m.  Real KITTI raw
 (30 frames): one-click boxes on the vehicles of frame 0 propagated frame by frame
-to frame 29 as the page does (saved boxes, ``propagate_frames``), never corrected, without
-poses and with KISS-ICP odometry poses; survival (re-found on the points, not predicted)
-and drift from a fresh one-click at the tracked place.  Speed: 20 boxes from one keyframe
-each into the next frame.
+to frame 29 as the page does (saved boxes with the class one-click proposed,
+``propagate_frames``), never corrected, without poses and with KISS-ICP odometry poses;
+survival (re-found on the points, not predicted) and drift from a fresh one-click at the
+tracked place, of the track's class (the target's figure) and guessing the class again.
+Speed: 20 boxes from one keyframe each into the next frame.
 """
 
 from __future__ import annotations
@@ -90,6 +91,7 @@ def real() -> None:
     # Vehicles of frame 0: one-click on a grid of seeds in front, keep distinct vehicle-sized boxes.
     first = indexes[refs[0].frame_id]
     boxes: list[Box3D] = []
+    labels: list[str] = []  # the class one-click proposed for each, which the page saves with the box
     xyz = first.object_xyz
     height = xyz[:, 2] - first.ground_model.ground_z(xyz[:, :2])
     candidates = np.flatnonzero((np.hypot(xyz[:, 0], xyz[:, 1]) < 40) & (height > 0.5) & (height < 1.5))
@@ -101,6 +103,7 @@ def real() -> None:
         if result.shape_class in ("Car", "Van") and len(result.point_indices) >= 50 and all(
                 bev_iou(result.box, b) < 0.1 for b in boxes):
             boxes.append(result.box)
+            labels.append(result.shape_class)
     print(f"real KITTI raw, {len(boxes)} vehicles one-clicked in frame 0, propagated frame by frame to frame "
           f"{len(refs) - 1}, never corrected (issue 14's target: >= 10 of 11 re-found, median drift <= 0.3 m)")
     odometry = odometry_poses(seq)
@@ -109,26 +112,31 @@ def real() -> None:
         with tempfile.TemporaryDirectory() as tmp:
             store = AnnotationStore(Path(tmp))
             tids = store.allocate_track_ids(seq.id, len(boxes))
-            store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, "Car", track_id=t, source="oneclick")
-                                                     for t, b in zip(tids, boxes, strict=True)])
+            store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, label, track_id=t, source="oneclick")
+                                                     for t, b, label in zip(tids, boxes, labels, strict=True)])
             for t in range(1, len(refs)):
                 result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id,
                                           refs[t - 1].frame_id, refs[t].frame_id, poses=poses)
                 store.save(seq.id, refs[t].frame_id, 0, result.boxes)
             final = {b.track_id: b for b in store.load(seq.id, refs[-1].frame_id).boxes}
         alive = [final[t] for t in tids if t in final and not final[t].attributes.get("predicted")]
-        drifts = []
+        # A fresh one-click at the tracked place, of the track's class (the annotator's choice in
+        # frame 0: a box of another class's size has its centre elsewhere), and one that guesses
+        # the class again from the last frame's points.
+        drifts: dict[str, list[float]] = {"of the track's class": [], "guessing its class": []}
         for ann in alive:
             near = last.object_xyz[np.argmin(np.linalg.norm(last.object_xyz - np.asarray(ann.box.center), axis=1))]
-            try:
-                fresh = one_click(last, near, label="Car").box
-                drifts.append(math.dist(fresh.center[:2], ann.box.center[:2]))
-            except NoObjectError:
-                pass
-        drift = (f"median {statistics.median(drifts):.2f} m, max {max(drifts):.2f} m ({len(drifts)} re-clicked)"
-                 if drifts else "none re-clicked")
-        print(f"  {name:<20} re-found on the points in the last frame: {len(alive)}/{len(boxes)}; "
-              f"drift from a fresh one-click at the tracked place: {drift}")
+            for kind, label in (("of the track's class", ann.label), ("guessing its class", None)):
+                try:
+                    fresh = one_click(last, near, label=label).box
+                    drifts[kind].append(math.dist(fresh.center[:2], ann.box.center[:2]))
+                except NoObjectError:
+                    pass
+        print(f"  {name:<20} re-found on the points in the last frame: {len(alive)}/{len(boxes)}")
+        for kind, found in drifts.items():
+            drift = (f"median {statistics.median(found):.2f} m, max {max(found):.2f} m ({len(found)} re-clicked)"
+                     if found else "none re-clicked")
+            print(f"  {'':<20} drift from a fresh one-click {kind} at the tracked place: {drift}")
         if poses is not None:  # where the tracks went in the world: a parked car's stays put
             first_pose = poses.poses[refs[0].frame_id]
             start = {t: transform_box(b, first_pose).center for t, b in zip(tids, boxes, strict=True)}
