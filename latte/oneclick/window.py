@@ -38,26 +38,30 @@ def best_window(
     rel = rel_all[:: max(1, len(rel_all) // config.window_points)]  # scoring needs no more points than this
     rel_sensor = np.asarray(sensor) - seed[:2]
     c, s = np.cos(yaws), np.sin(yaws)
-    # Every heading at once: (Y, 2) the window's axes, each point's coordinate along them (Y, N).
-    in_axis, skin_axis, near_axis = [], [], []
+    # Every heading at once: (Y, 2) the window's axes, each point's coordinate along them (Y, N), and
+    # for each axis which points lie within each window's span (Y, O, N), on its skin (within
+    # window_skin of the face turned to the sensor) and within window_margin of it.
+    spans = []
     for k, (offs, axis) in enumerate(((offs_l, np.stack([c, s], axis=1)), (offs_w, np.stack([-s, c], axis=1)))):
         coord = axis @ rel.T  # (Y, N) along this axis
         sensor_at = axis @ rel_sensor  # (Y,)
         d = np.abs(coord[:, None, :] - offs[None, :, None])  # (Y, O, N): from each window centre
-        in_axis.append(d <= half[k])
+        inside = d <= half[k]
         # The face turned to the sensor along this axis (none when the sensor is level with the window).
         lo, hi = offs[None, :] - half[k], offs[None, :] + half[k]
         face = np.where(sensor_at[:, None] < lo, lo, np.where(sensor_at[:, None] > hi, hi, np.nan))  # (Y, O)
-        skin_axis.append(np.abs(coord[:, None, :] - face[:, :, None]) <= config.window_skin)
-        near_axis.append(d <= half[k] + config.window_margin)
-    in_u, in_v = (m.astype(np.float64) for m in in_axis)
-    skin_u = (in_axis[0] & skin_axis[0]).astype(np.float64)
-    skin_v = (in_axis[1] & skin_axis[1]).astype(np.float64)
-    t_in_v, t_skin_v = in_v.transpose(0, 2, 1), skin_v.transpose(0, 2, 1)
-    inside = in_u @ t_in_v  # (Y, L, W) point counts
-    surface = skin_u @ t_in_v + in_u @ t_skin_v - skin_u @ t_skin_v
-    band = near_axis[0].astype(np.float64) @ near_axis[1].astype(np.float64).transpose(0, 2, 1) - inside
-    score = surface - config.window_penalty * ((inside - surface) + band)
+        spans.append((inside, inside & (np.abs(coord[:, None, :] - face[:, :, None]) <= config.window_skin),
+                      d <= half[k] + config.window_margin))
+    (in_u, skin_u, near_u), (in_v, skin_v, near_v) = spans
+    # A footprint's face points are those on either axis's skin: skin_u @ in_v + (in_u - skin_u) @ skin_v
+    # (Y, L, W) in one product; the hidden ones (inside, off both skins) and those in the band around
+    # it add up to all within the grown footprint less the face points, so the score is
+    # (1 + penalty) * face - penalty * grown.  Counts are whole numbers: float32 holds them exactly.
+    count = np.float32
+    face_points = (np.concatenate([skin_u, in_u & ~skin_u], axis=2).astype(count)
+                   @ np.concatenate([in_v, skin_v], axis=2).astype(count).transpose(0, 2, 1))
+    grown = near_u.astype(count) @ near_v.astype(count).transpose(0, 2, 1)
+    score = (1.0 + config.window_penalty) * face_points - config.window_penalty * grown
     y, i, j = np.unravel_index(int(np.argmax(score)), score.shape)  # the first best, heading by heading
     yaw, cu, cv = yaws[y], offs_l[i], offs_w[j]
     axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])

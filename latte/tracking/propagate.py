@@ -125,6 +125,20 @@ def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     return int(np.count_nonzero(grown.contains(index.object_xyz[near]))) if len(near) else 0
 
 
+def _outside(index: FrameIndex, positions: np.ndarray, boxes: list[Box3D]) -> np.ndarray:
+    """``positions`` (object-array) less those inside any of ``boxes``; each box is tested on the
+    points its KD-tree ball holds (heights count half in the tree: the ball holds the box), not on
+    all of ``positions``."""
+    if not boxes or not len(positions):
+        return positions
+    inside = np.zeros(len(index.object_xyz), dtype=bool)
+    for box in boxes:
+        ball = index.near(np.asarray(box.center), float(np.linalg.norm(box.size)) / 2)
+        if len(ball):
+            inside[ball[box.contains(index.object_xyz[ball])]] = True
+    return positions[~inside[positions]]
+
+
 def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
     """Whether the strip of ``predicted`` that ``fitted`` leaves (along the axis it slid on) is hidden
     from the sensor: most of the frame's points in its directions, the object's own aside, lie
@@ -217,9 +231,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     near = index.near(np.asarray(predicted.center), float(np.linalg.norm(region.size)) / 2)
     near = near[region.contains(index.object_xyz[near])] if len(near) else near
     taken = [other for other in taken or () if _may_overlap(other, region)]
-    for other in taken:
-        if len(near):
-            near = near[~other.contains(index.object_xyz[near])]
+    near = _outside(index, near, taken)
     grown = Box3D(predicted.center, (predicted.size[0] + 2 * along, predicted.size[1] + 2 * across,
                                      predicted.size[2] + 2 * config.search_margin), predicted.yaw)
     seeds = near[grown.contains(index.object_xyz[near])] if len(near) else near
@@ -240,11 +252,11 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     tried = np.zeros(len(index.object_xyz), dtype=bool)
     best, best_key = None, None
     limit = config.max_refit_shift if reach is None else reach + config.search_margin
-    starts = 0
-    for k in order:
-        if tried[seeds[k]] or starts >= config.refit_starts:
-            continue
-        starts += 1
+    for _ in range(config.refit_starts):
+        untried = order[~tried[seeds[order]]]  # nearest the prediction first
+        if not len(untried):
+            break
+        k = untried[0]
         try:
             result = one_click(local, seed_xyz[k], label=shape)
         except NoObjectError:
