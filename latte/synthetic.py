@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 
 from latte.calibration import KITTI_IMAGE_SIZE, Calibration
-from latte.geometry import Box3D, wrap_angle
+from latte.geometry import Box3D, bev_iou, wrap_angle
 from latte.segmentation.coco import mask_annotation
 
 # Detector words for each class: what Mask R-CNN (COCO) would call them.
@@ -262,6 +262,8 @@ def random_objects(rng: np.random.Generator, ground: GroundShape, n_objects: int
     footprints: list[Box3D] = []
     next_id = 0
     attempts = 0
+    # Clutter: a wall along one side of the road (no object stands in it) and two poles.
+    wall = on_ground(ground, "Wall", 10.0, -12.0, 0.0, size=(30.0, 0.3, 2.5))
     while len(objects) < n_objects and attempts < 500:
         attempts += 1
         label = labels[len(objects) % len(labels)]
@@ -272,15 +274,13 @@ def random_objects(rng: np.random.Generator, ground: GroundShape, n_objects: int
         yaw = rng.uniform(-np.pi, np.pi)
         box = on_ground(ground, label, x, y, yaw)
         grown = Box3D(box.center, (box.size[0] + 1.5, box.size[1] + 1.5, box.size[2]), box.yaw)
-        if any(_overlap(grown, f) for f in footprints) or math.hypot(x, y) < 4:
+        if any(_overlap(grown, f) for f in footprints) or bev_iou(box, wall) > 0 or math.hypot(x, y) < 4:
             continue
         footprints.append(grown)
         colour = tuple(int(c) for c in rng.integers(40, 230, size=3))
         objects.append(SceneObject(next_id, label, box, track_id=next_id, reflectance=float(rng.uniform(0.2, 0.9)),
                                    colour=colour))
         next_id += 1
-    # Clutter: a wall along one side of the road and two poles.
-    wall = on_ground(ground, "Wall", 10.0, -12.0, 0.0, size=(30.0, 0.3, 2.5))
     objects.append(SceneObject(next_id, "Wall", wall, colour=(170, 160, 150)))
     for k, (px, py) in enumerate([(14.0, 8.5), (-9.0, -7.5)]):
         pole = on_ground(ground, "Pole", px, py, 0.0, size=(0.2, 0.2, 4.0))
@@ -290,8 +290,6 @@ def random_objects(rng: np.random.Generator, ground: GroundShape, n_objects: int
 
 
 def _overlap(a: Box3D, b: Box3D) -> bool:
-    from latte.geometry import bev_iou
-
     return bev_iou(a, b) > 0 or np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) < 1.0
 
 
