@@ -28,15 +28,20 @@ def _clicks(points: np.ndarray, index: FrameIndex, n: int, rng: np.random.Genera
     return xyz[rng.choice(candidates, size=min(n, len(candidates)), replace=False)]
 
 
-def _one_click_ms(index: FrameIndex, clicks: np.ndarray) -> list[float]:
+def _one_click_ms(index: FrameIndex, clicks: np.ndarray, refused: list[bool] | None = None) -> list[float]:
+    """Median ms of each click; ``refused`` gets whether each was refused (NoObjectError)."""
     out = []
     for click in clicks:
-        def run(click=click):
+        said_no = []
+
+        def run(click=click, said_no=said_no):
             try:
                 one_click(index, click)
             except NoObjectError:
-                pass
+                said_no.append(True)
         out.append(median_ms(run, repeat=5, warmup=1))
+        if refused is not None:
+            refused.append(bool(said_no))
     return out
 
 
@@ -59,14 +64,14 @@ def row(name: str, value: float, target: str = "", note: str = "") -> None:
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    ground_ms, object_ms, any_ms, sizes = [], [], [], []
+    ground_ms, object_ms, any_ms, sizes, refused = [], [], [], [], []
     for _, ref in real_frames():
         points = load_points(ref.velodyne)
         sizes.append(len(points))
         ground_ms.append(median_ms(lambda p=points: segment_ground(p)))
         index = prepare_frame(points).index
         object_ms += _one_click_ms(index, _label_clicks(ref, index))
-        any_ms += _one_click_ms(index, _clicks(points, index, 5, rng))
+        any_ms += _one_click_ms(index, _clicks(points, index, 5, rng), refused)
     print("speed, medians on this machine")
     if ground_ms:
         row(f"ground removal, real KITTI ({len(ground_ms)} frames, {min(sizes)}-{max(sizes)} pts)",
@@ -74,7 +79,12 @@ def main() -> None:
         row(f"one-click on labelled objects, cached real frame ({len(object_ms)})", statistics.median(object_ms),
             "<= 10", f"max {max(object_ms):.1f}")
         row(f"one-click on any non-ground point, real ({len(any_ms)})", statistics.median(any_ms), "",
-            f"90th percentile {np.percentile(any_ms, 90):.1f} (walls and trees, refused)")
+            f"90th percentile {np.percentile(any_ms, 90):.1f}")
+        for name, said_no in (("answered", False), ("refused (walls, trees, clutter)", True)):
+            ms = [t for t, r in zip(any_ms, refused, strict=True) if r == said_no]
+            if ms:
+                row(f"  of them {name} ({len(ms)})", statistics.median(ms), "<= 20 p90" if said_no else "",
+                    f"90th percentile {np.percentile(ms, 90):.1f}")
     scene = make_scene(1)
     row(f"ground removal, synthetic ({len(scene.points)} pts)", median_ms(lambda: segment_ground(scene.points)),
         "<= 5")

@@ -257,3 +257,28 @@ def test_a_van_with_a_long_bonnet_is_a_van_and_a_car_beside_a_pole_is_not():
     assert guess_shape_class(3.8, 1.75, 1.96, body=1.62) == "Car"  # as tall, but a car's width
     assert guess_shape_class(4.0, 1.95, 3.5, body=1.3) == "Car"  # a pole beside a car
     assert guess_shape_class(4.5, 1.8, 1.95, body=1.9) == "Van"  # tall over most of it
+
+
+def test_a_light_truck_s_cab_and_cargo_body_make_it_a_truck_boxed_as_seen():
+    """A 5.5 m truck with a cab and a cargo body apart (only the chassis between them) is a
+    Truck boxed at its own size; a van of the same length, whose roof runs on, stays a Van."""
+    from latte.oneclick.boxfit import cab_and_body
+
+    along = np.repeat(np.arange(0.0, 5.5, 0.1), 3)
+    rise = np.where((along > 1.5) & (along < 2.0), 1.0, 2.3)  # the gap between cab and body
+    assert cab_and_body(along, rise)
+    assert not cab_and_body(along, np.full(len(along), 2.3))  # a van's roof
+    assert not cab_and_body(along, np.where(along < 1.5, 1.0, np.where(along < 4.0, 1.5, 1.0)))  # a car
+
+    scene = _scene(("Truck", 8.0, -9.0, 0.0, (1.5, 2.3, 2.3)),  # the cab
+                   ("Truck", 4.99, -9.0, 0.0, (3.5, 2.3, 2.4)),  # the cargo body, 0.5 m behind it
+                   ("Truck", 6.0, -9.0, 0.0, (5.5, 2.0, 1.0)),  # the chassis and wheels under both
+                   ("Van", 6.0, 9.0, 0.0, (5.5, 2.0, 2.1)))
+    index = _index(scene.points)
+    truck = Box3D((6.0, -9.0, -0.53), (5.5, 2.3, 2.4), 0.0)
+    result = one_click(index, _click_on(index, scene, 1))
+    assert result.shape_class == "Truck"
+    assert bev_iou(result.box, truck) >= 0.8, result.box
+    assert abs(result.box.size[0] - 5.5) < 0.3 and result.box.size[2] < 2.8, result.box
+    van = one_click(index, _click_on(index, scene, 3))
+    assert van.shape_class == "Van", van.box

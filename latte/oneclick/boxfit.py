@@ -101,6 +101,28 @@ def guess_shape_class(length: float, width: float, height: float,
     return "Van" if wide_van else "Car"
 
 
+def cab_and_body(along: np.ndarray, rise: np.ndarray, config: OneClickConfig = DEFAULT_CONFIG) -> bool:
+    """Whether a vehicle's height profile along its length (points' ``along`` (N,), m, and ``rise``
+    over the bottom (N,)) shows two tall parts apart, a cab and a cargo body: a stretch
+    (``cab_gap_bin`` long) between two parts at least ``cab_part_height`` tall whose top is below
+    ``cab_gap_ratio`` of the lower part's.  A van's roof runs on, a car's cabin is one part."""
+    bins = np.floor((along - along.min()) / config.cab_gap_bin).astype(np.int64)
+    tops = np.full(int(bins.max()) + 1, np.nan)
+    counts = np.bincount(bins, minlength=len(tops))
+    order = np.argsort(bins, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    seen = counts > 0
+    tops[seen] = np.maximum.reduceat(rise[order], starts[seen])
+    for k in np.flatnonzero(seen & (counts >= config.cab_gap_points)):
+        before, after = tops[:k], tops[k + 1:]
+        if not (np.isfinite(before).any() and np.isfinite(after).any()):
+            continue
+        part = min(np.nanmax(before), np.nanmax(after))
+        if part >= config.cab_part_height and tops[k] < config.cab_gap_ratio * part:
+            return True
+    return False
+
+
 def cell_tops(xy: np.ndarray, z: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """The highest ``z`` of each occupied ``cell``-sized bird's-eye cell of (N, 2) ``xy``, and each
     point's cell: ``(tops (C,), cell of each point (N,))``."""
@@ -216,6 +238,12 @@ def fit_box(
         body = body_height(np.column_stack([c, xyz[:, 2]]), bottom, config)
         shape = guess_shape_class(extent.max(), extent.min(), height, config, body, cut)
     prior = config.size_priors.get(shape) if shape is not None else None
+    if label is None and shape in ("Car", "Van") and extent.max() >= config.cab_truck_length \
+            and extent.min() >= config.cab_truck_width and body >= config.cab_part_height \
+            and cab_and_body(c[:, long_axis], xyz[:, 2] - bottom, config):
+        # A cab and a cargo body apart, tall over most of the footprint (not a car merged with a
+        # fence): a light truck, seen whole (both parts), so its own size.
+        shape, prior = "Truck", None
     if prior is not None and extent.max() <= prior[1] + config.one_face_margin \
             and prior[0] > prior[1] + config.one_face_margin:
         # Only one face's worth is seen (a car from behind or in front): which axis

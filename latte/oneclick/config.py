@@ -78,6 +78,14 @@ class OneClickConfig:
     truck_min_body: float = 2.6  # a shorter cluster whose body is this tall is a truck seen end-on
     truck_max_width: float = 3.2  # no truck is wider
     truck_width_end_on: float = 1.8  # a cluster at least this wide and truck_min_body tall is a truck's end
+    # A shorter vehicle this long and wide whose height profile shows a cab and a cargo body apart
+    # (see boxfit.cab_and_body) is a light truck, boxed as seen:
+    cab_truck_length: float = 4.5  # m seen
+    cab_truck_width: float = 2.2  # m seen (vans are 1.9-2.1)
+    cab_gap_bin: float = 0.25  # m: the profile's stretches along the length (a cab stands 0.3-1 m off its body)
+    cab_gap_points: int = 3  # a stretch with fewer points says nothing
+    cab_part_height: float = 1.6  # m over the bottom: both parts at least this tall
+    cab_gap_ratio: float = 0.5  # and the stretch between them lower than this share of the lower one
     line_gap: float = 1.5  # m: a long vehicle's parts in line (tractor, trailer) join across gaps this wide...
     line_margin: float = 0.15  # m: ...when within its width and height plus this,
     line_min_height: float = 0.75  # and at least this share of its height (or cut by the highest beam)

@@ -79,6 +79,10 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     upper surface (a vehicle shows the LiDAR its sides and roof, a bush or a tree scatters points
     through its volume)."""
     length, width, height = priors[label]
+    if label == "Truck" and box.size[0] < config.truck_length[0]:
+        # Shorter than a truck's prior can complete: one-click saw a light truck's cab and cargo
+        # body apart (boxfit.cab_and_body); it is as big as a van.
+        length, width, height = priors["Van"]
     err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
     rise = float(np.ptp(xyz[:, 2]))  # the height the points show, before the prior completed the box
     err[2] = max(err[2], abs(math.log(max(min(rise, height), 0.05) / height)))
