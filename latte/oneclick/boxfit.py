@@ -36,8 +36,15 @@ def fit_yaw(
     ``"closeness"`` (Zhang et al.) the one maximising the sum of inverse distances
     (each at least ``floor``), which holds up better when one face dominates.
     """
-    if criterion not in ("closeness", "variance"):  # "both" is fit_box's choice between them
-        raise ValueError(f"criterion must be 'closeness' or 'variance', got {criterion!r}")
+    return fit_yaws(xy, steps, sensor, (criterion,), floor)[0]
+
+
+def fit_yaws(xy: np.ndarray, steps: int, sensor: tuple[float, float], criteria: tuple[str, ...],
+             floor: float = 0.1) -> list[float]:
+    """:func:`fit_yaw`'s orientation under each of ``criteria``, the distances measured once."""
+    for criterion in criteria:
+        if criterion not in ("closeness", "variance"):  # "both" is fit_box's choice between them
+            raise ValueError(f"criterion must be 'closeness' or 'variance', got {criterion!r}")
     theta = np.arange(steps) * (np.pi / 2 / steps)
     e1 = np.stack([np.cos(theta), np.sin(theta)])  # (2, A)
     e2 = np.stack([-np.sin(theta), np.cos(theta)])
@@ -45,12 +52,16 @@ def fit_yaw(
     s = np.asarray(sensor)
     d1 = np.abs(c1 - _near_faces(c1, s @ e1)[:, None])
     d2 = np.abs(c2 - _near_faces(c2, s @ e2)[:, None])
-    if criterion == "closeness":
-        score = (1.0 / np.maximum(np.minimum(d1, d2), floor)).sum(axis=1)
-        return float(theta[int(np.argmax(score))])
-    on1 = d1 <= d2
-    cost = _masked_var(d1, on1) + _masked_var(d2, ~on1)
-    return float(theta[int(np.argmin(cost))])
+    out = []
+    for criterion in criteria:
+        if criterion == "closeness":
+            score = (1.0 / np.maximum(np.minimum(d1, d2), floor)).sum(axis=1)
+            out.append(float(theta[int(np.argmax(score))]))
+        else:
+            on1 = d1 <= d2
+            cost = _masked_var(d1, on1) + _masked_var(d2, ~on1)
+            out.append(float(theta[int(np.argmin(cost))]))
+    return out
 
 
 def _rectangle_area(xy: np.ndarray, theta: float) -> float:
@@ -215,9 +226,7 @@ def fit_box(
     sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this
     if config.yaw_criterion == "both":
         # Each criterion fails where the other holds: keep the one whose rectangle is tighter.
-        candidates = [
-            fit_yaw(sample, config.yaw_steps, sensor, c, config.closeness_floor) for c in ("variance", "closeness")
-        ]
+        candidates = fit_yaws(sample, config.yaw_steps, sensor, ("variance", "closeness"), config.closeness_floor)
         theta = min(candidates, key=lambda t: _rectangle_area(sample, t))
     else:
         theta = fit_yaw(sample, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
