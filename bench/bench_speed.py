@@ -59,7 +59,7 @@ def _label_clicks(ref, index: FrameIndex) -> np.ndarray:
 
 
 def row(name: str, value: float, target: str = "", note: str = "") -> None:
-    print(f"  {name:<58}{value:8.2f} ms  {target:<8}{note}")
+    print(f"  {name:<58}{value:8.2f} ms  {target:<10}{note}")
 
 
 def main() -> None:
@@ -83,7 +83,7 @@ def main() -> None:
         for name, said_no in (("answered", False), ("refused (walls, trees, clutter)", True)):
             ms = [t for t, r in zip(any_ms, refused, strict=True) if r == said_no]
             if ms:
-                row(f"  of them {name} ({len(ms)})", statistics.median(ms), "<= 20 p90" if said_no else "",
+                row(f"  of them {name} ({len(ms)})", statistics.median(ms), "p90 <= 20" if said_no else "",
                     f"90th percentile {np.percentile(ms, 90):.1f}")
     scene = make_scene(1)
     row(f"ground removal, synthetic ({len(scene.points)} pts)", median_ms(lambda: segment_ground(scene.points)),
