@@ -1,6 +1,6 @@
 """An annotator's effort on synthetic sequences: object-frames per correcting action.
 
-    python bench/bench_effort.py [--seeds 1,2,3] [--frames 10]
+    python bench/bench_effort.py [--seeds 1,2,3,4,5,6] [--frames 10]
 
 The protocol: frame 0 starts from the tool's whole-frame proposals (camera masks from
 the recording's masks files, as the page's "propose all"); every later frame starts
@@ -10,7 +10,8 @@ under 0.7 against the truth, or the wrong class), each object missing (one a-cli
 each box extra (one delete), and the frame is saved corrected.  Objects count when they
 leave at least 30 points.  The figure is object-frames per action (LATTE's own level is
 about 7; the target is 20).  For comparison the same sequences started with one a-click
-per object in frame 0 (no proposals; each click counts as an action).
+per object in frame 0 (no proposals; each click counts as an action).  Six seeds by default:
+with three (1-3, the figure up to session 7) one scene's luck moves it by a third.
 
 Tracking proposes the objects that entered a frame (as `N` does in the page); the row "tracking
 alone" leaves that out.  Strictly, a box on an object that leaves 1-29 points is extra (and
@@ -152,7 +153,7 @@ def run(seed: int, n_frames: int, start: str, tmp: Path, newcomers: bool = True,
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", default="1,2,3")
+    parser.add_argument("--seeds", default="1,2,3,4,5,6")
     parser.add_argument("--frames", type=int, default=10)
     parser.add_argument("--verbose", action="store_true", help="the actions of every frame")
     args = parser.parse_args()

@@ -86,8 +86,16 @@ class SceneObject:
         return self.label in SIZES
 
     def parts(self) -> list[Box3D]:
-        """The solid boxes the object is made of (vehicles: body + cabin)."""
+        """The solid boxes the object is made of (vehicles: body + cabin; cyclists: bicycle + rider)."""
         b = self.box
+        if self.label == "Cyclist":
+            # The bicycle (wheels, frame, the rider's legs) the whole length, the rider's body over
+            # its middle: a cyclist is narrower at the top than its bicycle is long.
+            l, w, h = b.size
+            low = 0.55 * h
+            return [Box3D((b.center[0], b.center[1], b.bottom_z + low / 2), (l, 0.5 * w, low), b.yaw),
+                    Box3D((b.center[0], b.center[1], b.bottom_z + low + (h - low) / 2), (0.35 * l, w, h - low),
+                          b.yaw)]
         if self.label not in ("Car", "Van"):
             return [b]
         l, w, h = b.size
@@ -196,15 +204,18 @@ def render_scene(
             closer = t < best
             best[closer] = t[closer]
             hit_id[closer] = obj.id
+    # Every ray draws its dropout and noises whatever it hits, so that a change to one object (or one
+    # frame) leaves the other objects' points (and the later frames' noise) as they were.
     keep = np.isfinite(best) & (best < lidar.max_range) & (rng.random(len(best)) >= lidar.dropout)
     rng_noise = rng.normal(0.0, lidar.range_noise, size=len(best))
+    reflect_noise = rng.normal(0.0, 0.05, size=len(best))[keep]
     t = best[keep] + rng_noise[keep]
     xyz = directions[keep] * t[:, None]
     ids = hit_id[keep]
     reflect = np.full(len(ids), 0.25, dtype=np.float64)
     for obj in objects:
         reflect[ids == obj.id] = obj.reflectance
-    reflect = np.clip(reflect + rng.normal(0, 0.05, size=len(ids)), 0, 1)
+    reflect = np.clip(reflect + reflect_noise, 0, 1)
     points = np.column_stack([xyz, reflect]).astype(np.float32)
     image, masks = render_camera(objects, calibration, ground)
     return Scene(points, ids, list(objects), calibration, image, masks, ground)
@@ -329,19 +340,42 @@ def make_sequence(seed: int = 0, n_frames: int = 10, n_objects: int = 8, dt: flo
     ``hidden`` maps a frame index to object ids that leave no points or pixels there
     (as when something passes in front): they stay in the scene's truth.
     """
+    rng, ground, frames = sequence_layout(seed, n_frames, n_objects, dt)
+    scenes = []
+    for frame, placed in enumerate(frames):
+        gone = (hidden or {}).get(frame, set())
+        scene = render_scene([o for o in placed if o.id not in gone], rng, lidar, ground)
+        scene.objects = list(placed)
+        scenes.append(scene)
+    return scenes
+
+
+def sequence_layout(seed: int = 0, n_frames: int = 10, n_objects: int = 8, dt: float = 0.1
+                    ) -> tuple[np.random.Generator, GroundShape, list[list[SceneObject]]]:
+    """:func:`make_sequence`'s objects in every frame, before rendering: ``(rng, ground, frames)``,
+    the generator left where rendering goes on drawing.  Nothing drives through the wall or
+    through another object: a mover whose path would (the latest first, until no paths cross)
+    waits where it is for the whole sequence."""
     rng = np.random.default_rng(seed)
     ground = GroundShape(slope=(float(rng.uniform(-0.015, 0.015)), float(rng.uniform(-0.01, 0.01))))
     objects = random_objects(rng, ground, n_objects)
     motions = _motions(objects, rng)
-    state = {
-        o.id: (o.box.center[0], o.box.center[1], o.box.yaw, motions[o.id].speed) for o in objects if o.id in motions
-    }
-    scenes = []
-    for frame in range(n_frames):
-        gone = (hidden or {}).get(frame, set())
-        scene = render_scene([o for o in objects if o.id not in gone], rng, lidar, ground)
-        scene.objects = list(objects)
-        scenes.append(scene)
+    while True:
+        frames = _paths(objects, motions, ground, n_frames, dt)
+        crossing = _crossing(frames, motions)
+        if crossing is None:
+            return rng, ground, frames
+        motions[crossing] = Motion(0.0)
+
+
+def _paths(objects: list[SceneObject], motions: dict[int, Motion], ground: GroundShape, n_frames: int,
+           dt: float) -> list[list[SceneObject]]:
+    """Every frame's objects, each moved along its motion."""
+    state = {o.id: (o.box.center[0], o.box.center[1], o.box.yaw, motions[o.id].speed) for o in objects
+             if o.id in motions}
+    frames = []
+    for _ in range(n_frames):
+        frames.append(objects)
         moved = []
         for obj in objects:
             if obj.id not in state:
@@ -356,7 +390,20 @@ def make_sequence(seed: int = 0, n_frames: int = 10, n_objects: int = 8, dt: flo
             state[obj.id] = (x, y, yaw, v)
             moved.append(replace(obj, box=on_ground(ground, obj.label, x, y, yaw, size=obj.box.size)))
         objects = moved
-    return scenes
+    return frames
+
+
+def _crossing(frames: list[list[SceneObject]], motions: dict[int, Motion]) -> int | None:
+    """The id of the latest moving object whose box overlaps another's (or the wall) in some frame."""
+    found = None
+    for placed in frames:
+        for i, a in enumerate(placed):
+            for b in placed[i + 1:]:
+                if bev_iou(a.box, b.box) > 0:
+                    movers = [o.id for o in (a, b) if motions.get(o.id, Motion(0.0)).speed > 0]
+                    if movers:
+                        found = max(movers + ([found] if found is not None else []))
+    return found
 
 
 def _coco_instances(scene: Scene, frame_id: str, image_name: str) -> dict:

@@ -282,3 +282,21 @@ def test_a_light_truck_s_cab_and_cargo_body_make_it_a_truck_boxed_as_seen():
     assert abs(result.box.size[0] - 5.5) < 0.3 and result.box.size[2] < 2.8, result.box
     van = one_click(index, _click_on(index, scene, 3))
     assert van.shape_class == "Van", van.box
+
+
+@pytest.mark.parametrize("x", [15.0, 35.0])
+def test_a_van_seen_squarely_from_behind_is_a_van_and_a_cyclist_a_cyclist(x):
+    """A van's rear, seen squarely, is as wide as a cyclist is long and as thin: it is tall and low
+    all across, where a cyclist's rider is over the middle of the bicycle only.  A sign board on
+    a post has those extents too and is no class at all."""
+    from latte.oneclick.boxfit import guess_shape_class
+
+    scene = _scene(("Van", x, 0.0, 0.0, (5.0, 2.0, 2.1)), ("Cyclist", x, 6.0, 0.0, (1.8, 0.6, 1.75)))
+    index = _index(scene.points)
+    van = one_click(index, _click_on(index, scene, 0))
+    assert van.shape_class == "Van" and bev_iou(van.box, scene.objects[0].box) >= 0.85, van.box
+    cyclist = one_click(index, _click_on(index, scene, 1))
+    assert cyclist.shape_class == "Cyclist" and bev_iou(cyclist.box, scene.objects[1].box) >= 0.7, cyclist.box
+    assert guess_shape_class(1.8, 0.3, 2.7, body=2.6, profile=(1.0, 0.1)) is None  # a sign board
+    assert guess_shape_class(1.8, 0.3, 2.0, body=2.0, profile=(1.0, 1.0)) == "Van"  # a van's rear
+    assert guess_shape_class(1.8, 0.5, 1.75, body=1.1, profile=(0.35, 1.0)) == "Cyclist"

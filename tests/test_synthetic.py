@@ -67,3 +67,34 @@ def test_written_recording_reads_back(tmp_path):
     assert len(points) > 50_000
     assert Box3D(objects[0]["center"], objects[0]["size"], objects[0]["yaw"]).contains(points).any()
     assert make_demo_data(tmp_path / "demo", frames=2) == tmp_path / "demo"  # a second call reuses it
+
+
+def test_nothing_drives_through_the_wall_or_another_object():
+    """Sequences' paths: no two boxes (the wall's included) overlap in any frame; a mover that would
+    cross one waits where it is (seed 1's car 0 heads into the wall at 8 m/s)."""
+    from latte.geometry import bev_iou
+    from latte.synthetic import sequence_layout
+
+    for seed in range(10):
+        _, _, frames = sequence_layout(seed, n_frames=10)
+        for placed in frames:
+            assert all(bev_iou(a.box, b.box) == 0 for i, a in enumerate(placed) for b in placed[i + 1:]), seed
+    _, _, frames = sequence_layout(1, n_frames=10)
+    first, last = ({o.id: o.box.center for o in f} for f in (frames[0], frames[-1]))
+    assert first[0] == last[0]  # it waits
+    assert sum(first[k] != last[k] for k in first) >= 5  # the others move
+
+
+def test_one_object_more_leaves_the_others_points_alone():
+    """Every ray draws its noise whatever it hits: adding an object changes no other object's points
+    (where it does not hide them), nor the next frame's noise."""
+    from latte.synthetic import GroundShape, SceneObject, on_ground, render_scene
+
+    ground = GroundShape()
+    car = SceneObject(0, "Car", on_ground(ground, "Car", 12.0, -4.0, 0.3), track_id=0)
+    extra = SceneObject(1, "Van", on_ground(ground, "Van", -15.0, 8.0, 1.0), track_id=1)
+    rng_a, rng_b = np.random.default_rng(3), np.random.default_rng(3)
+    alone, both = render_scene([car], rng_a, ground=ground), render_scene([car, extra], rng_b, ground=ground)
+    assert np.array_equal(alone.points[alone.point_ids == 0], both.points[both.point_ids == 0])
+    assert (both.point_ids == 1).sum() > 100
+    assert np.array_equal(rng_a.random(5), rng_b.random(5))

@@ -79,14 +79,17 @@ def _masked_var(d: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 def guess_shape_class(length: float, width: float, height: float,
                       config: OneClickConfig = DEFAULT_CONFIG, body: float | None = None,
-                      top_cut: bool = False) -> str | None:
+                      top_cut: bool = False, profile: tuple[float, float] | None = None) -> str | None:
     """Guess which size prior fits a cluster's observed extent (metres), or None for no prior.
 
     ``length`` and ``width`` are the longer and shorter footprint extents, ``height`` the
     top's above the bottom and ``body`` the height profile's (:func:`body_height`; the
     height when not given): a van is tall over most of its footprint, a car beside a pole
     or a fence only in a few cells.  ``top_cut``: the top is at the highest beam, so the
-    object is taller than seen (a long one near the sensor is a truck or a bus).
+    object is taller than seen (a long one near the sensor is a truck or a bus).  ``profile``:
+    how much of its length its tall and its low points span (:func:`spans`), which tells a
+    cyclist (the rider over the middle only) from a vehicle's end seen squarely and a sign board;
+    unchecked (a cyclist's) when not given.
     """
     c = config
     body = height if body is None else body
@@ -102,7 +105,12 @@ def guess_shape_class(length: float, width: float, height: float,
         return "Pedestrian"
     if c.cyclist_length[0] <= length <= c.cyclist_length[1] and width <= c.cyclist_max_width \
             and height >= c.cyclist_min_height:
-        return "Cyclist"
+        tall, low = (0.0, 1.0) if profile is None else profile
+        if tall <= c.cyclist_max_tall:
+            return "Cyclist"  # the rider over the middle of the bicycle only
+        if low < c.cyclist_max_tall:
+            return None  # tall all across but standing on a post: a sign board
+        # As tall and as low all across: a vehicle's end seen squarely (a van's rear).
     if body >= c.truck_min_body and width >= c.truck_width_end_on:
         return "Truck"  # seen end-on: the length is hidden, the height and width are a truck's
     if body >= c.van_min_height:
@@ -110,6 +118,20 @@ def guess_shape_class(length: float, width: float, height: float,
     # Wider than cars are, as tall as a van and not low in body: a van whose bonnet is long.
     wide_van = width >= c.van_min_width and height >= c.van_min_height and body >= c.van_min_body
     return "Van" if wide_van else "Car"
+
+
+def spans(along: np.ndarray, rise: np.ndarray, height: float,
+          config: OneClickConfig = DEFAULT_CONFIG) -> tuple[float, float]:
+    """How much of a cluster's length (its points' ``along`` (N,), m) its tall points (rising over the
+    bottom (N,) to ``cyclist_tall`` of its ``height``) span, and how much its low ones (up to
+    ``cyclist_low`` of it) do.  A cyclist's rider is over the middle of the bicycle, whose wheels
+    run its length; a van's rear, seen squarely, is tall and low all across; a sign board stands
+    on a post."""
+    span = float(np.ptp(along))
+    out = []
+    for part in (rise >= config.cyclist_tall * height, rise <= config.cyclist_low * height):
+        out.append(float(np.ptp(along[part])) / span if part.any() and span > 0 else 1.0)
+    return out[0], out[1]
 
 
 def cab_and_body(along: np.ndarray, rise: np.ndarray, config: OneClickConfig = DEFAULT_CONFIG) -> bool:
@@ -245,7 +267,8 @@ def fit_box(
         shape = label
     else:
         body = body_height(np.column_stack([c, xyz[:, 2]]), bottom, config)
-        shape = guess_shape_class(extent.max(), extent.min(), height, config, body, cut)
+        shape = guess_shape_class(extent.max(), extent.min(), height, config, body, cut,
+                                  spans(c[:, long_axis], xyz[:, 2] - bottom, height, config))
     prior = config.size_priors.get(shape) if shape is not None else None
     if label is None and shape in ("Car", "Van") and extent.max() >= config.cab_truck_length \
             and extent.min() >= config.cab_truck_width and body >= config.cab_part_height \

@@ -69,7 +69,10 @@ class OneClickConfig:
     pedestrian_min_height: float = 1.45  # ...and it is at least this tall (lower small clusters are vehicles in part)
     cyclist_length: tuple[float, float] = (1.2, 2.2)  # a cyclist is this long,
     cyclist_max_width: float = 0.8  # at most this wide,
-    cyclist_min_height: float = 1.6  # and at least this tall
+    cyclist_min_height: float = 1.45  # and at least this tall, the rider over the middle only: the points
+    cyclist_tall: float = 0.75  # rising to this share of its height span at most
+    cyclist_max_tall: float = 0.6  # this share of its length (a van's rear, seen squarely, all of it;
+    cyclist_low: float = 0.4  # and its points up to this share of its height too, a sign board's not)
     van_min_height: float = 1.85  # a vehicle whose body (see body_quantile) is this tall is a van, else a car,
     van_min_width: float = 1.9  # and so is one seen this wide (KITTI's cars are 1.6 +- 0.1 m) with its top
     van_min_body: float = 1.5  # van_min_height tall and its body at least this (a car is lower over most cells)
