@@ -100,7 +100,7 @@ def real() -> None:
             result = one_click(first, xyz[k])
         except NoObjectError:
             continue
-        if result.shape_class in ("Car", "Van") and len(result.point_indices) >= 50 and all(
+        if result.shape_class in ("Car", "Van", "Truck") and len(result.point_indices) >= 50 and all(
                 bev_iou(result.box, b) < 0.1 for b in boxes):
             boxes.append(result.box)
             labels.append(result.shape_class)
