@@ -361,3 +361,22 @@ def test_a_far_car_s_rear_read_as_its_side_does_not_turn_the_track():
     (box,) = [b for b in result.boxes if b.track_id == 12]
     assert math.dist(box.box.center[:2], after.box.center[:2]) <= 0.3, box.box
     assert abs(math.remainder(box.box.yaw - after.box.yaw, math.pi)) <= 0.1
+
+
+
+def test_a_prediction_holds_the_points_on_its_faces_that_noise_put_just_outside():
+    """A van's near side seen from the sensor: its points lie on the predicted box's face, half of
+    them just outside by range noise.  A re-fit box slid 0.6 m along the side (its rear hidden)
+    puts its face at their outer extreme.  The prediction holds them as well as the slid box does."""
+    from latte.tracking.propagate import TrackingConfig, _prediction_holds
+
+    rng = np.random.default_rng(0)
+    predicted = Box3D((24.0, 10.4, -0.6), (5.0, 2.0, 2.1), 0.0)
+    side = np.column_stack([rng.uniform(21.6, 26.4, 300), 9.4 + rng.normal(0, 0.03, 300),
+                            rng.uniform(-1.5, 0.3, 300)])  # the near side, y = 9.4
+    slid = Box3D((24.6, 10.4 + (side[:, 1].min() - 9.4), -0.6), (5.0, 2.0, 2.1), 0.0)
+    config = TrackingConfig()
+    assert _prediction_holds(predicted, slid, side, config)
+    assert not _prediction_holds(predicted, slid, side, replace(config, holds_margin=0.0))  # before
+    elsewhere = side + np.array([3.0, 0.0, 0.0])  # points the prediction does not hold
+    assert not _prediction_holds(predicted, Box3D((27.0, 10.4, -0.6), (5.0, 2.0, 2.1), 0.0), elsewhere, config)

@@ -50,6 +50,7 @@ class TrackingConfig:
     refit_better_points: int = 5  # prediction, and this many more
     refit_enough: float = 0.6  # a box holding this share of them ends the search
     prediction_holds: float = 0.98  # a prediction holding this share of what the re-fit box holds stays put
+    holds_margin: float = 0.1  # m: (both boxes grown by this: a face's points lie half out by noise)
     # With proposals, an object that entered the frame is added when its proposal is scored at least
     # new_object_score, holds new_object_points (fainter ones wait until they are better seen: a box
     # on 20 points is mostly wrong and the next frames show more), and no box there covers more than
@@ -186,6 +187,16 @@ def _left_part_occupied(index: FrameIndex, predicted: Box3D, fitted: Box3D, conf
     return int(np.count_nonzero(left)) >= max(config.occupied_points, config.occupied_share * inside)
 
 
+def _prediction_holds(predicted: Box3D, fitted: Box3D, members: np.ndarray, config: TrackingConfig) -> bool:
+    """Whether ``predicted`` holds ``prediction_holds`` of the (K, 3) object points that the re-fit
+    box (at the prediction's size) holds, both grown by ``holds_margin``: the points on a face lie
+    on the box's side, half of them just outside by noise."""
+    inside_fit = np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(
+        members, margin=config.holds_margin))
+    inside = np.count_nonzero(predicted.contains(members, margin=config.holds_margin))
+    return bool(inside >= config.prediction_holds * inside_fit)
+
+
 def _edge_on_follows_prediction(fitted: Box3D, predicted: Box3D, members: np.ndarray,
                                 config: TrackingConfig) -> Box3D:
     """Along an axis whose faces the sensor sees edge-on (a car side-on: its ends), the points do
@@ -282,8 +293,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     fitted = best
     # A box placed by the faces it sees slides where a face is hidden (a parked car behind covers a
     # van's rear): where the prediction holds the object's points as well, it is the better place.
-    inside_fit = np.count_nonzero(Box3D(fitted.center, predicted.size, fitted.yaw).contains(members))
-    holds = np.count_nonzero(predicted.contains(members)) >= config.prediction_holds * inside_fit
+    holds = _prediction_holds(predicted, fitted, members, config)
     # Seen once, the prediction is the old place; it stands only where the part of it the fit
     # left is hidden from the sensor by something nearer (a parked car behind a van): where that
     # part is in plain view and empty, the object has moved.  And for every track it stands where
