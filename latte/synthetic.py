@@ -395,15 +395,9 @@ def _paths(objects: list[SceneObject], motions: dict[int, Motion], ground: Groun
 
 def _crossing(frames: list[list[SceneObject]], motions: dict[int, Motion]) -> int | None:
     """The id of the latest moving object whose box overlaps another's (or the wall) in some frame."""
-    found = None
-    for placed in frames:
-        for i, a in enumerate(placed):
-            for b in placed[i + 1:]:
-                if bev_iou(a.box, b.box) > 0:
-                    movers = [o.id for o in (a, b) if motions.get(o.id, Motion(0.0)).speed > 0]
-                    if movers:
-                        found = max(movers + ([found] if found is not None else []))
-    return found
+    crossing = {o.id for placed in frames for i, a in enumerate(placed) for b in placed[i + 1:]
+                if bev_iou(a.box, b.box) > 0 for o in (a, b) if motions.get(o.id, Motion(0.0)).speed > 0}
+    return max(crossing, default=None)
 
 
 def _coco_instances(scene: Scene, frame_id: str, image_name: str) -> dict:

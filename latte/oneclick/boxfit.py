@@ -140,13 +140,11 @@ def cab_and_body(along: np.ndarray, rise: np.ndarray, config: OneClickConfig = D
     (``cab_gap_bin`` long) between two parts at least ``cab_part_height`` tall whose top is below
     ``cab_gap_ratio`` of the lower part's.  A van's roof runs on, a car's cabin is one part."""
     bins = np.floor((along - along.min()) / config.cab_gap_bin).astype(np.int64)
-    tops = np.full(int(bins.max()) + 1, np.nan)
-    counts = np.bincount(bins, minlength=len(tops))
-    order = np.argsort(bins, kind="stable")
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    seen = counts > 0
-    tops[seen] = np.maximum.reduceat(rise[order], starts[seen])
-    for k in np.flatnonzero(seen & (counts >= config.cab_gap_points)):
+    counts = np.bincount(bins)
+    tops = np.full(len(counts), -np.inf)
+    np.maximum.at(tops, bins, rise)
+    tops[counts == 0] = np.nan  # a stretch without points says nothing
+    for k in np.flatnonzero(counts >= config.cab_gap_points):
         before, after = tops[:k], tops[k + 1:]
         if not (np.isfinite(before).any() and np.isfinite(after).any()):
             continue
@@ -267,12 +265,13 @@ def fit_box(
         shape = label
     else:
         body = body_height(np.column_stack([c, xyz[:, 2]]), bottom, config)
+        along, rise = c[:, long_axis], xyz[:, 2] - bottom  # the height profile along the length
         shape = guess_shape_class(extent.max(), extent.min(), height, config, body, cut,
-                                  spans(c[:, long_axis], xyz[:, 2] - bottom, height, config))
+                                  spans(along, rise, height, config))
     prior = config.size_priors.get(shape) if shape is not None else None
     if label is None and shape in ("Car", "Van") and extent.max() >= config.cab_truck_length \
             and extent.min() >= config.cab_truck_width and body >= config.cab_part_height \
-            and cab_and_body(c[:, long_axis], xyz[:, 2] - bottom, config):
+            and cab_and_body(along, rise, config):
         # A cab and a cargo body apart, tall over most of the footprint (not a car merged with a
         # fence): a light truck, seen whole (both parts), so its own size.
         shape, prior = "Truck", None

@@ -117,26 +117,28 @@ def _clear(a: Box3D, b: Box3D) -> bool:
     return not _may_overlap(a, b) or bev_iou(a, b) == 0.0
 
 
+def _in_box(index: FrameIndex, box: Box3D) -> np.ndarray:
+    """The object-array positions of the frame's non-ground points in ``box``, tested on the points
+    its KD-tree ball holds (heights count half in the tree: the ball holds the box)."""
+    if len(index.object_xyz) == 0:
+        return np.zeros(0, dtype=np.intp)
+    ball = index.near(np.asarray(box.center), float(np.linalg.norm(box.size)) / 2)
+    return ball[box.contains(index.object_xyz[ball])] if len(ball) else ball
+
+
 def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     """How many of the frame's non-ground points lie in ``box`` grown by ``margin`` on every side."""
-    if len(index.object_xyz) == 0:
-        return 0
-    grown = Box3D(box.center, tuple(s + 2 * margin for s in box.size), box.yaw)
-    near = index.near(np.asarray(box.center), float(np.linalg.norm(grown.size)) / 2)
-    return int(np.count_nonzero(grown.contains(index.object_xyz[near]))) if len(near) else 0
+    return len(_in_box(index, Box3D(box.center, tuple(s + 2 * margin for s in box.size), box.yaw)))
 
 
 def _outside(index: FrameIndex, positions: np.ndarray, boxes: list[Box3D]) -> np.ndarray:
-    """``positions`` (object-array) less those inside any of ``boxes``; each box is tested on the
-    points its KD-tree ball holds (heights count half in the tree: the ball holds the box), not on
-    all of ``positions``."""
+    """``positions`` (object-array) less those inside any of ``boxes`` (each tested on its own ball,
+    not on all of ``positions``)."""
     if not boxes or not len(positions):
         return positions
     inside = np.zeros(len(index.object_xyz), dtype=bool)
     for box in boxes:
-        ball = index.near(np.asarray(box.center), float(np.linalg.norm(box.size)) / 2)
-        if len(ball):
-            inside[ball[box.contains(index.object_xyz[ball])]] = True
+        inside[_in_box(index, box)] = True
     return positions[~inside[positions]]
 
 
