@@ -9,8 +9,11 @@ after 10 uncorrected steps, how many tracks are within 0.5 m.  Real KITTI raw
 to frame 29 as the page does (saved boxes with the class one-click proposed,
 ``propagate_frames``), never corrected, without poses and with KISS-ICP odometry poses;
 survival (re-found on the points, not predicted) and drift from a fresh one-click at the
-tracked place, of the track's class (the target's figure) and guessing the class again.
-Speed: 20 boxes from one keyframe each into the next frame.
+tracked place, of the track's class (the target's figure) and guessing the class again;
+the hand-checked reference boxes of frames 0, 10 and 20 tracked to a later reference frame
+and compared with its reference boxes.
+Speed: 20 tracks of the raw drive into the next frame, seen once (the step into frame 1)
+and with a velocity (the step into frame 29).
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from __future__ import annotations
 import math
 import statistics
 import tempfile
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +32,7 @@ from latte.dataset import Dataset, load_points
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick import NoObjectError, one_click
+from latte.reference import RAW_REFERENCE, matched, reference_frames
 from latte.store import AnnotationStore
 from latte.synthetic import make_sequence
 from latte.tracking.ego import transform_box
@@ -80,18 +85,11 @@ def synthetic() -> None:
     print(f"  after 10 uncorrected steps: {within}/{tracks_n} tracks within 0.5 m of the truth")
 
 
-def real() -> None:
-    found = [(s, r) for s, r in real_frames() if s.layout == "kitti_raw"]
-    if not found:
-        return
-    seq = found[0][0]
-    dataset = Dataset.discover(KITTI_DATA)
-    refs = list(seq.frames)
-    indexes = {r.frame_id: _index(load_points(r.velodyne)) for r in refs}
-    # Vehicles of frame 0: one-click on a grid of seeds in front, keep distinct vehicle-sized boxes.
-    first = indexes[refs[0].frame_id]
+def vehicles(first) -> tuple[list[Box3D], list[str]]:
+    """The vehicles of frame 0: one-click on a grid of seeds in front, distinct vehicle-sized boxes,
+    and the class one-click proposed for each (which the page saves with the box)."""
     boxes: list[Box3D] = []
-    labels: list[str] = []  # the class one-click proposed for each, which the page saves with the box
+    labels: list[str] = []
     xyz = first.object_xyz
     height = xyz[:, 2] - first.ground_model.ground_z(xyz[:, :2])
     candidates = np.flatnonzero((np.hypot(xyz[:, 0], xyz[:, 1]) < 40) & (height > 0.5) & (height < 1.5))
@@ -104,6 +102,19 @@ def real() -> None:
                 bev_iou(result.box, b) < 0.1 for b in boxes):
             boxes.append(result.box)
             labels.append(result.shape_class)
+    return boxes, labels
+
+
+def real() -> None:
+    found = [(s, r) for s, r in real_frames() if s.layout == "kitti_raw"]
+    if not found:
+        return
+    seq = found[0][0]
+    dataset = Dataset.discover(KITTI_DATA)
+    refs = list(seq.frames)
+    indexes = {r.frame_id: _index(load_points(r.velodyne)) for r in refs}
+    first = indexes[refs[0].frame_id]
+    boxes, labels = vehicles(first)
     print(f"real KITTI raw, {len(boxes)} vehicles one-clicked in frame 0, propagated frame by frame to frame "
           f"{len(refs) - 1}, never corrected (issue 14's target: >= 10 of 11 re-found, median drift <= 0.3 m)")
     odometry = odometry_poses(seq)
@@ -147,14 +158,98 @@ def real() -> None:
                 print(f"  {'':<20} in the world: {len(still)} of the {len(alive)} stayed within 0.5 m of their frame-0 "
                       f"box (parked), median {statistics.median(still):.2f} m; the others moved "
                       + ", ".join(f"{m:.1f}" for m in moved if m >= 0.5) + " m")
-    # Speed: 20 boxes one frame, tracks with a velocity (seen in two frames) and seen once.
-    sample = (boxes * 2)[:20]
-    for name, history in (("tracks with a velocity", lambda b: [(-PERIOD, b), (0.0, b)]),
-                          ("tracks seen once", lambda b: [(0.0, b)])):
-        tracks = {t: (BoxAnnotation(f"v{t}", b, "Car", track_id=t), history(b)) for t, b in enumerate(sample)}
-        ms = median_ms(lambda tracks=tracks: propagate(tracks, PERIOD, last, []), repeat=15, warmup=2)
-        print(f"speed: propagating 20 boxes one frame, {name:<24} {ms:7.1f} ms median   target <= 60")
+    against_reference(dataset, seq, refs, indexes, odometry)
+    speed(dataset, seq, refs, indexes, boxes, labels, odometry)
 
+
+def against_reference(dataset, seq, refs, indexes, poses) -> None:
+    """The hand-checked reference boxes of one frame (frames 0, 10 and 20), tracked with odometry
+    poses, never corrected, to a later reference frame and matched there one to one (BEV IoU >=
+    0.1) with its reference boxes: how many are within 0.3 m and BEV IoU 0.7 of them."""
+    path = RAW_REFERENCE / f"{seq.id}.json"
+    if not path.is_file():
+        return
+    reference = reference_frames(path)
+    ids = [r.frame_id for r in refs]
+    for a, b in ((0, 10), (10, 20), (0, 20)):
+        if ids[a] not in reference or ids[b] not in reference:
+            continue
+        with tempfile.TemporaryDirectory() as tmp:
+            store = AnnotationStore(Path(tmp))
+            start = reference[ids[a]]
+            tids = store.allocate_track_ids(seq.id, len(start))
+            store.save(seq.id, ids[a], 0, [BoxAnnotation(f"r{t}", box, label, track_id=t, verified=True)
+                                          for t, (label, box) in zip(tids, start, strict=True)])
+            for t in range(a + 1, b + 1):
+                result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id, ids[t - 1], ids[t],
+                                          poses=poses)
+                store.save(seq.id, ids[t], 0, result.boxes)
+            final = [x for x in store.load(seq.id, ids[b]).boxes if not x.attributes.get("predicted")]
+        truth = [box for _, box in reference[ids[b]]]
+        pairs = matched([x.box for x in final], truth, 0.1)
+        dist = [math.dist(final[i].box.center[:2], truth[j].center[:2]) for i, j in pairs]
+        ious = [bev_iou(final[i].box, truth[j]) for i, j in pairs]
+        good = sum(1 for d, iou in zip(dist, ious, strict=True) if d <= 0.3 and iou >= 0.7)
+        print(f"  reference boxes of frame {a} tracked to frame {b}: {len(final)} of {len(start)} re-found, "
+              f"{len(pairs)} match one of its {len(truth)} reference boxes, {good} within 0.3 m and BEV 0.7; "
+              f"median distance {statistics.median(dist) if dist else float('nan'):.2f} m, mean BEV "
+              f"{np.mean(ious) if ious else float('nan'):.3f}")
+
+
+def speed(dataset, seq, refs, indexes, boxes, labels, poses) -> list:
+    """Propagating 20 boxes one frame as the page does, timed in-process (``propagate`` alone, as
+    ``propagate_frames`` calls it; reading the store and moving boxes through the poses aside):
+    20 distinct objects one-clicked in frame 0 (the vehicles above, then any other object
+    one-click boxes) tracked with odometry poses to frame 29; the step into frame 1 (tracks seen
+    once) and the step into frame 29 (tracks with five frames of history, a velocity).  Returns
+    the arguments of every step's ``propagate``."""
+    first = indexes[refs[0].frame_id]
+    boxes, labels = list(boxes), list(labels)
+    xyz = first.object_xyz
+    height = xyz[:, 2] - first.ground_model.ground_z(xyz[:, :2])
+    candidates = np.flatnonzero((np.hypot(xyz[:, 0], xyz[:, 1]) < 40) & (height > 0.3) & (height < 1.5))
+    for k in candidates[:: max(1, len(candidates) // 2000)]:
+        if len(boxes) == 20:
+            break
+        try:
+            result = one_click(first, xyz[k])
+        except NoObjectError:
+            continue
+        if result.shape_class is not None and len(result.point_indices) >= 20 and all(
+                bev_iou(result.box, b) == 0.0 for b in boxes):
+            boxes.append(result.box)
+            labels.append(result.shape_class)
+    import latte.tracking.sequence as sequence
+
+    calls = []
+
+    def capture(*args):
+        calls.append(args)
+        return propagate(*args)
+
+    sequence.propagate = capture
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            store = AnnotationStore(Path(tmp))
+            tids = store.allocate_track_ids(seq.id, len(boxes))
+            store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, label, track_id=t, source="oneclick")
+                                                     for t, b, label in zip(tids, boxes, labels, strict=True)])
+            for t in range(1, len(refs)):
+                result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id,
+                                          refs[t - 1].frame_id, refs[t].frame_id, poses=poses)
+                store.save(seq.id, refs[t].frame_id, 0, result.boxes)
+    finally:
+        sequence.propagate = propagate
+    kinds = Counter(labels)
+    print(f"speed: {len(boxes)} objects one-clicked in frame 0 ("
+          + ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) + "), tracked with odometry poses")
+    for name, (tracks, time, index, existing, config) in (("seen once, frame 0 -> 1", calls[0]),
+                                                          ("with a velocity, 28 -> 29", calls[-1])):
+        ms = median_ms(lambda tracks=tracks, time=time, index=index, existing=existing, config=config:
+                       propagate(tracks, time, index, existing, config), repeat=15, warmup=2)
+        print(f"speed: propagating {len(tracks)} tracks one frame, {name:<26} {ms:7.1f} ms median   "
+              "target <= 60")
+    return calls
 
 if __name__ == "__main__":
     synthetic()

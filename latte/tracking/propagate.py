@@ -25,6 +25,7 @@ from scipy.optimize import linear_sum_assignment
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
+from latte.oneclick.boxfit import fit_box
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
 
 
@@ -80,6 +81,17 @@ class TrackingConfig:
     # The re-fit of an unlabelled track is sized by the track's own box under this class's name
     # (the name only says that the vehicle repairs of one-click apply).
     unlabelled_shape: str = "Car"
+    # A track with a velocity is first re-fitted on the points in its prediction grown by quick_gate
+    # (m) alone, without growing clusters; that fit stands only where the object stands clear: no
+    # point in a band quick_band (m) wide around the fitted box (quick_clear m above its bottom:
+    # kerbs and ground residue aside), every gated point in the box grown by quick_hold (m), and at
+    # least quick_points of them.  Anywhere else (a wall, a neighbour, a sparse or partial view)
+    # the full re-fit runs.
+    quick_gate: float = 0.4
+    quick_band: float = 0.3
+    quick_clear: float = 0.3
+    quick_hold: float = 0.1
+    quick_points: int = 30
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
 
@@ -250,11 +262,14 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     seeds = near[grown.contains(index.object_xyz[near])] if len(near) else near
     if len(seeds) < config.min_points:
         return None
-    keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     # The track's own size is the prior: a verified size carries over, not the class average.
     shape = label if label is not None else config.unlabelled_shape
     sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size},
                     voxel=max(config.oneclick.voxel, config.refit_voxel))
+    quick = _quick_refit(index, near, predicted, shape, sized, config) if reach is None else None
+    if quick is not None:
+        return _settle(index, predicted, *quick, reach, taken, config)
+    keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
     # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
@@ -292,7 +307,39 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
             break  # it holds most of what is there: no other start can beat it
     if best is None:
         return None
-    fitted = best
+    return _settle(index, predicted, best, members, reach, taken, config)
+
+
+def _quick_refit(index: FrameIndex, near: np.ndarray, predicted: Box3D, shape: str, sized: OneClickConfig,
+                 config: TrackingConfig) -> tuple[Box3D, np.ndarray] | None:
+    """The box fitted to the region points ``near`` in the prediction grown by ``quick_gate``, and
+    those points (K, 3), where the object stands clear in free space around the fit; else None."""
+    xyz = index.object_xyz[near]
+    gate = Box3D(predicted.center, tuple(s + 2 * config.quick_gate for s in predicted.size), predicted.yaw)
+    inside = gate.contains(xyz)
+    members = xyz[inside]
+    if len(members) < config.quick_points:
+        return None
+    ground_z = float(index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
+    fitted, _ = fit_box(members, ground_z, sized, shape, top_elevation=index.top_elevation, rays=index)
+    turn = abs(align_yaw(fitted.yaw, predicted.yaw) - predicted.yaw)
+    if turn > config.max_turn and max(predicted.size[:2]) >= config.small_object:
+        return None  # a face read as the wrong side: the full re-fit decides
+    box = Box3D(fitted.center, predicted.size, fitted.yaw)
+    if not np.all(box.contains(members, margin=config.quick_hold)):
+        return None  # more than the object's size of points: merged with something
+    bottom = box.center[2] - box.size[2] / 2 + config.quick_clear
+    band = Box3D(box.center, (box.size[0] + 2 * config.quick_band, box.size[1] + 2 * config.quick_band,
+                              box.size[2]), box.yaw).contains(xyz) & ~box.contains(xyz, margin=config.quick_hold)
+    if np.any(band & (xyz[:, 2] > bottom)):
+        return None  # something beside it, or the object reaches out of the gate
+    return fitted, members
+
+
+def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndarray, reach: float | None,
+            taken: list[Box3D], config: TrackingConfig) -> Box3D:
+    """Where the re-fit box ``fitted`` (its object's (K, 3) points ``members``) leaves the track: at
+    the prediction, or at the fit, along the axes its points tell."""
     # A box placed by the faces it sees slides where a face is hidden (a parked car behind covers a
     # van's rear): where the prediction holds the object's points as well, it is the better place.
     holds = _prediction_holds(predicted, fitted, members, config)
@@ -300,7 +347,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     # left is hidden from the sensor by something nearer (a parked car behind a van): where that
     # part is in plain view and empty, the object has moved.  And for every track it stands where
     # that part still holds points (the fit took in a pole or a facade beside the object).
-    if (holds and (reach is None or _left_part_hidden(index, predicted, fitted, config))) or \
+    if (holds and _left_part_hidden(index, predicted, fitted, config)) or \
             _left_part_occupied(index, predicted, fitted, config, taken):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
     else:
