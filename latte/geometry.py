@@ -18,6 +18,10 @@ from shapely.geometry import Polygon
 
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
     """Wrap radians to (-pi, pi]; angles already there come back unchanged, bit for bit."""
+    if isinstance(angle, float):  # one angle (the common case): no array round trip
+        if -math.pi < angle <= math.pi:
+            return float(angle)
+        return math.pi - float(np.mod(math.pi - angle, 2 * math.pi))
     a = np.asarray(angle, dtype=np.float64)
     wrapped = np.where((a > -np.pi) & (a <= np.pi), a, np.pi - np.mod(np.pi - a, 2 * np.pi))
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped

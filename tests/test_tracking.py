@@ -291,18 +291,20 @@ def test_a_single_keyframe_stays_put_where_the_part_the_fit_left_still_holds_poi
     pole = np.c_[rng.normal(22.9, 0.03, 60), rng.normal(0.0, 0.03, 60), rng.uniform(-1.9, 2.0, 60)]
     config = TrackingConfig()
 
-    def index(*parts):
-        xyz = np.vstack(parts)
-        return prepare_frame(np.c_[xyz, np.zeros(len(xyz))].astype(np.float32)).index
+    def points(*parts, taken=()):
+        xyz = np.vstack(parts)  # the points around the prediction that no other track's box holds
+        return xyz[~np.any([box.contains(xyz) for box in taken], axis=0)] if taken else xyz
 
-    assert _left_part_occupied(index(van, pole), predicted, fitted, config, [])
-    assert not _left_part_occupied(index(moved, pole), predicted, fitted, config, [])
+    assert _left_part_occupied(points(van, pole), predicted, fitted, config)
+    assert not _left_part_occupied(points(moved, pole), predicted, fitted, config)
     # points of another track's box in that strip are that object's, not this one's
     behind = Box3D((17.0, 0.0, -1.0), (2.0, 2.2, 2.2), 0.0)
-    assert not _left_part_occupied(index(moved, pole, van[van[:, 0] < 18.1]), predicted, fitted, config, [behind])
+    assert _left_part_occupied(points(moved, pole, van[van[:, 0] < 18.1]), predicted, fitted, config)
+    assert not _left_part_occupied(points(moved, pole, van[van[:, 0] < 18.1], taken=[behind]), predicted, fitted,
+                                   config)
     # a box that barely moved has nothing to decide
-    assert not _left_part_occupied(index(van, pole), predicted, Box3D((20.05, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0),
-                                   config, [])
+    assert not _left_part_occupied(points(van, pole), predicted, Box3D((20.05, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0),
+                                   config)
 
 
 def test_along_an_axis_seen_edge_on_the_re_fit_stays_near_the_prediction():

@@ -40,12 +40,19 @@ def fit_yaw(
 
 
 def fit_yaws(xy: np.ndarray, steps: int, sensor: tuple[float, float], criteria: tuple[str, ...],
-             floor: float = 0.1) -> list[float]:
-    """:func:`fit_yaw`'s orientation under each of ``criteria``, the distances measured once."""
+             floor: float = 0.1, near: tuple[float, float] | None = None) -> list[float]:
+    """:func:`fit_yaw`'s orientation under each of ``criteria``, the distances measured once.
+    ``near`` (yaw, within), radians: only the search's angles within ``within`` of ``yaw``
+    (modulo pi/2) are tried."""
     for criterion in criteria:
         if criterion not in ("closeness", "variance"):  # "both" is fit_box's choice between them
             raise ValueError(f"criterion must be 'closeness' or 'variance', got {criterion!r}")
-    theta = np.arange(steps) * (np.pi / 2 / steps)
+    step = np.pi / 2 / steps
+    if near is None:
+        theta = np.arange(steps) * step
+    else:
+        centre, reach = round((near[0] % (np.pi / 2)) / step), int(near[1] / step)
+        theta = (np.arange(centre - reach, centre + reach + 1) % steps) * step
     e1 = np.stack([np.cos(theta), np.sin(theta)])  # (2, A)
     e2 = np.stack([-np.sin(theta), np.cos(theta)])
     c1, c2 = (xy @ e1).T, (xy @ e2).T  # (A, N)
@@ -230,6 +237,7 @@ def fit_box(
     sensor: tuple[float, float] = (0.0, 0.0),
     top_elevation: float | None = None,
     rays=None,
+    near_yaw: tuple[float, float] | None = None,
 ) -> tuple[Box3D, str | None]:
     """Fit an oriented box to (N, 3) cluster points; return it and the class whose prior shaped it.
 
@@ -240,16 +248,19 @@ def fit_box(
     ``rays``: the frame's points as a :class:`~latte.oneclick.index.FrameIndex` (its
     ``rays_at``, the sensor at the origin); with them a side shorter than the prior grows where
     the sensor did not see through, or where something nearer hides it (see :func:`_growth_share`),
-    not always away from the sensor.
+    not always away from the sensor.  ``near_yaw`` (yaw, within), radians: the heading is searched
+    only within ``within`` of ``yaw`` (a tracked object's, modulo pi/2).
     """
     xy = xyz[:, :2]
     sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this
     if config.yaw_criterion == "both":
         # Each criterion fails where the other holds: keep the one whose rectangle is tighter.
-        candidates = fit_yaws(sample, config.yaw_steps, sensor, ("variance", "closeness"), config.closeness_floor)
+        candidates = fit_yaws(sample, config.yaw_steps, sensor, ("variance", "closeness"), config.closeness_floor,
+                              near_yaw)
         theta = min(candidates, key=lambda t: _rectangle_area(sample, t))
     else:
-        theta = fit_yaw(sample, config.yaw_steps, sensor, config.yaw_criterion, config.closeness_floor)
+        theta = fit_yaws(sample, config.yaw_steps, sensor, (config.yaw_criterion,), config.closeness_floor,
+                         near_yaw)[0]
     axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
     c = xy @ axes.T  # (N, 2) coordinates along the two axes
     lo, hi = c.min(axis=0), c.max(axis=0)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -38,16 +39,20 @@ class KalmanConfig:
     #                             height are noise: extrapolated over a second it would lift a car off the road)
 
 
+@lru_cache(maxsize=64)
 def transition(dt: float) -> np.ndarray:
-    """Return F (11 x 11): positions and yaw integrate their velocities over ``dt`` seconds."""
+    """Return F (11 x 11, read-only: one per ``dt``): positions and yaw integrate their velocities
+    over ``dt`` seconds."""
     F = np.eye(DIM_X)
     for pos, vel in ((0, 7), (1, 8), (2, 9), (3, 10)):
         F[pos, vel] = dt
+    F.flags.writeable = False
     return F
 
 
+@lru_cache(maxsize=64)
 def process_noise(dt: float, config: KalmanConfig) -> np.ndarray:
-    """Return Q (11 x 11): white acceleration on centre and yaw, a little drift on size."""
+    """Return Q (11 x 11, read-only): white acceleration on centre and yaw, a little drift on size."""
     Q = np.zeros((DIM_X, DIM_X))
     for pos, vel, sigma in ((0, 7, config.accel_noise), (1, 8, config.accel_noise),
                             (2, 9, config.accel_noise / 4), (3, 10, config.yaw_accel_noise)):
@@ -57,6 +62,7 @@ def process_noise(dt: float, config: KalmanConfig) -> np.ndarray:
         Q[vel, vel] = q * dt**2
     for k in (4, 5, 6):
         Q[k, k] = config.size_noise**2
+    Q.flags.writeable = False
     return Q
 
 

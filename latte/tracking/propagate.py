@@ -82,16 +82,21 @@ class TrackingConfig:
     # (the name only says that the vehicle repairs of one-click apply).
     unlabelled_shape: str = "Car"
     # A track with a velocity is first re-fitted on the points in its prediction grown by quick_gate
-    # (m) alone, without growing clusters; that fit stands only where the object stands clear: no
-    # point in a band quick_band (m) wide around the fitted box (quick_clear m above its bottom:
-    # kerbs and ground residue aside), every gated point in the box grown by quick_hold (m), and at
-    # least quick_points of them.  Anywhere else (a wall, a neighbour, a sparse or partial view)
-    # the full re-fit runs.
+    # (m) alone, without growing clusters.  That fit stands only where the object stands clear: at
+    # least quick_points, every one in the fitted box grown by quick_hold (m), at most
+    # quick_band_points (or quick_band_share of them) in a band quick_band (m) wide around it
+    # (quick_clear m above its bottom: kerbs and ground residue aside), the box at most quick_grow
+    # (m) bigger than the track's on any side and turned less than quick_turn (rad: how far from
+    # the track's heading it searches).  Anywhere else (a wall, a neighbour) the full re-fit runs.
     quick_gate: float = 0.4
     quick_band: float = 0.3
+    quick_band_points: int = 2
+    quick_band_share: float = 0.02
     quick_clear: float = 0.3
     quick_hold: float = 0.1
-    quick_points: int = 30
+    quick_points: int = 10
+    quick_grow: float = 0.5
+    quick_turn: float = 0.26
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
 
@@ -143,15 +148,27 @@ def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     return len(_in_box(index, Box3D(box.center, tuple(s + 2 * margin for s in box.size), box.yaw)))
 
 
-def _outside(index: FrameIndex, positions: np.ndarray, boxes: list[Box3D]) -> np.ndarray:
-    """``positions`` (object-array) less those inside any of ``boxes`` (each tested on its own ball,
-    not on all of ``positions``)."""
+def _outside(index: FrameIndex, positions: np.ndarray, boxes: list[Box3D], mask: bool = False) -> np.ndarray:
+    """``positions`` (object-array) less those inside any of ``boxes`` (with ``mask``: which of
+    them, (N,) bool).  Each box tests the points within its half-diagonal of its centre: of
+    ``positions`` where they are few (a track with a velocity searches near its prediction), of
+    its KD-tree ball where they are many."""
     if not boxes or not len(positions):
-        return positions
-    inside = np.zeros(len(index.object_xyz), dtype=bool)
-    for box in boxes:
-        inside[_in_box(index, box)] = True
-    return positions[~inside[positions]]
+        return np.ones(len(positions), dtype=bool) if mask else positions
+    if len(positions) > 2000 * len(boxes):
+        inside = np.zeros(len(index.object_xyz), dtype=bool)
+        for box in boxes:
+            inside[_in_box(index, box)] = True
+        keep = ~inside[positions]
+    else:
+        xyz = index.object_xyz[positions]
+        keep = np.ones(len(positions), dtype=bool)
+        for box in boxes:
+            reach = float(np.linalg.norm(box.size)) / 2
+            close = np.flatnonzero(keep & (np.abs(xyz[:, 0] - box.center[0]) <= reach)
+                                   & (np.abs(xyz[:, 1] - box.center[1]) <= reach))
+            keep[close[box.contains(xyz[close])]] = False
+    return keep if mask else positions[keep]
 
 
 def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
@@ -184,19 +201,15 @@ def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config
     return bool(np.mean(np.hypot(xyz[:, 0], xyz[:, 1]) < reach.min() - config.hidden_strip) >= 0.5)
 
 
-def _left_part_occupied(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig,
-                        taken) -> bool:
-    """Whether the part of ``predicted`` that ``fitted`` leaves holds points still (no other track's):
-    an object of the track's size cannot have moved off points of its own, so the fit took in
-    something beside it (a pole, a facade) rather than the object moving."""
+def _left_part_occupied(xyz: np.ndarray, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
+    """Whether the part of ``predicted`` that ``fitted`` leaves holds points still, of the (M, 3)
+    ``xyz`` around it that no other track's box holds: an object of the track's size cannot have
+    moved off points of its own, so the fit took in something beside it (a pole, a facade) rather
+    than the object moving."""
     shift = float(np.hypot(fitted.center[0] - predicted.center[0], fitted.center[1] - predicted.center[1]))
     if shift < config.hidden_strip:
         return False
-    near = index.near(np.asarray(predicted.center), float(np.linalg.norm(predicted.size)) / 2)
-    xyz = index.object_xyz[near]
     left = predicted.contains(xyz) & ~fitted.contains(xyz, margin=config.occupied_margin)
-    for other in taken:
-        left &= ~other.contains(xyz)
     inside = int(np.count_nonzero(fitted.contains(xyz)))
     return int(np.count_nonzero(left)) >= max(config.occupied_points, config.occupied_share * inside)
 
@@ -254,21 +267,27 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
                                       predicted.size[1] + 2 * (across + margin), predicted.size[2] + 1.0),
                    predicted.yaw)
     near = index.near(np.asarray(predicted.center), float(np.linalg.norm(region.size)) / 2)
-    near = near[region.contains(index.object_xyz[near])] if len(near) else near
+    # Every test below is against the prediction's axes: its coordinates are computed once.
+    coords = predicted.to_local(index.object_xyz[near])
+    inside = np.all(np.abs(coords) <= np.asarray(region.size) / 2, axis=1)
+    near, coords = near[inside], coords[inside]
     taken = [other for other in taken or () if _may_overlap(other, region)]
-    near = _outside(index, near, taken)
-    grown = Box3D(predicted.center, (predicted.size[0] + 2 * along, predicted.size[1] + 2 * across,
-                                     predicted.size[2] + 2 * config.search_margin), predicted.yaw)
-    seeds = near[grown.contains(index.object_xyz[near])] if len(near) else near
+    free = _outside(index, near, taken, mask=True)
+    near, coords = near[free], coords[free]
+    grown = np.asarray(predicted.size) / 2 + (along, across, config.search_margin)
+    seeds = near[np.all(np.abs(coords) <= grown, axis=1)]
     if len(seeds) < config.min_points:
         return None
     # The track's own size is the prior: a verified size carries over, not the class average.
     shape = label if label is not None else config.unlabelled_shape
     sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size},
                     voxel=max(config.oneclick.voxel, config.refit_voxel))
-    quick = _quick_refit(index, near, predicted, shape, sized, config) if reach is None else None
-    if quick is not None:
-        return _settle(index, predicted, *quick, reach, taken, config)
+    region_xyz = index.object_xyz[near]
+    if reach is None:
+        gated = np.all(np.abs(coords) <= np.asarray(predicted.size) / 2 + config.quick_gate, axis=1)
+        quick = _quick_refit(index, region_xyz, gated, predicted, shape, sized, config)
+        if quick is not None:
+            return _settle(index, predicted, *quick, reach, taken, region_xyz, config)
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
@@ -307,39 +326,42 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
             break  # it holds most of what is there: no other start can beat it
     if best is None:
         return None
-    return _settle(index, predicted, best, members, reach, taken, config)
+    return _settle(index, predicted, best, members, reach, taken, region_xyz, config)
 
 
-def _quick_refit(index: FrameIndex, near: np.ndarray, predicted: Box3D, shape: str, sized: OneClickConfig,
-                 config: TrackingConfig) -> tuple[Box3D, np.ndarray] | None:
-    """The box fitted to the region points ``near`` in the prediction grown by ``quick_gate``, and
-    those points (K, 3), where the object stands clear in free space around the fit; else None."""
-    xyz = index.object_xyz[near]
-    gate = Box3D(predicted.center, tuple(s + 2 * config.quick_gate for s in predicted.size), predicted.yaw)
-    inside = gate.contains(xyz)
-    members = xyz[inside]
+def _quick_refit(index: FrameIndex, xyz: np.ndarray, gated: np.ndarray, predicted: Box3D, shape: str,
+                 sized: OneClickConfig, config: TrackingConfig) -> tuple[Box3D, np.ndarray] | None:
+    """The box fitted to the region's points (M, 3) ``xyz`` in the prediction grown by ``quick_gate``
+    (``gated`` (M,) bool), and those points (K, 3), where the object stands clear in free space
+    around the fit; else None."""
+    members = xyz[gated]
     if len(members) < config.quick_points:
         return None
     ground_z = float(index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
-    fitted, _ = fit_box(members, ground_z, sized, shape, top_elevation=index.top_elevation, rays=index)
+    fitted, _ = fit_box(members, ground_z, sized, shape, top_elevation=index.top_elevation, rays=index,
+                        near_yaw=(predicted.yaw, config.quick_turn))
     turn = abs(align_yaw(fitted.yaw, predicted.yaw) - predicted.yaw)
-    if turn > config.max_turn and max(predicted.size[:2]) >= config.small_object:
-        return None  # a face read as the wrong side: the full re-fit decides
-    box = Box3D(fitted.center, predicted.size, fitted.yaw)
+    if turn >= config.quick_turn - np.pi / 2 / sized.yaw_steps and max(predicted.size[:2]) >= config.small_object:
+        return None  # turned as far as the search went, or a face read as the wrong side: the full re-fit decides
+    if np.any(np.subtract(fitted.size, predicted.size) > config.quick_grow):
+        return None  # much bigger than the track's object: merged with something
+    box = Box3D(fitted.center, tuple(np.maximum(fitted.size, predicted.size)), fitted.yaw)
     if not np.all(box.contains(members, margin=config.quick_hold)):
-        return None  # more than the object's size of points: merged with something
+        return None  # more points than the box holds: something beside it
     bottom = box.center[2] - box.size[2] / 2 + config.quick_clear
     band = Box3D(box.center, (box.size[0] + 2 * config.quick_band, box.size[1] + 2 * config.quick_band,
                               box.size[2]), box.yaw).contains(xyz) & ~box.contains(xyz, margin=config.quick_hold)
-    if np.any(band & (xyz[:, 2] > bottom)):
+    if np.count_nonzero(band & (xyz[:, 2] > bottom)) > max(config.quick_band_points,
+                                                           config.quick_band_share * len(members)):
         return None  # something beside it, or the object reaches out of the gate
     return fitted, members
 
 
 def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndarray, reach: float | None,
-            taken: list[Box3D], config: TrackingConfig) -> Box3D:
+            taken: list[Box3D], region_xyz: np.ndarray, config: TrackingConfig) -> Box3D:
     """Where the re-fit box ``fitted`` (its object's (K, 3) points ``members``) leaves the track: at
-    the prediction, or at the fit, along the axes its points tell."""
+    the prediction, or at the fit, along the axes its points tell.  ``region_xyz``: the points
+    around the prediction that no other track's box in ``taken`` holds."""
     # A box placed by the faces it sees slides where a face is hidden (a parked car behind covers a
     # van's rear): where the prediction holds the object's points as well, it is the better place.
     holds = _prediction_holds(predicted, fitted, members, config)
@@ -348,7 +370,7 @@ def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndar
     # part is in plain view and empty, the object has moved.  And for every track it stands where
     # that part still holds points (the fit took in a pole or a facade beside the object).
     if (holds and _left_part_hidden(index, predicted, fitted, config)) or \
-            _left_part_occupied(index, predicted, fitted, config, taken):
+            _left_part_occupied(region_xyz, predicted, fitted, config):
         fitted = Box3D(predicted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
     else:
         fitted = _edge_on_follows_prediction(fitted, predicted, members, config)
