@@ -50,6 +50,9 @@ class OneClickConfig:
     window_skin: float = 0.8  # m: how deep a visible face's points may lie (sloped rears, windscreens)
     window_penalty: float = 2.0  # each band or hidden point counting this much
     window_points: int = 500  # footprints are scored on an evenly strided sample this big at most
+    # (yaw, within) rad: only the headings within `within` of `yaw` (mod pi) are tried; set by the
+    # re-fit of a tracked object, which turns no further than that
+    window_heading: tuple[float, float] | None = None
     pick_radius: float = 0.6  # m: the click must be this close to a point
     snap_radius: float = 2.5  # m: a click on a stray point joins the nearest core point this close
     max_restarts: int = 4  # clusters too small to be objects tried before giving up

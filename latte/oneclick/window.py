@@ -23,7 +23,8 @@ def best_window(
     """Return the (N,) mask of points in the best prior-sized footprint holding the seed.
 
     Footprints of ``size`` (length, width) are tried over ``window_yaws`` headings
-    in [0, pi) and positions on a ``window_step`` grid that keep the seed inside.
+    in [0, pi) (those within ``window_heading`` where set) and positions on a
+    ``window_step`` grid that keep the seed inside.
     A solid object shows the sensor only its near faces, so a footprint scores the
     points within ``window_skin`` of a face turned to the sensor, less
     ``window_penalty`` for each point deeper inside it (those would be hidden
@@ -31,6 +32,10 @@ def best_window(
     (an object stands in free space).
     """
     yaws = np.arange(config.window_yaws) * (np.pi / config.window_yaws)
+    if config.window_heading is not None:  # a tracked object's re-fit: near its heading only
+        off = np.abs((yaws - config.window_heading[0] + np.pi / 2) % np.pi - np.pi / 2)
+        if np.any(off <= config.window_heading[1]):
+            yaws = yaws[off <= config.window_heading[1]]
     half = np.asarray(size) / 2
     offs_l = np.arange(-half[0], half[0] + 1e-9, config.window_step)
     offs_w = np.arange(-half[1], half[1] + 1e-9, config.window_step)

@@ -278,10 +278,13 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     seeds = near[np.all(np.abs(coords) <= grown, axis=1)]
     if len(seeds) < config.min_points:
         return None
-    # The track's own size is the prior: a verified size carries over, not the class average.
+    # The track's own size is the prior: a verified size carries over, not the class average; and
+    # the footprint repairs search no heading the re-fit would refuse.
+    turned = max(predicted.size[:2]) >= config.small_object
     shape = label if label is not None else config.unlabelled_shape
     sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size},
-                    voxel=max(config.oneclick.voxel, config.refit_voxel))
+                    voxel=max(config.oneclick.voxel, config.refit_voxel),
+                    window_heading=(predicted.yaw, config.max_turn) if turned else None)
     region_xyz = index.object_xyz[near]
     if reach is None:
         gated = np.all(np.abs(coords) <= np.asarray(predicted.size) / 2 + config.quick_gate, axis=1)
