@@ -128,6 +128,22 @@ def _click_on(index, scene, k):
     return own[np.argmin(np.linalg.norm(own - np.asarray(scene.objects[k].box.center), axis=1))]
 
 
+def test_a_cyclist_whose_bicycle_a_parked_car_hides_is_boxed_around_its_rider():
+    """Over a car near the sensor only the rider shows, 0.6 m of the cyclist's 1.8 m and nothing
+    below 1.4 m: those points are the middle of the cyclist, not its near end, so the box grows
+    both ways.  A truck whose side a car partly hides shows its lower part: its side stands."""
+    scene = _scene(("Car", 5.73, 3.68, -2.91, (4.2, 1.75, 1.5)), ("Cyclist", 19.86, 10.46, 0.88, (1.8, 0.6, 1.75)),
+                   ("Car", 17.0, -10.3, 0.0, (4.2, 1.75, 1.5)), ("Truck", 30.5, -13.7, 1.25, (9.0, 2.5, 3.2)))
+    index = _index(scene.points)
+    rider = scene.points[scene.point_ids == 1, :3]
+    assert np.ptp(scene.objects[1].box.to_local(rider)[:, 0]) < 0.7  # the rider alone is seen
+    cyclist = one_click(index, _click_on(index, scene, 1), label="Cyclist").box
+    truth = scene.objects[1].box
+    assert bev_iou(cyclist, truth) >= 0.7 and np.hypot(*np.subtract(cyclist.center[:2], truth.center[:2])) <= 0.2
+    truck = one_click(index, _click_on(index, scene, 3), label="Truck").box
+    assert bev_iou(truck, scene.objects[3].box) >= 0.85
+
+
 @pytest.mark.parametrize("x,length", [(9.0, 14.0), (20.0, 17.0), (30.0, 9.0)])
 def test_trucks_and_buses_are_never_refused_and_keep_their_length(x, length):
     """A bus or a semi-trailer beside the sensor holds tens of thousands of points and its top is

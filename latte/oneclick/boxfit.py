@@ -308,7 +308,11 @@ def fit_box(
             target = np.where(extent >= config.footprint_min_side, extent, prior[1])
         grow = np.maximum(target - extent, 0.0)
         far = np.where(np.abs(lo - s) <= np.abs(hi - s), 1.0, 0.0)  # away from the sensor: keep the near faces
-        if rays is not None:
+        if shape in config.centred_top and zmin - ground_z > config.low_unseen:
+            # Nothing of its lower part seen (a cyclist behind a parked car): what shows is the top,
+            # which stands over the middle (a rider over the bicycle), not a face: grow both ways.
+            far[:] = 0.5
+        elif rays is not None:
             for k in np.flatnonzero(grow >= config.see_through_min_grow):
                 # The strips an end adds span the other side as it will be grown.
                 wide_lo, wide_hi = lo - grow * (1.0 - far), hi + grow * far

@@ -119,6 +119,8 @@ class OneClickConfig:
     #                              hidden from it
     see_through_clearance: float = 0.4  # m over the bottom: lower rays pass under a car
     see_through_inset: float = 0.1  # m: the strips' sides and top stay this far in (grazing rays)
+    low_unseen: float = 0.8  # m: a cluster whose lowest point is this high over the ground shows no lower part:
+    centred_top: tuple[str, ...] = ("Cyclist",)  # then these classes grow both ways (a rider is over the middle)
     broadside_view: float = 0.5  # an axis the line of sight meets at less than this cosine is seen broadside
 
 
