@@ -382,3 +382,25 @@ def test_a_prediction_holds_the_points_on_its_faces_that_noise_put_just_outside(
     assert not _prediction_holds(predicted, slid, side, replace(config, holds_margin=0.0))  # before
     elsewhere = side + np.array([3.0, 0.0, 0.0])  # points the prediction does not hold
     assert not _prediction_holds(predicted, Box3D((27.0, 10.4, -0.6), (5.0, 2.0, 2.1), 0.0), elsewhere, config)
+
+
+def test_a_rider_seen_over_a_parked_car_is_followed_not_left_at_its_old_place():
+    """Seen once, a cyclist whose bicycle a car near the sensor hides shows only its rider, over
+    the middle: any box of its length holds those points after a step, but the box follows them
+    (it stayed where it was, 0.45 m behind, while a parked car hid the strip it left)."""
+    from latte.synthetic import GroundShape, SceneObject, on_ground, render_scene
+
+    ground = GroundShape()
+    truth = []
+    indexes = []
+    for x, y in ((19.08, 9.55), (19.34, 9.85)):  # 0.4 m along its heading in one frame
+        made = [SceneObject(0, "Car", on_ground(ground, "Car", 5.73, 3.68, -2.91, (4.2, 1.75, 1.5)), track_id=0),
+                SceneObject(1, "Cyclist", on_ground(ground, "Cyclist", x, y, 0.86, (1.8, 0.6, 1.75)), track_id=1)]
+        scene = render_scene(made, np.random.default_rng(7), ground=ground)
+        truth.append(scene.objects[1].box)
+        indexes.append(prepare_frame(scene.points).index)
+        rider = scene.points[scene.point_ids == 1, :3]
+        assert rider[:, 2].min() - indexes[-1].ground_model.ground_z(rider[:1, :2])[0] > 1.0  # no bicycle seen
+    tracks = {1: (BoxAnnotation("c", truth[0], "Cyclist", track_id=1), [(0.0, truth[0])])}
+    box = propagate(tracks, 0.1, indexes[1], []).boxes[0].box
+    assert math.dist(box.center[:2], truth[1].center[:2]) <= 0.2 and bev_iou(box, truth[1]) >= 0.7, box

@@ -290,7 +290,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
         gated = np.all(np.abs(coords) <= np.asarray(predicted.size) / 2 + config.quick_gate, axis=1)
         quick = _quick_refit(index, region_xyz, gated, predicted, shape, sized, config)
         if quick is not None:
-            return _settle(index, predicted, *quick, reach, taken, region_xyz, config)
+            return _settle(index, predicted, *quick, shape, region_xyz, config)
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
@@ -329,7 +329,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
             break  # it holds most of what is there: no other start can beat it
     if best is None:
         return None
-    return _settle(index, predicted, best, members, reach, taken, region_xyz, config)
+    return _settle(index, predicted, best, members, shape, region_xyz, config)
 
 
 def _quick_refit(index: FrameIndex, xyz: np.ndarray, gated: np.ndarray, predicted: Box3D, shape: str,
@@ -360,14 +360,18 @@ def _quick_refit(index: FrameIndex, xyz: np.ndarray, gated: np.ndarray, predicte
     return fitted, members
 
 
-def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndarray, reach: float | None,
-            taken: list[Box3D], region_xyz: np.ndarray, config: TrackingConfig) -> Box3D:
-    """Where the re-fit box ``fitted`` (its object's (K, 3) points ``members``) leaves the track: at
-    the prediction, or at the fit, along the axes its points tell.  ``region_xyz``: the points
-    around the prediction that no other track's box in ``taken`` holds."""
+def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndarray, shape: str,
+            region_xyz: np.ndarray, config: TrackingConfig) -> Box3D:
+    """Where the re-fit box ``fitted`` (its object's (K, 3) points ``members``, fitted as ``shape``)
+    leaves the track: at the prediction, or at the fit, along the axes its points tell.
+    ``region_xyz``: the points around the prediction that no other track's box holds."""
     # A box placed by the faces it sees slides where a face is hidden (a parked car behind covers a
     # van's rear): where the prediction holds the object's points as well, it is the better place.
-    holds = _prediction_holds(predicted, fitted, members, config)
+    # Not so a box placed around a top that stands over the object's middle (a rider whose bicycle
+    # a parked car hides, see fit_box): it moves with its points, which any longer box holds.
+    rise = float(members[:, 2].min() - index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
+    centred = shape in config.oneclick.centred_top and rise > config.oneclick.low_unseen
+    holds = not centred and _prediction_holds(predicted, fitted, members, config)
     # Seen once, the prediction is the old place; it stands only where the part of it the fit
     # left is hidden from the sensor by something nearer (a parked car behind a van): where that
     # part is in plain view and empty, the object has moved.  And for every track it stands where
