@@ -4,7 +4,7 @@ A 64-beam spinning LiDAR (HDL-64E-like elevation angles from +2.0 to -24.8
 degrees, range noise, dropouts) is ray-cast against a gently sloped and rolling
 ground, vehicles built from a body and a cabin box, pedestrians, cyclists, walls
 and poles.  A camera with a KITTI-like calibration renders the same objects
-(painter's algorithm), which gives each object's exact instance mask.  Every
+(with a depth buffer), which gives each object's exact instance mask.  Every
 point knows what it hit, so ground removal and clustering can be scored exactly.
 
 Frames: the LiDAR sits at the origin of its frame, ``sensor_height`` above the
@@ -248,20 +248,38 @@ def render_camera(
     road = (np.array([95, 95, 100]) + 40 * rows).astype(np.uint8)
     image[:] = np.where(np.arange(height)[:, None] < horizon, sky, road)[:, None, :]
     owner = np.full((height, width), -1, dtype=np.int32)
-    order = sorted(objects, key=lambda o: -math.hypot(*o.box.center[:2]))  # far first
-    for obj in order:
-        faces = []
+    # A depth buffer: each face's pixels take the depth of its plane there, the nearest wins.  (A
+    # painter's order by object centre drew a 30 m wall, whose centre is near, over the cars
+    # standing in front of it.)
+    nearest = np.full((height, width), np.inf)
+    m_inv, p4 = np.linalg.inv(calibration.P2[:, :3]), calibration.P2[:, 3]
+    for obj in objects:
         for part in obj.parts():
             rect = calibration.velo_to_rect(part.corners())
             for k, face in enumerate(FACES):
                 polygon = _clip_near(rect[face])
-                if len(polygon) >= 3:
-                    uv, depth = calibration.project_rect(polygon)
-                    faces.append((float(depth.mean()), k, np.round(uv).astype(np.int32)))
-        for _, k, poly in sorted(faces, key=lambda f: -f[0]):  # far faces first
-            shade = 0.7 + 0.15 * (k % 3)
-            cv2.fillConvexPoly(image, poly, tuple(int(c * shade) for c in obj.colour))
-            cv2.fillConvexPoly(owner, poly, int(obj.id))
+                if len(polygon) < 3:
+                    continue
+                normal = np.cross(polygon[1] - polygon[0], polygon[2] - polygon[0])
+                uv, _ = calibration.project_rect(polygon)
+                poly = np.round(uv).astype(np.int32)
+                x0, y0 = np.maximum(poly.min(axis=0), 0)
+                x1, y1 = np.minimum(poly.max(axis=0), (width - 1, height - 1))
+                if x0 > x1 or y0 > y1 or not np.any(normal):
+                    continue
+                tile = np.zeros((y1 - y0 + 1, x1 - x0 + 1), dtype=np.uint8)
+                cv2.fillConvexPoly(tile, poly - (x0, y0), 1)
+                # The plane n.X = n.X0 met by each pixel's ray X = M^-1 (w (u, v, 1) - p4): its depth w - p4_z.
+                a = normal @ m_inv
+                u, v = np.meshgrid(np.arange(x0, x1 + 1), np.arange(y0, y1 + 1))
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    depth = (normal @ polygon[0] + a @ p4) / (a[0] * u + a[1] * v + a[2]) - p4[2]
+                window = (slice(y0, y1 + 1), slice(x0, x1 + 1))
+                win = tile.astype(bool) & (depth > 0) & (depth < nearest[window])
+                nearest[window][win] = depth[win]
+                owner[window][win] = int(obj.id)
+                shade = 0.7 + 0.15 * (k % 3)
+                image[window][win] = tuple(int(c * shade) for c in obj.colour)
     masks = {o.id: owner == o.id for o in objects if o.is_object and np.any(owner == o.id)}
     return image, masks
 

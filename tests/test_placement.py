@@ -234,3 +234,31 @@ def test_prelabel_boxes_proposes_where_nobody_saved_and_resumes(synthetic_root, 
     truth = [Box3D(o["center"], o["size"], o["yaw"]) for o in objects
              if o["label"] in SIZE_PRIORS and np.count_nonzero(ids == o["id"]) >= 30]
     assert len(_matches([b.box for b in first.boxes], truth)) >= 0.8 * len(truth)  # the masks took part
+
+
+def test_a_camera_instance_merged_with_the_wall_behind_it_is_repaired_to_its_class_size():
+    """A car parked 0.75 m in front of a wall (sequence seed 5): the wall's points come through the
+    mask's edges (a few are enough: the wall's points the camera does not see join the instance's),
+    and the instance's box ran 24 m along the wall.
+    One-click on the instance's points repairs it to the car."""
+    from latte.frame import prepare_frame
+    from latte.fusion.frame import FrameFusion
+    from latte.geometry import bev_iou
+    from latte.oneclick import propose
+    from latte.segmentation.base import Instance
+    from latte.synthetic import DETECTOR_WORDS, make_sequence
+
+    scene = make_sequence(seed=5, n_frames=1)[0]
+    car = next(o for o in scene.objects if o.id == 0)
+    wall = next(o for o in scene.objects if o.label == "Wall")
+    assert car.label == "Car" and abs(car.box.center[1] - wall.box.center[1]) < 2.0
+    frame = prepare_frame(scene.points)
+    order = [o for o in scene.objects if o.id in scene.masks]
+    instances = [Instance(scene.masks[o.id], DETECTOR_WORDS[o.label], 1.0, (0.0, 0.0, 1.0, 1.0)) for o in order]
+    fusion = FrameFusion.compute(scene.points, frame.ground, scene.image, scene.calibration, instances, "masks")
+    mine = order.index(car)
+    assert np.count_nonzero(np.asarray(fusion.ids)[scene.point_ids == wall.id] == mine) > 0  # the wall came through
+    proposals = propose(frame.index, fusion)
+    assert all(p.box.size[0] < 18.0 for p in proposals)
+    best = max(proposals, key=lambda p: bev_iou(p.box, car.box))
+    assert best.label == "Car" and best.source == "masks" and bev_iou(best.box, car.box) >= 0.7

@@ -40,6 +40,24 @@ def test_masks_match_projected_points():
             assert mask[px[:, 1], px[:, 0]].mean() > 0.8
 
 
+def test_a_car_in_front_of_a_long_wall_has_its_mask():
+    """The camera draws what is nearest at each pixel: a 30 m wall whose centre is nearer than a car
+    parked 0.75 m in front of it does not cover the car (a painter's order by centre did: its mask
+    held 1 of its 345 points and the camera proposed nothing there)."""
+    from latte.synthetic import GroundShape, SceneObject, on_ground, render_scene
+
+    ground = GroundShape()
+    made = [SceneObject(0, "Car", on_ground(ground, "Car", 17.0, -10.25, 3.14, (4.2, 1.75, 1.5)), track_id=0),
+            SceneObject(1, "Wall", on_ground(ground, "Wall", 10.0, -12.0, 0.0, (30.0, 0.3, 2.5)))]
+    scene = render_scene(made, np.random.default_rng(7), ground=ground)
+    calib = scene.calibration
+    pts = scene.points[scene.point_ids == 0, :3]
+    uv, depth = calib.project_velo(pts)
+    ok = calib.in_image(uv, depth, scene.image.shape[1], scene.image.shape[0])
+    px = np.floor(uv[ok]).astype(int)
+    assert ok.sum() > 200 and scene.masks[0][px[:, 1], px[:, 0]].mean() > 0.9
+
+
 def test_sequences_move_objects():
     scenes = make_sequence(seed=2, n_frames=3)
     first = {o.id: o.box for o in scenes[0].objects if o.is_object}

@@ -18,8 +18,9 @@ from scipy import ndimage
 
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick.boxfit import cell_tops, fit_box
+from latte.oneclick.config import NoObjectError
 from latte.oneclick.index import FrameIndex
-from latte.oneclick.policy import VEHICLE_CLASSES
+from latte.oneclick.policy import VEHICLE_CLASSES, one_click
 
 
 @dataclass(frozen=True)
@@ -184,6 +185,19 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
                 box, _ = _fit(index, usable[members], label)
             else:
                 label = shape
+            if box.size[0] > priors[label][0] * config.max_length_ratio + config.max_length_margin:
+                # Longer than the class can be: a wall just behind the object came through the mask's
+                # edge (their depths too near to part).  One-click on the instance's points repairs
+                # the merge as for a click (the prior-sized footprint in free space).
+                keep = np.zeros(len(index.points), dtype=bool)
+                keep[index.object_indices[usable[members]]] = True
+                seen_xyz = xyz[usable[mine]]
+                click = seen_xyz[np.argmin(np.linalg.norm(seen_xyz - np.median(seen_xyz, axis=0), axis=1))]
+                try:
+                    repaired = one_click(index, click, label=label, keep=keep)
+                except NoObjectError:
+                    continue
+                box, members = repaired.box, np.isin(index.object_indices[usable], repaired.point_indices)
             confidence = min(1.0, int(mine.sum()) / config.full_points)
             out.append(Proposal(box, label, float(inst.score) * (0.5 + 0.5 * confidence), "masks",
                                 int(members.sum())))
