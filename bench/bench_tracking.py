@@ -105,6 +105,19 @@ def vehicles(first) -> tuple[list[Box3D], list[str]]:
     return boxes, labels
 
 
+def _carry(dataset, store, seq, refs, indexes, boxes, labels, poses) -> list[int]:
+    """Save one-click ``boxes`` (with the classes one-click proposed) in the first frame and carry
+    them frame by frame to the last as the page does, never corrected; their track ids."""
+    tids = store.allocate_track_ids(seq.id, len(boxes))
+    store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, label, track_id=t, source="oneclick")
+                                             for t, b, label in zip(tids, boxes, labels, strict=True)])
+    for t in range(1, len(refs)):
+        result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id,
+                                  refs[t - 1].frame_id, refs[t].frame_id, poses=poses)
+        store.save(seq.id, refs[t].frame_id, 0, result.boxes)
+    return tids
+
+
 def real() -> None:
     found = [(s, r) for s, r in real_frames() if s.layout == "kitti_raw"]
     if not found:
@@ -122,13 +135,7 @@ def real() -> None:
     for name, poses in (("without poses", None), ("with odometry poses", odometry)):
         with tempfile.TemporaryDirectory() as tmp:
             store = AnnotationStore(Path(tmp))
-            tids = store.allocate_track_ids(seq.id, len(boxes))
-            store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, label, track_id=t, source="oneclick")
-                                                     for t, b, label in zip(tids, boxes, labels, strict=True)])
-            for t in range(1, len(refs)):
-                result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id,
-                                          refs[t - 1].frame_id, refs[t].frame_id, poses=poses)
-                store.save(seq.id, refs[t].frame_id, 0, result.boxes)
+            tids = _carry(dataset, store, seq, refs, indexes, boxes, labels, poses)
             final = {b.track_id: b for b in store.load(seq.id, refs[-1].frame_id).boxes}
         alive = [final[t] for t in tids if t in final and not final[t].attributes.get("predicted")]
         # A fresh one-click at the tracked place, of the track's class (the annotator's choice in
@@ -231,13 +238,7 @@ def speed(dataset, seq, refs, indexes, boxes, labels, poses) -> list:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             store = AnnotationStore(Path(tmp))
-            tids = store.allocate_track_ids(seq.id, len(boxes))
-            store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, label, track_id=t, source="oneclick")
-                                                     for t, b, label in zip(tids, boxes, labels, strict=True)])
-            for t in range(1, len(refs)):
-                result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id,
-                                          refs[t - 1].frame_id, refs[t].frame_id, poses=poses)
-                store.save(seq.id, refs[t].frame_id, 0, result.boxes)
+            _carry(dataset, store, seq, refs, indexes, boxes, labels, poses)
     finally:
         sequence.propagate = propagate
     kinds = Counter(labels)
