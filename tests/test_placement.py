@@ -262,3 +262,27 @@ def test_a_camera_instance_merged_with_the_wall_behind_it_is_repaired_to_its_cla
     assert all(p.box.size[0] < 18.0 for p in proposals)
     best = max(proposals, key=lambda p: bev_iou(p.box, car.box))
     assert best.label == "Car" and best.source == "masks" and bev_iou(best.box, car.box) >= 0.7
+
+
+def test_a_camera_car_merged_with_the_car_parked_behind_it_gets_a_car_s_box():
+    """Sequence seed 2: a car 5 m in front of another in the same lane, the one behind partly
+    hidden; the car's instance took the points of both and its box was 6.3 m long, 1 m off.  A
+    car or van box longer than its prior by one-click's merge margin is repaired as a click is."""
+    from latte.frame import prepare_frame
+    from latte.fusion.frame import FrameFusion
+    from latte.geometry import bev_iou
+    from latte.oneclick import propose
+    from latte.segmentation.base import Instance
+    from latte.synthetic import DETECTOR_WORDS, make_sequence
+
+    scene = make_sequence(seed=2, n_frames=1)[0]
+    car = next(o for o in scene.objects if o.id == 1)
+    behind = [o for o in scene.objects if o.id != 1 and o.label == "Car"
+              and np.hypot(*np.subtract(o.box.center[:2], car.box.center[:2])) < 6]
+    assert car.label == "Car" and behind
+    frame = prepare_frame(scene.points)
+    order = [o for o in scene.objects if o.id in scene.masks]
+    instances = [Instance(scene.masks[o.id], DETECTOR_WORDS[o.label], 1.0, (0.0, 0.0, 1.0, 1.0)) for o in order]
+    fusion = FrameFusion.compute(scene.points, frame.ground, scene.image, scene.calibration, instances, "masks")
+    best = max(propose(frame.index, fusion), key=lambda p: bev_iou(p.box, car.box))
+    assert best.label == "Car" and best.box.size[0] < 4.8 and bev_iou(best.box, car.box) >= 0.8

@@ -185,10 +185,14 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
                 box, _ = _fit(index, usable[members], label)
             else:
                 label = shape
-            if box.size[0] > priors[label][0] * config.max_length_ratio + config.max_length_margin:
-                # Longer than the class can be: a wall just behind the object came through the mask's
-                # edge (their depths too near to part).  One-click on the instance's points repairs
-                # the merge as for a click (the prior-sized footprint in free space).
+            if box.size[0] > priors[label][0] * config.max_length_ratio + config.max_length_margin or (
+                    label in VEHICLE_CLASSES and label != "Truck"
+                    and box.size[0] > priors[label][0] + index.config.merge_margin):
+                # Longer than the class can be (a wall just behind the object came through the mask's
+                # edge, their depths too near to part), or a car or van longer than its prior by
+                # one-click's merge margin (the car parked behind it joined): one-click on the
+                # instance's points repairs the merge as for a click (the prior-sized footprint in
+                # free space).
                 keep = np.zeros(len(index.points), dtype=bool)
                 keep[index.object_indices[usable[members]]] = True
                 seen_xyz = xyz[usable[mine]]
