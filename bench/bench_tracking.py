@@ -22,6 +22,7 @@ import math
 import statistics
 import tempfile
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -105,17 +106,22 @@ def vehicles(first) -> tuple[list[Box3D], list[str]]:
     return boxes, labels
 
 
-def _carry(dataset, store, seq, refs, indexes, boxes, labels, poses) -> list[int]:
-    """Save one-click ``boxes`` (with the classes one-click proposed) in the first frame and carry
-    them frame by frame to the last as the page does, never corrected; their track ids."""
-    tids = store.allocate_track_ids(seq.id, len(boxes))
-    store.save(seq.id, refs[0].frame_id, 0, [BoxAnnotation(f"v{t}", b, label, track_id=t, source="oneclick")
-                                             for t, b, label in zip(tids, boxes, labels, strict=True)])
+def _carry(dataset, store, seq, refs, indexes, first: list[BoxAnnotation], poses) -> list[int]:
+    """Save ``first`` (annotations without track ids) in ``refs[0]`` under new track ids and carry
+    them frame by frame through ``refs`` as the page does, never corrected; their track ids."""
+    tids = store.allocate_track_ids(seq.id, len(first))
+    store.save(seq.id, refs[0].frame_id, 0, [replace(a, track_id=t) for t, a in zip(tids, first, strict=True)])
     for t in range(1, len(refs)):
         result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id,
                                   refs[t - 1].frame_id, refs[t].frame_id, poses=poses)
         store.save(seq.id, refs[t].frame_id, 0, result.boxes)
     return tids
+
+
+def _one_clicked(boxes, labels) -> list[BoxAnnotation]:
+    """One-click boxes as the page saves them, with the class one-click proposed."""
+    return [BoxAnnotation(f"v{k}", b, label, source="oneclick") for k, (b, label) in enumerate(zip(boxes, labels,
+                                                                                                   strict=True))]
 
 
 def real() -> None:
@@ -135,7 +141,7 @@ def real() -> None:
     for name, poses in (("without poses", None), ("with odometry poses", odometry)):
         with tempfile.TemporaryDirectory() as tmp:
             store = AnnotationStore(Path(tmp))
-            tids = _carry(dataset, store, seq, refs, indexes, boxes, labels, poses)
+            tids = _carry(dataset, store, seq, refs, indexes, _one_clicked(boxes, labels), poses)
             final = {b.track_id: b for b in store.load(seq.id, refs[-1].frame_id).boxes}
         alive = [final[t] for t in tids if t in final and not final[t].attributes.get("predicted")]
         # A fresh one-click at the tracked place, of the track's class (the annotator's choice in
@@ -184,13 +190,8 @@ def against_reference(dataset, seq, refs, indexes, poses) -> None:
         with tempfile.TemporaryDirectory() as tmp:
             store = AnnotationStore(Path(tmp))
             start = reference[ids[a]]
-            tids = store.allocate_track_ids(seq.id, len(start))
-            store.save(seq.id, ids[a], 0, [BoxAnnotation(f"r{t}", box, label, track_id=t, verified=True)
-                                          for t, (label, box) in zip(tids, start, strict=True)])
-            for t in range(a + 1, b + 1):
-                result = propagate_frames(dataset, store, lambda r: indexes[r.frame_id], seq.id, ids[t - 1], ids[t],
-                                          poses=poses)
-                store.save(seq.id, ids[t], 0, result.boxes)
+            _carry(dataset, store, seq, refs[a:b + 1], indexes,
+                   [BoxAnnotation(f"r{k}", box, label, verified=True) for k, (label, box) in enumerate(start)], poses)
             final = [x for x in store.load(seq.id, ids[b]).boxes if not x.attributes.get("predicted")]
         truth = [box for _, box in reference[ids[b]]]
         pairs = matched([x.box for x in final], truth, 0.1)
@@ -238,7 +239,7 @@ def speed(dataset, seq, refs, indexes, boxes, labels, poses) -> list:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             store = AnnotationStore(Path(tmp))
-            _carry(dataset, store, seq, refs, indexes, boxes, labels, poses)
+            _carry(dataset, store, seq, refs, indexes, _one_clicked(boxes, labels), poses)
     finally:
         sequence.propagate = propagate
     kinds = Counter(labels)

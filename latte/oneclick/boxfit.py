@@ -141,6 +141,14 @@ def spans(along: np.ndarray, rise: np.ndarray, height: float,
     return out[0], out[1]
 
 
+def shows_top_only(shape: str | None, lowest: float, ground_z: float,
+                   config: OneClickConfig = DEFAULT_CONFIG) -> bool:
+    """Whether a cluster fitted as ``shape``, whose lowest point is at ``lowest`` over ground at
+    ``ground_z`` (m), shows only the top of an object whose top stands over its middle (a rider
+    whose bicycle a parked car hides): its points are no face, the box is centred on them."""
+    return shape in config.centred_top and lowest - ground_z > config.low_unseen
+
+
 def cab_and_body(along: np.ndarray, rise: np.ndarray, config: OneClickConfig = DEFAULT_CONFIG) -> bool:
     """Whether a vehicle's height profile along its length (points' ``along`` (N,), m, and ``rise``
     over the bottom (N,)) shows two tall parts apart, a cab and a cargo body: a stretch
@@ -308,7 +316,7 @@ def fit_box(
             target = np.where(extent >= config.footprint_min_side, extent, prior[1])
         grow = np.maximum(target - extent, 0.0)
         far = np.where(np.abs(lo - s) <= np.abs(hi - s), 1.0, 0.0)  # away from the sensor: keep the near faces
-        if shape in config.centred_top and zmin - ground_z > config.low_unseen:
+        if shows_top_only(shape, zmin, ground_z, config):
             # Nothing of its lower part seen (a cyclist behind a parked car): what shows is the top,
             # which stands over the middle (a rider over the bicycle), not a face: grow both ways.
             far[:] = 0.5

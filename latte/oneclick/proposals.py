@@ -185,7 +185,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
                 box, _ = _fit(index, usable[members], label)
             else:
                 label = shape
-            if box.size[0] > priors[label][0] * config.max_length_ratio + config.max_length_margin or (
+            if _longer_than_class(box, priors[label], config) or (
                     label in VEHICLE_CLASSES and label != "Truck"
                     and box.size[0] > priors[label][0] + index.config.merge_margin):
                 # Longer than the class can be (a wall just behind the object came through the mask's
@@ -222,7 +222,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
             continue
         if label == "Truck" and guessed != "Truck":
             box, _ = _fit(index, positions, "Truck")
-        if box.size[0] > priors[label][0] * config.max_length_ratio + config.max_length_margin:
+        if _longer_than_class(box, priors[label], config):
             continue  # a wall or a hedge row that happens to be as high as a car
         if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
             continue
@@ -233,6 +233,12 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
             * (config.small_shape if label in ("Pedestrian", "Cyclist") else 1.0)
         out.append(Proposal(box, label, score, "shape", len(members)))
     return sorted(out, key=lambda p: -p.score)
+
+
+def _longer_than_class(box: Box3D, prior: tuple[float, float, float], config: ProposalConfig) -> bool:
+    """Whether ``box`` is longer than a class of size ``prior`` can be (``max_length_ratio`` of its
+    length plus ``max_length_margin``)."""
+    return box.size[0] > prior[0] * config.max_length_ratio + config.max_length_margin
 
 
 def _groups(xy: np.ndarray, cell: float) -> np.ndarray:

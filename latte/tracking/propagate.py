@@ -25,7 +25,7 @@ from scipy.optimize import linear_sum_assignment
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
-from latte.oneclick.boxfit import fit_box
+from latte.oneclick.boxfit import fit_box, shows_top_only
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
 
 
@@ -148,27 +148,25 @@ def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     return len(_in_box(index, Box3D(box.center, tuple(s + 2 * margin for s in box.size), box.yaw)))
 
 
-def _outside(index: FrameIndex, positions: np.ndarray, boxes: list[Box3D], mask: bool = False) -> np.ndarray:
-    """``positions`` (object-array) less those inside any of ``boxes`` (with ``mask``: which of
-    them, (N,) bool).  Each box tests the points within its half-diagonal of its centre: of
-    ``positions`` where they are few (a track with a velocity searches near its prediction), of
-    its KD-tree ball where they are many."""
+def _outside(index: FrameIndex, positions: np.ndarray, boxes: list[Box3D]) -> np.ndarray:
+    """Which of ``positions`` (object-array) lie outside all of ``boxes``, (N,) bool.  Each box tests
+    the points within its half-diagonal of its centre: of ``positions`` where they are few (a track
+    with a velocity searches near its prediction), of its KD-tree ball where they are many."""
     if not boxes or not len(positions):
-        return np.ones(len(positions), dtype=bool) if mask else positions
+        return np.ones(len(positions), dtype=bool)
     if len(positions) > 2000 * len(boxes):
         inside = np.zeros(len(index.object_xyz), dtype=bool)
         for box in boxes:
             inside[_in_box(index, box)] = True
-        keep = ~inside[positions]
-    else:
-        xyz = index.object_xyz[positions]
-        keep = np.ones(len(positions), dtype=bool)
-        for box in boxes:
-            reach = float(np.linalg.norm(box.size)) / 2
-            close = np.flatnonzero(keep & (np.abs(xyz[:, 0] - box.center[0]) <= reach)
-                                   & (np.abs(xyz[:, 1] - box.center[1]) <= reach))
-            keep[close[box.contains(xyz[close])]] = False
-    return keep if mask else positions[keep]
+        return ~inside[positions]
+    xyz = index.object_xyz[positions]
+    keep = np.ones(len(positions), dtype=bool)
+    for box in boxes:
+        reach = float(np.linalg.norm(box.size)) / 2
+        close = np.flatnonzero(keep & (np.abs(xyz[:, 0] - box.center[0]) <= reach)
+                               & (np.abs(xyz[:, 1] - box.center[1]) <= reach))
+        keep[close[box.contains(xyz[close])]] = False
+    return keep
 
 
 def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
@@ -272,7 +270,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     inside = np.all(np.abs(coords) <= np.asarray(region.size) / 2, axis=1)
     near, coords = near[inside], coords[inside]
     taken = [other for other in taken or () if _may_overlap(other, region)]
-    free = _outside(index, near, taken, mask=True)
+    free = _outside(index, near, taken)
     near, coords = near[free], coords[free]
     grown = np.asarray(predicted.size) / 2 + (along, across, config.search_margin)
     seeds = near[np.all(np.abs(coords) <= grown, axis=1)]
@@ -369,8 +367,8 @@ def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndar
     # van's rear): where the prediction holds the object's points as well, it is the better place.
     # Not so a box placed around a top that stands over the object's middle (a rider whose bicycle
     # a parked car hides, see fit_box): it moves with its points, which any longer box holds.
-    rise = float(members[:, 2].min() - index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
-    centred = shape in config.oneclick.centred_top and rise > config.oneclick.low_unseen
+    ground_z = float(index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
+    centred = shows_top_only(shape, float(members[:, 2].min()), ground_z, config.oneclick)
     holds = not centred and _prediction_holds(predicted, fitted, members, config)
     # Seen once, the prediction is the old place; it stands only where the part of it the fit
     # left is hidden from the sensor by something nearer (a parked car behind a van): where that
