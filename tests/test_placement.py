@@ -236,26 +236,35 @@ def test_prelabel_boxes_proposes_where_nobody_saved_and_resumes(synthetic_root, 
     assert len(_matches([b.box for b in first.boxes], truth)) >= 0.8 * len(truth)  # the masks took part
 
 
+def _exact_mask_fusion(scene):
+    """A synthetic scene's frame, its fusion with the scene's exact masks as camera instances, and
+    the objects in the instances' order."""
+    from latte.frame import prepare_frame
+    from latte.fusion.frame import FrameFusion
+    from latte.segmentation.base import Instance
+    from latte.synthetic import DETECTOR_WORDS
+
+    frame = prepare_frame(scene.points)
+    order = [o for o in scene.objects if o.id in scene.masks]
+    instances = [Instance(scene.masks[o.id], DETECTOR_WORDS[o.label], 1.0, (0.0, 0.0, 1.0, 1.0)) for o in order]
+    fusion = FrameFusion.compute(scene.points, frame.ground, scene.image, scene.calibration, instances, "masks")
+    return frame, fusion, order
+
+
 def test_a_camera_instance_merged_with_the_wall_behind_it_is_repaired_to_its_class_size():
     """A car parked 0.75 m in front of a wall (sequence seed 5): the wall's points come through the
     mask's edges (a few are enough: the wall's points the camera does not see join the instance's),
     and the instance's box ran 24 m along the wall.
     One-click on the instance's points repairs it to the car."""
-    from latte.frame import prepare_frame
-    from latte.fusion.frame import FrameFusion
     from latte.geometry import bev_iou
     from latte.oneclick import propose
-    from latte.segmentation.base import Instance
-    from latte.synthetic import DETECTOR_WORDS, make_sequence
+    from latte.synthetic import make_sequence
 
     scene = make_sequence(seed=5, n_frames=1)[0]
     car = next(o for o in scene.objects if o.id == 0)
     wall = next(o for o in scene.objects if o.label == "Wall")
     assert car.label == "Car" and abs(car.box.center[1] - wall.box.center[1]) < 2.0
-    frame = prepare_frame(scene.points)
-    order = [o for o in scene.objects if o.id in scene.masks]
-    instances = [Instance(scene.masks[o.id], DETECTOR_WORDS[o.label], 1.0, (0.0, 0.0, 1.0, 1.0)) for o in order]
-    fusion = FrameFusion.compute(scene.points, frame.ground, scene.image, scene.calibration, instances, "masks")
+    frame, fusion, order = _exact_mask_fusion(scene)
     mine = order.index(car)
     assert np.count_nonzero(np.asarray(fusion.ids)[scene.point_ids == wall.id] == mine) > 0  # the wall came through
     proposals = propose(frame.index, fusion)
@@ -268,21 +277,15 @@ def test_a_camera_car_merged_with_the_car_parked_behind_it_gets_a_car_s_box():
     """Sequence seed 2: a car 5 m in front of another in the same lane, the one behind partly
     hidden; the car's instance took the points of both and its box was 6.3 m long, 1 m off.  A
     car or van box longer than its prior by one-click's merge margin is repaired as a click is."""
-    from latte.frame import prepare_frame
-    from latte.fusion.frame import FrameFusion
     from latte.geometry import bev_iou
     from latte.oneclick import propose
-    from latte.segmentation.base import Instance
-    from latte.synthetic import DETECTOR_WORDS, make_sequence
+    from latte.synthetic import make_sequence
 
     scene = make_sequence(seed=2, n_frames=1)[0]
     car = next(o for o in scene.objects if o.id == 1)
     behind = [o for o in scene.objects if o.id != 1 and o.label == "Car"
               and np.hypot(*np.subtract(o.box.center[:2], car.box.center[:2])) < 6]
     assert car.label == "Car" and behind
-    frame = prepare_frame(scene.points)
-    order = [o for o in scene.objects if o.id in scene.masks]
-    instances = [Instance(scene.masks[o.id], DETECTOR_WORDS[o.label], 1.0, (0.0, 0.0, 1.0, 1.0)) for o in order]
-    fusion = FrameFusion.compute(scene.points, frame.ground, scene.image, scene.calibration, instances, "masks")
+    frame, fusion, _ = _exact_mask_fusion(scene)
     best = max(propose(frame.index, fusion), key=lambda p: bev_iou(p.box, car.box))
     assert best.label == "Car" and best.box.size[0] < 4.8 and bev_iou(best.box, car.box) >= 0.8
