@@ -204,6 +204,56 @@ def test_proposals_from_the_points_alone_skip_clutter(synthetic_root):
     assert all(p.source == "shape" for p in proposals)
 
 
+def _scan_lines(range_at, jitter=0.0, seed=0):
+    """Points of a 64-beam scan (0.18 degrees apart in azimuth, 0.42 in elevation) on the surface
+    ``range_at(azimuth, elevation)`` (rad -> m), with 1.5 cm of range noise and ``jitter`` m more
+    (uniform, deeper only: leaves behind leaves)."""
+    rng = np.random.default_rng(seed)
+    az, el = np.meshgrid(np.radians(np.arange(-5.0, 5.0, 0.18)), np.radians(np.arange(-4.0, 0.0, 0.42)))
+    az, el = az.ravel(), el.ravel()
+    r = range_at(az, el) + rng.normal(0.0, 0.015, az.shape) + rng.uniform(0.0, jitter, az.shape)
+    return np.column_stack([r * np.cos(el) * np.cos(az), r * np.cos(el) * np.sin(az), r * np.sin(el)])
+
+
+def test_a_surface_as_rough_along_the_scan_lines_as_a_hedge_scores_low():
+    """A car's panel is smooth along each beam's scan line (its range jumps by the noise alone);
+    a hedge's leaves scatter the range by tens of centimetres from one point to the next."""
+    from latte.oneclick.proposals import ProposalConfig, _smooth
+
+    config = ProposalConfig()
+    panel = _scan_lines(lambda az, el: 20.0 / np.cos(az - 0.3))  # a plane 20 m off, seen obliquely
+    assert _smooth(panel, config) == 1.0
+    hedge = _scan_lines(lambda az, el: 20.0 / np.cos(az - 0.3), jitter=0.35)
+    assert _smooth(hedge, config) <= 0.2
+    assert _smooth(hedge[:4], config) == 1.0  # a handful of points tells nothing
+
+
+def test_real_hedges_are_not_proposed_as_sure_vehicles(kitti_object):
+    """Object frames 000003 and 000004 (no masks files): the hedges beside the road are as big as
+    cars and stand clear, but their leaves are rough along the scan lines; the only sure
+    proposals left in the camera's view there are the labelled car and a sign board on a post."""
+    from latte.dataset import Dataset, load_calibration, load_image
+    from latte.labels.kitti import object_to_box, read_label_file
+
+    seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
+    unlabelled = {}
+    for frame_id in ("000003", "000004"):
+        ref = seq.frame(frame_id)
+        calib = load_calibration(ref)
+        labels = [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare]
+        height, width = load_image(ref.image).shape[:2]
+        sure = []
+        for p in propose(prepare_frame(load_points(ref.velodyne)).index):
+            uv, depth = calib.project_velo(np.array([p.box.center]))
+            in_view = depth[0] > 0 and 0 <= uv[0, 0] < width and 0 <= uv[0, 1] < height
+            if p.score >= 0.5 and in_view and np.hypot(*p.box.center[:2]) <= 50:
+                sure.append(p)
+        unlabelled[frame_id] = [p.label for p in sure if max(bev_iou(p.box, b) for b in labels) < 0.5]
+        if frame_id == "000003":
+            assert any(p.label == "Car" and bev_iou(p.box, labels[0]) >= 0.7 for p in sure)
+    assert unlabelled == {"000003": [], "000004": ["Cyclist"]}, unlabelled
+
+
 def test_prelabel_boxes_proposes_where_nobody_saved_and_resumes(synthetic_root, tmp_path, capsys):
     from latte.annotation import BoxAnnotation
     from latte.cli import main
@@ -289,3 +339,20 @@ def test_a_camera_car_merged_with_the_car_parked_behind_it_gets_a_car_s_box():
     frame, fusion, _ = _exact_mask_fusion(scene)
     best = max(propose(frame.index, fusion), key=lambda p: bev_iou(p.box, car.box))
     assert best.label == "Car" and best.box.size[0] < 4.8 and bev_iou(best.box, car.box) >= 0.8
+
+
+def test_a_camera_truck_that_took_points_of_the_car_behind_it_gets_a_truck_s_width():
+    """Sequence seed 6, frame 6: a car comes out from behind a truck, a metre past the truck's far
+    end as the sensor sees it; the truck's instance took five of the car's points and its box was
+    7.6 m wide.
+    A vehicle box wider than its prior by one-click's merge margin is repaired as a click is."""
+    from latte.geometry import bev_iou
+    from latte.oneclick import propose
+    from latte.synthetic import make_sequence
+
+    scene = make_sequence(seed=6, n_frames=7)[6]
+    truck = next(o for o in scene.objects if o.label == "Truck")
+    frame, fusion, order = _exact_mask_fusion(scene)
+    best = max(propose(frame.index, fusion), key=lambda p: bev_iou(p.box, truck.box))
+    assert best.label == "Truck" and best.source == "masks"
+    assert best.box.size[1] < 3.0 and bev_iou(best.box, truck.box) >= 0.8, best.box

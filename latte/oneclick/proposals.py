@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick.boxfit import cell_tops, fit_box
@@ -54,6 +55,16 @@ class ProposalConfig:
     above: tuple[float, float] = (0.15, 1.0)  # m over its top: points there count as in the band (a trunk)
     ring_share: float = 0.3  # (m outside its sides) as many as this share of its own points score 0 (a piece of
     #                          a wall or a hedge row the grid cut off; the structure goes on beside it)
+    # A vehicle's panels are smooth along each beam's scan line, leaves and twigs are not: the median
+    # jump of a point's range off the mean of its two neighbours on the scan line (degrees apart at
+    # most scan_step in azimuth, scan_ring in elevation: the same beam) scores 1 up to rough[0] (m)
+    # and 0 from rough[1] (range noise alone makes about a centimetre); fewer than rough_samples
+    # such points tell nothing.  (Real KITTI: most vehicles 1-2.5 cm, a few far ones up to 5; hedges 6-22 cm.)
+    scan_step: float = 0.25
+    scan_ring: float = 0.15
+    rough: tuple[float, float] = (0.05, 0.10)
+    rough_samples: int = 8
+    rough_probes: int = 300  # points of a group whose jumps are measured, evenly strided
 
 
 @dataclass(frozen=True)
@@ -118,6 +129,31 @@ def _free_space(index: FrameIndex, box: Box3D, own: int, config: ProposalConfig)
         & np.all(local <= half + inner, axis=1)
     crowded = band.sum() + above.sum()
     return float(np.clip(1.0 - crowded / (config.ring_share * max(own, 1)), 0.0, 1.0))
+
+
+def _smooth(xyz: np.ndarray, config: ProposalConfig) -> float:
+    """1 for a surface as smooth along the scan lines as a vehicle's panels, 0 for one as rough as
+    a hedge's (see ``ProposalConfig.rough``), from a group's (N, 3) points (the sensor at the origin)."""
+    if len(xyz) < 3:
+        return 1.0
+    r = np.linalg.norm(xyz, axis=1)
+    heading = math.atan2(float(xyz[:, 1].mean()), float(xyz[:, 0].mean()))
+    azimuth = np.degrees(np.arctan2(xyz[:, 1], xyz[:, 0]) - heading)
+    azimuth = (azimuth + 180.0) % 360.0 - 180.0  # about the group's own direction: no wrap at the back
+    elevation = np.degrees(np.arcsin(np.clip(xyz[:, 2] / np.maximum(r, 1e-6), -1.0, 1.0)))
+    angles = np.column_stack([azimuth, elevation])
+    probe = np.arange(0, len(xyz), max(1, len(xyz) // config.rough_probes))  # a median needs no more
+    _, nearest = cKDTree(angles).query(angles[probe], k=3)
+    a, b = nearest[:, 1], nearest[:, 2]
+    da, db = azimuth[a] - azimuth[probe], azimuth[b] - azimuth[probe]
+    line = (da * db < 0) & (np.abs(da) <= config.scan_step) & (np.abs(db) <= config.scan_step) \
+        & (np.abs(elevation[a] - elevation[probe]) <= config.scan_ring) \
+        & (np.abs(elevation[b] - elevation[probe]) <= config.scan_ring)
+    if np.count_nonzero(line) < config.rough_samples:
+        return 1.0
+    jump = float(np.median(np.abs(r[probe[line]] - (r[a[line]] + r[b[line]]) / 2)))
+    lo, hi = config.rough
+    return float(np.clip((hi - jump) / (hi - lo), 0.0, 1.0))
 
 
 def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: ProposalConfig) -> str | None:
@@ -185,13 +221,14 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
                 box, _ = _fit(index, usable[members], label)
             else:
                 label = shape
-            if _longer_than_class(box, priors[label], config) or (
-                    label in VEHICLE_CLASSES and label != "Truck"
-                    and box.size[0] > priors[label][0] + index.config.merge_margin):
+            if _longer_than_class(box, priors[label], config) or (label in VEHICLE_CLASSES and (
+                    box.size[1] > priors[label][1] + index.config.merge_margin
+                    or (label != "Truck" and box.size[0] > priors[label][0] + index.config.merge_margin))):
                 # Longer than the class can be (a wall just behind the object came through the mask's
                 # edge, their depths too near to part), or a car or van longer than its prior by
-                # one-click's merge margin (the car parked behind it joined): one-click on the
-                # instance's points repairs the merge as for a click (the prior-sized footprint in
+                # one-click's merge margin (the car parked behind it joined), or any vehicle as much
+                # wider (a few points of the car behind a truck, as far as its far end): one-click on
+                # the instance's points repairs the merge as for a click (the prior-sized footprint in
                 # free space).
                 keep = np.zeros(len(index.points), dtype=bool)
                 keep[index.object_indices[usable[members]]] = True
@@ -231,6 +268,8 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
             * _free_space(index, box, len(members), config) \
             * (config.small_shape if label in ("Pedestrian", "Cyclist") else 1.0)
+        if score > 0:
+            score *= _smooth(xyz[positions], config)
         out.append(Proposal(box, label, score, "shape", len(members)))
     return sorted(out, key=lambda p: -p.score)
 
