@@ -221,12 +221,13 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
                 box, _ = _fit(index, usable[members], label)
             else:
                 label = shape
+            over = np.subtract(box.size[:2], priors[label][:2]) > index.config.merge_margin  # length, width
             if _longer_than_class(box, priors[label], config) or (label in VEHICLE_CLASSES and (
-                    box.size[1] > priors[label][1] + index.config.merge_margin
-                    or (label != "Truck" and box.size[0] > priors[label][0] + index.config.merge_margin))):
+                    over[1] or (over[0] and label not in index.config.keeps_length))):
                 # Longer than the class can be (a wall just behind the object came through the mask's
                 # edge, their depths too near to part), or a car or van longer than its prior by
-                # one-click's merge margin (the car parked behind it joined), or any vehicle as much
+                # one-click's merge margin (the car parked behind it joined; a truck's length is its
+                # own, see OneClickConfig.keeps_length), or any vehicle as much
                 # wider (a few points of the car behind a truck, as far as its far end): one-click on
                 # the instance's points repairs the merge as for a click (the prior-sized footprint in
                 # free space).
