@@ -9,7 +9,8 @@ The growth walks the index's voxels (``config.voxel`` cells, each standing at it
 points' centroid and counting them all) rather than single points: near the sensor a
 wall or a truck holds ten thousand points in a tenth as many cells, so finding (and
 refusing) a building costs milliseconds.  Far away, where it matters for DBSCAN's
-neighbour counts, a cell holds one point or two and the growth is the points' own.
+neighbour counts, a cell holds one point or two and the growth is the points' own.  The
+neighbour search and the growth run compiled (:mod:`latte.oneclick.growth`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from latte.oneclick.config import NoObjectError, OneClickConfig
+from latte.oneclick.growth import TOO_MANY_POINTS, TOO_WIDE
 from latte.oneclick.index import FrameIndex, Voxels
 
 
@@ -25,52 +27,22 @@ def _radius(vox: Voxels, config: OneClickConfig) -> np.ndarray:
     return np.maximum(config.eps, config.eps_per_metre * vox.range) + config.voxel / 4
 
 
-def _core(vox: Voxels, cells: np.ndarray, radius: np.ndarray,
-          config: OneClickConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Which ``cells`` are core (their neighbourhood counts ``min_samples`` points), with all their
-    neighbours in one array and each cell's count of them."""
-    neighbours = vox.tree.query_ball_point(vox.centroid[cells], radius[cells], return_sorted=False)
-    lengths = np.fromiter(map(len, neighbours), dtype=np.int64, count=len(neighbours))
-    flat = np.concatenate(neighbours).astype(np.int64) if len(neighbours) else np.zeros(0, np.int64)
-    if not len(flat):
-        return np.zeros(len(cells), dtype=bool), flat, lengths
-    counts = np.add.reduceat(vox.count[flat], np.concatenate([[0], np.cumsum(lengths)[:-1]]))
-    return counts >= config.min_samples, flat, lengths
-
-
 def _grow(vox: Voxels, start: int, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
     """Return the boolean cell membership of the DBSCAN cluster grown from core cell ``start``."""
-    in_cluster = np.zeros(len(vox.count), dtype=bool)
-    in_cluster[start] = True
-    frontier = np.array([start])
-    reached = np.zeros(len(vox.count), dtype=bool)
-    lo, hi = vox.centroid[start, :2].copy(), vox.centroid[start, :2].copy()
-    total = int(vox.count[start])
-    while len(frontier):
-        core, flat, lengths = _core(vox, frontier, radius, config)
-        if not core.any():
-            break
-        reached[flat[np.repeat(core, lengths)]] = True
-        reached &= ~in_cluster
-        frontier = np.flatnonzero(reached)
-        reached[frontier] = False
-        in_cluster[frontier] = True
-        total += int(vox.count[frontier].sum())
-        if total > config.max_points:
-            raise NoObjectError(
-                f"the cluster has more than {config.max_points} points: a building or vegetation, not an object",
-                oversized=True,
-            )
-        if len(frontier):
-            lo = np.minimum(lo, vox.centroid[frontier, :2].min(axis=0))
-            hi = np.maximum(hi, vox.centroid[frontier, :2].max(axis=0))
-            if (hi - lo).max() > config.max_extent:
-                # Stop early: growing a whole building or hedge row is wasted work.
-                raise NoObjectError(
-                    f"the cluster spans more than {config.max_extent:.0f} m: a building or vegetation, not an object",
-                    oversized=True,
-                )
-    return in_cluster
+    member, ended = vox.grid.grow(start, vox.count, radius, config.min_samples, config.max_points,
+                                  config.max_extent)
+    if ended == TOO_MANY_POINTS:
+        raise NoObjectError(
+            f"the cluster has more than {config.max_points} points: a building or vegetation, not an object",
+            oversized=True,
+        )
+    if ended == TOO_WIDE:
+        # Stopped early: growing a whole building or hedge row is wasted work.
+        raise NoObjectError(
+            f"the cluster spans more than {config.max_extent:.0f} m: a building or vegetation, not an object",
+            oversized=True,
+        )
+    return member
 
 
 def smaller_than_any_object(xyz: np.ndarray, config: OneClickConfig) -> tuple[float, float] | None:
@@ -86,8 +58,7 @@ def _cores_nearest_first(vox: Voxels, cells: np.ndarray, radius: np.ndarray, con
     wall a snap radius holds thousands of cells and the first core is usually among the first few."""
     for k in range(0, len(cells), chunk):
         part = cells[k:k + chunk]
-        core, _, _ = _core(vox, part, radius, config)
-        yield from part[core].tolist()
+        yield from part[vox.grid.core(part, vox.count, radius, config.min_samples)].tolist()
 
 
 def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.ndarray:
@@ -103,7 +74,7 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
     vox = index.voxels
     radius = index.voxel_radius if config is index.config else _radius(vox, config)
     home = int(vox.of[seed])
-    near = np.asarray(vox.tree.query_ball_point(vox.centroid[home], config.snap_radius), dtype=np.int64)
+    near = vox.grid.within(vox.centroid[home], config.snap_radius)
     near = near[np.argsort(np.linalg.norm(vox.centroid[near] - vox.centroid[home], axis=1), kind="stable")]
     near = np.concatenate([[home], near[near != home]])
     tried = np.zeros(len(vox.count), dtype=bool)

@@ -11,24 +11,26 @@ from scipy.spatial import cKDTree
 
 from latte.ground import GroundModel
 from latte.oneclick.config import OneClickConfig
+from latte.oneclick.growth import CellGrid
 
 
 @dataclass(frozen=True)
 class Voxels:
     """Points (M, 3) pooled by cell: each cell's centroid, point ``count``, horizontal ``range``,
-    its KD-tree, and the cell ``of`` each point (M,).  Cluster growth walks cells, not points:
-    a wall or a near truck holds ten thousand points in a few thousand cells."""
+    the ``grid`` its ball queries and growth run on, and the cell ``of`` each point (M,).  Cluster
+    growth walks cells, not points: a wall or a near truck holds ten thousand points in a few
+    thousand cells."""
 
     centroid: np.ndarray
     count: np.ndarray
     range: np.ndarray
-    tree: cKDTree
+    grid: CellGrid
     of: np.ndarray
 
     @classmethod
     def build(cls, xyz: np.ndarray, size: float) -> Voxels:
         if len(xyz) == 0:
-            return cls(np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0), cKDTree(np.zeros((0, 3))),
+            return cls(np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0), CellGrid.build(np.zeros((0, 3))),
                        np.zeros(0, np.int64))
         cells = np.floor(xyz / size).astype(np.int64)
         cells -= cells.min(axis=0)
@@ -36,7 +38,7 @@ class Voxels:
         key = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
         _, of, count = np.unique(key, return_inverse=True, return_counts=True)
         centroid = np.column_stack([np.bincount(of, weights=xyz[:, k]) for k in range(3)]) / count[:, None]
-        return cls(centroid, count, np.hypot(centroid[:, 0], centroid[:, 1]), cKDTree(centroid), of.ravel())
+        return cls(centroid, count, np.hypot(centroid[:, 0], centroid[:, 1]), CellGrid.build(centroid), of.ravel())
 
 
 class FrameIndex:
