@@ -29,6 +29,28 @@ def test_iou_known_half_overlap():
     assert iou_3d(a, c) == pytest.approx(1 / 7)
 
 
+def test_footprints_told_apart_without_polygons_are_those_the_polygons_part():
+    from shapely.geometry import Polygon
+
+    from latte.geometry import bev_overlap
+
+    rng = np.random.default_rng(0)
+    near = 0
+    for _ in range(2000):
+        a = Box3D(tuple(rng.uniform(-3, 3, 3)), tuple(rng.uniform(0.3, 6, 3)), float(rng.uniform(-4, 4)))
+        b = Box3D(tuple(rng.uniform(-3, 3, 3)), tuple(rng.uniform(0.3, 6, 3)), float(rng.uniform(-4, 4)))
+        pa, pb = Polygon(a.bev_corners()), Polygon(b.bev_corners())
+        inter = pa.intersection(pb).area
+        assert bev_iou(a, b) == pytest.approx(inter / (pa.area + pb.area - inter), abs=1e-12)
+        assert bev_overlap(a, b) == pytest.approx(inter / min(pa.area, pb.area), abs=1e-12)
+        near += inter > 0
+    assert 200 < near < 1800  # both kinds of pair were compared
+    # corner to corner: the footprints touch at one point only when the centres are a diagonal apart
+    a = Box3D((0, 0, 0), (4, 2, 1), 0.0)
+    assert bev_iou(a, Box3D((4, 2, 0), (4, 2, 1), 0.0)) == 0.0
+    assert bev_iou(a, Box3D((3.9, 1.9, 0), (4, 2, 1), 0.0)) > 0.0
+
+
 def test_rotated_by_90_degrees_swaps_length_and_width():
     a = Box3D((0, 0, 0), (4, 2, 1), 0.0)
     assert bev_iou(a, Box3D((0, 0, 0), (2, 4, 1), math.pi / 2)) == pytest.approx(1.0)  # the same footprint
