@@ -83,6 +83,16 @@ class CellGrid:
         return member, int(status)
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) every kernel on a handful of cells: the first click of
+    a fresh install otherwise waits seconds for the compiler."""
+    grid = CellGrid.build(np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]))
+    count, radius = np.ones(3, dtype=np.int64), np.full(3, 0.2)
+    grid.within(np.zeros(3), 0.2)
+    grid.core(np.arange(3), count, radius, 2)
+    grid.grow(0, count, radius, 2, 100, 10.0)
+
+
 @numba.njit(cache=True, nogil=True)
 def _ball(grid, xyz, radius, out, n):  # pragma: no cover - compiled
     """Append to ``out`` from position ``n`` the cells within ``radius`` of ``xyz``; the new length.
