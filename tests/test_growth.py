@@ -88,3 +88,14 @@ def test_an_empty_grid_finds_nothing():
     grid = CellGrid.build(np.zeros((0, 3)))
     assert len(grid.within(np.zeros(3), 5.0)) == 0
     assert len(grid.core(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), 4)) == 0
+
+
+def test_a_cloud_kilometres_across_gets_bigger_buckets_and_the_same_answers():
+    rng = np.random.default_rng(2)
+    xyz = np.vstack([rng.uniform(-20, 20, (3000, 3)) * (1, 1, 0.1), [[4000.0, -3500.0, 0.0]]])  # a stray point
+    grid = CellGrid.build(xyz)
+    assert grid.size > 0.5 and len(grid.columns) <= (1 << 22) + 1  # not a table of 8000 x 7000 columns
+    tree = cKDTree(xyz)
+    for k in rng.choice(len(xyz), 100, replace=False):
+        assert np.array_equal(grid.within(xyz[k], 1.5), np.sort(np.asarray(tree.query_ball_point(xyz[k], 1.5))))
+    assert np.array_equal(grid.within(xyz[-1], 1.0), [len(xyz) - 1])

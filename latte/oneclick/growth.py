@@ -22,6 +22,8 @@ import numba
 import numpy as np
 
 GRID = 0.5  # m (clustering metric): the buckets' side; a near cell's ball (0.16 m) touches 2 x 2 columns
+MAX_COLUMNS = 1 << 22  # the (x, y) columns' table holds at most this many: a cloud kilometres across
+#                        (stray far points, a file in millimetres) gets bigger buckets, not gigabytes
 
 GROWN, TOO_MANY_POINTS, TOO_WIDE = 0, 1, 2  # how a growth ended
 
@@ -40,26 +42,32 @@ class CellGrid:
     columns: np.ndarray
     origin: np.ndarray
     dims: np.ndarray
+    size: float  # m: the buckets' side (GRID, or bigger for a cloud too wide for MAX_COLUMNS columns)
 
     @classmethod
     def build(cls, centroid: np.ndarray) -> CellGrid:
         centroid = np.ascontiguousarray(centroid, dtype=np.float64)
         if len(centroid) == 0:
             empty = np.zeros(0, np.int64)
-            return cls(centroid, centroid, empty, empty, np.zeros(2, np.int64), np.zeros(3), np.ones(3, np.int64))
+            return cls(centroid, centroid, empty, empty, np.zeros(2, np.int64), np.zeros(3), np.ones(3, np.int64), GRID)
         origin = centroid.min(axis=0)
-        buckets = np.floor((centroid - origin) / GRID).astype(np.int64)
-        dims = buckets.max(axis=0) + 1
+        size = GRID
+        while True:
+            buckets = np.floor((centroid - origin) / size).astype(np.int64)
+            dims = buckets.max(axis=0) + 1
+            if dims[0] * dims[1] <= MAX_COLUMNS:
+                break
+            size *= 2
         key = (buckets[:, 0] * dims[1] + buckets[:, 1]) * dims[2] + buckets[:, 2]
         order = np.argsort(key, kind="stable")
         keys = key[order]
         columns = np.searchsorted(keys, np.arange(dims[0] * dims[1] + 1) * dims[2])
-        return cls(centroid, np.ascontiguousarray(centroid[order]), order, keys, columns, origin, dims)
+        return cls(centroid, np.ascontiguousarray(centroid[order]), order, keys, columns, origin, dims, size)
 
     @property
     def parts(self) -> tuple:
         """The arrays the compiled queries take."""
-        return self.ordered, self.order, self.keys, self.columns, self.origin, self.dims
+        return self.ordered, self.order, self.keys, self.columns, self.origin, self.dims, self.size
 
     def within(self, xyz: np.ndarray, radius: float) -> np.ndarray:
         """The cells (ascending) whose centroid is within ``radius`` of (3,) ``xyz``."""
@@ -97,13 +105,13 @@ def warm_up() -> None:
 def _ball(grid, xyz, radius, out, n):  # pragma: no cover - compiled
     """Append to ``out`` from position ``n`` the cells within ``radius`` of ``xyz``; the new length.
     ``grid``: :attr:`CellGrid.parts`."""
-    ordered, order, keys, columns, origin, dims = grid
-    x0 = max(0, int(math.floor((xyz[0] - radius - origin[0]) / GRID)))
-    x1 = min(dims[0] - 1, int(math.floor((xyz[0] + radius - origin[0]) / GRID)))
-    y0 = max(0, int(math.floor((xyz[1] - radius - origin[1]) / GRID)))
-    y1 = min(dims[1] - 1, int(math.floor((xyz[1] + radius - origin[1]) / GRID)))
-    z0 = max(0, int(math.floor((xyz[2] - radius - origin[2]) / GRID)))
-    z1 = min(dims[2] - 1, int(math.floor((xyz[2] + radius - origin[2]) / GRID)))
+    ordered, order, keys, columns, origin, dims, size = grid
+    x0 = max(0, int(math.floor((xyz[0] - radius - origin[0]) / size)))
+    x1 = min(dims[0] - 1, int(math.floor((xyz[0] + radius - origin[0]) / size)))
+    y0 = max(0, int(math.floor((xyz[1] - radius - origin[1]) / size)))
+    y1 = min(dims[1] - 1, int(math.floor((xyz[1] + radius - origin[1]) / size)))
+    z0 = max(0, int(math.floor((xyz[2] - radius - origin[2]) / size)))
+    z1 = min(dims[2] - 1, int(math.floor((xyz[2] + radius - origin[2]) / size)))
     r2 = radius * radius
     for ix in range(x0, x1 + 1):
         for iy in range(y0, y1 + 1):
