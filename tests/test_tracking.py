@@ -404,3 +404,28 @@ def test_a_rider_seen_over_a_parked_car_is_followed_not_left_at_its_old_place():
     tracks = {1: (BoxAnnotation("c", truth[0], "Cyclist", track_id=1), [(0.0, truth[0])])}
     box = propagate(tracks, 0.1, indexes[1], []).boxes[0].box
     assert math.dist(box.center[:2], truth[1].center[:2]) <= 0.2 and bev_iou(box, truth[1]) >= 0.7, box
+
+
+def test_a_tracked_car_beside_a_kerb_takes_the_quick_re_fit(monkeypatch):
+    """A track with a velocity re-fits on the points near its prediction alone where the object
+    stands clear; a kerb's low points just beside a parked car do not stand in the way (they are
+    not the car), so no cluster search is needed and the box stays on the car."""
+    import latte.tracking.propagate as module
+
+    rng = np.random.default_rng(0)
+    car = Box3D((12.0, 4.0, -0.98), (4.2, 1.8, 1.5), 0.0)
+    side = np.c_[rng.uniform(9.9, 14.1, 500), np.full(500, 3.1), rng.uniform(-1.6, -0.25, 500)]  # seen face
+    rear = np.c_[np.full(200, 9.9), rng.uniform(3.1, 4.9, 200), rng.uniform(-1.6, -0.25, 200)]
+    kerb = np.c_[rng.uniform(8.0, 16.0, 300), rng.uniform(4.95, 5.15, 300), rng.uniform(-1.58, -1.5, 300)]
+    ground = np.c_[rng.uniform(0, 30, 20000), rng.uniform(-10, 10, 20000), rng.normal(-1.73, 0.01, 20000)]
+    xyz = np.vstack([side, rear, kerb, ground])
+    index = prepare_frame(np.c_[xyz, np.zeros(len(xyz))].astype(np.float32)).index
+    assert np.count_nonzero(Box3D((12.0, 5.05, -1.54), (8.0, 0.2, 0.08), 0.0).contains(index.object_xyz)) > 100
+    calls = []
+    full = module.one_click
+    monkeypatch.setattr(module, "one_click", lambda *a, **k: calls.append(1) or full(*a, **k))
+    tracks = {1: (BoxAnnotation("b1", car, "Car", track_id=1, verified=True), [(0.0, car), (PERIOD, car)])}
+    result = propagate(tracks, 2 * PERIOD, index, [])
+    (box,) = [b.box for b in result.boxes]
+    assert calls == []  # the quick re-fit stood
+    assert math.dist(box.center[:2], car.center[:2]) < 0.1 and bev_iou(box, car) > 0.9

@@ -82,7 +82,8 @@ class TrackingConfig:
     # (the name only says that the vehicle repairs of one-click apply).
     unlabelled_shape: str = "Car"
     # A track with a velocity is first re-fitted on the points in its prediction grown by quick_gate
-    # (m) alone, without growing clusters.  That fit stands only where the object stands clear: at
+    # (m) alone, without growing clusters (those beside the prediction lower than quick_clear above
+    # its bottom aside: a kerb, ground residue).  That fit stands only where the object stands clear: at
     # least quick_points, every one in the fitted box grown by quick_hold (m), at most
     # quick_band_points (or quick_band_share of them) in a band quick_band (m) wide around it
     # (quick_clear m above its bottom: kerbs and ground residue aside), the box at most quick_grow
@@ -285,7 +286,10 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
                     window_heading=(predicted.yaw, config.max_turn) if turned else None)
     region_xyz = index.object_xyz[near]
     if reach is None:
-        gated = np.all(np.abs(coords) <= np.asarray(predicted.size) / 2 + config.quick_gate, axis=1)
+        half = np.asarray(predicted.size) / 2
+        gated = np.all(np.abs(coords) <= half + config.quick_gate, axis=1)
+        # Beside the prediction, what lies low is a kerb or ground residue, not the object (as in the band).
+        gated &= np.all(np.abs(coords) <= half, axis=1) | (coords[:, 2] >= config.quick_clear - half[2])
         quick = _quick_refit(index, region_xyz, gated, predicted, shape, sized, config)
         if quick is not None:
             return _settle(index, predicted, *quick, shape, region_xyz, config)
