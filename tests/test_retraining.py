@@ -23,6 +23,16 @@ from tools.synth_coco.coco_json import main as coco_main
 from tools.synth_coco.compose import ComposeConfig, compose_dataset
 
 
+@pytest.fixture(scope="module", autouse=True)
+def two_threads():
+    """A few steps of training, and what the model then finds, depend on how torch splits its sums
+    over threads: the same two threads on every machine (CI's default here), whatever its cores."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    yield
+    torch.set_num_threads(before)
+
+
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     root = tmp_path_factory.mktemp("synth")
