@@ -99,3 +99,10 @@ def test_a_cloud_kilometres_across_gets_bigger_buckets_and_the_same_answers():
     for k in rng.choice(len(xyz), 100, replace=False):
         assert np.array_equal(grid.within(xyz[k], 1.5), np.sort(np.asarray(tree.query_ball_point(xyz[k], 1.5))))
     assert np.array_equal(grid.within(xyz[-1], 1.0), [len(xyz) - 1])
+
+
+def test_warming_up_compiles_every_kernel():
+    from latte.oneclick import growth
+
+    growth.warm_up()  # what latte serve runs at start
+    assert growth._core.signatures and growth._grow.signatures

@@ -53,3 +53,8 @@ def test_footprint_counts_are_those_counted_point_by_point(monkeypatch, sensor):
         expected = _defined_counts(xyz, seed, size, config, sensor)
         assert np.array_equal(seen[-1][0], expected[0]) and np.array_equal(seen[-1][1], expected[1])
         assert mask.any()  # the footprints hold the seed's surroundings
+
+
+def test_warming_up_compiles_the_kernel_the_page_s_clicks_use():
+    window.warm_up()  # what latte serve runs at start
+    assert window._counts.signatures

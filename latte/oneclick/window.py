@@ -65,6 +65,12 @@ def best_window(
     return (np.abs(local[:, 0] - cu) <= half[0]) & (np.abs(local[:, 1] - cv) <= half[1])
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the counting kernels on a handful of points."""
+    xyz = np.array([[10.0, 0.0, 0.0], [10.5, 0.2, 0.0], [11.0, -0.3, 0.0]])
+    best_window(xyz, xyz[0], (1.0, 0.6), OneClickConfig())
+
+
 @numba.njit(cache=True, nogil=True)
 def _span(c, a, first, stop, r):  # pragma: no cover - compiled
     """``[start, end)``: the positions ``first <= i < stop`` of increasing (O,) ``a`` with
