@@ -63,11 +63,11 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
         print(f"  {seq.id}: {len(seq.frames)} frames ({seq.layout})")
     import threading
 
-    from latte.oneclick import growth, window
+    from latte.oneclick import warm_up
 
     # One-click's compiled kernels: compiled (first run after an install) or loaded while the page
     # opens, not on the first click.
-    threading.Thread(target=lambda: (growth.warm_up(), window.warm_up()), name="latte-warm-up", daemon=True).start()
+    threading.Thread(target=warm_up, name="latte-warm-up", daemon=True).start()
     print(f"annotations are saved under {annotations.resolve()}")
     if dev:  # Flask's development server, restarted on every code change
         query = f"?token={token}" if token else ""

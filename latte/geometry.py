@@ -94,7 +94,7 @@ def _footprint(box: Box3D) -> Polygon:
     return Polygon(box.bev_corners())
 
 
-def _apart(a: Box3D, b: Box3D) -> bool:
+def footprints_apart(a: Box3D, b: Box3D) -> bool:
     """Whether two footprints cannot touch: their centres are farther apart than their half-diagonals
     (most pairs a frame's boxes make; no polygons needed to tell)."""
     reach = (math.hypot(a.size[0], a.size[1]) + math.hypot(b.size[0], b.size[1])) / 2
@@ -103,7 +103,7 @@ def _apart(a: Box3D, b: Box3D) -> bool:
 
 def bev_iou(a: Box3D, b: Box3D) -> float:
     """Return the bird's-eye-view IoU of two boxes' footprints."""
-    if _apart(a, b):
+    if footprints_apart(a, b):
         return 0.0
     pa, pb = _footprint(a), _footprint(b)
     inter = pa.intersection(pb).area
@@ -114,7 +114,7 @@ def bev_iou(a: Box3D, b: Box3D) -> float:
 def bev_overlap(a: Box3D, b: Box3D) -> float:
     """Return the share of the smaller footprint that the other covers (bird's-eye view): 1 when
     one box lies inside the other, whatever their sizes."""
-    if _apart(a, b):
+    if footprints_apart(a, b):
         return 0.0
     pa, pb = _footprint(a), _footprint(b)
     smaller = min(pa.area, pb.area)

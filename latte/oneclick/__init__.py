@@ -17,6 +17,16 @@ from latte.oneclick.policy import OneClickResult, one_click
 from latte.oneclick.proposals import Proposal, ProposalConfig, propose
 from latte.oneclick.window import best_window
 
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) one-click's compiled kernels: cluster growth
+    (:mod:`~latte.oneclick.growth`) and the footprint counts of the repair (:mod:`~latte.oneclick.window`)."""
+    from latte.oneclick import growth, window
+
+    growth.warm_up()
+    window.warm_up()
+
+
 __all__ = ["SIZE_PRIORS", "FrameIndex", "NoObjectError", "OneClickConfig", "OneClickResult", "Proposal",
            "ProposalConfig", "best_window", "propose",
-           "fit_box", "fit_yaw", "grow_cluster", "guess_shape_class", "one_click"]
+           "fit_box", "fit_yaw", "grow_cluster", "guess_shape_class", "one_click", "warm_up"]

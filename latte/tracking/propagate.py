@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
-from latte.geometry import Box3D, bev_iou
+from latte.geometry import Box3D, bev_iou, footprints_apart
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
 from latte.oneclick.boxfit import fit_box, shows_top_only
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
@@ -122,17 +122,6 @@ def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> B
     for time, box in rest:
         track.observe(box, time)
     return track
-
-
-def _may_overlap(a: Box3D, b: Box3D) -> bool:
-    """Whether two boxes' footprints may overlap: their centres are nearer than their half-diagonals."""
-    reach = (np.hypot(*a.size[:2]) + np.hypot(*b.size[:2])) / 2
-    return bool(np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= reach)
-
-
-def _clear(a: Box3D, b: Box3D) -> bool:
-    """Whether two footprints do not overlap (far apart ones without intersecting polygons)."""
-    return not _may_overlap(a, b) or bev_iou(a, b) == 0.0
 
 
 def _in_box(index: FrameIndex, box: Box3D) -> np.ndarray:
@@ -270,7 +259,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     coords = predicted.to_local(index.object_xyz[near])
     inside = np.all(np.abs(coords) <= np.asarray(region.size) / 2, axis=1)
     near, coords = near[inside], coords[inside]
-    taken = [other for other in taken or () if _may_overlap(other, region)]
+    taken = [other for other in taken or () if not footprints_apart(other, region)]
     free = _outside(index, near, taken)
     near, coords = near[free], coords[free]
     grown = np.asarray(predicted.size) / 2 + (along, across, config.search_margin)
@@ -440,7 +429,7 @@ def propagate(
         # Nor the points inside another track's prediction that is clear of this one's (a parked
         # car's neighbours in the row): overlapping predictions (two cars passing) share theirs.
         others = [predicted[o] for o in order if o != tid and o not in done
-                  and _clear(predicted[o], predicted[tid])]
+                  and bev_iou(predicted[o], predicted[tid]) == 0.0]
         fitted = refit(index, predicted[tid], ann.label, config, reach, held + others)
         done.add(tid)
         if fitted is not None:
