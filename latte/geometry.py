@@ -77,17 +77,31 @@ class Box3D:
         return np.vstack([bottom, top])
 
     def to_local(self, xyz: np.ndarray) -> np.ndarray:
-        """Express (N, 3) LiDAR points in box coordinates (origin at the centre)."""
-        return (np.asarray(xyz)[:, :3] - np.asarray(self.center)) @ self.rotation()
+        """Express (N, 3) LiDAR points in box coordinates (origin at the centre).  Written out, not as
+        a product with :meth:`rotation`: the compiled queries (:mod:`latte.oneclick.boxquery`) make
+        the same operations, so a point on a face is inside for both or for neither."""
+        xyz = np.asarray(xyz, dtype=np.float64)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        dx, dy = xyz[:, 0] - self.center[0], xyz[:, 1] - self.center[1]
+        return np.column_stack([dx * c + dy * s, dy * c - dx * s, xyz[:, 2] - self.center[2]])
 
     def contains(self, xyz: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """Return an (N,) bool mask of the points inside the box grown by ``margin`` m."""
-        local = self.to_local(xyz)
-        half = np.asarray(self.size) / 2 + margin
-        return np.all(np.abs(local) <= half, axis=1)
+        return within(self.to_local(xyz), np.asarray(self.size) / 2 + margin)
 
     def volume(self) -> float:
         return self.size[0] * self.size[1] * self.size[2]
+
+
+def within(local: np.ndarray, half) -> np.ndarray:
+    """Which of (N, D) coordinates lie within ``half`` ((D,) or a number) of zero along every axis,
+    ``|local| <= half``, (N,) bool.  Axis by axis: numpy's ``all(axis=1)`` over a few columns
+    costs ten times as much."""
+    half = np.broadcast_to(np.asarray(half, dtype=np.float64), (local.shape[1],))
+    out = np.abs(local[:, 0]) <= half[0]
+    for k in range(1, local.shape[1]):
+        out &= np.abs(local[:, k]) <= half[k]
+    return out
 
 
 def _footprint(box: Box3D) -> Polygon:

@@ -406,6 +406,58 @@ def test_a_rider_seen_over_a_parked_car_is_followed_not_left_at_its_old_place():
     assert math.dist(box.center[:2], truth[1].center[:2]) <= 0.2 and bev_iou(box, truth[1]) >= 0.7, box
 
 
+def _parked_car_beside_a_kerb(rng, car_x=12.0, behind=None):
+    """A parked car's seen side and rear beside a kerb, on flat ground; ``behind``: the x of the rear
+    face of another car parked behind it (further from the sensor) in the row."""
+    x0, x1 = car_x - 2.1, car_x + 2.1
+    side = np.c_[rng.uniform(x0, x1, 500), np.full(500, 3.1), rng.uniform(-1.6, -0.25, 500)]  # seen face
+    rear = np.c_[np.full(200, x0), rng.uniform(3.1, 4.9, 200), rng.uniform(-1.6, -0.25, 200)]
+    kerb = np.c_[rng.uniform(8.0, 16.0, 300), rng.uniform(4.95, 5.15, 300), rng.uniform(-1.58, -1.5, 300)]
+    ground = np.c_[rng.uniform(0, 30, 20000), rng.uniform(-10, 10, 20000), rng.normal(-1.73, 0.01, 20000)]
+    parts = [side, rear, kerb, ground]
+    if behind is not None:
+        parts.append(np.c_[np.full(200, behind), rng.uniform(3.1, 4.9, 200), rng.uniform(-1.6, -0.25, 200)])
+        parts.append(np.c_[rng.uniform(behind, behind + 4.2, 500), np.full(500, 3.1), rng.uniform(-1.6, -0.25, 500)])
+    xyz = np.vstack(parts)
+    return prepare_frame(np.c_[xyz, np.zeros(len(xyz))].astype(np.float32)).index
+
+
+@pytest.mark.parametrize("behind", [None, 15.1])
+def test_a_parked_car_seen_once_takes_the_quick_re_fit_where_it_stands_clear(monkeypatch, behind):
+    """Seen once, a track has no velocity: its object may have moved as far as its class can.  A parked
+    car standing clear, with nothing along its heading within that reach, is re-fitted on the points
+    near its prediction alone (no cluster search).  With a car parked 1 m behind it in the row, what
+    lies beyond its end may be itself moved: the cluster search decides; the box stays on it either way."""
+    import latte.tracking.propagate as module
+
+    car = Box3D((12.0, 4.0, -0.98), (4.2, 1.8, 1.5), 0.0)
+    index = _parked_car_beside_a_kerb(np.random.default_rng(0), behind=behind)
+    calls = []
+    full = module.one_click
+    monkeypatch.setattr(module, "one_click", lambda *a, **k: calls.append(1) or full(*a, **k))
+    tracks = {1: (BoxAnnotation("b1", car, "Car", track_id=1, verified=True), [(0.0, car)])}
+    (box,) = [b.box for b in propagate(tracks, PERIOD, index, []).boxes]
+    assert (calls == []) == (behind is None)
+    assert math.dist(box.center[:2], car.center[:2]) < 0.1 and bev_iou(box, car) > 0.9
+
+
+def test_a_car_seen_once_that_moved_is_searched_for_not_re_fitted_where_it_was(monkeypatch):
+    """Seen once, a car that drove 1.6 m on (out of the quick re-fit's gate) shows in the gate the part
+    of itself short of the gate's edge; a box of its size around that part lies too far from the
+    prediction: the cluster search finds the whole car where it came to."""
+    import latte.tracking.propagate as module
+
+    car = Box3D((12.0, 4.0, -0.98), (4.2, 1.8, 1.5), 0.0)
+    index = _parked_car_beside_a_kerb(np.random.default_rng(0), car_x=13.6)
+    calls = []
+    full = module.one_click
+    monkeypatch.setattr(module, "one_click", lambda *a, **k: calls.append(1) or full(*a, **k))
+    tracks = {1: (BoxAnnotation("b1", car, "Car", track_id=1, verified=True), [(0.0, car)])}
+    (box,) = [b.box for b in propagate(tracks, PERIOD, index, []).boxes]
+    assert calls
+    assert abs(box.center[0] - 13.6) < 0.15 and abs(box.center[1] - 4.0) < 0.15, box
+
+
 def test_a_tracked_car_beside_a_kerb_takes_the_quick_re_fit(monkeypatch):
     """A track with a velocity re-fits on the points near its prediction alone where the object
     stands clear; a kerb's low points just beside a parked car do not stand in the way (they are

@@ -20,9 +20,11 @@ from latte.oneclick.window import best_window
 
 def warm_up() -> None:
     """Compile (or load from numba's cache) one-click's compiled kernels: cluster growth
-    (:mod:`~latte.oneclick.growth`) and the footprint counts of the repair (:mod:`~latte.oneclick.window`)."""
-    from latte.oneclick import growth, window
+    (:mod:`~latte.oneclick.growth`), the footprint counts of the repair (:mod:`~latte.oneclick.window`)
+    and the points-in-a-box query (:mod:`~latte.oneclick.boxquery`)."""
+    from latte.oneclick import boxquery, growth, window
 
+    boxquery.warm_up()
     growth.warm_up()
     window.warm_up()
 

@@ -12,16 +12,11 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from latte.geometry import Box3D, wrap_angle
 from latte.oneclick.config import DEFAULT_CONFIG, OneClickConfig
-
-
-def _near_faces(c: np.ndarray, sensor: np.ndarray) -> np.ndarray:
-    """For (A, N) coordinates along A axes, return (A,) the extreme face nearer the sensor (A,)."""
-    lo, hi = c.min(axis=1), c.max(axis=1)
-    return np.where(np.abs(lo - sensor) <= np.abs(hi - sensor), lo, hi)
 
 
 def fit_yaw(
@@ -53,35 +48,58 @@ def fit_yaws(xy: np.ndarray, steps: int, sensor: tuple[float, float], criteria: 
     else:
         centre, reach = round((near[0] % (np.pi / 2)) / step), int(near[1] / step)
         theta = (np.arange(centre - reach, centre + reach + 1) % steps) * step
-    e1 = np.stack([np.cos(theta), np.sin(theta)])  # (2, A)
-    e2 = np.stack([-np.sin(theta), np.cos(theta)])
-    c1, c2 = (xy @ e1).T, (xy @ e2).T  # (A, N)
-    s = np.asarray(sensor)
-    d1 = np.abs(c1 - _near_faces(c1, s @ e1)[:, None])
-    d2 = np.abs(c2 - _near_faces(c2, s @ e2)[:, None])
-    out = []
-    for criterion in criteria:
-        if criterion == "closeness":
-            score = (1.0 / np.maximum(np.minimum(d1, d2), floor)).sum(axis=1)
-            out.append(float(theta[int(np.argmax(score))]))
-        else:
-            on1 = d1 <= d2
-            cost = _masked_var(d1, on1) + _masked_var(d2, ~on1)
-            out.append(float(theta[int(np.argmin(cost))]))
-    return out
+    close, cost = _yaw_scores(np.ascontiguousarray(xy, dtype=np.float64), theta, float(sensor[0]), float(sensor[1]),
+                              float(floor))
+    return [float(theta[int(np.argmax(close))]) if criterion == "closeness" else float(theta[int(np.argmin(cost))])
+            for criterion in criteria]
+
+
+@numba.njit(cache=True, nogil=True)
+def _yaw_scores(xy, theta, sx, sy, floor):  # pragma: no cover - compiled
+    """For each angle of (A,) ``theta``: the closeness score (the sum of inverse distances, each at
+    least ``floor``, of the (N, 2) points to the nearer of the two faces turned to the sensor at
+    ``(sx, sy)``) and the variance cost (the two point groups' summed variance of that distance)."""
+    close = np.zeros(len(theta))
+    cost = np.zeros(len(theta))
+    for a in range(len(theta)):
+        c, s = math.cos(theta[a]), math.sin(theta[a])
+        lo1, hi1, lo2, hi2 = np.inf, -np.inf, np.inf, -np.inf
+        for i in range(len(xy)):
+            u = xy[i, 0] * c + xy[i, 1] * s
+            v = xy[i, 1] * c - xy[i, 0] * s
+            lo1, hi1, lo2, hi2 = min(lo1, u), max(hi1, u), min(lo2, v), max(hi2, v)
+        s1, s2 = sx * c + sy * s, sy * c - sx * s
+        f1 = lo1 if abs(lo1 - s1) <= abs(hi1 - s1) else hi1
+        f2 = lo2 if abs(lo2 - s2) <= abs(hi2 - s2) else hi2
+        n1 = n2 = 0
+        m1 = q1 = m2 = q2 = 0.0
+        for i in range(len(xy)):
+            d1 = abs(xy[i, 0] * c + xy[i, 1] * s - f1)
+            d2 = abs(xy[i, 1] * c - xy[i, 0] * s - f2)
+            close[a] += 1.0 / max(min(d1, d2), floor)
+            if d1 <= d2:
+                n1 += 1
+                m1 += d1
+                q1 += d1 * d1
+            else:
+                n2 += 1
+                m2 += d2
+                q2 += d2 * d2
+        if n1 > 0:
+            cost[a] += q1 / n1 - (m1 / n1) ** 2
+        if n2 > 0:
+            cost[a] += q2 / n2 - (m2 / n2) ** 2
+    return close, cost
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the heading search on a handful of points."""
+    fit_yaws(np.array([[10.0, 0.0], [10.5, 0.2], [11.0, -0.3]]), 90, (0.0, 0.0), ("variance", "closeness"))
 
 
 def _rectangle_area(xy: np.ndarray, theta: float) -> float:
     c, s = math.cos(theta), math.sin(theta)
     return float(np.ptp(xy @ np.array([c, s])) * np.ptp(xy @ np.array([-s, c])))
-
-
-def _masked_var(d: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    n = mask.sum(axis=1)
-    safe = np.maximum(n, 1)
-    mean = (d * mask).sum(axis=1) / safe
-    var = (d * d * mask).sum(axis=1) / safe - mean**2
-    return np.where(n > 0, var, 0.0)
 
 
 def guess_shape_class(length: float, width: float, height: float,

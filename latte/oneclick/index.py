@@ -9,7 +9,9 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
+from latte.geometry import Box3D
 from latte.ground import GroundModel
+from latte.oneclick.boxquery import SortedPoints
 from latte.oneclick.config import OneClickConfig
 from latte.oneclick.growth import CellGrid
 
@@ -80,6 +82,15 @@ class FrameIndex:
         from latte.oneclick.cluster import _radius
 
         return _radius(self.voxels, self.config)
+
+    @cached_property
+    def _sorted(self) -> SortedPoints:
+        return SortedPoints(self.object_xyz)
+
+    def in_box(self, box: Box3D, margin: float = 0.0) -> np.ndarray:
+        """The object-array positions (ascending) of the non-ground points in ``box`` grown by
+        ``margin`` m on every side."""
+        return self._sorted.in_box(box, margin)
 
     def tree_xyz(self, positions: np.ndarray) -> np.ndarray:
         """Return object points at ``positions`` in the clustering metric (z scaled)."""

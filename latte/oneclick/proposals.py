@@ -17,7 +17,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from latte.geometry import Box3D, bev_iou
+from latte.geometry import Box3D, bev_iou, within
 from latte.oneclick.boxfit import cell_tops, fit_box
 from latte.oneclick.config import NoObjectError
 from latte.oneclick.index import FrameIndex
@@ -123,10 +123,10 @@ def _free_space(index: FrameIndex, box: Box3D, own: int, config: ProposalConfig)
     rise = xyz[:, 2] - index.ground_model.ground_z(xyz[:, :2])
     local = np.abs(box.to_local(xyz)[:, :2])
     beside = (rise >= config.min_height) & (xyz[:, 2] <= box.top_z)
-    band = beside & np.all(local <= half + outer, axis=1) & np.any(local > half + inner, axis=1)
+    band = beside & within(local, half + outer) & ~within(local, half + inner)
     # Nothing stands on an object's top either: a tree trunk goes on up into its crown.
     above = (xyz[:, 2] > box.top_z + config.above[0]) & (xyz[:, 2] <= box.top_z + config.above[1]) \
-        & np.all(local <= half + inner, axis=1)
+        & within(local, half + inner)
     crowded = band.sum() + above.sum()
     return float(np.clip(1.0 - crowded / (config.ring_share * max(own, 1)), 0.0, 1.0))
 

@@ -23,9 +23,10 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
-from latte.geometry import Box3D, bev_iou, footprints_apart
+from latte.geometry import Box3D, bev_iou, footprints_apart, within
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
 from latte.oneclick.boxfit import fit_box, shows_top_only
+from latte.oneclick.boxquery import outside
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
 
 
@@ -89,6 +90,11 @@ class TrackingConfig:
     # (quick_clear m above its bottom: kerbs and ground residue aside), the box at most quick_grow
     # (m) bigger than the track's on any side and turned less than quick_turn (rad: how far from
     # the track's heading it searches).  Anywhere else (a wall, a neighbour) the full re-fit runs.
+    # A track without a velocity (seen once, or unseen for a while) is re-fitted so too where its
+    # object is still there: the fit within quick_still (m) of the prediction, and its band along
+    # the heading as long as the object may have moved (an object that moved further than the gate
+    # shows only part of itself in it, and what is beyond the gate may be as far as that, past an
+    # unseen stretch); one that moved is searched for as far as it may have gone.
     quick_gate: float = 0.4
     quick_band: float = 0.3
     quick_band_points: int = 2
@@ -98,6 +104,7 @@ class TrackingConfig:
     quick_points: int = 10
     quick_grow: float = 0.5
     quick_turn: float = 0.26
+    quick_still: float = 0.2
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
 
@@ -124,39 +131,9 @@ def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> B
     return track
 
 
-def _in_box(index: FrameIndex, box: Box3D) -> np.ndarray:
-    """The object-array positions of the frame's non-ground points in ``box``, tested on the points
-    its KD-tree ball holds (heights count half in the tree: the ball holds the box)."""
-    if len(index.object_xyz) == 0:
-        return np.zeros(0, dtype=np.intp)
-    ball = index.near(np.asarray(box.center), float(np.linalg.norm(box.size)) / 2)
-    return ball[box.contains(index.object_xyz[ball])] if len(ball) else ball
-
-
 def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
     """How many of the frame's non-ground points lie in ``box`` grown by ``margin`` on every side."""
-    return len(_in_box(index, Box3D(box.center, tuple(s + 2 * margin for s in box.size), box.yaw)))
-
-
-def _outside(index: FrameIndex, positions: np.ndarray, boxes: list[Box3D]) -> np.ndarray:
-    """Which of ``positions`` (object-array) lie outside all of ``boxes``, (N,) bool.  Each box tests
-    the points within its half-diagonal of its centre: of ``positions`` where they are few (a track
-    with a velocity searches near its prediction), of its KD-tree ball where they are many."""
-    if not boxes or not len(positions):
-        return np.ones(len(positions), dtype=bool)
-    if len(positions) > 2000 * len(boxes):
-        inside = np.zeros(len(index.object_xyz), dtype=bool)
-        for box in boxes:
-            inside[_in_box(index, box)] = True
-        return ~inside[positions]
-    xyz = index.object_xyz[positions]
-    keep = np.ones(len(positions), dtype=bool)
-    for box in boxes:
-        reach = float(np.linalg.norm(box.size)) / 2
-        close = np.flatnonzero(keep & (np.abs(xyz[:, 0] - box.center[0]) <= reach)
-                               & (np.abs(xyz[:, 1] - box.center[1]) <= reach))
-        keep[close[box.contains(xyz[close])]] = False
-    return keep
+    return len(index.in_box(box, margin))
 
 
 def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
@@ -248,24 +225,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     """
     if len(index.object_xyz) == 0:
         return None
-    margin = config.region_margin
-    along = config.search_margin if reach is None else reach
-    across = config.search_margin if reach is None else min(reach, config.lateral_reach)
-    region = Box3D(predicted.center, (predicted.size[0] + 2 * (along + margin),
-                                      predicted.size[1] + 2 * (across + margin), predicted.size[2] + 1.0),
-                   predicted.yaw)
-    near = index.near(np.asarray(predicted.center), float(np.linalg.norm(region.size)) / 2)
-    # Every test below is against the prediction's axes: its coordinates are computed once.
-    coords = predicted.to_local(index.object_xyz[near])
-    inside = np.all(np.abs(coords) <= np.asarray(region.size) / 2, axis=1)
-    near, coords = near[inside], coords[inside]
-    taken = [other for other in taken or () if not footprints_apart(other, region)]
-    free = _outside(index, near, taken)
-    near, coords = near[free], coords[free]
-    grown = np.asarray(predicted.size) / 2 + (along, across, config.search_margin)
-    seeds = near[np.all(np.abs(coords) <= grown, axis=1)]
-    if len(seeds) < config.min_points:
-        return None
+    taken = list(taken or ())
     # The track's own size is the prior: a verified size carries over, not the class average; and
     # the footprint repairs search no heading the re-fit would refuse.
     turned = max(predicted.size[:2]) >= config.small_object
@@ -273,15 +233,22 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     sized = replace(config.oneclick, size_priors={**config.oneclick.size_priors, shape: predicted.size},
                     voxel=max(config.oneclick.voxel, config.refit_voxel),
                     window_heading=(predicted.yaw, config.max_turn) if turned else None)
+    quick = _quick_refit(index, predicted, shape, sized, config, taken, reach)
+    if quick is not None:
+        fitted, members, around = quick
+        return _settle(index, predicted, fitted, members, shape, config, around)
+    margin = config.region_margin
+    along = config.search_margin if reach is None else reach
+    across = config.search_margin if reach is None else min(reach, config.lateral_reach)
+    region = Box3D(predicted.center, (predicted.size[0] + 2 * (along + margin),
+                                      predicted.size[1] + 2 * (across + margin), predicted.size[2] + 1.0),
+                   predicted.yaw)
+    near, coords = _region(index, predicted, region, taken)
+    grown = np.asarray(predicted.size) / 2 + (along, across, config.search_margin)
+    seeds = near[within(coords, grown)]
+    if len(seeds) < config.min_points:
+        return None
     region_xyz = index.object_xyz[near]
-    if reach is None:
-        half = np.asarray(predicted.size) / 2
-        gated = np.all(np.abs(coords) <= half + config.quick_gate, axis=1)
-        # Beside the prediction, what lies low is a kerb or ground residue, not the object (as in the band).
-        gated &= np.all(np.abs(coords) <= half, axis=1) | (coords[:, 2] >= config.quick_clear - half[2])
-        quick = _quick_refit(index, region_xyz, gated, predicted, shape, sized, config)
-        if quick is not None:
-            return _settle(index, predicted, *quick, shape, region_xyz, config)
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
@@ -320,17 +287,51 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
             break  # it holds most of what is there: no other start can beat it
     if best is None:
         return None
-    return _settle(index, predicted, best, members, shape, region_xyz, config)
+    return _settle(index, predicted, best, members, shape, config, region_xyz)
 
 
-def _quick_refit(index: FrameIndex, xyz: np.ndarray, gated: np.ndarray, predicted: Box3D, shape: str,
-                 sized: OneClickConfig, config: TrackingConfig) -> tuple[Box3D, np.ndarray] | None:
-    """The box fitted to the region's points (M, 3) ``xyz`` in the prediction grown by ``quick_gate``
-    (``gated`` (M,) bool), and those points (K, 3), where the object stands clear in free space
-    around the fit; else None."""
+def _region(index: FrameIndex, predicted: Box3D, region: Box3D, taken: list[Box3D]) -> tuple[np.ndarray, np.ndarray]:
+    """The object-array positions of the frame's non-ground points in ``region`` (a box on the
+    prediction's axes) that none of ``taken`` holds, and their (M, 3) coordinates in the
+    prediction's axes."""
+    near = index.in_box(region)
+    # Every test is against the prediction's axes: its coordinates are computed once.
+    coords = predicted.to_local(index.object_xyz[near])
+    free = outside(index.object_xyz[near], [other for other in taken if not footprints_apart(other, region)])
+    return near[free], coords[free]
+
+
+def _quick_refit(index: FrameIndex, predicted: Box3D, shape: str, sized: OneClickConfig, config: TrackingConfig,
+                 taken: list[Box3D], reach: float | None) -> tuple[Box3D, np.ndarray, np.ndarray] | None:
+    """The box fitted to the points in the prediction grown by ``quick_gate`` (``taken``'s aside),
+    with those points (K, 3) and the points around it (M, 3, see :func:`_settle`), where the object
+    stands clear in free space around the fit; else None.  ``reach``: that of a track without a
+    velocity (see :func:`refit`), whose prediction is where it was; its fit stands only where the
+    object is still there (see ``TrackingConfig.quick_still``)."""
+    half = np.asarray(predicted.size) / 2
+    band_along = config.quick_band if reach is None else max(config.quick_band, reach)
+    # Wide enough for the band around any box the checks below let stand (one face seen, the box
+    # grown away from it): a box whose band reaches out of it leaves the decision to the full re-fit.
+    margin = config.quick_gate + config.quick_grow + config.quick_hold
+    region = Box3D(predicted.center, (predicted.size[0] + 2 * (margin + band_along),
+                                      predicted.size[1] + 2 * (margin + config.quick_band),
+                                      predicted.size[2] + 1.0), predicted.yaw)
+    near, coords = _region(index, predicted, region, taken)
+    gated = within(coords, half + config.quick_gate)
+    # Beside the prediction, what lies low is a kerb or ground residue, not the object (as in the band).
+    gated &= within(coords, half) | (coords[:, 2] >= config.quick_clear - half[2])
+    xyz = index.object_xyz[near]
     members = xyz[gated]
     if len(members) < config.quick_points:
         return None
+    if reach is not None:
+        # The band along the heading will hold what stands beyond either end: where it is plain
+        # already (a neighbour in a row, or the object moved), the fit is not worth making.
+        beyond = (np.abs(coords[:, 0]) > half[0] + config.quick_gate + config.quick_grow) & (
+            np.abs(coords[:, 0]) <= half[0] + reach) & (np.abs(coords[:, 1]) <= half[1]) & (
+            np.abs(coords[:, 2] - config.quick_clear / 2) <= half[2] - config.quick_clear / 2)
+        if np.count_nonzero(beyond) > max(config.quick_band_points, config.quick_band_share * len(members)):
+            return None
     ground_z = float(index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
     fitted, _ = fit_box(members, ground_z, sized, shape, top_elevation=index.top_elevation, rays=index,
                         near_yaw=(predicted.yaw, config.quick_turn))
@@ -342,17 +343,22 @@ def _quick_refit(index: FrameIndex, xyz: np.ndarray, gated: np.ndarray, predicte
     box = Box3D(fitted.center, tuple(np.maximum(fitted.size, predicted.size)), fitted.yaw)
     if not np.all(box.contains(members, margin=config.quick_hold)):
         return None  # more points than the box holds: something beside it
+    if reach is not None and np.hypot(*np.subtract(fitted.center[:2], predicted.center[:2])) > config.quick_still:
+        return None  # it moved: the full re-fit searches its reach
+    outer = Box3D(box.center, (box.size[0] + 2 * band_along, box.size[1] + 2 * config.quick_band, box.size[2]),
+                  box.yaw)
+    if not np.all(region.contains(outer.corners(), margin=1e-6)):
+        return None  # the band reaches out of the region: its points were not all looked at
     bottom = box.center[2] - box.size[2] / 2 + config.quick_clear
-    band = Box3D(box.center, (box.size[0] + 2 * config.quick_band, box.size[1] + 2 * config.quick_band,
-                              box.size[2]), box.yaw).contains(xyz) & ~box.contains(xyz, margin=config.quick_hold)
+    band = outer.contains(xyz) & ~box.contains(xyz, margin=config.quick_hold)
     if np.count_nonzero(band & (xyz[:, 2] > bottom)) > max(config.quick_band_points,
                                                            config.quick_band_share * len(members)):
         return None  # something beside it, or the object reaches out of the gate
-    return fitted, members
+    return fitted, members, xyz
 
 
 def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndarray, shape: str,
-            region_xyz: np.ndarray, config: TrackingConfig) -> Box3D:
+            config: TrackingConfig, region_xyz: np.ndarray) -> Box3D:
     """Where the re-fit box ``fitted`` (its object's (K, 3) points ``members``, fitted as ``shape``)
     leaves the track: at the prediction, or at the fit, along the axes its points tell.
     ``region_xyz``: the points around the prediction that no other track's box holds."""

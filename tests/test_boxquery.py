@@ -1,0 +1,103 @@
+"""The compiled point queries against the definitions they replace: ``Box3D.contains`` point by
+point, and the numpy heading search of the L-shape fit."""
+
+import math
+
+import numpy as np
+import pytest
+
+from latte.geometry import Box3D, within
+from latte.oneclick import boxfit, boxquery
+from latte.oneclick.boxquery import SortedPoints, outside
+
+
+def _random_box(rng) -> Box3D:
+    return Box3D(tuple(rng.uniform(-20, 20, 3) * [1, 1, 0.1]), tuple(rng.uniform(0.2, 9.0, 3)), rng.uniform(-4, 4))
+
+
+def test_points_in_a_box_are_those_the_box_contains():
+    rng = np.random.default_rng(3)
+    xyz = rng.uniform(-25, 25, (20000, 3)) * [1, 1, 0.1]
+    box = Box3D((1.0, 2.0, 0.0), (4.0, 2.0, 1.5), 0.5)
+    # Points on a face, an edge and a corner of the box (in its axes), which the queries below ask for.
+    faces = np.array([[2.0, 0.3, 0.1], [-2.0, -1.0, 0.75], [1.0, 1.0, -0.75]]) @ box.rotation().T + box.center
+    xyz = np.vstack([xyz, faces])
+    query = SortedPoints(xyz)
+    for k in range(300):
+        probe = box if k == 0 else _random_box(rng)
+        margin = float(rng.choice([0.0, 0.1, 0.5])) if k else 0.0
+        assert np.array_equal(query.in_box(probe, margin), np.flatnonzero(probe.contains(xyz, margin)))
+    assert set(range(20000, 20003)) <= set(query.in_box(box, 1e-9))
+
+
+def test_points_outside_boxes_are_those_no_box_contains():
+    rng = np.random.default_rng(4)
+    xyz = rng.uniform(-10, 10, (5000, 3))
+    for n in (0, 1, 3, 6):
+        boxes = [_random_box(rng) for _ in range(n)]
+        expected = np.ones(len(xyz), dtype=bool)
+        for box in boxes:
+            expected &= ~box.contains(xyz)
+        assert np.array_equal(outside(xyz, boxes), expected)
+    assert outside(np.zeros((0, 3)), [_random_box(rng)]).shape == (0,)
+
+
+def test_no_points_no_members():
+    box = Box3D((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), 0.0)
+    assert SortedPoints(np.zeros((0, 3))).in_box(box).shape == (0,)
+    far = SortedPoints(np.array([[50.0, 0.0, 0.0]]))
+    assert far.in_box(box).shape == (0,)
+
+
+def test_within_is_all_along_each_axis():
+    rng = np.random.default_rng(5)
+    local = rng.normal(0, 1, (1000, 3))
+    half = np.array([0.5, 1.0, 2.0])
+    assert np.array_equal(within(local, half), np.all(np.abs(local) <= half, axis=1))
+    assert np.array_equal(within(local[:, :2], 0.7), np.all(np.abs(local[:, :2]) <= 0.7, axis=1))
+
+
+def _reference_yaws(xy, theta, sensor, floor):
+    """The heading search as numpy arrays: every angle's distances to the faces turned to the sensor."""
+    e1 = np.stack([np.cos(theta), np.sin(theta)])
+    e2 = np.stack([-np.sin(theta), np.cos(theta)])
+    out = []
+    for e in (e1, e2):
+        c = (xy @ e).T
+        s = np.asarray(sensor) @ e
+        lo, hi = c.min(axis=1), c.max(axis=1)
+        face = np.where(np.abs(lo - s) <= np.abs(hi - s), lo, hi)
+        out.append(np.abs(c - face[:, None]))
+    d1, d2 = out
+    close = (1.0 / np.maximum(np.minimum(d1, d2), floor)).sum(axis=1)
+    on1 = d1 <= d2
+    cost = np.zeros(len(theta))
+    for d, mask in ((d1, on1), (d2, ~on1)):
+        n = mask.sum(axis=1)
+        mean = (d * mask).sum(axis=1) / np.maximum(n, 1)
+        cost += np.where(n > 0, (d * d * mask).sum(axis=1) / np.maximum(n, 1) - mean**2, 0.0)
+    return close, cost
+
+
+@pytest.mark.parametrize("sensor", [(0.0, 0.0), (12.0, 3.0)])
+def test_the_compiled_heading_search_scores_as_the_array_definition(sensor):
+    rng = np.random.default_rng(6)
+    theta = np.arange(90) * (np.pi / 180)
+    for _ in range(40):
+        yaw, n = rng.uniform(0, math.pi), int(rng.integers(3, 600))
+        along = rng.uniform(-2.0, 2.0, n)
+        side = rng.random(n) < 0.5  # an L: points on two faces
+        local = np.column_stack([np.where(side, along, 2.0), np.where(side, -0.9, along * 0.45)])
+        local += rng.normal(0, 0.03, local.shape)
+        xy = local @ np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+        xy += rng.uniform(-30, 30, 2)
+        close, cost = boxfit._yaw_scores(xy, theta, *sensor, 0.1)
+        ref_close, ref_cost = _reference_yaws(xy, theta, sensor, 0.1)
+        np.testing.assert_allclose(close, ref_close, rtol=1e-9)
+        np.testing.assert_allclose(cost, ref_cost, rtol=1e-7, atol=1e-12)
+
+
+def test_warm_ups_compile_the_kernels():
+    boxquery.warm_up()
+    boxfit.warm_up()
+    assert boxquery._members.signatures and boxquery._outside.signatures and boxfit._yaw_scores.signatures
