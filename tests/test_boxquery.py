@@ -98,6 +98,7 @@ def test_the_compiled_heading_search_scores_as_the_array_definition(sensor):
 
 
 def test_warm_ups_compile_the_kernels():
-    boxquery.warm_up()
-    boxfit.warm_up()
+    from latte.oneclick import warm_up
+
+    warm_up()  # what latte serve runs at start
     assert boxquery._members.signatures and boxquery._outside.signatures and boxfit._yaw_scores.signatures

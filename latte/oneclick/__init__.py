@@ -19,11 +19,13 @@ from latte.oneclick.window import best_window
 
 
 def warm_up() -> None:
-    """Compile (or load from numba's cache) one-click's compiled kernels: cluster growth
-    (:mod:`~latte.oneclick.growth`), the footprint counts of the repair (:mod:`~latte.oneclick.window`)
-    and the points-in-a-box query (:mod:`~latte.oneclick.boxquery`)."""
-    from latte.oneclick import boxquery, growth, window
+    """Compile (or load from numba's cache) one-click's compiled kernels: the heading search
+    (:mod:`~latte.oneclick.boxfit`), cluster growth (:mod:`~latte.oneclick.growth`), the footprint
+    counts of the repair (:mod:`~latte.oneclick.window`) and the points-in-a-box queries
+    (:mod:`~latte.oneclick.boxquery`)."""
+    from latte.oneclick import boxfit, boxquery, growth, window
 
+    boxfit.warm_up()
     boxquery.warm_up()
     growth.warm_up()
     window.warm_up()

@@ -243,12 +243,11 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     region = Box3D(predicted.center, (predicted.size[0] + 2 * (along + margin),
                                       predicted.size[1] + 2 * (across + margin), predicted.size[2] + 1.0),
                    predicted.yaw)
-    near, coords = _region(index, predicted, region, taken)
+    near, region_xyz, coords = _region(index, predicted, region, taken)
     grown = np.asarray(predicted.size) / 2 + (along, across, config.search_margin)
     seeds = near[within(coords, grown)]
     if len(seeds) < config.min_points:
         return None
-    region_xyz = index.object_xyz[near]
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
@@ -290,15 +289,17 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     return _settle(index, predicted, best, members, shape, config, region_xyz)
 
 
-def _region(index: FrameIndex, predicted: Box3D, region: Box3D, taken: list[Box3D]) -> tuple[np.ndarray, np.ndarray]:
+def _region(index: FrameIndex, predicted: Box3D, region: Box3D,
+            taken: list[Box3D]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The object-array positions of the frame's non-ground points in ``region`` (a box on the
-    prediction's axes) that none of ``taken`` holds, and their (M, 3) coordinates in the
-    prediction's axes."""
+    prediction's axes) that none of ``taken`` holds, those points (M, 3) and their coordinates in
+    the prediction's axes (M, 3)."""
     near = index.in_box(region)
+    xyz = index.object_xyz[near]
+    free = outside(xyz, [other for other in taken if not footprints_apart(other, region)])
+    near, xyz = near[free], xyz[free]
     # Every test is against the prediction's axes: its coordinates are computed once.
-    coords = predicted.to_local(index.object_xyz[near])
-    free = outside(index.object_xyz[near], [other for other in taken if not footprints_apart(other, region)])
-    return near[free], coords[free]
+    return near, xyz, predicted.to_local(xyz)
 
 
 def _quick_refit(index: FrameIndex, predicted: Box3D, shape: str, sized: OneClickConfig, config: TrackingConfig,
@@ -316,20 +317,20 @@ def _quick_refit(index: FrameIndex, predicted: Box3D, shape: str, sized: OneClic
     region = Box3D(predicted.center, (predicted.size[0] + 2 * (margin + band_along),
                                       predicted.size[1] + 2 * (margin + config.quick_band),
                                       predicted.size[2] + 1.0), predicted.yaw)
-    near, coords = _region(index, predicted, region, taken)
+    _, xyz, coords = _region(index, predicted, region, taken)
     gated = within(coords, half + config.quick_gate)
     # Beside the prediction, what lies low is a kerb or ground residue, not the object (as in the band).
-    gated &= within(coords, half) | (coords[:, 2] >= config.quick_clear - half[2])
-    xyz = index.object_xyz[near]
+    clear = coords[:, 2] >= config.quick_clear - half[2]
+    gated &= within(coords, half) | clear
     members = xyz[gated]
     if len(members) < config.quick_points:
         return None
     if reach is not None:
         # The band along the heading will hold what stands beyond either end: where it is plain
         # already (a neighbour in a row, or the object moved), the fit is not worth making.
-        beyond = (np.abs(coords[:, 0]) > half[0] + config.quick_gate + config.quick_grow) & (
-            np.abs(coords[:, 0]) <= half[0] + reach) & (np.abs(coords[:, 1]) <= half[1]) & (
-            np.abs(coords[:, 2] - config.quick_clear / 2) <= half[2] - config.quick_clear / 2)
+        along = np.abs(coords[:, 0])
+        beyond = (along > half[0] + config.quick_gate + config.quick_grow) & (along <= half[0] + reach) & (
+            np.abs(coords[:, 1]) <= half[1]) & clear & (coords[:, 2] <= half[2])
         if np.count_nonzero(beyond) > max(config.quick_band_points, config.quick_band_share * len(members)):
             return None
     ground_z = float(index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
