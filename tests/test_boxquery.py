@@ -1,5 +1,5 @@
 """The compiled point queries against the definitions they replace: ``Box3D.contains`` point by
-point, and the numpy heading search of the L-shape fit."""
+point, the numpy heading search of the L-shape fit, and the numpy see-through ray count."""
 
 import math
 
@@ -97,8 +97,61 @@ def test_the_compiled_heading_search_scores_as_the_array_definition(sensor):
         np.testing.assert_allclose(cost, ref_cost, rtol=1e-7, atol=1e-12)
 
 
+def _reference_rays(index, axes, lo, hi, z_lo, z_hi, margin, most=400):
+    """The see-through count as arrays (what ``FrameIndex.rays_at`` computed before it was compiled)."""
+    corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]]) @ axes
+    reach = np.hypot(corners[:, 0], corners[:, 1])
+    angles = np.arctan2(corners[:, 1], corners[:, 0])
+    mid = float(angles[0])
+    rel = (angles - mid + np.pi) % (2 * np.pi) - np.pi
+    if reach.min() < 1e-9 or np.ptp(rel) >= np.pi:
+        return 0, 0, 0
+    r_min, r_max = float(reach.min()), float(reach.max())
+    pts = index.in_directions(mid + float(rel.min()), mid + float(rel.max()),
+                              min(math.atan2(z_lo, r_min), math.atan2(z_lo, r_max)),
+                              max(math.atan2(z_hi, r_min), math.atan2(z_hi, r_max)))
+    if len(pts) == 0:
+        return 0, 0, 0
+    pts = pts[:: max(1, -(-len(pts) // most))]
+    d = np.column_stack([pts[:, :2] @ axes.T, pts[:, 2]])
+    low, high = np.array([lo[0], lo[1], z_lo]), np.array([hi[0], hi[1], z_hi])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = low / d, high / d
+    finite = np.isfinite(t1) & np.isfinite(t2)
+    t_in = np.max(np.where(finite, np.minimum(t1, t2), -np.inf), axis=1)
+    t_out = np.min(np.where(finite, np.maximum(t1, t2), np.inf), axis=1)
+    crosses = ~np.any(~finite & ((low > 0) | (high < 0)), axis=1) & (t_in <= t_out) & (t_in > 0)
+    length = np.linalg.norm(d, axis=1)
+    through = crosses & ((1.0 - t_out) * length >= margin)
+    hidden = crosses & ((t_in - 1.0) * length >= margin)
+    return int(through.sum()), int(hidden.sum()), int(crosses.sum() - through.sum() - hidden.sum())
+
+
+def test_the_compiled_ray_count_is_the_array_definition():
+    from latte.frame import prepare_frame
+    from latte.synthetic import make_scene
+
+    index = prepare_frame(make_scene(2).points).index
+    rng = np.random.default_rng(6)
+    seen = set()
+    for _ in range(400):
+        theta = rng.uniform(-np.pi, np.pi)
+        axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
+        lo = rng.uniform(-25, 25, 2)
+        hi = lo + rng.uniform(0.2, 3.0, 2)
+        z_lo = float(rng.uniform(-1.5, 0.5))
+        z_hi = z_lo + float(rng.uniform(0.2, 1.5))
+        margin = float(rng.choice([0.1, 0.3]))
+        most = int(rng.choice([50, 400]))
+        got = index.rays_at(axes, lo, hi, z_lo, z_hi, margin, most)
+        assert got == _reference_rays(index, axes, lo, hi, z_lo, z_hi, margin, most)
+        seen.update(name for name, n in zip(("through", "hidden", "stopped"), got, strict=True) if n)
+    assert seen == {"through", "hidden", "stopped"}  # every kind of ray was counted somewhere
+
+
 def test_warm_ups_compile_the_kernels():
     from latte.oneclick import warm_up
 
     warm_up()  # what latte serve runs at start
     assert boxquery._members.signatures and boxquery._outside.signatures and boxfit._yaw_scores.signatures
+    assert boxquery._ray_counts.signatures

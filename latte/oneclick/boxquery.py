@@ -6,6 +6,9 @@ its own axes, the test :meth:`latte.geometry.Box3D.contains` makes.  Tracking as
 this for every track's search region, the other tracks' boxes and the hidden check:
 the KD-tree ball around a near van holds forty thousand points, which a ball query
 hands back as a Python list (milliseconds) before any test is made.
+
+:func:`ray_counts` is the see-through test of one-click's box growth: which of the rays
+in a region's directions crossed it, ended short of it or in it.
 """
 
 from __future__ import annotations
@@ -80,9 +83,98 @@ def _members(xyz, lo, hi, cx, cy, cz, c, s, hl, hw, hh):  # pragma: no cover - c
     return out[:n]
 
 
+def ray_counts(azimuth: np.ndarray, elevation: np.ndarray, xyz: np.ndarray, axes: np.ndarray, lo: np.ndarray,
+               hi: np.ndarray, z_lo: float, z_hi: float, margin: float, most: int) -> tuple[int, int, int]:
+    """What the sensor (the origin) saw of the region ``lo <= xy @ axes.T <= hi`` (2,),
+    ``z_lo <= z <= z_hi``, from the rays to the points ``xyz`` (N, 3) sorted by ``azimuth`` (N,),
+    with their ``elevation`` (N,): ``(through, hidden, stopped)``, how many of the rays in the
+    region's directions (an evenly strided sample of at most ``most``) crossed it and ended at
+    least ``margin`` past it, ended at least ``margin`` short of it, or ended in it or near it.  A
+    ray parallel to an axis crosses only where the origin lies within that axis's slab; a region
+    that holds the sensor, or spans half a turn of directions, counts nothing."""
+    return _ray_counts(azimuth, elevation, xyz, np.ascontiguousarray(axes, dtype=np.float64),
+                       float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]), float(z_lo), float(z_hi),
+                       float(margin), int(most))
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")  # x / 0 is +-inf or nan, as in numpy
+def _ray_counts(azimuth, elevation, xyz, axes, lo0, lo1, hi0, hi1, z_lo, z_hi, margin, most):  # pragma: no cover
+    cu = np.array([lo0, lo0, hi0, hi0])
+    cv = np.array([lo1, hi1, lo1, hi1])
+    reach = np.empty(4)
+    rel = np.empty(4)
+    mid = 0.0
+    for k in range(4):
+        x = cu[k] * axes[0, 0] + cv[k] * axes[1, 0]
+        y = cu[k] * axes[0, 1] + cv[k] * axes[1, 1]
+        reach[k] = math.hypot(x, y)
+        angle = math.atan2(y, x)
+        if k == 0:
+            mid = angle
+        rel[k] = (angle - mid + np.pi) % (2 * np.pi) - np.pi
+    if reach.min() < 1e-9 or rel.max() - rel.min() >= np.pi:
+        return 0, 0, 0
+    a, b = mid + rel.min(), mid + rel.max()
+    r_min, r_max = reach.min(), reach.max()
+    up_lo = min(math.atan2(z_lo, r_min), math.atan2(z_lo, r_max))
+    up_hi = max(math.atan2(z_hi, r_min), math.atan2(z_hi, r_max))
+    bounds = np.empty((2, 2), dtype=np.int64)
+    n_spans = 2
+    if a < -np.pi:  # the span wraps past +-pi
+        starts, stops = (-np.pi, a + 2 * np.pi), (b, np.pi)
+    elif b > np.pi:
+        starts, stops = (a, -np.pi), (np.pi, b - 2 * np.pi)
+    else:
+        starts, stops, n_spans = (a, a), (b, b), 1
+    for s in range(n_spans):
+        bounds[s, 0] = np.searchsorted(azimuth, starts[s])
+        bounds[s, 1] = np.searchsorted(azimuth, stops[s])
+    n = 0
+    for s in range(n_spans):
+        for i in range(bounds[s, 0], bounds[s, 1]):
+            if up_lo <= elevation[i] <= up_hi:
+                n += 1
+    stride = max(1, -(-n // most))
+    low = np.array([lo0, lo1, z_lo])
+    high = np.array([hi0, hi1, z_hi])
+    d = np.empty(3)
+    through = hidden = crossing = 0
+    k = -1
+    for s in range(n_spans):
+        for i in range(bounds[s, 0], bounds[s, 1]):
+            if not (up_lo <= elevation[i] <= up_hi):
+                continue
+            k += 1
+            if k % stride:
+                continue
+            d[0] = xyz[i, 0] * axes[0, 0] + xyz[i, 1] * axes[0, 1]
+            d[1] = xyz[i, 0] * axes[1, 0] + xyz[i, 1] * axes[1, 1]
+            d[2] = xyz[i, 2]
+            t_in, t_out = -np.inf, np.inf
+            crosses = True
+            for ax in range(3):
+                t1, t2 = low[ax] / d[ax], high[ax] / d[ax]
+                if np.isfinite(t1) and np.isfinite(t2):
+                    t_in = max(t_in, min(t1, t2))
+                    t_out = min(t_out, max(t1, t2))
+                elif low[ax] > 0 or high[ax] < 0:
+                    crosses = False
+            if not crosses or t_in > t_out or t_in <= 0:
+                continue
+            length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+            crossing += 1
+            if (1.0 - t_out) * length >= margin:
+                through += 1
+            if (t_in - 1.0) * length >= margin:
+                hidden += 1
+    return through, hidden, crossing - through - hidden
+
+
 def warm_up() -> None:
-    """Compile (or load from numba's cache) the kernel on a handful of points."""
+    """Compile (or load from numba's cache) the kernels on a handful of points."""
     xyz = np.array([[0.0, 0.0, 0.0], [1.0, 0.5, 0.2]])
     box = Box3D((0.5, 0.0, 0.0), (2.0, 2.0, 2.0), 0.3)
     SortedPoints(xyz).in_box(box)
     outside(xyz, [box])
+    ray_counts(np.zeros(2), np.zeros(2), xyz, np.eye(2), np.array([0.2, -1.0]), np.array([0.6, 1.0]), -1.0, 1.0,
+               0.1, 400)

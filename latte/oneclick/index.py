@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -11,7 +10,7 @@ from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D
 from latte.ground import GroundModel
-from latte.oneclick.boxquery import SortedPoints
+from latte.oneclick.boxquery import SortedPoints, ray_counts
 from latte.oneclick.config import OneClickConfig
 from latte.oneclick.growth import CellGrid
 
@@ -105,18 +104,23 @@ class FrameIndex:
         xyz = xyz[order]
         return azimuth[order], np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])), xyz
 
-    def in_directions(self, a: float, b: float, up_lo: float, up_hi: float) -> np.ndarray:
-        """The frame's points (M, 3), ground too, seen at azimuths ``a`` to ``b`` (rad, ``a <= b``, at
-        most one turn past +-pi) and elevations ``up_lo`` to ``up_hi``."""
-        azimuth, elevation, xyz = self._by_azimuth
+    def _azimuth_spans(self, a: float, b: float) -> list[tuple[int, int]]:
+        """The ranges ``(i, j)`` of :attr:`_by_azimuth`'s order seen at azimuths ``a`` to ``b`` (rad,
+        ``a <= b``, at most one turn past +-pi): two where the span wraps past +-pi."""
+        azimuth = self._by_azimuth[0]
         spans = [(a, b)]
-        if a < -np.pi:  # the span wraps past +-pi
+        if a < -np.pi:
             spans = [(-np.pi, b), (a + 2 * np.pi, np.pi)]
         elif b > np.pi:
             spans = [(a, np.pi), (-np.pi, b - 2 * np.pi)]
+        return [tuple(int(k) for k in np.searchsorted(azimuth, span)) for span in spans]
+
+    def in_directions(self, a: float, b: float, up_lo: float, up_hi: float) -> np.ndarray:
+        """The frame's points (M, 3), ground too, seen at azimuths ``a`` to ``b`` (rad, ``a <= b``, at
+        most one turn past +-pi) and elevations ``up_lo`` to ``up_hi``."""
+        _, elevation, xyz = self._by_azimuth
         parts = []
-        for start, stop in spans:
-            i, j = np.searchsorted(azimuth, (start, stop))
+        for i, j in self._azimuth_spans(a, b):
             up = elevation[i:j]
             parts.append(xyz[i:j][(up >= up_lo) & (up <= up_hi)])
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
@@ -129,36 +133,8 @@ class FrameIndex:
         have stopped them), how many would have reached it but ended at least ``margin`` m short of
         it (something nearer hides it), and how many ended in it or within ``margin`` of it.  Of
         more than ``most`` rays in its directions an evenly strided sample that big is counted."""
-        corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]]) @ axes
-        reach = np.hypot(corners[:, 0], corners[:, 1])
-        if reach.min() < 1e-9:
-            return 0, 0, 0
-        angles = np.arctan2(corners[:, 1], corners[:, 0])
-        mid = float(angles[0])
-        rel = (angles - mid + np.pi) % (2 * np.pi) - np.pi
-        if np.ptp(rel) >= np.pi:
-            return 0, 0, 0  # the region holds the sensor
-        r_min, r_max = float(reach.min()), float(reach.max())
-        pts = self.in_directions(mid + float(rel.min()), mid + float(rel.max()),
-                                 min(math.atan2(z_lo, r_min), math.atan2(z_lo, r_max)),
-                                 max(math.atan2(z_hi, r_min), math.atan2(z_hi, r_max)))
-        if len(pts) == 0:
-            return 0, 0, 0
-        pts = pts[:: max(1, -(-len(pts) // most))]
-        d = np.column_stack([pts[:, :2] @ axes.T, pts[:, 2]])  # each ray's end in the region's axes
-        low, high = np.array([lo[0], lo[1], z_lo]), np.array([hi[0], hi[1], z_hi])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t1, t2 = low / d, high / d
-        finite = np.isfinite(t1) & np.isfinite(t2)
-        t_in = np.max(np.where(finite, np.minimum(t1, t2), -np.inf), axis=1)
-        t_out = np.min(np.where(finite, np.maximum(t1, t2), np.inf), axis=1)
-        # An axis the ray runs parallel to: crossed only where the sensor lies within that slab.
-        crosses = ~np.any(~finite & ((low > 0) | (high < 0)), axis=1) & (t_in <= t_out) & (t_in > 0)
-        length = np.linalg.norm(d, axis=1)
-        through = crosses & ((1.0 - t_out) * length >= margin)
-        hidden = crosses & ((t_in - 1.0) * length >= margin)
-        n_through, n_hidden = int(np.count_nonzero(through)), int(np.count_nonzero(hidden))
-        return n_through, n_hidden, int(np.count_nonzero(crosses)) - n_through - n_hidden
+        azimuth, elevation, xyz = self._by_azimuth
+        return ray_counts(azimuth, elevation, xyz, axes, lo, hi, z_lo, z_hi, margin, most)
 
     def near(self, xyz: np.ndarray, radius: float) -> np.ndarray:
         """Return the object-array positions of the points within ``radius`` of (3,) ``xyz`` (z scaled)."""
