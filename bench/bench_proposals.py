@@ -1,6 +1,6 @@
 """Whole-frame proposals on real KITTI object frames and synthetic scenes: recall, precision, time.
 
-    python bench/bench_proposals.py
+    python bench/bench_proposals.py [--verbose]
 
 Real object frames (no masks files: proposals from the points alone): cars with >= 50
 points in the camera's view within 50 m; a car is found by a proposal at BEV IoU >= 0.5
@@ -12,6 +12,7 @@ frame, the frame's index built (warm), as the route runs it.
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import time
 
@@ -28,6 +29,7 @@ from latte.oneclick import propose
 from latte.segmentation.base import Instance
 from latte.synthetic import make_scene
 
+VERBOSE = False
 WORDS = {"Car": "car", "Van": "van", "Truck": "truck", "Pedestrian": "person", "Cyclist": "bicycle"}
 
 
@@ -78,7 +80,12 @@ def real() -> None:
         for p in mine:
             if p.score >= 0.5:
                 sure += 1
-                sure_ok += any(bev_iou(p.box, t) >= 0.5 for t in others)
+                ok = any(bev_iou(p.box, t) >= 0.5 for t in others)
+                sure_ok += ok
+                if VERBOSE:
+                    print(f"  {ref.frame_id} {p.label or 'no class':<10} score {p.score:.2f} at "
+                          f"{np.hypot(*p.box.center[:2]):4.1f} m, size {np.round(p.box.size, 2)}: "
+                          f"{'an object' if ok else 'no labelled object'}")
     if cars:
         print(f"real KITTI object frames ({len(times)}), points alone: car recall {found}/{cars} = {found / cars:.2f} "
               f"(target 0.90), precision of score >= 0.5: {sure_ok}/{sure} = {sure_ok / max(sure, 1):.2f} "
@@ -117,5 +124,8 @@ def synthetic() -> None:
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--verbose", action="store_true", help="print every real frame's proposal of score >= 0.5")
+    VERBOSE = parser.parse_args().verbose
     real()
     synthetic()

@@ -264,6 +264,20 @@ def test_a_car_seen_side_on_grows_towards_the_end_something_nearer_hides():
     assert bev_iou(result.box, truth) >= 0.7
 
 
+def test_a_car_seen_obliquely_grows_towards_its_hidden_end_not_where_the_sensor_saw_through():
+    """A car at 31 m seen three quarters on whose near end a truck hides: both ends the box may add
+    are mostly hidden, but rays went through where its far end would go on and none where its
+    near end is: the box grows at the hidden near end (it grew away from the sensor, 1.9 m off)."""
+    scene = _scene(("Car", 29.47, -9.54, 2.198, (4.2, 1.75, 1.5)), ("Truck", 24.04, -4.57, 0.247, (9.0, 2.5, 3.2)))
+    index = _index(scene.points)
+    truth = scene.objects[0].box
+    seen = truth.to_local(scene.points[scene.point_ids == 0, :3])
+    assert np.ptp(seen[:, 0]) < 2.5 and seen[:, 0].max() < 0.5  # the truck hides its near half
+    result = one_click(index, _click_on(index, scene, 0), label="Car")
+    assert np.hypot(*np.subtract(result.box.center[:2], truth.center[:2])) <= 0.3, result.box
+    assert bev_iou(result.box, truth) >= 0.7
+
+
 def test_a_van_with_a_long_bonnet_is_a_van_and_a_car_beside_a_pole_is_not():
     """Seen wider than cars are and as tall as a van, a vehicle is a van even where most of its
     cells are lower (its bonnet); a car's cells are lower still, whatever a pole beside it adds."""

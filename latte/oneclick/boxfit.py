@@ -232,7 +232,7 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
     z_lo, z_hi = bottom + config.see_through_clearance, top - config.see_through_inset
     if z_hi <= z_lo or across[1] - across[0] <= 2 * config.see_through_inset:
         return far
-    state = []
+    state, seen = [], []
     for a, b in ((along[1], along[1] + grow), (along[0] - grow, along[0])):  # the high end, then the low
         lo, hi = np.empty(2), np.empty(2)
         lo[k], hi[k] = a, b
@@ -241,11 +241,16 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
         crossing = through + hidden + stopped
         state.append("empty" if through >= config.see_through_min and 2 * through > crossing else
                       "hidden" if hidden >= config.see_through_min and 2 * hidden > crossing else None)
+        seen.append(through)
     high, low = state
     if (high == "empty") != (low == "empty"):
         return 0.0 if high == "empty" else 1.0
     if high == "empty":
         return 0.5
+    if high == low == "hidden" and min(seen) == 0 and max(seen) >= config.see_through_min:
+        # Both ends mostly hidden, but rays went through one of them and none through the other: the
+        # object cannot fill the first (glass lets a few through, not where the end is hidden whole).
+        return 1.0 if seen[0] == 0 else 0.0
     centre = np.array([(along[0] + along[1]) / 2, (across[0] + across[1]) / 2])  # the line of sight to it
     if abs(centre[0]) < config.broadside_view * float(np.hypot(*centre)):
         if (high == "hidden") != (low == "hidden"):
