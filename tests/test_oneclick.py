@@ -278,6 +278,46 @@ def test_a_car_seen_obliquely_grows_towards_its_hidden_end_not_where_the_sensor_
     assert bev_iou(result.box, truth) >= 0.7
 
 
+def _car_side_and_rear(rng, mirrors: int, bulge: int = 0):
+    """The points a sensor at the origin sees of a 4.2 x 1.75 m car at (12, 3), heading along x,
+    on ground 1.73 m below: its near side (y = 2.125) and its rear (x = 9.9), 0.2-1.45 m up;
+    ``mirrors`` points 0.18 m out of the side at 0.9-1.1 m over the ground near the front
+    (the side mirror), and ``bulge`` points 0.18 m out all along the side at 0.3-0.6 m."""
+    n = 300
+    side = np.c_[rng.uniform(9.9, 14.1, n), rng.normal(2.125, 0.01, n), rng.uniform(-1.53, -0.28, n)]
+    rear = np.c_[rng.normal(9.9, 0.01, 120), rng.uniform(2.125, 3.875, 120), rng.uniform(-1.53, -0.28, 120)]
+    mirror = np.c_[rng.uniform(12.9, 13.1, mirrors), np.full(mirrors, 2.125 - 0.18), rng.uniform(-0.83, -0.63, mirrors)]
+    out = np.c_[rng.uniform(9.9, 14.1, bulge), np.full(bulge, 2.125 - 0.18), rng.uniform(-1.43, -1.13, bulge)]
+    return np.vstack([side, rear, mirror, out])
+
+
+def test_a_car_s_side_mirror_is_left_out_of_its_width_as_kitti_s_boxes_leave_it():
+    """A few points standing out of a car's side at mirror height do not widen its box (KITTI's
+    boxes leave mirrors out: 000003's car was 1.99 m wide with them, 1.74 without, its label 1.73);
+    a side that stands out over its length at the body's height does (it is the body)."""
+    from latte.oneclick.boxfit import fit_box
+    from latte.oneclick.config import DEFAULT_CONFIG
+
+    rng = np.random.default_rng(11)
+    for mirrors, bulge, width in ((0, 0, 1.75), (8, 0, 1.75), (8, 60, 1.93)):
+        # The heading is held (the mirror tilts an L-shape fit of so few side points a little).
+        points = _car_side_and_rear(rng, mirrors, bulge)
+        box, shape = fit_box(points, -1.73, DEFAULT_CONFIG, label="Car", near_yaw=(0.0, 0.01))
+        assert shape == "Car"
+        assert box.size[1] == pytest.approx(width, abs=0.04), (mirrors, bulge, box)
+        assert box.center[1] + box.size[1] / 2 == pytest.approx(points[:, 1].max(), abs=0.01)  # the far side stays
+
+
+def test_a_real_car_s_mirrors_are_left_out_of_its_width(kitti_object):
+    seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
+    ref = seq.frame("000003")
+    points = load_points(ref.velodyne)
+    label = object_to_box(next(o for o in read_label_file(ref.label) if o.type == "Car"), load_calibration(ref))
+    index = _index(points)
+    box = one_click(index, _click_near_centre(index, label)).box
+    assert box.size[1] <= label.size[1] + 0.05 and bev_iou(box, label) >= 0.88, box
+
+
 def test_a_van_with_a_long_bonnet_is_a_van_and_a_car_beside_a_pole_is_not():
     """Seen wider than cars are and as tall as a van, a vehicle is a van even where most of its
     cells are lower (its bonnet); a car's cells are lower still, whatever a pole beside it adds."""

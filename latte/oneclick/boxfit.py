@@ -260,6 +260,29 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
     return far
 
 
+def _without_mirrors(c: np.ndarray, rise: np.ndarray, lo: np.ndarray, hi: np.ndarray, k: int,
+                     config: OneClickConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The extent ``lo``, ``hi`` (2,) of points ``c`` (N, 2, in the box's axes) with axis ``k`` (a
+    vehicle's width) running only as far as its body: a few points at mirror height (``mirror_rise``
+    m over the bottom, ``rise`` (N,)) that stand out of the body's sides (what the points lower and
+    higher span) by at most ``mirror_reach`` m, away from the ends (``mirror_inset`` m in from
+    them, along the other axis), are its side mirrors, which KITTI's boxes leave out."""
+    across, along = c[:, k], c[:, 1 - k]
+    band = (rise >= config.mirror_rise[0]) & (rise <= config.mirror_rise[1])
+    body = across[~band]
+    if len(body) < config.mirror_body_points:
+        return lo, hi
+    lo, hi = lo.copy(), hi.copy()
+    most = max(config.mirror_points, config.mirror_share * len(across))
+    inside = (along >= lo[1 - k] + config.mirror_inset) & (along <= hi[1 - k] - config.mirror_inset)
+    for edge, beyond, bound in ((float(body.min()), across < body.min() - config.mirror_tolerance, lo),
+                                (float(body.max()), across > body.max() + config.mirror_tolerance, hi)):
+        if 0 < np.count_nonzero(beyond) <= most and np.all(inside[beyond]) \
+                and abs(bound[k] - edge) <= config.mirror_reach:
+            bound[k] = edge
+    return lo, hi
+
+
 def fit_box(
     xyz: np.ndarray,
     ground_z: float,
@@ -324,6 +347,9 @@ def fit_box(
         # one across the line of sight, so the length runs along it.
         centre_dir = (lo + hi) / 2 - s
         long_axis = int(np.argmax(np.abs(centre_dir)))
+    if shape in config.mirror_classes:
+        lo, hi = _without_mirrors(c, xyz[:, 2] - bottom, lo, hi, 1 - long_axis, config)
+        extent = hi - lo
     if prior is not None:
         if height < config.min_height_ratio * prior[2] or (cut and height < prior[2]):
             height = prior[2]  # the top was not seen: glass lets the beams through, or above the highest beam

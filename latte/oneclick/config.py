@@ -108,6 +108,19 @@ class OneClickConfig:
     min_object_top: float = 0.45  # m above the ground: a lower cluster is a kerb, ground residue or litter
     min_object_side: float = 0.25  # m: a cluster whose footprint spans less is a pole, a post or noise...
     min_object_height: float = 1.0  # ...unless this tall (a pole is refused by proposals, not by a click)
+    # A car's or a van's width runs as far as its body: at most mirror_points (or mirror_share of its
+    # points) standing out of what the points outside mirror_rise (m over the bottom) span, by at most
+    # mirror_reach (m; more than mirror_tolerance), all mirror_inset (m) in from the ends, are side
+    # mirrors (KITTI's boxes leave them out); with fewer than mirror_body_points outside that band
+    # nothing is trimmed.
+    mirror_classes: tuple[str, ...] = ("Car", "Van")
+    mirror_rise: tuple[float, float] = (0.7, 1.35)
+    mirror_reach: float = 0.3
+    mirror_tolerance: float = 0.06
+    mirror_points: int = 4
+    mirror_share: float = 0.04
+    mirror_body_points: int = 10
+    mirror_inset: float = 0.6
     # Box completion (fit_box):
     ground_gap: float = 0.6  # m: a box's bottom reaches down to the ground plane from at most this above it
     min_box_side: float = 0.05  # m: no box side is thinner
