@@ -11,7 +11,9 @@ One step from a single keyframe: each frame's truth saved alone (no history, so 
 tracked into the next frame; the share of objects with >= 30 points within 0.3 m and BEV IoU
 >= 0.7 there (target 95 %).  Ten uncorrected steps: frame 0's truth tracked to frame 10, each
 step's output saved as the next step's input; the share within 0.5 m (target 90 %) and the
-id switches (a track ending on another object than it started on; target 0).  With and
+id switches (a track ending on another object than it started on; target 0); and the same ten
+steps from a keyframe whose pedestrians and cyclists face 1 rad off: how many head within 15
+degrees of their way at the end (they head where they go once they have moved).  With and
 without the poses, to show what the ego motion costs.  Interpolation: keyframes of truth 10
 frames apart, every frame between filled by latte.tracking.interpolate (target 95 % within
 0.3 m and BEV 0.7).
@@ -22,6 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -89,10 +92,27 @@ def run(scenes, dataset, seq, tmp: Path, poses, index_of) -> None:
     for b in final:  # the nearest true object of a track's box is the track's own object
         nearest = min(everything.values(), key=lambda o: math.dist(b.box.center[:2], o.box.center[:2]))
         switches += nearest.track_id != b.track_id and b.track_id in seen
+    # The same ten steps from a keyframe whose people and cyclists face 1 rad off (their points
+    # barely tell their heading): how many head the way they go at the end.
+    store = AnnotationStore(tmp / f"turned-{poses is not None}")
+    people = ("Pedestrian", "Cyclist")
+    store.save(seq.id, seq.frames[0].frame_id, 0, [
+        replace(b, box=replace(b.box, yaw=b.box.yaw + 1.0)) if b.label in people else b
+        for b in _truth_boxes(scenes[0])])
+    for t in range(steps):
+        result = propagate_frames(dataset, store, index_of, seq.id, seq.frames[t].frame_id,
+                                  seq.frames[t + 1].frame_id, poses=poses)
+        store.save(seq.id, seq.frames[t + 1].frame_id, 0, result.boxes)
+    turned = [b for b in store.load(seq.id, seq.frames[steps].frame_id).boxes
+              if b.label in people and b.track_id in seen]
+    heading = sum(abs(math.remainder(b.box.yaw - seen[b.track_id].box.yaw, math.pi)) <= math.radians(15)
+                  for b in turned)
     how = "with odometry poses" if poses is not None else "without poses   "
     print(f"  {how}: one step from a single keyframe {good}/{total} = {good / max(total, 1):.1%} within 0.3 m "
           f"and BEV 0.7 (target 95 %); after {steps} uncorrected steps {within}/{len(seen)} = "
-          f"{within / max(len(seen), 1):.0%} within 0.5 m (target 90 %), {switches} id switches (target 0)")
+          f"{within / max(len(seen), 1):.0%} within 0.5 m (target 90 %), {switches} id switches (target 0); "
+          f"people and cyclists keyframed 1 rad off: {heading}/{len(turned)} head within 15 deg of where they "
+          "go after those steps")
     if misses:
         print("    one-step misses (object: steps): " + ", ".join(f"{k}: {v}" for k, v in sorted(misses.items())))
 

@@ -481,3 +481,23 @@ def test_a_tracked_car_beside_a_kerb_takes_the_quick_re_fit(monkeypatch):
     (box,) = [b.box for b in result.boxes]
     assert calls == []  # the quick re-fit stood
     assert math.dist(box.center[:2], car.center[:2]) < 0.1 and bev_iou(box, car) > 0.9
+
+
+def test_a_walker_seen_in_the_world_frame_heads_where_it_goes():
+    """A pedestrian walking at 1.4 m/s along the street, boxed in five frames with a heading 1 rad
+    off (its points do not tell which way it faces): carried into the next frame through the poses,
+    its box heads the way it walks.  Without the poses (the ego motion in every velocity) the
+    heading stays as it was."""
+    from latte.tracking.ego import transform_box
+
+    scenes, poses = make_drive(n_frames=6)
+    walker = [[o for o in s.objects if o.track_id == 4][0].box for s in scenes]
+    to_last = [np.linalg.inv(poses[5]) @ poses[t] for t in range(5)]
+    history = [(0.1 * t, transform_box(Box3D(walker[t].center, walker[t].size, walker[t].yaw + 1.0), to_last[t]))
+               for t in range(5)]
+    tracks = {4: (BoxAnnotation("p", history[-1][1], "Pedestrian", track_id=4), history)}
+    index = prepare_frame(scenes[5].points).index
+    for world, off in ((True, 0.0), (False, 1.0)):
+        (box,) = [b for b in propagate(tracks, 0.5, index, [], world=world).boxes if b.track_id == 4]
+        assert not box.attributes["predicted"]
+        assert abs(math.remainder(box.box.yaw - walker[5].yaw - off, math.pi)) <= math.radians(15), (world, box.box)

@@ -16,6 +16,7 @@ again in the next frames.
 
 from __future__ import annotations
 
+import math
 import uuid
 from dataclasses import dataclass, field, replace
 
@@ -23,7 +24,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
-from latte.geometry import Box3D, bev_iou, footprints_apart, within
+from latte.geometry import Box3D, bev_iou, footprints_apart, within, wrap_angle
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
 from latte.oneclick.boxfit import fit_box, shows_top_only
 from latte.oneclick.boxquery import outside
@@ -105,6 +106,12 @@ class TrackingConfig:
     quick_grow: float = 0.5
     quick_turn: float = 0.26
     quick_still: float = 0.2
+    # In the world frame (ego motion compensated), a person or a cyclist that has moved at least
+    # motion_distance (m) over its history at motion_speed (m/s) or more heads where it goes: its
+    # points barely tell (a walker is as wide as long; a bicycle's few points are no L-shape).
+    motion_heading: tuple[str, ...] = ("Pedestrian", "Cyclist", "Person_sitting")
+    motion_speed: float = 0.5
+    motion_distance: float = 0.4
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
 
@@ -385,17 +392,32 @@ def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndar
     return Box3D(fitted.center, fitted.size, align_yaw(fitted.yaw, predicted.yaw))
 
 
+def _heading_from_motion(track: BoxTrack, history: list[tuple[float, Box3D]], yaw: float,
+                         config: TrackingConfig) -> float:
+    """The direction ``track`` moves in (either way round, nearest ``yaw``) where it has moved at least
+    ``motion_distance`` over its ``history`` at ``motion_speed`` or more; else ``yaw``."""
+    vx, vy = float(track.kf.x[7]), float(track.kf.x[8])
+    speed = math.hypot(vx, vy)
+    times = [time for time, _ in history]
+    if len(history) < 2 or speed < config.motion_speed or speed * (max(times) - min(times)) < config.motion_distance:
+        return yaw
+    return wrap_angle(align_yaw(math.atan2(vy, vx), yaw))
+
+
 def propagate(
     tracks: dict[int, tuple[BoxAnnotation, list[tuple[float, Box3D]]]],
     target_time: float,
     index: FrameIndex,
     existing: list[BoxAnnotation],
     config: TrackingConfig = TrackingConfig(),
+    world: bool = False,
 ) -> PropagationResult:
     """Carry tracks into the target frame.
 
     ``tracks``: track id -> (its latest box annotation, its (time, box) history in the
-    target frame's LiDAR frame).  ``existing``: boxes already in the target frame.
+    target frame's LiDAR frame).  ``existing``: boxes already in the target frame.  ``world``:
+    the histories were moved through the frames' poses (ego motion compensated), so a track's
+    velocity is its own: a moving person or cyclist heads where it goes (``motion_heading``).
     """
     predictions = {tid: (ann, build_track(history, config)) for tid, (ann, history) in tracks.items()}
     predicted = {tid: track.predict(target_time) for tid, (_, track) in predictions.items()}
@@ -452,8 +474,11 @@ def propagate(
             result.notes.append(f"track {tid} ({ann.label or 'no label'}) not re-found: its predicted box is kept")
         else:
             corrected = track.update(fitted)
+            yaw = corrected.yaw
+            if world and ann.label in config.motion_heading:
+                yaw = _heading_from_motion(track, history, yaw, config)
             # Sizes carry over from the track (an annotator's correction stays); position and heading follow the fit.
-            box, is_predicted = Box3D(corrected.center, predicted[tid].size, corrected.yaw), False
+            box, is_predicted = Box3D(corrected.center, predicted[tid].size, yaw), False
             result.refound += 1
         result.boxes.append(BoxAnnotation(
             id=f"t{tid}-{uuid.uuid4().hex[:8]}", box=box, label=ann.label, track_id=tid, source="tracked",
