@@ -214,8 +214,23 @@ def test_raw_reference_frames_dense_traffic(kitti_data):
     vehicles = [r for r in outcomes if r.label in VEHICLES]
     assert total == 28 and len(vehicles) == 28
     assert not [r for r in vehicles if r.label == "Truck" and r.refused], "a truck was refused"
-    assert sum(r.bev >= 0.7 for r in vehicles) >= 16  # 17 of 28 today; the issue's target is 80 %
+    assert sum(r.bev >= 0.7 for r in vehicles) >= 19  # 20 of 28 today; the issue's target is 80 %
     assert found / total >= 0.85
+
+
+def test_a_tanker_s_round_tank_is_a_sure_truck_proposal(kitti_data):
+    """Raw frame 20's tanker beside the sensor: its round tank keeps the points off the box's faces
+    (it scored 0 as hollow as a bush), but the tank is as smooth as a vehicle's panels."""
+    from latte.oneclick import propose
+    from latte.reference import RAW_REFERENCE, reference_frames
+
+    seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
+    refs = reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json")["0000000020"]
+    tanker = max((b for label, b in refs if label == "Truck"), key=lambda b: b.size[0])
+    assert tanker.size[0] > 12
+    proposals = propose(_index(load_points(seq.frame("0000000020").velodyne)))
+    best = max(proposals, key=lambda p: bev_iou(p.box, tanker))
+    assert best.label == "Truck" and bev_iou(best.box, tanker) >= 0.7 and best.score >= 0.5, best
 
 
 def test_a_tractor_and_its_trailer_are_one_truck_and_a_car_behind_is_not():

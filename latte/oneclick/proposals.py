@@ -55,6 +55,7 @@ class ProposalConfig:
     above: tuple[float, float] = (0.15, 1.0)  # m over its top: points there count as in the band (a trunk)
     ring_share: float = 0.3  # (m outside its sides) as many as this share of its own points score 0 (a piece of
     #                          a wall or a hedge row the grid cut off; the structure goes on beside it)
+    varied_bodies: tuple[str, ...] = ("Truck", "Tram")  # classes whose smooth surface counts as solid (see propose)
     # A vehicle's panels are smooth along each beam's scan line, leaves and twigs are not: the median
     # jump of a point's range off the mean of its two neighbours on the scan line (degrees apart at
     # most scan_step in azimuth, scan_ring in elevation: the same beam) scores 1 up to rough[0] (m)
@@ -85,11 +86,12 @@ def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[B
     return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index)
 
 
-def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig) -> float:
+def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig,
+                 least_solid: float = 0.0) -> float:
     """How much a fitted box looks like its class: 1 at the prior's size, less the farther its sides
     are; times how solid it is, the share of its points on the faces turned to the sensor or on its
     upper surface (a vehicle shows the LiDAR its sides and roof, a bush or a tree scatters points
-    through its volume)."""
+    through its volume), at least ``least_solid``."""
     length, width, height = priors[label]
     if label == "Truck" and box.size[0] < config.truck_length[0]:
         # Shorter than a truck's prior can complete: one-click saw a light truck's cab and cargo
@@ -109,7 +111,7 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     tops, cell = cell_tops(local, xyz[:, 2], config.top_cell)
     near |= xyz[:, 2] >= tops[cell] - config.skin
     lo, hi = config.solid_share
-    solid = float(np.clip((near.mean() - lo) / (hi - lo), 0.0, 1.0))
+    solid = max(float(np.clip((near.mean() - lo) / (hi - lo), 0.0, 1.0)), least_solid)
     return float(size_score * solid)
 
 
@@ -265,12 +267,15 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
             continue
         confidence = min(1.0, len(members) / config.full_points)
-        score = _shape_score(box, xyz[positions], label, priors, config) \
+        # A truck's body is as varied as its load (a tanker's round tank keeps its points off the
+        # box's faces): there a surface as smooth as a vehicle's panels counts as solid too.
+        smooth = _smooth(xyz[positions], config) if label in config.varied_bodies else None
+        score = _shape_score(box, xyz[positions], label, priors, config, smooth or 0.0) \
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
             * _free_space(index, box, len(members), config) \
             * (config.small_shape if label in ("Pedestrian", "Cyclist") else 1.0)
         if score > 0:
-            score *= _smooth(xyz[positions], config)
+            score *= _smooth(xyz[positions], config) if smooth is None else smooth
         out.append(Proposal(box, label, score, "shape", len(members)))
     return sorted(out, key=lambda p: -p.score)
 
