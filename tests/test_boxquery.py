@@ -149,6 +149,28 @@ def test_the_compiled_ray_count_is_the_array_definition():
     assert seen == {"through", "hidden", "stopped"}  # every kind of ray was counted somewhere
 
 
+def test_the_ray_count_s_edge_cases_are_the_array_definition_s():
+    """Rays parallel to a region's axis (points level with the sensor, straight ahead), a region
+    holding the sensor, and regions across the sensor's back (their directions wrap past +-pi)."""
+    from latte.frame import prepare_frame
+    from latte.synthetic import make_scene
+
+    ahead = np.c_[np.linspace(5.0, 30.0, 60), np.zeros(60), np.zeros(60), np.zeros(60)]  # on y = 0 and z = 0
+    behind = np.c_[np.linspace(-30.0, -5.0, 60), np.linspace(-0.5, 0.5, 60), np.zeros(60), np.zeros(60)]
+    points = np.vstack([make_scene(2).points, ahead, behind]).astype(np.float32)
+    index = prepare_frame(points).index
+    cases = [(np.eye(2), np.array([10.0, -1.0]), np.array([12.0, 1.0]), -0.5, 0.5),  # parallel rays
+             (np.eye(2), np.array([-1.0, -1.0]), np.array([1.0, 1.0]), -0.5, 0.5),  # holds the sensor
+             (np.eye(2), np.array([-20.0, -1.0]), np.array([-18.0, 1.0]), -0.5, 0.5),  # across -x
+             (np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([-1.0, 15.0]), np.array([1.0, 17.0]), -0.5, 0.5)]
+    counted = []
+    for axes, lo, hi, z_lo, z_hi in cases:
+        got = index.rays_at(axes, lo, hi, z_lo, z_hi, 0.3)
+        assert got == _reference_rays(index, axes, lo, hi, z_lo, z_hi, 0.3), (lo, hi)
+        counted.append(sum(got))
+    assert counted[1] == 0 and counted[0] > 0 and counted[2] > 0 and counted[3] > 0
+
+
 def test_warm_ups_compile_the_kernels():
     from latte.oneclick import warm_up
 

@@ -297,12 +297,13 @@ def _car_side_and_rear(rng, mirrors: int, bulge: int = 0):
     """The points a sensor at the origin sees of a 4.2 x 1.75 m car at (12, 3), heading along x,
     on ground 1.73 m below: its near side (y = 2.125) and its rear (x = 9.9), 0.2-1.45 m up;
     ``mirrors`` points 0.18 m out of the side at 0.9-1.1 m over the ground near the front
-    (the side mirror), and ``bulge`` points 0.18 m out all along the side at 0.3-0.6 m."""
+    (the side mirror), and ``bulge`` points 0.18 m out all along the side at 0.8-1.2 m (the
+    mirror's height: a side standing out over its length is the body there)."""
     n = 300
     side = np.c_[rng.uniform(9.9, 14.1, n), rng.normal(2.125, 0.01, n), rng.uniform(-1.53, -0.28, n)]
     rear = np.c_[rng.normal(9.9, 0.01, 120), rng.uniform(2.125, 3.875, 120), rng.uniform(-1.53, -0.28, 120)]
     mirror = np.c_[rng.uniform(12.9, 13.1, mirrors), np.full(mirrors, 2.125 - 0.18), rng.uniform(-0.83, -0.63, mirrors)]
-    out = np.c_[rng.uniform(9.9, 14.1, bulge), np.full(bulge, 2.125 - 0.18), rng.uniform(-1.43, -1.13, bulge)]
+    out = np.c_[rng.uniform(9.9, 14.1, bulge), np.full(bulge, 2.125 - 0.18), rng.uniform(-0.93, -0.53, bulge)]
     return np.vstack([side, rear, mirror, out])
 
 

@@ -225,14 +225,16 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
     end well past it) and not through the other's, the box grows at the other end; where it saw
     through both, evenly.  Along an axis seen broadside (a car side-on: its length) the body
     hides neither end, and a part missing is hidden by something nearer: the box grows at the
-    end something hides (most rays end well short of it), evenly where both are hidden.  The
+    end something hides (most rays end well short of it), evenly where both are hidden.  Where
+    both ends are mostly hidden, seen from any side, but some rays went through one and none
+    through the other, the box grows at the other (the object cannot fill the first).  The
     strips span the other axis less ``see_through_inset`` each side and the heights from
     ``see_through_clearance`` over the bottom (rays pass under a car) to just under the top."""
     other = 1 - k
     z_lo, z_hi = bottom + config.see_through_clearance, top - config.see_through_inset
     if z_hi <= z_lo or across[1] - across[0] <= 2 * config.see_through_inset:
         return far
-    state, seen = [], []
+    state, through_counts = [], []
     for a, b in ((along[1], along[1] + grow), (along[0] - grow, along[0])):  # the high end, then the low
         lo, hi = np.empty(2), np.empty(2)
         lo[k], hi[k] = a, b
@@ -241,16 +243,16 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
         crossing = through + hidden + stopped
         state.append("empty" if through >= config.see_through_min and 2 * through > crossing else
                       "hidden" if hidden >= config.see_through_min and 2 * hidden > crossing else None)
-        seen.append(through)
+        through_counts.append(through)
     high, low = state
     if (high == "empty") != (low == "empty"):
         return 0.0 if high == "empty" else 1.0
     if high == "empty":
         return 0.5
-    if high == low == "hidden" and min(seen) == 0 and max(seen) >= config.see_through_min:
+    if high == low == "hidden" and min(through_counts) == 0 and max(through_counts) >= config.see_through_min:
         # Both ends mostly hidden, but rays went through one of them and none through the other: the
         # object cannot fill the first (glass lets a few through, not where the end is hidden whole).
-        return 1.0 if seen[0] == 0 else 0.0
+        return 1.0 if through_counts[0] == 0 else 0.0
     centre = np.array([(along[0] + along[1]) / 2, (across[0] + across[1]) / 2])  # the line of sight to it
     if abs(centre[0]) < config.broadside_view * float(np.hypot(*centre)):
         if (high == "hidden") != (low == "hidden"):

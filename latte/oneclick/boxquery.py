@@ -120,7 +120,7 @@ def _ray_counts(azimuth, elevation, xyz, axes, lo0, lo1, hi0, hi1, z_lo, z_hi, m
     up_hi = max(math.atan2(z_hi, r_min), math.atan2(z_hi, r_max))
     bounds = np.empty((2, 2), dtype=np.int64)
     n_spans = 2
-    if a < -np.pi:  # the span wraps past +-pi
+    if a < -np.pi:  # the span wraps past +-pi (as FrameIndex._azimuth_spans splits it)
         starts, stops = (-np.pi, a + 2 * np.pi), (b, np.pi)
     elif b > np.pi:
         starts, stops = (a, -np.pi), (np.pi, b - 2 * np.pi)

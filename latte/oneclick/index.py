@@ -109,7 +109,7 @@ class FrameIndex:
         ``a <= b``, at most one turn past +-pi): two where the span wraps past +-pi."""
         azimuth = self._by_azimuth[0]
         spans = [(a, b)]
-        if a < -np.pi:
+        if a < -np.pi:  # the span wraps past +-pi (boxquery._ray_counts splits its spans so too)
             spans = [(-np.pi, b), (a + 2 * np.pi, np.pi)]
         elif b > np.pi:
             spans = [(a, np.pi), (-np.pi, b - 2 * np.pi)]

@@ -55,7 +55,7 @@ class ProposalConfig:
     above: tuple[float, float] = (0.15, 1.0)  # m over its top: points there count as in the band (a trunk)
     ring_share: float = 0.3  # (m outside its sides) as many as this share of its own points score 0 (a piece of
     #                          a wall or a hedge row the grid cut off; the structure goes on beside it)
-    varied_bodies: tuple[str, ...] = ("Truck", "Tram")  # classes whose smooth surface counts as solid (see propose)
+    smooth_is_solid: tuple[str, ...] = ("Truck", "Tram")  # classes whose smooth surface counts as solid (see propose)
     # A vehicle's panels are smooth along each beam's scan line, leaves and twigs are not: the median
     # jump of a point's range off the mean of its two neighbours on the scan line (degrees apart at
     # most scan_step in azimuth, scan_ring in elevation: the same beam) scores 1 up to rough[0] (m)
@@ -268,14 +268,16 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
             continue
         confidence = min(1.0, len(members) / config.full_points)
         # A truck's body is as varied as its load (a tanker's round tank keeps its points off the
-        # box's faces): there a surface as smooth as a vehicle's panels counts as solid too.
-        smooth = _smooth(xyz[positions], config) if label in config.varied_bodies else None
-        score = _shape_score(box, xyz[positions], label, priors, config, smooth or 0.0) \
+        # box's faces): there a surface as smooth as a vehicle's panels counts as solid too (and
+        # its smoothness then counts twice, as solid and as smooth).
+        smooth_solid = label in config.smooth_is_solid
+        smooth = _smooth(xyz[positions], config) if smooth_solid else 1.0
+        score = _shape_score(box, xyz[positions], label, priors, config, smooth if smooth_solid else 0.0) \
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
             * _free_space(index, box, len(members), config) \
             * (config.small_shape if label in ("Pedestrian", "Cyclist") else 1.0)
         if score > 0:
-            score *= _smooth(xyz[positions], config) if smooth is None else smooth
+            score *= smooth if smooth_solid else _smooth(xyz[positions], config)
         out.append(Proposal(box, label, score, "shape", len(members)))
     return sorted(out, key=lambda p: -p.score)
 

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
-from latte.geometry import Box3D, bev_iou, footprints_apart, within, wrap_angle
+from latte.geometry import Box3D, bev_iou, footprints_apart, within
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
 from latte.oneclick.boxfit import fit_box, shows_top_only
 from latte.oneclick.boxquery import outside
@@ -106,9 +106,9 @@ class TrackingConfig:
     quick_grow: float = 0.5
     quick_turn: float = 0.26
     quick_still: float = 0.2
-    # In the world frame (ego motion compensated), a person or a cyclist that has moved at least
-    # motion_distance (m) over its history at motion_speed (m/s) or more heads where it goes: its
-    # points barely tell (a walker is as wide as long; a bicycle's few points are no L-shape).
+    # In the world frame (ego motion compensated), a person or a cyclist whose boxes moved at least
+    # motion_distance (m) over its history, moving at motion_speed (m/s) or more, faces the way it
+    # goes: its points barely tell (a walker is as wide as long; a bicycle's few points are no L-shape).
     motion_heading: tuple[str, ...] = ("Pedestrian", "Cyclist", "Person_sitting")
     motion_speed: float = 0.5
     motion_distance: float = 0.4
@@ -394,14 +394,15 @@ def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndar
 
 def _heading_from_motion(track: BoxTrack, history: list[tuple[float, Box3D]], yaw: float,
                          config: TrackingConfig) -> float:
-    """The direction ``track`` moves in (either way round, nearest ``yaw``) where it has moved at least
-    ``motion_distance`` over its ``history`` at ``motion_speed`` or more; else ``yaw``."""
-    vx, vy = float(track.kf.x[7]), float(track.kf.x[8])
-    speed = math.hypot(vx, vy)
-    times = [time for time, _ in history]
-    if len(history) < 2 or speed < config.motion_speed or speed * (max(times) - min(times)) < config.motion_distance:
+    """The direction ``track`` moves in, where its ``history``'s boxes moved at least
+    ``motion_distance`` from the first to the last and its filter moves at ``motion_speed`` or more
+    (a person or a cyclist faces the way it goes); else ``yaw``."""
+    if len(history) < 2 or track.speed < config.motion_speed:
         return yaw
-    return wrap_angle(align_yaw(math.atan2(vy, vx), yaw))
+    (_, first), *_, (_, last) = sorted(history, key=lambda item: item[0])
+    if math.dist(first.center[:2], last.center[:2]) < config.motion_distance:
+        return yaw
+    return math.atan2(float(track.kf.x[8]), float(track.kf.x[7]))
 
 
 def propagate(

@@ -113,7 +113,7 @@ def propagate_frames(
             history.append((step * src.index * config.frame_period, seen_from_dst(ann.box, src)))
     existing = list(store.load(seq.id, dst.frame_id).boxes)
     result = propagate(tracks, step * dst.index * config.frame_period, index_of(dst), existing, config,
-                       world=poses is not None)
+                       world=poses_by_index is not None)
     result.source_track_ids = given
     if propose is not None:
         _add_newcomers(result, propose(dst), store, seq.id, config)
