@@ -83,6 +83,33 @@ def test_a_lone_point_is_refused():
         one_click(index, lone[0, :3])
 
 
+def test_real_pedestrians_run_along_their_bodies_not_an_l_shape(kitti_object):
+    """KITTI's two pedestrians (000000: 377 points, striding; 000005: 70 points): their points are a
+    body's, off any box's faces, and the box runs along their principal axis (000000's L-shape fit
+    was 22 degrees off its heading); a synthetic pedestrian, a box, keeps its L-shape fit."""
+    from latte.reference import heading_error
+
+    seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
+    bev = {}
+    for frame_id in ("000000", "000005"):
+        ref = seq.frame(frame_id)
+        points = load_points(ref.velodyne)
+        label = object_to_box(next(o for o in read_label_file(ref.label) if o.type == "Pedestrian"),
+                              load_calibration(ref))
+        index = _index(points)
+        result = one_click(index, _click_near_centre(index, label))
+        assert result.shape_class == "Pedestrian"
+        bev[frame_id] = bev_iou(result.box, label)
+        if frame_id == "000000":
+            assert heading_error(result.box.yaw, label.yaw) <= 10, result.box
+    assert np.mean(list(bev.values())) >= 0.65, bev
+    scene = _scene(("Pedestrian", 8.0, 2.0, 0.5, (0.7, 0.5, 1.75)))  # a box: its points are on two faces
+    index = _index(scene.points)
+    assert np.count_nonzero(scene.point_ids == 0) >= 60
+    box = one_click(index, _click_on(index, scene, 0)).box
+    assert heading_error(box.yaw, 0.5) <= 5 or heading_error(box.yaw, 0.5 + np.pi / 2) <= 5, box
+
+
 def test_real_cars_quality(kitti_object):
     """Cars with >= 50 points: BEV and 3D IoU against the KITTI labels, and every one a Car.
 

@@ -262,6 +262,13 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
     return far
 
 
+def _on_faces(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, within: float) -> float:
+    """The share of points ``c`` (N, 2, in a rectangle's axes) within ``within`` m of one of the
+    sides of the rectangle ``lo``, ``hi`` (2,) that holds them."""
+    inside = np.minimum(c - lo, hi - c)  # (N, 2): how far in from the nearer side along each axis
+    return float(np.mean(inside.min(axis=1) <= within))
+
+
 def _without_mirrors(c: np.ndarray, rise: np.ndarray, lo: np.ndarray, hi: np.ndarray, k: int,
                      config: OneClickConfig) -> tuple[np.ndarray, np.ndarray]:
     """The extent ``lo``, ``hi`` (2,) of points ``c`` (N, 2, in the box's axes) with axis ``k`` (a
@@ -342,6 +349,19 @@ def fit_box(
         # A cab and a cargo body apart, tall over most of the footprint (not a car merged with a
         # fence): a light truck, seen whole (both parts), so its own size.
         shape, prior = "Truck", None
+    if shape in config.keeps_footprint and len(xyz) >= config.footprint_min_points and near_yaw is None \
+            and _on_faces(c, lo, hi, config.person_face) < config.person_faces_share:
+        # A person's points are a body's, not a box's faces (legs in a stride, shoulders, arms):
+        # the box runs along their principal axis, which no L-shape reads.
+        centred = xy - xy.mean(axis=0)
+        _, vectors = np.linalg.eigh(centred.T @ centred)
+        theta = math.atan2(float(vectors[1, 1]), float(vectors[0, 1]))
+        axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
+        c = xy @ axes.T
+        lo, hi = c.min(axis=0), c.max(axis=0)
+        extent = hi - lo
+        s = axes @ np.asarray(sensor)
+        long_axis = int(np.argmax(extent))
     if prior is not None and extent.max() <= prior[1] + config.one_face_margin \
             and prior[0] > prior[1] + config.one_face_margin:
         # Only one face's worth is seen (a car from behind or in front): which axis

@@ -103,6 +103,11 @@ class OneClickConfig:
     keeps_footprint: tuple[str, ...] = ("Pedestrian",)  # seen with footprint_min_points, the footprint is the
     footprint_min_points: int = 60  # points' own, each side at least footprint_min_side
     footprint_min_side: float = 0.45  # m
+    # ...and where fewer than person_faces_share of those points lie within person_face (m) of the
+    # sides of the box the L-shape fit gives (a body, not a box's faces), the box runs along their
+    # principal axis
+    person_face: float = 0.05
+    person_faces_share: float = 0.5
     top_cut_margin: float = 0.015  # rad: a top this near the frame's highest beam was cut by the sensor's
     #                            field of view (a truck near the sensor): the height is at least the prior's
     min_object_top: float = 0.45  # m above the ground: a lower cluster is a kerb, ground residue or litter
