@@ -210,7 +210,7 @@ def speed(dataset, seq, refs, indexes, boxes, labels, poses) -> list:
     20 distinct objects one-clicked in frame 0 (the vehicles above, then any other object
     one-click boxes) tracked with odometry poses to frame 29; the step into frame 1 (tracks seen
     once) and the step into frame 29 (tracks with five frames of history, a velocity).  Returns
-    the arguments of every step's ``propagate``."""
+    the arguments (positional, keyword) of every step's ``propagate``."""
     first = indexes[refs[0].frame_id]
     boxes, labels = list(boxes), list(labels)
     xyz = first.object_xyz
@@ -231,9 +231,9 @@ def speed(dataset, seq, refs, indexes, boxes, labels, poses) -> list:
 
     calls = []
 
-    def capture(*args):
-        calls.append(args)
-        return propagate(*args)
+    def capture(*args, **kwargs):
+        calls.append((args, kwargs))
+        return propagate(*args, **kwargs)
 
     sequence.propagate = capture
     try:
@@ -245,10 +245,10 @@ def speed(dataset, seq, refs, indexes, boxes, labels, poses) -> list:
     kinds = Counter(labels)
     print(f"speed: {len(boxes)} objects one-clicked in frame 0 ("
           + ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) + "), tracked with odometry poses")
-    for name, (tracks, time, index, existing, config) in (("seen once, frame 0 -> 1", calls[0]),
-                                                          ("with a velocity, 28 -> 29", calls[-1])):
-        ms = median_ms(lambda tracks=tracks, time=time, index=index, existing=existing, config=config:
-                       propagate(tracks, time, index, existing, config), repeat=15, warmup=2)
+    for name, ((tracks, time, index, existing, config), kwargs) in (("seen once, frame 0 -> 1", calls[0]),
+                                                                    ("with a velocity, 28 -> 29", calls[-1])):
+        ms = median_ms(lambda tracks=tracks, time=time, index=index, existing=existing, config=config, kwargs=kwargs:
+                       propagate(tracks, time, index, existing, config, **kwargs), repeat=15, warmup=2)
         print(f"speed: propagating {len(tracks)} tracks one frame, {name:<26} {ms:7.1f} ms median   "
               "target <= 60")
     return calls

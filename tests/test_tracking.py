@@ -267,15 +267,28 @@ def test_a_single_keyframe_stays_put_only_where_the_part_it_left_is_hidden():
     occluder = np.c_[np.full(300, 15.5), rng.uniform(-1.5, 1.5, 300), rng.uniform(-1.6, 0.0, 300)]
     config = TrackingConfig()
 
+    from latte.oneclick import FrameIndex
+
+    flat = np.c_[rng.uniform(0, 40, 5000), rng.uniform(-10, 10, 5000), np.full(5000, -2.05), np.zeros(5000)]
+    ground = prepare_frame(flat.astype(np.float32)).index.ground_model  # the road under it, its points aside
+
     def index(*parts):
         xyz = np.vstack(parts)
-        return prepare_frame(np.c_[xyz, np.zeros(len(xyz))].astype(np.float32)).index
+        return FrameIndex(np.c_[xyz, np.zeros(len(xyz))].astype(np.float32), np.zeros(len(xyz), dtype=bool), ground)
 
+    # Behind the parked car the sensor sees nothing of the object: its rays end on the car.
+    at_car = own[:, 1:] * (15.5 / own[:, :1])  # where each ray passes x = 15.5: (y, z)
+    seen = own[~((np.abs(at_car[:, 0]) <= 1.5) & (at_car[:, 1] >= -1.6) & (at_car[:, 1] <= 0.0))]
+    assert len(seen) < 20
     assert not _left_part_hidden(index(own, beyond), predicted, fitted, config)
-    assert _left_part_hidden(index(own, occluder), predicted, fitted, config)
+    assert _left_part_hidden(index(seen, occluder), predicted, fitted, config)
     # a box that barely moved has nothing to decide
-    assert not _left_part_hidden(index(own, occluder), predicted,
+    assert not _left_part_hidden(index(seen, occluder), predicted,
                                  Box3D((20.05, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0), config)
+    # Moved away from the sensor with nothing nearer: its own rays cross the empty strip it left,
+    # and a few stray points nearer do not make that strip hidden.
+    stray = np.c_[np.full(10, 16.0), rng.uniform(-0.5, 0.5, 10), rng.uniform(-1.0, -0.5, 10)]
+    assert not _left_part_hidden(index(own, stray), predicted, fitted, config)
 
 
 def test_a_single_keyframe_stays_put_where_the_part_the_fit_left_still_holds_points():

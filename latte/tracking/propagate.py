@@ -63,6 +63,7 @@ class TrackingConfig:
     new_object_overlap: float = 0.1
     new_object_distance: float = 1.0
     hidden_strip: float = 0.15  # m: a fit this far from a single keyframe's box may have slid off a hidden face
+    strip_inset: float = 0.2  # m: (the object's own rays through the strip, this far in from its sides, see it)
     # ...or taken in something beside the object: where the part of the old box it left still holds
     # occupied_points, and occupied_share of what the fit holds, (occupied_margin m clear of the fit),
     # the object is where it was.
@@ -145,8 +146,8 @@ def points_in(index: FrameIndex, box: Box3D, margin: float = 0.0) -> int:
 
 def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
     """Whether the strip of ``predicted`` that ``fitted`` leaves (along the axis it slid on) is hidden
-    from the sensor: most of the frame's points in its directions, the object's own aside, lie
-    nearer than it does."""
+    from the sensor: most of the frame's points in its directions lie nearer than it does (the
+    object's own points aside, but for those seen through the strip: they say it is in view)."""
     local = predicted.to_local(np.asarray([fitted.center]))[0]
     axis = int(np.argmax(np.abs(local[:2])))
     shift = float(local[axis])
@@ -167,10 +168,33 @@ def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config
     elevation = np.arctan2(world[:, 2], reach)
     xyz = index.in_directions(float(azimuth.min()), float(azimuth.max()), float(elevation.min()),
                               float(elevation.max()))
-    xyz = xyz[~fitted.contains(xyz, margin=0.1)]  # the object itself hides nothing of where it was
+    # The object itself hides nothing of where it was; where its rays crossed the strip it was
+    # seen through (it moved away from the sensor, leaving the strip in plain view and empty).
+    # (Through its inside, config.strip_inset in from its other sides: a ray to a point on the
+    # object's face beside the strip grazes it.)
+    inset = np.full(3, config.strip_inset)
+    inset[axis] = 0.0
+    own = fitted.contains(xyz, margin=0.1)
+    own[own] = ~_through(predicted.to_local(xyz[own]), predicted.to_local(np.zeros((1, 3)))[0], lo + inset,
+                         hi - inset)
+    xyz = xyz[~own]
     if len(xyz) < config.min_points:
         return False  # nothing seen that way: no evidence either way
     return bool(np.mean(np.hypot(xyz[:, 0], xyz[:, 1]) < reach.min() - config.hidden_strip) >= 0.5)
+
+
+def _through(local: np.ndarray, origin: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(M,) bool: which rays from ``origin`` (3,) to the points ``local`` (M, 3) cross the box
+    ``lo <= x <= hi`` (3,) before they end (all in one box's axes)."""
+    d = local - origin
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = (lo - origin) / d, (hi - origin) / d
+    finite = np.isfinite(t1) & np.isfinite(t2)
+    t_in = np.max(np.where(finite, np.minimum(t1, t2), -np.inf), axis=1)
+    t_out = np.min(np.where(finite, np.maximum(t1, t2), np.inf), axis=1)
+    inside_slab = (origin >= lo) & (origin <= hi)  # a ray parallel to an axis stays in that slab or out of it
+    parallel_ok = np.all(finite | inside_slab, axis=1)
+    return parallel_ok & (t_in <= t_out) & (t_in > 0) & (t_out < 1)
 
 
 def _left_part_occupied(xyz: np.ndarray, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
