@@ -176,4 +176,4 @@ def test_warm_ups_compile_the_kernels():
 
     warm_up()  # what latte serve runs at start
     assert boxquery._members.signatures and boxquery._outside.signatures and boxfit._yaw_scores.signatures
-    assert boxquery._ray_counts.signatures
+    assert boxquery._ray_counts.signatures and boxquery._rays_cross.signatures

@@ -262,6 +262,14 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
     return far
 
 
+def _in_axes(xy: np.ndarray, theta: float, sensor: tuple[float, float]) -> tuple[np.ndarray, ...]:
+    """The axes (2, 2) of heading ``theta``, the (N, 2) points ``xy`` along them, their extent
+    ``lo``, ``hi`` (2,) and the ``sensor`` (2,) along them."""
+    axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
+    c = xy @ axes.T
+    return axes, c, c.min(axis=0), c.max(axis=0), axes @ np.asarray(sensor)
+
+
 def _on_faces(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, within: float) -> float:
     """The share of points ``c`` (N, 2, in a rectangle's axes) within ``within`` m of one of the
     sides of the rectangle ``lo``, ``hi`` (2,) that holds them."""
@@ -324,11 +332,8 @@ def fit_box(
     else:
         theta = fit_yaws(sample, config.yaw_steps, sensor, (config.yaw_criterion,), config.closeness_floor,
                          near_yaw)[0]
-    axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
-    c = xy @ axes.T  # (N, 2) coordinates along the two axes
-    lo, hi = c.min(axis=0), c.max(axis=0)
+    axes, c, lo, hi, s = _in_axes(xy, theta, sensor)
     extent = hi - lo
-    s = axes @ np.asarray(sensor)
     top_at = int(np.argmax(xyz[:, 2]))
     zmin, top = float(xyz[:, 2].min()), float(xyz[top_at, 2])
     bottom = min(zmin, max(ground_z, zmin - config.ground_gap))
@@ -356,11 +361,8 @@ def fit_box(
         centred = xy - xy.mean(axis=0)
         _, vectors = np.linalg.eigh(centred.T @ centred)
         theta = math.atan2(float(vectors[1, 1]), float(vectors[0, 1]))
-        axes = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
-        c = xy @ axes.T
-        lo, hi = c.min(axis=0), c.max(axis=0)
+        axes, c, lo, hi, s = _in_axes(xy, theta, sensor)
         extent = hi - lo
-        s = axes @ np.asarray(sensor)
         long_axis = int(np.argmax(extent))
     if prior is not None and extent.max() <= prior[1] + config.one_face_margin \
             and prior[0] > prior[1] + config.one_face_margin:

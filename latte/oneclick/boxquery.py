@@ -8,7 +8,8 @@ the KD-tree ball around a near van holds forty thousand points, which a ball que
 hands back as a Python list (milliseconds) before any test is made.
 
 :func:`ray_counts` is the see-through test of one-click's box growth: which of the rays
-in a region's directions crossed it, ended short of it or in it.
+in a region's directions crossed it, ended short of it or in it; :func:`rays_cross` the same
+slab test for given rays (tracking's look at the strip a re-fit left).
 """
 
 from __future__ import annotations
@@ -150,16 +151,8 @@ def _ray_counts(azimuth, elevation, xyz, axes, lo0, lo1, hi0, hi1, z_lo, z_hi, m
             d[0] = xyz[i, 0] * axes[0, 0] + xyz[i, 1] * axes[0, 1]
             d[1] = xyz[i, 0] * axes[1, 0] + xyz[i, 1] * axes[1, 1]
             d[2] = xyz[i, 2]
-            t_in, t_out = -np.inf, np.inf
-            crosses = True
-            for ax in range(3):
-                t1, t2 = low[ax] / d[ax], high[ax] / d[ax]
-                if np.isfinite(t1) and np.isfinite(t2):
-                    t_in = max(t_in, min(t1, t2))
-                    t_out = min(t_out, max(t1, t2))
-                elif low[ax] > 0 or high[ax] < 0:
-                    crosses = False
-            if not crosses or t_in > t_out or t_in <= 0:
+            crosses, t_in, t_out = _slab(d, low, high)
+            if not crosses:
                 continue
             length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
             crossing += 1
@@ -170,6 +163,38 @@ def _ray_counts(azimuth, elevation, xyz, axes, lo0, lo1, hi0, hi1, z_lo, z_hi, m
     return through, hidden, crossing - through - hidden
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _slab(d, low, high):  # pragma: no cover - compiled
+    """Whether the ray from the origin along ``d`` (3,) (its end at ``t = 1``) enters the box
+    ``low <= x <= high`` (3,) ahead of the origin, and where it enters and leaves it ``(t_in,
+    t_out)``.  A ray parallel to an axis crosses only where the origin lies within that slab."""
+    t_in, t_out = -np.inf, np.inf
+    for ax in range(3):
+        t1, t2 = low[ax] / d[ax], high[ax] / d[ax]
+        if np.isfinite(t1) and np.isfinite(t2):
+            t_in = max(t_in, min(t1, t2))
+            t_out = min(t_out, max(t1, t2))
+        elif low[ax] > 0 or high[ax] < 0:
+            return False, t_in, t_out
+    return t_in <= t_out and t_in > 0, t_in, t_out
+
+
+def rays_cross(ends: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """(M,) bool: which rays from the origin to the points ``ends`` (M, 3) cross the box
+    ``low <= x <= high`` (3,) before they end (the test of :func:`ray_counts`)."""
+    return _rays_cross(np.ascontiguousarray(ends, dtype=np.float64), np.asarray(low, dtype=np.float64),
+                       np.asarray(high, dtype=np.float64))
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _rays_cross(ends, low, high):  # pragma: no cover - compiled
+    out = np.zeros(len(ends), dtype=np.bool_)
+    for i in range(len(ends)):
+        crosses, _, t_out = _slab(ends[i], low, high)
+        out[i] = crosses and t_out < 1.0
+    return out
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) the kernels on a handful of points."""
     xyz = np.array([[0.0, 0.0, 0.0], [1.0, 0.5, 0.2]])
@@ -178,3 +203,4 @@ def warm_up() -> None:
     outside(xyz, [box])
     ray_counts(np.zeros(2), np.zeros(2), xyz, np.eye(2), np.array([0.2, -1.0]), np.array([0.6, 1.0]), -1.0, 1.0,
                0.1, 400)
+    rays_cross(xyz, np.array([0.2, -1.0, -1.0]), np.array([0.6, 1.0, 1.0]))

@@ -27,7 +27,7 @@ from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D, bev_iou, footprints_apart, within
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
 from latte.oneclick.boxfit import fit_box, shows_top_only
-from latte.oneclick.boxquery import outside
+from latte.oneclick.boxquery import outside, rays_cross
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
 
 
@@ -175,26 +175,12 @@ def _left_part_hidden(index: FrameIndex, predicted: Box3D, fitted: Box3D, config
     inset = np.full(3, config.strip_inset)
     inset[axis] = 0.0
     own = fitted.contains(xyz, margin=0.1)
-    own[own] = ~_through(predicted.to_local(xyz[own]), predicted.to_local(np.zeros((1, 3)))[0], lo + inset,
-                         hi - inset)
+    sensor = predicted.to_local(np.zeros((1, 3)))[0]
+    own[own] = ~rays_cross(predicted.to_local(xyz[own]) - sensor, lo + inset - sensor, hi - inset - sensor)
     xyz = xyz[~own]
     if len(xyz) < config.min_points:
         return False  # nothing seen that way: no evidence either way
     return bool(np.mean(np.hypot(xyz[:, 0], xyz[:, 1]) < reach.min() - config.hidden_strip) >= 0.5)
-
-
-def _through(local: np.ndarray, origin: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """(M,) bool: which rays from ``origin`` (3,) to the points ``local`` (M, 3) cross the box
-    ``lo <= x <= hi`` (3,) before they end (all in one box's axes)."""
-    d = local - origin
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1, t2 = (lo - origin) / d, (hi - origin) / d
-    finite = np.isfinite(t1) & np.isfinite(t2)
-    t_in = np.max(np.where(finite, np.minimum(t1, t2), -np.inf), axis=1)
-    t_out = np.min(np.where(finite, np.maximum(t1, t2), np.inf), axis=1)
-    inside_slab = (origin >= lo) & (origin <= hi)  # a ray parallel to an axis stays in that slab or out of it
-    parallel_ok = np.all(finite | inside_slab, axis=1)
-    return parallel_ok & (t_in <= t_out) & (t_in > 0) & (t_out < 1)
 
 
 def _left_part_occupied(xyz: np.ndarray, predicted: Box3D, fitted: Box3D, config: TrackingConfig) -> bool:
