@@ -111,11 +111,15 @@ def test_real_pedestrians_run_along_their_bodies_not_an_l_shape(kitti_object):
 
 
 def test_real_cars_quality(kitti_object):
-    """Cars with >= 50 points: BEV and 3D IoU against the KITTI labels, and every one a Car.
+    """Cars with >= 50 points: BEV and 3D IoU against the KITTI labels, heading, and every one a Car.
 
-    Five of the six are at BEV >= 0.75; the sixth (000002, 35 m, seen from behind between a
-    post and a low fence) is the known miss, as `bench/oneclick_quality.py --verbose` shows.
+    All six are at BEV >= 0.75 and head within 15 degrees of their labels (issue 13's bars: 85 %
+    and 90 %); 000002's (35 m, seen from behind, a fence 0.5 m beyond its far side) was at 0.46,
+    turned 19 degrees, before the fence was told apart from it (`bench/oneclick_quality.py
+    --verbose` prints each).
     """
+    from latte.reference import heading_error
+
     seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
     bev, iou3, classes = [], [], []
     for ref in seq.frames:
@@ -132,11 +136,12 @@ def test_real_cars_quality(kitti_object):
             bev.append(bev_iou(result.box, box))
             iou3.append(iou_3d(result.box, box))
             classes.append(result.shape_class)
+            assert heading_error(result.box.yaw, box.yaw) <= 15, (ref.frame_id, result.box, box)
     assert len(bev) == 6
     assert classes == ["Car"] * 6  # none a Van because its cluster was sparse or merged
-    assert np.mean(iou3) >= 0.64
-    assert sum(b >= 0.75 for b in bev) >= 5, bev
-    assert np.mean(bev) >= 0.74
+    assert np.mean(iou3) >= 0.70
+    assert min(bev) >= 0.75, bev
+    assert np.mean(bev) >= 0.80
 
 
 def _scene(*objects):
@@ -332,6 +337,56 @@ def _car_side_and_rear(rng, mirrors: int, bulge: int = 0):
     mirror = np.c_[rng.uniform(12.9, 13.1, mirrors), np.full(mirrors, 2.125 - 0.18), rng.uniform(-0.83, -0.63, mirrors)]
     out = np.c_[rng.uniform(9.9, 14.1, bulge), np.full(bulge, 2.125 - 0.18), rng.uniform(-0.93, -0.53, bulge)]
     return np.vstack([side, rear, mirror, out])
+
+
+def _car_and_fence(x, y, yaw, gap, height=1.8):
+    """A car at (x, y) heading ``yaw``, and a 14 m fence 0.1 m thick and ``height`` tall running along
+    it ``gap`` m beyond its far side (from the sensor at the origin), 2 m further ahead."""
+    offset = np.sign(y) * (1.75 / 2 + gap + 0.05)
+    fx, fy = x + 2 * np.cos(yaw) - offset * np.sin(yaw), y + 2 * np.sin(yaw) + offset * np.cos(yaw)
+    return _scene(("Car", x, y, yaw, (4.2, 1.75, 1.5)), ("Wall", fx, fy, yaw, (14.0, 0.1, height)))
+
+
+@pytest.mark.parametrize("x, y, yaw, gap", [(18.0, -5.0, 0.0, 0.3), (24.0, -3.0, 0.3, 0.3), (30.0, 5.0, 0.0, 0.5)])
+def test_a_fence_just_beyond_a_car_is_not_part_of_its_box(x, y, yaw, gap):
+    """A fence 0.3-0.5 m beyond a car's far side joins its cluster (the car became a 14 m box, BEV
+    0.2, before the fence was told apart): its straight run, with the car between it and the
+    sensor and free space between them, is a backdrop and stays out of the car's box.  A click on
+    the fence itself is not turned into the car: it gets the fence (and the car merged with it,
+    as before)."""
+    scene = _car_and_fence(x, y, yaw, gap)
+    index = _index(scene.points)
+    result = one_click(index, _click_on(index, scene, 0))
+    assert not np.isin(result.point_indices, np.flatnonzero(scene.point_ids == 1)).any()
+    assert result.shape_class == "Car"
+    assert bev_iou(result.box, scene.objects[0].box) >= 0.85, result.box
+    fence = one_click(index, _click_on(index, scene, 1))
+    assert np.isin(np.flatnonzero(scene.point_ids == 1), fence.point_indices).mean() > 0.5
+    assert bev_iou(fence.box, scene.objects[0].box) < 0.5
+
+
+def test_a_backdrop_is_not_an_object_s_own_faces():
+    """What makes a backdrop: the chord across the far ends of a car's two faces (the rest of the
+    car on the sensor's side of it too, but its faces running on into it) is none, nor is a car's
+    side in a row of parked cars; a fence with free space before it is one, and its cut runs
+    through that space."""
+    from latte.oneclick.backdrop import backdrop_line
+    from latte.oneclick.config import DEFAULT_CONFIG
+
+    rng = np.random.default_rng(3)
+    side = np.c_[rng.uniform(9.9, 14.1, 200), rng.normal(2.125, 0.01, 200)]  # an L, seen from the origin
+    rear = np.c_[rng.normal(9.9, 0.01, 80), rng.uniform(2.125, 3.875, 80)]
+    car = np.vstack([side, rear])
+    assert backdrop_line(car, car[0], DEFAULT_CONFIG) is None
+    row = np.vstack([car, side + [4.6, 0.0], side - [4.6, 0.0]])  # the neighbours' sides in line
+    assert backdrop_line(row, car[0], DEFAULT_CONFIG) is None
+    fence = np.c_[rng.uniform(7.0, 17.0, 150), rng.normal(4.4, 0.02, 150)]  # 0.5 m beyond the far side
+    line = backdrop_line(np.vstack([car, fence]), car[0], DEFAULT_CONFIG)
+    assert line is not None
+    normal, cut = line
+    assert abs(normal[1]) == pytest.approx(1.0, abs=0.01)
+    assert 3.875 < cut * np.sign(normal[1]) < 4.4 - 0.08
+    assert backdrop_line(np.vstack([car, fence]), fence[0], DEFAULT_CONFIG) is None  # a click on the fence
 
 
 def test_a_car_s_side_mirror_is_left_out_of_its_width_as_kitti_s_boxes_leave_it():

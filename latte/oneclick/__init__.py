@@ -23,8 +23,9 @@ def warm_up() -> None:
     (:mod:`~latte.oneclick.boxfit`), cluster growth (:mod:`~latte.oneclick.growth`), the footprint
     counts of the repair (:mod:`~latte.oneclick.window`) and the points-in-a-box queries
     (:mod:`~latte.oneclick.boxquery`)."""
-    from latte.oneclick import boxfit, boxquery, growth, window
+    from latte.oneclick import backdrop, boxfit, boxquery, growth, window
 
+    backdrop.warm_up()
     boxfit.warm_up()
     boxquery.warm_up()
     growth.warm_up()

@@ -108,6 +108,23 @@ class OneClickConfig:
     # principal axis
     person_face: float = 0.05
     person_faces_share: float = 0.5
+    # A backdrop merged with the clicked object (see backdrop.backdrop_line): a straight run of points
+    # backdrop_tolerance (m) either side of a line, searched over backdrop_angles headings (the
+    # backdrop_tries densest), holding backdrop_min_share of the cluster (and backdrop_min_points), with
+    # backdrop_rest_share of the rest (at least backdrop_min_rest points) on the sensor's side, running
+    # backdrop_overhang (m) past the rest at an end, and a strip backdrop_free (m) wide in front of it,
+    # starting at most backdrop_reach (m) from it, free of the rest, is a fence or a wall behind it: it
+    # and what lies beyond that strip's middle are left out
+    backdrop_tolerance: float = 0.08
+    backdrop_angles: int = 90
+    backdrop_tries: int = 3
+    backdrop_min_share: float = 0.2
+    backdrop_min_points: int = 12
+    backdrop_rest_share: float = 0.9
+    backdrop_min_rest: int = 10
+    backdrop_overhang: float = 0.5
+    backdrop_free: float = 0.15
+    backdrop_reach: float = 0.3
     top_cut_margin: float = 0.015  # rad: a top this near the frame's highest beam was cut by the sensor's
     #                            field of view (a truck near the sensor): the height is at least the prior's
     min_object_top: float = 0.45  # m above the ground: a lower cluster is a kerb, ground residue or litter

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from latte.geometry import Box3D
+from latte.oneclick.backdrop import backdrop_line
 from latte.oneclick.boxfit import fit_box, reaches_top_beam
 from latte.oneclick.cluster import grow_cluster, smaller_than_any_object
 from latte.oneclick.config import NoObjectError, OneClickConfig
@@ -65,6 +66,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
             members = kept
     if len(members) < config.min_points:
         raise NoObjectError(f"only {len(members)} points in the cluster: too few for an object")
+    members, keep = _without_backdrop(index, members, seed, keep, config)
     _refuse_clutter(index, members, config)
     box, shape, observed = _fit_members(index, members, config, label)
     prior = config.size_priors.get(shape) if shape in config.vehicles else None
@@ -79,6 +81,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         # Free space is free of every point, not only the cluster's: the footprint is scored
         # on the cluster and the points around it.
         pool = np.union1d(members, _around(index, index.object_xyz[seed], prior, config, keep))
+        pool, _ = _without_backdrop(index, pool, seed, None, config)
         inside = np.isin(members, pool[best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2],
                                                    config)])
         if config.min_points <= np.count_nonzero(inside) < len(members):
@@ -88,6 +91,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters.  Pool the points around it and keep the best footprint.
         pool = np.union1d(members, _around(index, index.object_xyz[members].mean(axis=0), prior, config, keep))
+        pool, _ = _without_backdrop(index, pool, seed, None, config)  # a fence the pool reaches is not pooled
         inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
         gathered = np.union1d(members, pool[inside])
         if len(gathered) > len(members):
@@ -107,6 +111,23 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
             f"the cluster is {box.size[0]:.1f} m long, longer than any vehicle ({config.truck_length[1]:.0f} m): "
             "a wall, a hedge or a building, not an object", oversized=True)
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
+
+
+def _without_backdrop(index: FrameIndex, members: np.ndarray, seed: int, keep: np.ndarray | None,
+                      config: OneClickConfig) -> tuple[np.ndarray, np.ndarray | None]:
+    """``members`` less a backdrop they merged with (:func:`~latte.oneclick.backdrop.backdrop_line`),
+    and ``keep`` (N,) bool over the frame (None: every point) less the frame's points from the
+    backdrop on, so that no repair pools them back."""
+    xy = index.object_xyz[members, :2]
+    line = backdrop_line(xy, index.object_xyz[seed, :2], config)
+    if line is None:
+        return members, keep
+    normal, cut = line
+    front = index.points[:, :2] @ normal < cut
+    kept = members[front[index.object_indices[members]]]
+    if len(kept) < config.min_points:
+        return members, keep
+    return kept, front if keep is None else front & np.asarray(keep, dtype=bool)
 
 
 def _around(index: FrameIndex, centre: np.ndarray, prior, config: OneClickConfig,
