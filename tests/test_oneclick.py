@@ -110,6 +110,19 @@ def test_real_pedestrians_run_along_their_bodies_not_an_l_shape(kitti_object):
     assert heading_error(box.yaw, 0.5) <= 5 or heading_error(box.yaw, 0.5 + np.pi / 2) <= 5, box
 
 
+@pytest.mark.parametrize("x", [30.0, 34.0])
+def test_a_pedestrian_seen_with_a_few_dozen_points_gets_its_own_footprint(x):
+    """A 0.6 x 0.55 m pedestrian seen with 47-59 points (30-34 m) is boxed at the footprint its points
+    show, not the 0.8 x 0.6 m prior (BEV 0.66 there before)."""
+    scene = _scene(("Pedestrian", x, 3.0, 0.4, (0.6, 0.55, 1.75)))
+    index = _index(scene.points)
+    assert 30 <= np.count_nonzero(scene.point_ids == 0) < 60
+    result = one_click(index, _click_on(index, scene, 0))
+    assert result.shape_class == "Pedestrian"
+    assert max(result.box.size[:2]) <= 0.65, result.box
+    assert bev_iou(result.box, scene.objects[0].box) >= 0.7
+
+
 def test_real_cars_quality(kitti_object):
     """Cars with >= 50 points: BEV and 3D IoU against the KITTI labels, heading, and every one a Car.
 

@@ -101,8 +101,8 @@ class OneClickConfig:
     keeps_length: tuple[str, ...] = ("Truck", "Tram")  # classes too varied for a length prior: a length
     #                            seen at least the class's shortest (truck_length[0]) is kept as seen
     keeps_footprint: tuple[str, ...] = ("Pedestrian",)  # seen with footprint_min_points, the footprint is the
-    footprint_min_points: int = 60  # points' own, each side at least footprint_min_side
-    footprint_min_side: float = 0.45  # m
+    footprint_min_points: int = 30  # points' own, each side at least footprint_min_side (KITTI's two
+    footprint_min_side: float = 0.45  # m  pedestrians thinned to 35-55 points: BEV 0.51-0.75, the prior's 0.49-0.67)
     # ...and where fewer than person_faces_share of those points lie within person_face (m) of the
     # sides of the box the L-shape fit gives (a body, not a box's faces), the box runs along their
     # principal axis
