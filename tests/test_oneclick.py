@@ -263,6 +263,19 @@ def test_raw_reference_frames_dense_traffic(kitti_data):
     assert found / total >= 0.85
 
 
+def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():
+    """People's heights vary little: a 0.6 x 0.55 m thing 2.2 m tall (a post, a tree trunk; KITTI 000006's
+    trunk scored 0.63 as a pedestrian) is proposed as one with a score under 0.5, a 1.75 m pedestrian
+    beside it over 0.5."""
+    from latte.oneclick import propose
+
+    scene = _scene(("Pedestrian", 12.0, 3.0, 0.3, (0.6, 0.55, 1.75)), ("Pedestrian", 12.0, -3.0, 0.3, (0.6, 0.55, 2.2)))
+    proposals = propose(_index(scene.points))
+    score = {k: max((p.score for p in proposals if p.label == "Pedestrian"
+                     and bev_iou(p.box, scene.objects[k].box) > 0.5), default=0.0) for k in (0, 1)}
+    assert score[0] >= 0.5 > score[1] > 0.0, score
+
+
 def test_a_tanker_s_round_tank_is_a_sure_truck_proposal(kitti_data):
     """Raw frame 20's tanker beside the sensor: its round tank keeps the points off the box's faces
     (it scored 0 as hollow as a bush), but the tank is as smooth as a vehicle's panels."""

@@ -231,7 +231,8 @@ def test_a_surface_as_rough_along_the_scan_lines_as_a_hedge_scores_low():
 def test_real_hedges_are_not_proposed_as_sure_vehicles(kitti_object):
     """Object frames 000003 and 000004 (no masks files): the hedges beside the road are as big as
     cars and stand clear, but their leaves are rough along the scan lines; the only sure
-    proposals left in the camera's view there are the labelled car and a sign board on a post."""
+    proposal left in the camera's view there is the labelled car (the sign board on two posts in
+    000004, 2.25 m tall, was a sure cyclist until people's heights counted)."""
     from latte.dataset import Dataset, load_calibration, load_image
     from latte.labels.kitti import object_to_box, read_label_file
 
@@ -251,7 +252,7 @@ def test_real_hedges_are_not_proposed_as_sure_vehicles(kitti_object):
         unlabelled[frame_id] = [p.label for p in sure if max(bev_iou(p.box, b) for b in labels) < 0.5]
         if frame_id == "000003":
             assert any(p.label == "Car" and bev_iou(p.box, labels[0]) >= 0.7 for p in sure)
-    assert unlabelled == {"000003": [], "000004": ["Cyclist"]}, unlabelled
+    assert unlabelled == {"000003": [], "000004": []}, unlabelled
 
 
 def test_prelabel_boxes_proposes_where_nobody_saved_and_resumes(synthetic_root, tmp_path, capsys):

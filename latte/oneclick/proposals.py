@@ -43,6 +43,11 @@ class ProposalConfig:
     sparse_floor: float = 0.2  # ...one with a handful of points this share of it
     small_shape: float = 0.7  # points alone cannot tell a pedestrian or a cyclist from a post or a bush of
     #                           its size: their shape scores are worth this much
+    # People's heights vary little (KITTI's pedestrians 1.76 +- 0.11 m): a pedestrian's or a cyclist's box
+    # taller than its prior scores exp(-(log excess / person_height_spread)^2 / 2) of its shape score (a
+    # box seen shorter is a sparse view, its top and feet between beams); posts and trunks are taller
+    people: tuple[str, ...] = ("Pedestrian", "Cyclist")
+    person_height_spread: float = 0.1
     truck_length: tuple[float, float] = (6.0, 18.0)  # a group this long (buses too),
     truck_width: tuple[float, float] = (1.8, 3.2)  # this wide
     truck_min_height: float = 2.2  # and this tall is a truck: one-click's size guess stops at 6 m
@@ -101,6 +106,9 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     rise = float(np.ptp(xyz[:, 2]))  # the height the points show, before the prior completed the box
     err[2] = max(err[2], abs(math.log(max(min(rise, height), 0.05) / height)))
     size_score = math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2))
+    if label in config.people:
+        over = max(0.0, math.log(max(box.size[2], 0.05) / height))
+        size_score *= math.exp(-0.5 * (over / config.person_height_spread) ** 2)
     local = box.to_local(xyz)[:, :2]
     sensor = box.to_local(np.zeros((1, 3)))[0, :2]
     half = np.asarray(box.size[:2]) / 2
