@@ -276,6 +276,17 @@ def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():
     assert score[0] >= 0.5 > score[1] > 0.0, score
 
 
+def test_a_long_tall_group_is_a_truck_only_as_wide_as_trucks_are():
+    """With no class from its fit, a group 6-18 m long and 2.2 m tall is a truck when it is seen at
+    most 3.2 m wide (side-on a truck shows little of its width); a block 4.5 m wide is none."""
+    from latte.oneclick.proposals import ProposalConfig, _shape_class
+
+    box = Box3D((20.0, 0.0, 0.0), (9.0, 2.5, 3.2), 0.0)
+    for width, expected in ((0.3, "Truck"), (2.5, "Truck"), (4.5, None)):
+        corners = np.array([[x, y, z] for x in (15.5, 24.5) for y in (-width / 2, width / 2) for z in (-1.6, 1.6)])
+        assert _shape_class(corners, box, None, ProposalConfig()) == expected, width
+
+
 def test_a_tanker_s_round_tank_is_a_sure_truck_proposal(kitti_data):
     """Raw frame 20's tanker beside the sensor: its round tank keeps the points off the box's faces
     (it scored 0 as hollow as a bush), but the tank is as smooth as a vehicle's panels."""

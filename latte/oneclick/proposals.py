@@ -49,7 +49,7 @@ class ProposalConfig:
     people: tuple[str, ...] = ("Pedestrian", "Cyclist")
     person_height_spread: float = 0.1
     truck_length: tuple[float, float] = (6.0, 18.0)  # a group this long (buses too),
-    truck_width: tuple[float, float] = (1.8, 3.2)  # this wide
+    truck_max_width: float = 3.2  # at most this wide as seen (side-on a truck shows little of its width)
     truck_min_height: float = 2.2  # and this tall is a truck: one-click's size guess stops at 6 m
     pedestrian_min_side: float = 0.3  # a pedestrian's points span at least this (poles span less)
     pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
@@ -173,8 +173,7 @@ def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: Proposa
     long, wide = max(seen[0], seen[1]), min(seen[0], seen[1])
     if label is None:
         lo, hi = config.truck_length
-        w_lo, w_hi = config.truck_width
-        if lo <= long <= hi and seen[2] >= config.truck_min_height and (wide <= w_hi or wide >= w_lo):
+        if lo <= long <= hi and seen[2] >= config.truck_min_height and wide <= config.truck_max_width:
             return "Truck"
         return None
     if label == "Pedestrian" and (long < config.pedestrian_min_side or box.size[2] > config.pedestrian_max_height):
