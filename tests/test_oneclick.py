@@ -276,6 +276,21 @@ def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():
     assert score[0] >= 0.5 > score[1] > 0.0, score
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_piece_the_grid_cut_off_a_vehicle_is_no_proposal_of_its_own(seed):
+    """Near vehicles (300 points or more) get one proposal each: a piece of one that the bird's-eye
+    grid cut off (27-81 points: a roof beyond a window's gap; seed 2's was a sure pedestrian, 0.57)
+    lies in the bigger group's box and proposes nothing (seeds 0-2 had one each)."""
+    from latte.oneclick import propose
+
+    scene = make_scene(seed)
+    proposals = propose(_index(scene.points))
+    for obj in scene.objects:
+        if obj.label in ("Car", "Van", "Truck") and np.count_nonzero(scene.point_ids == obj.id) >= 300:
+            touching = [p for p in proposals if bev_iou(p.box, obj.box) > 0]
+            assert len(touching) == 1 and bev_iou(touching[0].box, obj.box) >= 0.8, (obj.label, touching)
+
+
 def test_a_long_tall_group_is_a_truck_only_as_wide_as_trucks_are():
     """With no class from its fit, a group 6-18 m long and 2.2 m tall is a truck when it is seen at
     most 3.2 m wide (side-on a truck shows little of its width); a block 4.5 m wide is none."""

@@ -38,7 +38,10 @@ class ProposalConfig:
     max_length_ratio: float = 1.6  # a box longer than its class's prior by this factor is not that class...
     max_length_margin: float = 2.0  # ...plus this margin
     min_mask_score: float = 0.3  # instances scored lower propose nothing
-    overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object
+    overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object,
+    #                           and so is one overlapping a bigger group's (more points) shape proposal,
+    part_share: float = 0.5  # or one with this share of its points in such a proposal's box grown by
+    part_margin: float = 0.1  # this (m): a piece of that object
     full_points: int = 60  # a proposal with this many points is as sure as its shape allows
     sparse_floor: float = 0.2  # ...one with a handful of points this share of it
     small_shape: float = 0.7  # points alone cannot tell a pedestrian or a cyclist from a post or a bush of
@@ -252,6 +255,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
             confidence = min(1.0, int(mine.sum()) / config.full_points)
             out.append(Proposal(box, label, float(inst.score) * (0.5 + 0.5 * confidence), "masks",
                                 int(members.sum())))
+    shaped: list[tuple[Proposal, np.ndarray]] = []  # shape proposals and their points, kept below
     order = np.argsort(groups, kind="stable")
     bounds = np.searchsorted(groups[order], np.arange(count + 1))
     for g in range(count):
@@ -272,7 +276,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         if _longer_than_class(box, priors[label], config):
             continue  # a wall or a hedge row that happens to be as high as a car
         if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
-            continue
+            continue  # the camera's object
         confidence = min(1.0, len(members) / config.full_points)
         # A truck's body is as varied as its load (a tanker's round tank keeps its points off the
         # box's faces): there a surface as smooth as a vehicle's panels counts as solid too (and
@@ -285,7 +289,16 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
             * (config.small_shape if label in ("Pedestrian", "Cyclist") else 1.0)
         if score > 0:
             score *= smooth if smooth_solid else _smooth(xyz[positions], config)
-        out.append(Proposal(box, label, score, "shape", len(members)))
+        shaped.append((Proposal(box, label, score, "shape", len(members)), xyz[positions]))
+    # The biggest groups first: a piece the grid cut off a vehicle (its roof beyond a window's gap)
+    # lies in that vehicle's box, and a box overlapping one already kept is the same object.
+    for proposal, own in sorted(shaped, key=lambda item: -item[1].shape[0]):
+        reach = float(np.hypot(*proposal.box.size[:2])) / 2 + config.part_margin
+        near = [p for p in out if np.hypot(*np.subtract(p.box.center[:2], proposal.box.center[:2]))
+                <= reach + float(np.hypot(*p.box.size[:2])) / 2]  # the boxes it can touch
+        if not any(bev_iou(proposal.box, p.box) > config.overlap_iou
+                   or np.mean(p.box.contains(own, config.part_margin)) >= config.part_share for p in near):
+            out.append(proposal)
     return sorted(out, key=lambda p: -p.score)
 
 
