@@ -110,6 +110,21 @@ def test_real_pedestrians_run_along_their_bodies_not_an_l_shape(kitti_object):
     assert heading_error(box.yaw, 0.5) <= 5 or heading_error(box.yaw, 0.5 + np.pi / 2) <= 5, box
 
 
+@pytest.mark.parametrize("x, y", [(15.6, 7.9), (14.0, 5.6)])
+def test_a_pedestrian_whose_legs_a_parked_car_hides_stands_on_the_ground(x, y):
+    """Behind a parked car only a pedestrian's head and shoulders show (1.5-1.75 m over the ground):
+    the sensor's view under them was blocked by the car, so they are the top of something standing
+    on the ground, and that something is a pedestrian (it was boxed as a car, from 0.8 m up)."""
+    scene = _scene(("Car", 7.0, 2.8, 0.0, (4.2, 1.75, 1.5)), ("Pedestrian", x, y, 0.3, (0.6, 0.55, 1.75)))
+    own = scene.points[scene.point_ids == 1]
+    assert own[:, 2].min() - scene.objects[1].box.bottom_z > 1.4  # only the top shows
+    index = _index(scene.points)
+    result = one_click(index, _click_on(index, scene, 1))
+    assert result.shape_class == "Pedestrian"
+    assert result.box.bottom_z == pytest.approx(scene.objects[1].box.bottom_z, abs=0.15)
+    assert bev_iou(result.box, scene.objects[1].box) >= 0.8
+
+
 @pytest.mark.parametrize("x", [30.0, 34.0])
 def test_a_pedestrian_seen_with_a_few_dozen_points_gets_its_own_footprint(x):
     """A 0.6 x 0.55 m pedestrian seen with 47-59 points (30-34 m) is boxed at the footprint its points

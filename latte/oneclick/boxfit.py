@@ -262,6 +262,19 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
     return far
 
 
+def _hidden_below(rays, axes: np.ndarray, lo: np.ndarray, hi: np.ndarray, ground_z: float, zmin: float,
+                  config: OneClickConfig) -> bool:
+    """Whether the sensor's view of the space under a cluster (its footprint ``lo``, ``hi`` (2,) in
+    ``axes``, from ``see_through_clearance`` over the ground at ``ground_z`` to ``see_through_inset``
+    under its lowest point ``zmin``) was mostly blocked by something nearer: then the cluster is the
+    top of an object standing on the ground (a pedestrian behind a parked car), not hanging there."""
+    z_lo, z_hi = ground_z + config.see_through_clearance, zmin - config.see_through_inset
+    if z_hi <= z_lo:
+        return False
+    through, hidden, stopped = rays.rays_at(axes, lo, hi, z_lo, z_hi, config.see_through_beyond)
+    return hidden >= config.see_through_min and 2 * hidden > through + hidden + stopped
+
+
 def _in_axes(xy: np.ndarray, theta: float, sensor: tuple[float, float]) -> tuple[np.ndarray, ...]:
     """The axes (2, 2) of heading ``theta``, the (N, 2) points ``xy`` along them, their extent
     ``lo``, ``hi`` (2,) and the ``sensor`` (2,) along them."""
@@ -337,6 +350,12 @@ def fit_box(
     top_at = int(np.argmax(xyz[:, 2]))
     zmin, top = float(xyz[:, 2].min()), float(xyz[top_at, 2])
     bottom = min(zmin, max(ground_z, zmin - config.ground_gap))
+    if rays is not None and zmin - ground_z > config.low_unseen and extent.max() <= config.cyclist_length[1] \
+            and extent.min() <= config.pedestrian_max_footprint \
+            and _hidden_below(rays, axes, lo, hi, ground_z, zmin, config):
+        # A person's size, its lower part hidden by something nearer (a pedestrian behind a parked
+        # car): it stands on the ground.
+        bottom = ground_z
     height = max(top - bottom, config.min_box_side)
     long_axis = int(np.argmax(extent))
     cut = reaches_top_beam(xyz, top_elevation, config)
