@@ -81,10 +81,10 @@ def _free_strip(ahead: np.ndarray, config: OneClickConfig) -> float | None:
     """The middle (m in front of the line) of the nearest strip ``backdrop_free`` wide, starting
     ``backdrop_tolerance`` to ``backdrop_reach`` m in front of the line, that holds none of the
     points ``ahead`` (m in front of it); None where there is none."""
+    if len(ahead) == 0:
+        return None
     ends = np.sort(ahead)
     starts = np.concatenate([[config.backdrop_tolerance], ends[:-1]])
-    if len(ends) == 0:
-        return None
     free = np.flatnonzero((ends - starts >= config.backdrop_free) & (starts <= config.backdrop_reach))
     if len(free) == 0:
         return None

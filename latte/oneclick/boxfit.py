@@ -239,11 +239,9 @@ def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tu
         lo, hi = np.empty(2), np.empty(2)
         lo[k], hi[k] = a, b
         lo[other], hi[other] = across[0] + config.see_through_inset, across[1] - config.see_through_inset
-        through, hidden, stopped = rays.rays_at(axes, lo, hi, z_lo, z_hi, config.see_through_beyond)
-        crossing = through + hidden + stopped
-        state.append("empty" if through >= config.see_through_min and 2 * through > crossing else
-                      "hidden" if hidden >= config.see_through_min and 2 * hidden > crossing else None)
-        through_counts.append(through)
+        counts = rays.rays_at(axes, lo, hi, z_lo, z_hi, config.see_through_beyond)
+        state.append(_view(counts, config))
+        through_counts.append(counts[0])
     high, low = state
     if (high == "empty") != (low == "empty"):
         return 0.0 if high == "empty" else 1.0
@@ -271,8 +269,20 @@ def _hidden_below(rays, axes: np.ndarray, lo: np.ndarray, hi: np.ndarray, ground
     z_lo, z_hi = ground_z + config.see_through_clearance, zmin - config.see_through_inset
     if z_hi <= z_lo:
         return False
-    through, hidden, stopped = rays.rays_at(axes, lo, hi, z_lo, z_hi, config.see_through_beyond)
-    return hidden >= config.see_through_min and 2 * hidden > through + hidden + stopped
+    return _view(rays.rays_at(axes, lo, hi, z_lo, z_hi, config.see_through_beyond), config) == "hidden"
+
+
+def _view(counts: tuple[int, int, int], config: OneClickConfig) -> str | None:
+    """What a region's ``(through, hidden, stopped)`` ray counts (``FrameIndex.rays_at``) say of it:
+    "empty" where most rays (``see_through_min`` at least) went through it, "hidden" where most ended
+    short of it, else None."""
+    through, hidden, stopped = counts
+    crossing = through + hidden + stopped
+    if through >= config.see_through_min and 2 * through > crossing:
+        return "empty"
+    if hidden >= config.see_through_min and 2 * hidden > crossing:
+        return "hidden"
+    return None
 
 
 def _in_axes(xy: np.ndarray, theta: float, sensor: tuple[float, float]) -> tuple[np.ndarray, ...]:

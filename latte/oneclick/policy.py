@@ -66,7 +66,10 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
             members = kept
     if len(members) < config.min_points:
         raise NoObjectError(f"only {len(members)} points in the cluster: too few for an object")
-    members, keep = _without_backdrop(index, members, seed, keep, config)
+    members, backdrop = _without_backdrop(index, members, seed, config)
+    if backdrop is not None:  # no repair pools the backdrop back: the frame's points from it on are out
+        front = index.points[:, :2] @ backdrop[0] < backdrop[1]
+        keep = front if keep is None else front & np.asarray(keep, dtype=bool)
     _refuse_clutter(index, members, config)
     box, shape, observed = _fit_members(index, members, config, label)
     prior = config.size_priors.get(shape) if shape in config.vehicles else None
@@ -81,7 +84,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         # Free space is free of every point, not only the cluster's: the footprint is scored
         # on the cluster and the points around it.
         pool = np.union1d(members, _around(index, index.object_xyz[seed], prior, config, keep))
-        pool, _ = _without_backdrop(index, pool, seed, None, config)
+        pool, _ = _without_backdrop(index, pool, seed, config)
         inside = np.isin(members, pool[best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2],
                                                    config)])
         if config.min_points <= np.count_nonzero(inside) < len(members):
@@ -91,7 +94,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters.  Pool the points around it and keep the best footprint.
         pool = np.union1d(members, _around(index, index.object_xyz[members].mean(axis=0), prior, config, keep))
-        pool, _ = _without_backdrop(index, pool, seed, None, config)  # a fence the pool reaches is not pooled
+        pool, _ = _without_backdrop(index, pool, seed, config)  # a fence the pool reaches is not pooled
         inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
         gathered = np.union1d(members, pool[inside])
         if len(gathered) > len(members):
@@ -113,21 +116,15 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
 
 
-def _without_backdrop(index: FrameIndex, members: np.ndarray, seed: int, keep: np.ndarray | None,
-                      config: OneClickConfig) -> tuple[np.ndarray, np.ndarray | None]:
+def _without_backdrop(index: FrameIndex, members: np.ndarray, seed: int,
+                      config: OneClickConfig) -> tuple[np.ndarray, tuple[np.ndarray, float] | None]:
     """``members`` less a backdrop they merged with (:func:`~latte.oneclick.backdrop.backdrop_line`),
-    and ``keep`` (N,) bool over the frame (None: every point) less the frame's points from the
-    backdrop on, so that no repair pools them back."""
-    xy = index.object_xyz[members, :2]
-    line = backdrop_line(xy, index.object_xyz[seed, :2], config)
+    and that backdrop's ``(normal, cut)`` (None: none, or too few points in front of it)."""
+    line = backdrop_line(index.object_xyz[members, :2], index.object_xyz[seed, :2], config)
     if line is None:
-        return members, keep
-    normal, cut = line
-    front = index.points[:, :2] @ normal < cut
-    kept = members[front[index.object_indices[members]]]
-    if len(kept) < config.min_points:
-        return members, keep
-    return kept, front if keep is None else front & np.asarray(keep, dtype=bool)
+        return members, None
+    kept = members[index.object_xyz[members, :2] @ line[0] < line[1]]
+    return (kept, line) if len(kept) >= config.min_points else (members, None)
 
 
 def _around(index: FrameIndex, centre: np.ndarray, prior, config: OneClickConfig,

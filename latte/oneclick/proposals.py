@@ -44,12 +44,12 @@ class ProposalConfig:
     part_margin: float = 0.1  # this (m): a piece of that object
     full_points: int = 60  # a proposal with this many points is as sure as its shape allows
     sparse_floor: float = 0.2  # ...one with a handful of points this share of it
-    small_shape: float = 0.7  # points alone cannot tell a pedestrian or a cyclist from a post or a bush of
-    #                           its size: their shape scores are worth this much
+    people: tuple[str, ...] = ("Pedestrian", "Cyclist")
+    small_shape: float = 0.7  # points alone cannot tell people from a post or a bush of their size: their
+    #                           shape scores are worth this much
     # People's heights vary little (KITTI's pedestrians 1.76 +- 0.11 m): a pedestrian's or a cyclist's box
     # taller than its prior scores exp(-(log excess / person_height_spread)^2 / 2) of its shape score (a
     # box seen shorter is a sparse view, its top and feet between beams); posts and trunks are taller
-    people: tuple[str, ...] = ("Pedestrian", "Cyclist")
     person_height_spread: float = 0.1
     truck_length: tuple[float, float] = (6.0, 18.0)  # a group this long (buses too),
     truck_max_width: float = 3.2  # at most this wide as seen (side-on a truck shows little of its width)
@@ -286,7 +286,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         score = _shape_score(box, xyz[positions], label, priors, config, smooth if smooth_solid else 0.0) \
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
             * _free_space(index, box, len(members), config) \
-            * (config.small_shape if label in ("Pedestrian", "Cyclist") else 1.0)
+            * (config.small_shape if label in config.people else 1.0)
         if score > 0:
             score *= smooth if smooth_solid else _smooth(xyz[positions], config)
         shaped.append((Proposal(box, label, score, "shape", len(members)), xyz[positions]))
