@@ -51,7 +51,7 @@ def _timed(fn):
 
 
 def real() -> None:
-    found = cars = sure = sure_ok = 0
+    found = cars = sure = sure_ok = made = in_view = 0
     times = []
     for _, ref in real_frames():
         if ref.label is None:
@@ -73,6 +73,8 @@ def real() -> None:
         truth = [object_to_box(o, calib) for o in labels if o.type == "Car"]
         truth = [b for b in truth if np.count_nonzero(b.contains(frame.points)) >= 50 and counted(b)]
         mine = [p for p in proposals if counted(p.box)]
+        made += len(proposals)
+        in_view += len(mine)
         pairs = _pairs([p.box for p in mine], truth)
         found += len(pairs)
         cars += len(truth)
@@ -90,6 +92,8 @@ def real() -> None:
         print(f"real KITTI object frames ({len(times)}), points alone: car recall {found}/{cars} = {found / cars:.2f} "
               f"(target 0.90), precision of score >= 0.5: {sure_ok}/{sure} = {sure_ok / max(sure, 1):.2f} "
               f"(target 0.80), {statistics.median(times):.0f} ms per frame median (target <= 300)")
+        print(f"  {made / len(times):.1f} proposals a frame all round, {in_view / len(times):.1f} of them in the "
+              "camera's view within 50 m outside DontCare: what an annotator checks")
 
 
 def synthetic() -> None:

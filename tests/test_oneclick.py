@@ -123,6 +123,11 @@ def test_a_pedestrian_whose_legs_a_parked_car_hides_stands_on_the_ground(x, y):
     assert result.shape_class == "Pedestrian"
     assert result.box.bottom_z == pytest.approx(scene.objects[1].box.bottom_z, abs=0.15)
     assert bev_iou(result.box, scene.objects[1].box) >= 0.8
+    # Proposed too, and not as a shape that shows only 0.3 m of a person's height (it scored 0.0004)
+    from latte.oneclick import propose
+
+    person = [p for p in propose(index) if bev_iou(p.box, scene.objects[1].box) >= 0.5]
+    assert [p.label for p in person] == ["Pedestrian"] and person[0].score >= 0.3, person
 
 
 @pytest.mark.parametrize("x", [30.0, 34.0])
@@ -430,6 +435,64 @@ def test_a_fence_just_beyond_a_car_is_not_part_of_its_box(x, y, yaw, gap):
     fence = one_click(index, _click_on(index, scene, 1))
     assert np.isin(np.flatnonzero(scene.point_ids == 1), fence.point_indices).mean() > 0.5
     assert bev_iou(fence.box, scene.objects[0].box) < 0.5
+
+
+@pytest.mark.parametrize("x, y, yaw, gap", [(18.0, -5.0, 0.0, 0.3), (24.0, -3.0, 0.3, 0.3), (30.0, 5.0, 0.0, 0.5),
+                                          (35.0, 4.0, 0.0, 0.5)])
+def test_a_car_with_a_fence_just_beyond_it_is_a_sure_proposal(x, y, yaw, gap):
+    """Proposals: a fence 0.3 m beyond a car's far side joins the car's group of grid cells (a 10.8 m
+    group, proposed as nothing like the car), and one 0.5 m beyond stands in the free-space band
+    around the car's box (its score was 0): the fence is a backdrop, split off the group and not
+    counted in the band."""
+    from latte.oneclick import propose
+
+    scene = _car_and_fence(x, y, yaw, gap)
+    proposals = propose(_index(scene.points))
+    car = [p for p in proposals if bev_iou(p.box, scene.objects[0].box) >= 0.85]
+    assert len(car) == 1 and car[0].label == "Car" and car[0].score >= 0.5, proposals
+
+
+def test_far_pieces_of_one_car_are_one_group_and_two_cars_are_not():
+    """At 35 m a car's bumper and its boot lid are 0.4 m apart along the line of sight (the beams
+    spread in elevation): the 0.25 m grid parts them, the join makes them one.  Two cars nose to tail
+    0.4 m apart stay two (together they are longer than a van), and so do a car's side and a fence
+    0.45 m beside it (across the line of sight the scan is dense)."""
+    from latte.oneclick.proposals import ProposalConfig, _groups, _joined
+
+    rng = np.random.default_rng(5)
+
+    def patch(x0, x1, y0, y1, n=30):
+        return np.c_[rng.uniform(x0, x1, n), rng.uniform(y0, y1, n)]
+
+    config = ProposalConfig()
+    bumper, boot = patch(33.0, 33.1, -0.8, 0.8), patch(33.5, 33.9, -0.7, 0.7)
+    for pieces, expected in (((bumper, boot), 1),
+                             ((bumper, boot, bumper + [4.4, 0.0], boot + [4.4, 0.0]), 2),
+                             ((patch(33.0, 37.0, -0.7, -0.65, 200), patch(33.0, 37.0, -0.2, -0.15, 200)), 2)):
+        xy = np.vstack(pieces)
+        groups = _groups(xy, config.cell)
+        assert groups.max() + 1 == len(pieces)  # the grid parts them all
+        assert _joined(xy, groups, config).max() + 1 == expected
+
+
+def test_a_far_car_whose_beams_came_apart_is_proposed_and_clutter_is_left_out(kitti_object):
+    """Object frame 000002's car at 35 m (seen from behind, a fence 0.5 m beyond its side) was two
+    22-point groups, its bumper and its boot lid, and its proposal scored 0 (the bumper and the fence
+    crowded its free-space band); joined and with the fence a backdrop, it is found.  Proposals
+    scored under ``min_score`` are left out (bushes, kerb stones, pieces of walls: 13 of 000002's 30)."""
+    from latte.oneclick import propose
+    from latte.oneclick.proposals import ProposalConfig
+
+    ref = next(iter(Dataset.discover(kitti_object).sequences.values())).frame("000002")
+    calib = load_calibration(ref)
+    car = [object_to_box(o, calib) for o in read_label_file(ref.label) if o.type == "Car"][0]
+    assert 30 < np.hypot(*car.center[:2]) < 40
+    index = _index(load_points(ref.velodyne))
+    proposals = propose(index)
+    best = max(proposals, key=lambda p: bev_iou(p.box, car))
+    assert best.label == "Car" and bev_iou(best.box, car) >= 0.7 and best.score >= 0.3, best
+    assert min(p.score for p in proposals) >= ProposalConfig().min_score
+    assert len(propose(index, config=ProposalConfig(min_score=0.0))) >= len(proposals) + 10
 
 
 def test_a_backdrop_is_not_an_object_s_own_faces():

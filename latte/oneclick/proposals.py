@@ -18,6 +18,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D, bev_iou, within
+from latte.oneclick.backdrop import backdrop_line
 from latte.oneclick.boxfit import cell_tops, fit_box
 from latte.oneclick.config import NoObjectError
 from latte.oneclick.index import FrameIndex
@@ -35,9 +36,19 @@ class ProposalConfig:
     min_points: int = 12  # smaller groups are noise
     min_mask_points: int = 8  # an instance with fewer points proposes no box
     max_extent: float = 20.0  # groups longer than this are buildings or hedges
+    # Far away the beams spread and a vehicle's points come apart (a car's bumper and its boot lid 0.4 m
+    # apart at 35 m): groups from join_from m out whose gap along the line of sight is at most join_per_metre
+    # of their range (and at most a cell across it) are one where together they are no bigger than
+    # join_size (length, width: a van's footprint)
+    join_from: float = 15.0
+    join_per_metre: float = 0.015
+    join_size: tuple[float, float] = (5.4, 2.2)
     max_length_ratio: float = 1.6  # a box longer than its class's prior by this factor is not that class...
     max_length_margin: float = 2.0  # ...plus this margin
     min_mask_score: float = 0.3  # instances scored lower propose nothing
+    # A proposal scored lower is no object (a bush, a kerb stone, a piece of a wall: two thirds of
+    # the shape proposals on real frames, against two right boxes of 34, on cars of 16-18 points)
+    min_score: float = 0.02
     overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object,
     #                           and so is one overlapping a bigger group's (more points) shape proposal,
     part_share: float = 0.5  # or one with this share of its points in such a proposal's box grown by
@@ -95,18 +106,21 @@ def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[B
 
 
 def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig,
-                 least_solid: float = 0.0) -> float:
+                 least_solid: float = 0.0, hidden_below: bool = False) -> float:
     """How much a fitted box looks like its class: 1 at the prior's size, less the farther its sides
     are; times how solid it is, the share of its points on the faces turned to the sensor or on its
     upper surface (a vehicle shows the LiDAR its sides and roof, a bush or a tree scatters points
-    through its volume), at least ``least_solid``."""
+    through its volume), at least ``least_solid``.  ``hidden_below``: the fit stood the points on
+    the ground, its lower part hidden by something nearer (a pedestrian behind a parked car), so
+    the height they show runs from the box's bottom."""
     length, width, height = priors[label]
     if label == "Truck" and box.size[0] < config.truck_length[0]:
         # Shorter than a truck's prior can complete: one-click saw a light truck's cab and cargo
         # body apart (boxfit.cab_and_body); it is as big as a van.
         length, width, height = priors["Van"]
     err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
-    rise = float(np.ptp(xyz[:, 2]))  # the height the points show, before the prior completed the box
+    # The height the points show, before the prior completed the box
+    rise = float(xyz[:, 2].max() - (box.bottom_z if hidden_below else xyz[:, 2].min()))
     err[2] = max(err[2], abs(math.log(max(min(rise, height), 0.05) / height)))
     size_score = math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2))
     if label in config.people:
@@ -126,9 +140,11 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     return float(size_score * solid)
 
 
-def _free_space(index: FrameIndex, box: Box3D, own: int, config: ProposalConfig) -> float:
+def _free_space(index: FrameIndex, box: Box3D, own: np.ndarray, config: ProposalConfig) -> float:
     """1 when nothing stands in a band around the box's footprint, 0 when the band holds
-    ``ring_share`` of the box's own point count: walls and hedges go on past a piece of them."""
+    ``ring_share`` as many points as the box's own (N, 3) ``own``: walls and hedges go on past a
+    piece of them.  A backdrop behind the object (a fence beyond a parked car's far side, see
+    :func:`~latte.oneclick.backdrop.backdrop_line`) is no part of it and does not count."""
     inner, outer = config.ring
     half = np.asarray(box.size[:2]) / 2
     near = index.near(np.asarray(box.center), float(np.hypot(*(half + outer))))
@@ -140,8 +156,13 @@ def _free_space(index: FrameIndex, box: Box3D, own: int, config: ProposalConfig)
     # Nothing stands on an object's top either: a tree trunk goes on up into its crown.
     above = (xyz[:, 2] > box.top_z + config.above[0]) & (xyz[:, 2] <= box.top_z + config.above[1]) \
         & within(local, half + inner)
+    if band.any():
+        centre = own[np.argmin(np.linalg.norm(own[:, :2] - own[:, :2].mean(axis=0), axis=1)), :2]
+        line = backdrop_line(np.concatenate([own[:, :2], xyz[band, :2]]), centre, index.config)
+        if line is not None:
+            band &= xyz[:, :2] @ line[0] < line[1]
     crowded = band.sum() + above.sum()
-    return float(np.clip(1.0 - crowded / (config.ring_share * max(own, 1)), 0.0, 1.0))
+    return float(np.clip(1.0 - crowded / (config.ring_share * max(len(own), 1)), 0.0, 1.0))
 
 
 def _smooth(xyz: np.ndarray, config: ProposalConfig) -> float:
@@ -203,7 +224,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
     in_range = np.hypot(xyz[:, 0], xyz[:, 1]) <= config.max_range
     height = xyz[:, 2] - index.ground_model.ground_z(xyz[:, :2])
     usable = np.flatnonzero(in_range & (height >= config.min_height) & (height <= config.max_height))
-    groups = _groups(xyz[usable, :2], config.cell)  # (len(usable),) connected-cell group of each point
+    groups = _joined(xyz[usable, :2], _groups(xyz[usable, :2], config.cell), config)  # (len(usable),)
     count = int(groups.max()) + 1 if len(groups) else 0
     out: list[Proposal] = []
     has_instance = np.zeros(count, dtype=bool)
@@ -267,29 +288,33 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         positions = usable[members]
         if np.ptp(xyz[positions, :2], axis=0).max() > config.max_extent:
             continue
-        box, guessed = _fit(index, positions, None)
-        label = _shape_class(xyz[positions], box, guessed, config)
-        if label is None or label not in priors:
+        fitted = _classed(index, positions, config)
+        if fitted is None or fitted[1] == "Truck":
+            # No class's shape, longer than its class can be (a wall or a hedge row as high as a
+            # car), or a truck's: or an object and the fence just behind it, which the grid joined.
+            front = _before_backdrop(index, positions)
+            split = _classed(index, front, config) if front is not None else None
+            if split is not None:
+                fitted, positions = split, front
+        if fitted is None:
             continue
-        if label == "Truck" and guessed != "Truck":
-            box, _ = _fit(index, positions, "Truck")
-        if _longer_than_class(box, priors[label], config):
-            continue  # a wall or a hedge row that happens to be as high as a car
+        box, label = fitted
         if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
             continue  # the camera's object
-        confidence = min(1.0, len(members) / config.full_points)
+        confidence = min(1.0, len(positions) / config.full_points)
         # A truck's body is as varied as its load (a tanker's round tank keeps its points off the
         # box's faces): there a surface as smooth as a vehicle's panels counts as solid too (and
         # its smoothness then counts twice, as solid and as smooth).
         smooth_solid = label in config.smooth_is_solid
         smooth = _smooth(xyz[positions], config) if smooth_solid else 1.0
-        score = _shape_score(box, xyz[positions], label, priors, config, smooth if smooth_solid else 0.0) \
+        hidden = float(xyz[positions, 2].min()) - box.bottom_z > index.config.ground_gap  # see boxfit._hidden_below
+        score = _shape_score(box, xyz[positions], label, priors, config, smooth if smooth_solid else 0.0, hidden) \
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
-            * _free_space(index, box, len(members), config) \
+            * _free_space(index, box, xyz[positions], config) \
             * (config.small_shape if label in config.people else 1.0)
         if score > 0:
             score *= smooth if smooth_solid else _smooth(xyz[positions], config)
-        shaped.append((Proposal(box, label, score, "shape", len(members)), xyz[positions]))
+        shaped.append((Proposal(box, label, score, "shape", len(positions)), xyz[positions]))
     # The biggest groups first: a piece the grid cut off a vehicle (its roof beyond a window's gap)
     # lies in that vehicle's box, and a box overlapping one already kept is the same object.
     for proposal, own in sorted(shaped, key=lambda item: -item[1].shape[0]):
@@ -299,13 +324,118 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         if not any(bev_iou(proposal.box, p.box) > config.overlap_iou
                    or np.mean(p.box.contains(own, config.part_margin)) >= config.part_share for p in near):
             out.append(proposal)
-    return sorted(out, key=lambda p: -p.score)
+    return sorted((p for p in out if p.score >= config.min_score), key=lambda p: -p.score)
+
+
+def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -> tuple[Box3D, str] | None:
+    """The box of a group of the frame's object points (positions (K,)) and the class its shape shows,
+    or None where it shows none (clutter) or is longer than that class can be."""
+    priors = index.config.size_priors
+    box, guessed = _fit(index, positions, None)
+    label = _shape_class(index.object_xyz[positions], box, guessed, config)
+    if label is None or label not in priors:
+        return None
+    if label == "Truck" and guessed != "Truck":
+        box, _ = _fit(index, positions, "Truck")
+    return None if _longer_than_class(box, priors[label], config) else (box, label)
+
+
+def _before_backdrop(index: FrameIndex, positions: np.ndarray) -> np.ndarray | None:
+    """The points of a group (object positions (K,)) in front of a backdrop it holds (a fence just
+    beyond a car, see :func:`~latte.oneclick.backdrop.backdrop_line`), or None where it holds none."""
+    xy = index.object_xyz[positions, :2]
+    line = backdrop_line(xy, np.zeros(2), index.config)  # no click to keep: the sensor is in front of any
+    if line is None:
+        return None
+    front = positions[xy @ line[0] < line[1]]
+    return front if len(front) >= index.config.min_points else None
 
 
 def _longer_than_class(box: Box3D, prior: tuple[float, float, float], config: ProposalConfig) -> bool:
     """Whether ``box`` is longer than a class of size ``prior`` can be (``max_length_ratio`` of its
     length plus ``max_length_margin``)."""
     return box.size[0] > prior[0] * config.max_length_ratio + config.max_length_margin
+
+
+def _joined(xy: np.ndarray, groups: np.ndarray, config: ProposalConfig) -> np.ndarray:
+    """``groups`` (N,) of (N, 2) positions with far pieces of one object joined (see
+    ``ProposalConfig.join_from``), renumbered 0..G-1."""
+    if len(groups) == 0:
+        return groups
+    count = int(groups.max()) + 1
+    by_group = np.argsort(groups, kind="stable")
+    bounds = np.searchsorted(groups[by_group], np.arange(count + 1))
+    ordered = xy[by_group]
+    lo, hi = np.minimum.reduceat(ordered, bounds[:-1]), np.maximum.reduceat(ordered, bounds[:-1])
+    small = np.hypot(*(hi - lo).T) <= float(np.hypot(*config.join_size))
+    far = np.hypot(xy[:, 0], xy[:, 1]) >= config.join_from
+    candidates = np.flatnonzero(far & small[groups])
+    if len(candidates) < 2:
+        return groups
+    # The beams spread in elevation, not in azimuth: the gaps they leave run along the line of sight
+    # (a sloping surface's beams land deeper one after another); across it a scan line is dense.
+    # In log range and azimuth, scaled so that both reaches are at most 1 (a gap along the line of
+    # sight grows with the range; a cell across it is the widest angle at join_from), the pieces'
+    # near pairs are found at once, then measured as they are.
+    cxy = xy[candidates]
+    warped = np.column_stack([np.log(np.hypot(cxy[:, 0], cxy[:, 1])) / config.join_per_metre,
+                              np.arctan2(cxy[:, 1], cxy[:, 0]) * config.join_from / config.cell])
+    pairs = cKDTree(warped).query_pairs(1.0, p=np.inf, output_type="ndarray")
+    a, b = candidates[pairs[:, 0]], candidates[pairs[:, 1]]
+    apart = groups[a] != groups[b]
+    a, b = a[apart], b[apart]
+    r = np.hypot(xy[a, 0], xy[a, 1])
+    sight = xy[a] / r[:, None]
+    d = xy[b] - xy[a]
+    deep = np.abs(np.sum(d * sight, axis=1))
+    side = np.abs(d[:, 0] * sight[:, 1] - d[:, 1] * sight[:, 0])
+    near = (deep <= config.join_per_metre * r) & (side <= config.cell)
+    if not near.any():
+        return groups
+    # Each pair of pieces once, at its nearest points' gap.
+    ga, gb = np.minimum(groups[a[near]], groups[b[near]]), np.maximum(groups[a[near]], groups[b[near]])
+    gap = np.hypot(deep[near], side[near])
+    order = np.lexsort((gap, gb, ga))
+    key = ga[order] * count + gb[order]
+    first = order[np.r_[True, key[1:] != key[:-1]]]
+    # The nearest pieces first
+    links = sorted(zip(gap[first].tolist(), ga[first].tolist(), gb[first].tolist(), strict=True))
+    members: dict[int, np.ndarray] = {}
+
+    def points(g: int) -> np.ndarray:
+        if g not in members:
+            members[g] = xy[by_group[bounds[g]:bounds[g + 1]]]
+        return members[g]
+
+    parent = np.arange(count)
+
+    def root(g: int) -> int:
+        while parent[g] != g:
+            parent[g] = parent[parent[g]]
+            g = parent[g]
+        return g
+
+    for _, g1, g2 in links:
+        r1, r2 = root(g1), root(g2)
+        if r1 == r2:
+            continue
+        both = np.concatenate([points(r1), points(r2)])
+        if _fits(both, config.join_size):
+            parent[r2] = r1
+            members[r1] = both
+    roots = np.array([root(g) for g in range(count)])
+    return np.unique(roots, return_inverse=True)[1][groups]
+
+
+def _fits(xy: np.ndarray, size: tuple[float, float], headings: int = 12) -> bool:
+    """Whether (N, 2) positions fit a rectangle of ``size`` (length, width) at one of ``headings``
+    orientations."""
+    for theta in np.arange(headings) * (np.pi / headings):
+        c, s = math.cos(theta), math.sin(theta)
+        along, across = np.ptp(xy @ np.array([c, s])), np.ptp(xy @ np.array([-s, c]))
+        if along <= size[0] and across <= size[1]:
+            return True
+    return False
 
 
 def _groups(xy: np.ndarray, cell: float) -> np.ndarray:
