@@ -171,7 +171,10 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
     coarse = xyz[::4] if len(xyz) >= 4 * config.min_segment_points else xyz  # one plane needs fewer
     below_mean = coarse[:, 2] < coarse[:, 2].mean()
     global_coef, _ = fit_planes(coarse, np.zeros(len(coarse), np.intp), 1, below_mean, config)
-    if not np.isfinite(global_coef).all():
+    min_nz = math.cos(math.radians(config.max_tilt_deg))
+    if not np.isfinite(global_coef).all() or global_coef[0, 2] < max(min_nz, 1e-6):
+        # No plane, or one steeper than ground can be (a scan of a wall alone): level ground under
+        # the lowest point.
         global_coef = flat
     if n_seg == 1:
         return GroundModel(config, global_coef, np.ones(1, bool))
@@ -179,7 +182,6 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
     fitted = np.zeros(n_seg, dtype=bool)
     segment = GroundModel(config, coef).segment_of(xyz).astype(np.intp)
     sectors = config.sectors
-    min_nz = math.cos(math.radians(config.max_tilt_deg))
     for ring in range(len(config.ring_edges) + 1):
         first = ring * sectors
         in_ring = (segment >= first) & (segment < first + sectors)
