@@ -495,6 +495,22 @@ def test_a_far_car_whose_beams_came_apart_is_proposed_and_clutter_is_left_out(ki
     assert len(propose(index, config=ProposalConfig(min_score=0.0))) >= len(proposals) + 10
 
 
+@pytest.mark.parametrize("frame_id", ["000002", "000004"])
+def test_far_cars_whose_roofs_fell_between_beams_are_sure_proposals(kitti_object, frame_id):
+    """At 35-42 m the beams are 0.2 m apart: a car seen from behind shows its points 0.2-1.0 m up,
+    its roof between beams.  The height its points show is short of the car's by a beam gap on
+    average (half at the top, half at the feet), so the shape score counts that (000002's car
+    scored 0.35, 000004's 0.25, both drawn dim)."""
+    from latte.oneclick import propose
+
+    ref = next(iter(Dataset.discover(kitti_object).sequences.values())).frame(frame_id)
+    calib = load_calibration(ref)
+    cars = [object_to_box(o, calib) for o in read_label_file(ref.label) if o.type == "Car"]
+    car = min((c for c in cars if 34 < np.hypot(*c.center[:2]) < 43), key=lambda c: np.hypot(*c.center[:2]))
+    best = max(propose(_index(load_points(ref.velodyne))), key=lambda p: bev_iou(p.box, car))
+    assert best.label == "Car" and bev_iou(best.box, car) >= 0.7 and best.score >= 0.5, best
+
+
 def test_a_backdrop_is_not_an_object_s_own_faces():
     """What makes a backdrop: the chord across the far ends of a car's two faces (the rest of the
     car on the sensor's side of it too, but its faces running on into it) is none, nor is a car's

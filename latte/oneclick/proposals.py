@@ -54,6 +54,7 @@ class ProposalConfig:
     part_share: float = 0.5  # or one with this share of its points in such a proposal's box grown by
     part_margin: float = 0.1  # this (m): a piece of that object
     full_points: int = 60  # a proposal with this many points is as sure as its shape allows
+    beam_gap: float = 0.006  # rad between the beams that hit objects (the HDL-64E's upper block: 1/3 degree)
     sparse_floor: float = 0.2  # ...one with a handful of points this share of it
     people: tuple[str, ...] = ("Pedestrian", "Cyclist")
     small_shape: float = 0.7  # points alone cannot tell people from a post or a bush of their size: their
@@ -119,8 +120,11 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
         # body apart (boxfit.cab_and_body); it is as big as a van.
         length, width, height = priors["Van"]
     err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
-    # The height the points show, before the prior completed the box
+    # The height the points show, before the prior completed the box...
     rise = float(xyz[:, 2].max() - (box.bottom_z if hidden_below else xyz[:, 2].min()))
+    # ...which falls short of the object's by a beam gap on average (its top and its feet lie between
+    # beams: half a gap each)
+    rise += config.beam_gap * float(np.hypot(*box.center[:2]))
     err[2] = max(err[2], abs(math.log(max(min(rise, height), 0.05) / height)))
     size_score = math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2))
     if label in config.people:
