@@ -77,7 +77,7 @@ def main() -> None:
         row(f"ground removal, real KITTI ({len(ground_ms)} frames, {min(sizes)}-{max(sizes)} pts)",
             statistics.median(ground_ms), "<= 5", f"per frame {min(ground_ms):.2f}-{max(ground_ms):.2f}")
         row(f"one-click on labelled objects, cached real frame ({len(object_ms)})", statistics.median(object_ms),
-            "<= 10", f"max {max(object_ms):.1f}")
+            "<= 3", f"max {max(object_ms):.1f}")
         row(f"one-click on any non-ground point, real ({len(any_ms)})", statistics.median(any_ms), "",
             f"90th percentile {np.percentile(any_ms, 90):.1f}")
         for name, said_no in (("answered", False), ("refused (walls, trees, clutter)", True)):
@@ -93,7 +93,7 @@ def main() -> None:
     centres = [index.object_xyz[np.argmin(np.linalg.norm(index.object_xyz - np.asarray(o.box.center), axis=1))]
                for o in objects]
     row(f"one-click on objects, cached synthetic frame ({len(centres)})",
-        statistics.median(_one_click_ms(index, np.array(centres))), "<= 10")
+        statistics.median(_one_click_ms(index, np.array(centres))), "<= 3")
     _points_route()
 
 
