@@ -172,9 +172,9 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
     below_mean = coarse[:, 2] < coarse[:, 2].mean()
     global_coef, _ = fit_planes(coarse, np.zeros(len(coarse), np.intp), 1, below_mean, config)
     min_nz = math.cos(math.radians(config.max_tilt_deg))
-    if not np.isfinite(global_coef).all() or global_coef[0, 2] < max(min_nz, 1e-6):
-        # No plane, or one steeper than ground can be (a scan of a wall alone): level ground under
-        # the lowest point.
+    if not np.isfinite(global_coef).all() or global_coef[0, 2] < max(min_nz, math.cos(math.radians(45.0))):
+        # No plane, or one steeper than ground can be (a scan of a wall alone; steeper than 45 degrees
+        # is no ground whatever max_tilt_deg allows the segments): level ground under the lowest point.
         global_coef = flat
     if n_seg == 1:
         return GroundModel(config, global_coef, np.ones(1, bool))

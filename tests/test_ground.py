@@ -73,10 +73,11 @@ def test_degenerate_inputs():
 def test_a_scan_of_a_wall_alone_has_level_ground_under_it(config):
     """A wall is no ground: the plane through a scan of a wall alone was vertical, every point of the
     wall was "ground" and the ground's height under any position was infinite (a division by the
-    normal's zero z).  Ground steeper than ground can be gives way to level ground under the
-    lowest point: the wall stands on it."""
+    normal's zero z; with 5 mm of noise, a small one).  Ground steeper than ground can be (45
+    degrees even where the seed's values allow any segment plane) gives way to level ground under
+    the lowest point: the wall stands on it."""
     rng = np.random.default_rng(0)
-    wall = np.c_[np.full(500, 10.0), rng.uniform(-2, 2, 500), rng.uniform(-1, 1, 500), np.zeros(500)]
+    wall = np.c_[rng.normal(10.0, 0.005, 500), rng.uniform(-2, 2, 500), rng.uniform(-1, 1, 500), np.zeros(500)]
     with np.errstate(all="raise"):
         mask, model = segment_ground(wall.astype(np.float32), config)
         z = model.ground_z(np.array([[5.0, 0.0], [10.0, 1.0], [30.0, -20.0]]))

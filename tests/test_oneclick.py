@@ -452,11 +452,12 @@ def test_a_car_with_a_fence_just_beyond_it_is_a_sure_proposal(x, y, yaw, gap):
     assert len(car) == 1 and car[0].label == "Car" and car[0].score >= 0.5, proposals
 
 
-def test_far_pieces_of_one_car_are_one_group_and_two_cars_are_not():
+def test_far_pieces_of_one_car_are_one_group_and_what_is_not_one_car_is_not():
     """At 35 m a car's bumper and its boot lid are 0.4 m apart along the line of sight (the beams
-    spread in elevation): the 0.25 m grid parts them, the join makes them one.  Two cars nose to tail
-    0.4 m apart stay two (together they are longer than a van), and so do a car's side and a fence
-    0.45 m beside it (across the line of sight the scan is dense)."""
+    spread in elevation): the 0.25 m grid parts them, the join makes them one, also where the
+    azimuth wraps round between them (and ahead of the sensor as behind it).  Two 3 m pieces of a
+    wall 0.4 m apart in line stay two (together they are longer than a van), and so do a car's side
+    and a fence 0.45 m beside it (across the line of sight the scan is dense)."""
     from latte.oneclick.proposals import ProposalConfig, _groups, _joined
 
     rng = np.random.default_rng(5)
@@ -466,8 +467,9 @@ def test_far_pieces_of_one_car_are_one_group_and_two_cars_are_not():
 
     config = ProposalConfig()
     bumper, boot = patch(33.0, 33.1, -0.8, 0.8), patch(33.5, 33.9, -0.7, 0.7)
-    for pieces, expected in (((bumper, boot), 1),
-                             ((bumper, boot, bumper + [4.4, 0.0], boot + [4.4, 0.0]), 2),
+    across = (patch(30.0, 30.1, 0.01, 0.2), patch(30.5, 30.6, -0.2, -0.01))  # either side of the +x axis
+    for pieces, expected in (((bumper, boot), 1), (across, 1), ((-across[0], -across[1]), 1),
+                             ((patch(33.0, 36.0, -0.1, 0.0, 120), patch(36.4, 39.4, -0.1, 0.0, 120)), 2),
                              ((patch(33.0, 37.0, -0.7, -0.65, 200), patch(33.0, 37.0, -0.2, -0.15, 200)), 2)):
         xy = np.vstack(pieces)
         groups = _groups(xy, config.cell)

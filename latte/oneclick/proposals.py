@@ -54,7 +54,6 @@ class ProposalConfig:
     part_share: float = 0.5  # or one with this share of its points in such a proposal's box grown by
     part_margin: float = 0.1  # this (m): a piece of that object
     full_points: int = 60  # a proposal with this many points is as sure as its shape allows
-    beam_gap: float = 0.006  # rad between the beams that hit objects (the HDL-64E's upper block: 1/3 degree)
     sparse_floor: float = 0.2  # ...one with a handful of points this share of it
     people: tuple[str, ...] = ("Pedestrian", "Cyclist")
     small_shape: float = 0.7  # points alone cannot tell people from a post or a bush of their size: their
@@ -68,6 +67,7 @@ class ProposalConfig:
     truck_min_height: float = 2.2  # and this tall is a truck: one-click's size guess stops at 6 m
     pedestrian_min_side: float = 0.3  # a pedestrian's points span at least this (poles span less)
     pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
+    beam_gap: float = 0.006  # rad between the beams that hit objects (the HDL-64E's upper block: 1/3 degree)
     skin: float = 0.25  # an object's points lie this near its faces turned to the sensor...
     top_cell: float = 0.3  # m: the bird's-eye cells whose top points are on the upper surface
     solid_share: tuple[float, float] = (0.4, 0.8)  # ...this share of them scores 0 .. 1 (vegetation is hollow)
@@ -123,8 +123,8 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     # The height the points show, before the prior completed the box...
     rise = float(xyz[:, 2].max() - (box.bottom_z if hidden_below else xyz[:, 2].min()))
     # ...which falls short of the object's by a beam gap on average (its top and its feet lie between
-    # beams: half a gap each)
-    rise += config.beam_gap * float(np.hypot(*box.center[:2]))
+    # beams: half a gap each; stood on the ground, only its top's)
+    rise += (0.5 if hidden_below else 1.0) * config.beam_gap * float(np.hypot(*box.center[:2]))
     err[2] = max(err[2], abs(math.log(max(min(rise, height), 0.05) / height)))
     size_score = math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2))
     if label in config.people:
@@ -296,7 +296,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         if fitted is None or fitted[1] == "Truck":
             # No class's shape, longer than its class can be (a wall or a hedge row as high as a
             # car), or a truck's: or an object and the fence just behind it, which the grid joined.
-            front = _before_backdrop(index, positions)
+            front = _before_backdrop(index, positions, config)
             split = _classed(index, front, config) if front is not None else None
             if split is not None:
                 fitted, positions = split, front
@@ -311,7 +311,9 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         # its smoothness then counts twice, as solid and as smooth).
         smooth_solid = label in config.smooth_is_solid
         smooth = _smooth(xyz[positions], config) if smooth_solid else 1.0
-        hidden = float(xyz[positions, 2].min()) - box.bottom_z > index.config.ground_gap  # see boxfit._hidden_below
+        # Standing on the ground though its points start higher than a box's bottom reaches down on
+        # its own (ground_gap; the centimetre keeps that reach's rounding out): boxfit._hidden_below
+        hidden = float(xyz[positions, 2].min()) - box.bottom_z > index.config.ground_gap + 0.01
         score = _shape_score(box, xyz[positions], label, priors, config, smooth if smooth_solid else 0.0, hidden) \
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
             * _free_space(index, box, xyz[positions], config) \
@@ -322,13 +324,15 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
     # The biggest groups first: a piece the grid cut off a vehicle (its roof beyond a window's gap)
     # lies in that vehicle's box, and a box overlapping one already kept is the same object.
     for proposal, own in sorted(shaped, key=lambda item: -item[1].shape[0]):
+        if proposal.score < config.min_score:
+            continue  # no object: it hides none (a bush's group as big as a car holding a pedestrian)
         reach = float(np.hypot(*proposal.box.size[:2])) / 2 + config.part_margin
         near = [p for p in out if np.hypot(*np.subtract(p.box.center[:2], proposal.box.center[:2]))
                 <= reach + float(np.hypot(*p.box.size[:2])) / 2]  # the boxes it can touch
         if not any(bev_iou(proposal.box, p.box) > config.overlap_iou
                    or np.mean(p.box.contains(own, config.part_margin)) >= config.part_share for p in near):
             out.append(proposal)
-    return sorted((p for p in out if p.score >= config.min_score), key=lambda p: -p.score)
+    return sorted((p for p in out if p.score >= config.min_score), key=lambda p: -p.score)  # masks' too
 
 
 def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -> tuple[Box3D, str] | None:
@@ -344,7 +348,7 @@ def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -
     return None if _longer_than_class(box, priors[label], config) else (box, label)
 
 
-def _before_backdrop(index: FrameIndex, positions: np.ndarray) -> np.ndarray | None:
+def _before_backdrop(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -> np.ndarray | None:
     """The points of a group (object positions (K,)) in front of a backdrop it holds (a fence just
     beyond a car, see :func:`~latte.oneclick.backdrop.backdrop_line`), or None where it holds none."""
     xy = index.object_xyz[positions, :2]
@@ -352,7 +356,7 @@ def _before_backdrop(index: FrameIndex, positions: np.ndarray) -> np.ndarray | N
     if line is None:
         return None
     front = positions[xy @ line[0] < line[1]]
-    return front if len(front) >= index.config.min_points else None
+    return front if len(front) >= config.min_points else None
 
 
 def _longer_than_class(box: Box3D, prior: tuple[float, float, float], config: ProposalConfig) -> bool:
@@ -378,13 +382,17 @@ def _joined(xy: np.ndarray, groups: np.ndarray, config: ProposalConfig) -> np.nd
         return groups
     # The beams spread in elevation, not in azimuth: the gaps they leave run along the line of sight
     # (a sloping surface's beams land deeper one after another); across it a scan line is dense.
-    # In log range and azimuth, scaled so that both reaches are at most 1 (a gap along the line of
-    # sight grows with the range; a cell across it is the widest angle at join_from), the pieces'
-    # near pairs are found at once, then measured as they are.
+    # In log range and azimuth (which wraps round behind the sensor), scaled so that the near pairs'
+    # steps are at most 1 in both (a gap along the line of sight grows with the range; a cell across
+    # it is the widest angle at join_from), a superset of them is found at once (a hair over 1 for
+    # rounding), then measured as they are.
     cxy = xy[candidates]
-    warped = np.column_stack([np.log(np.hypot(cxy[:, 0], cxy[:, 1])) / config.join_per_metre,
-                              np.arctan2(cxy[:, 1], cxy[:, 0]) * config.join_from / config.cell])
-    pairs = cKDTree(warped).query_pairs(1.0, p=np.inf, output_type="ndarray")
+    per_step = math.asin(config.cell / config.join_from)
+    turn = 2 * math.pi / per_step
+    warped = np.column_stack([np.log(np.hypot(cxy[:, 0], cxy[:, 1])) / -math.log1p(-config.join_per_metre),
+                              np.arctan2(cxy[:, 1], cxy[:, 0]) % (2 * math.pi) / per_step])
+    warped[:, 1] %= turn  # an azimuth a hair under 2 pi scales to the turn itself
+    pairs = cKDTree(warped, boxsize=[0.0, turn]).query_pairs(1.01, p=np.inf, output_type="ndarray")
     a, b = candidates[pairs[:, 0]], candidates[pairs[:, 1]]
     apart = groups[a] != groups[b]
     a, b = a[apart], b[apart]
