@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D, bev_iou, within
 from latte.oneclick.backdrop import backdrop_line
-from latte.oneclick.boxfit import cell_tops, fit_box
+from latte.oneclick.boxfit import cell_tops, fit_box, reaches_top_beam
 from latte.oneclick.config import NoObjectError
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.policy import VEHICLE_CLASSES, one_click
@@ -64,7 +64,9 @@ class ProposalConfig:
     person_height_spread: float = 0.1
     truck_length: tuple[float, float] = (6.0, 18.0)  # a group this long (buses too),
     truck_max_width: float = 3.2  # at most this wide as seen (side-on a truck shows little of its width)
-    truck_min_height: float = 2.2  # and this tall is a truck: one-click's size guess stops at 6 m
+    truck_width_trim: float = 0.5  # % of the points at each side left out of that width (mirrors, strays)
+    truck_min_height: float = 2.2  # and this tall (or cut by the highest beam) is a truck: one-click's size
+    #                                guess stops at 6 m
     pedestrian_min_side: float = 0.3  # a pedestrian's points span at least this (poles span less)
     pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
     beam_gap: float = 0.006  # rad between the beams that hit objects (the HDL-64E's upper block: 1/3 degree)
@@ -194,14 +196,19 @@ def _smooth(xyz: np.ndarray, config: ProposalConfig) -> float:
     return float(np.clip((hi - jump) / (hi - lo), 0.0, 1.0))
 
 
-def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: ProposalConfig) -> str | None:
-    """The class a group's points and fitted box show, or None for clutter."""
+def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: ProposalConfig,
+                 top_cut: bool = False) -> str | None:
+    """The class a group's points and fitted box show, or None for clutter.  ``top_cut``: the frame's
+    highest beam cut the group's top (a truck beside the sensor shows 2 m of its 3.9)."""
     local = box.to_local(xyz)
     seen = np.ptp(local, axis=0)  # the points' own extent (before the prior completed the box)
-    long, wide = max(seen[0], seen[1]), min(seen[0], seen[1])
+    long = max(seen[0], seen[1])
     if label is None:
+        # Its width as its body shows it: a tanker's mirror and a few strays beside it are not
+        lo, hi = np.percentile(local[:, :2], [config.truck_width_trim, 100 - config.truck_width_trim], axis=0)
+        wide = float(min(hi - lo))
         lo, hi = config.truck_length
-        if lo <= long <= hi and seen[2] >= config.truck_min_height and wide <= config.truck_max_width:
+        if lo <= long <= hi and (seen[2] >= config.truck_min_height or top_cut) and wide <= config.truck_max_width:
             return "Truck"
         return None
     if label == "Pedestrian" and (long < config.pedestrian_min_side or box.size[2] > config.pedestrian_max_height):
@@ -340,7 +347,8 @@ def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -
     or None where it shows none (clutter) or is longer than that class can be."""
     priors = index.config.size_priors
     box, guessed = _fit(index, positions, None)
-    label = _shape_class(index.object_xyz[positions], box, guessed, config)
+    xyz = index.object_xyz[positions]
+    label = _shape_class(xyz, box, guessed, config, reaches_top_beam(xyz, index.top_elevation, index.config))
     if label is None or label not in priors:
         return None
     if label == "Truck" and guessed != "Truck":
