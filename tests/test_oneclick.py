@@ -337,12 +337,13 @@ def test_a_tanker_s_round_tank_is_a_sure_truck_proposal(kitti_data):
     assert best.label == "Truck" and bev_iou(best.box, tanker) >= 0.7 and best.score >= 0.5, best
 
 
-@pytest.mark.parametrize("frame_id", ["0000000000", "0000000010"])
+@pytest.mark.parametrize("frame_id", ["0000000000", "0000000010", "0000000020"])
 def test_a_tanker_beside_the_sensor_is_proposed_though_its_top_is_cut(kitti_data, frame_id):
     """Raw frames 0 and 10: the tanker 2.6 m beside the sensor shows 2 m of its 3.9 (the highest beam
     passes over it) and 36 stray points make its group 3.7 m wide: it proposed nothing.  A top cut by
     the highest beam counts as a truck's height, and its width is its body's (the outermost 0.5 % of
-    the points at each side left out)."""
+    the points at each side left out), for the test and for its box (frame 20's was 3.0 m wide,
+    BEV 0.74)."""
     from latte.oneclick import propose
     from latte.reference import RAW_REFERENCE, reference_frames
 
@@ -351,7 +352,8 @@ def test_a_tanker_beside_the_sensor_is_proposed_though_its_top_is_cut(kitti_data
     tanker = max((b for label, b in refs if label == "Truck"), key=lambda b: b.size[0])
     proposals = propose(_index(load_points(seq.frame(frame_id).velodyne)))
     best = max(proposals, key=lambda p: bev_iou(p.box, tanker))
-    assert best.label == "Truck" and bev_iou(best.box, tanker) >= 0.55 and best.score >= 0.3, best
+    assert best.label == "Truck" and bev_iou(best.box, tanker) >= 0.85 and best.score >= 0.5, best
+    assert best.box.size[1] <= 2.7, best  # the tanker is 2.55 m wide
 
 
 def test_a_tractor_and_its_trailer_are_one_truck_and_a_car_behind_is_not():

@@ -351,8 +351,17 @@ def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -
     label = _shape_class(xyz, box, guessed, config, reaches_top_beam(xyz, index.top_elevation, index.config))
     if label is None or label not in priors:
         return None
-    if label == "Truck" and guessed != "Truck":
-        box, _ = _fit(index, positions, "Truck")
+    if label == "Truck":
+        # Boxed as wide as its body (see _shape_class): strays beside a tanker made it 3.5 m wide
+        local = box.to_local(xyz)[:, :2]
+        k = int(np.argmin(np.ptp(local, axis=0)))  # across it
+        lo, hi = np.percentile(local[:, k], [config.truck_width_trim, 100 - config.truck_width_trim])
+        body = (local[:, k] >= lo) & (local[:, k] <= hi)
+        if guessed != "Truck":
+            box, _ = _fit(index, positions[body], "Truck")
+        elif not body.all():  # one-click's own truck (a light one's cab and body seen whole keep their size)
+            trimmed, again = _fit(index, positions[body], None)
+            box = trimmed if again == "Truck" else box
     return None if _longer_than_class(box, priors[label], config) else (box, label)
 
 
