@@ -77,6 +77,18 @@ def backdrop_line(xy: np.ndarray, seed: np.ndarray, config: OneClickConfig,
     return None
 
 
+def before_backdrop(xy: np.ndarray, seed: np.ndarray, config: OneClickConfig,
+                    least: int) -> tuple[np.ndarray, tuple[np.ndarray, float]] | None:
+    """Which of (N, 2) bird's-eye points lie in front of their backdrop (:func:`backdrop_line`, seen
+    from ``seed`` (2,)): ``(mask (N,), (normal, cut))``, or None where they hold none or fewer than
+    ``least`` of them lie in front of it."""
+    line = backdrop_line(xy, seed, config)
+    if line is None:
+        return None
+    front = xy @ line[0] < line[1]
+    return (front, line) if np.count_nonzero(front) >= least else None
+
+
 def _free_strip(ahead: np.ndarray, config: OneClickConfig) -> float | None:
     """The middle (m in front of the line) of the nearest strip ``backdrop_free`` wide, starting
     ``backdrop_tolerance`` to ``backdrop_reach`` m in front of the line, that holds none of the

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from latte.geometry import Box3D
-from latte.oneclick.backdrop import backdrop_line
+from latte.oneclick.backdrop import before_backdrop
 from latte.oneclick.boxfit import fit_box, reaches_top_beam
 from latte.oneclick.cluster import grow_cluster, smaller_than_any_object
 from latte.oneclick.config import NoObjectError, OneClickConfig
@@ -120,11 +120,8 @@ def _without_backdrop(index: FrameIndex, members: np.ndarray, seed: int,
                       config: OneClickConfig) -> tuple[np.ndarray, tuple[np.ndarray, float] | None]:
     """``members`` less a backdrop they merged with (:func:`~latte.oneclick.backdrop.backdrop_line`),
     and that backdrop's ``(normal, cut)`` (None: none, or too few points in front of it)."""
-    line = backdrop_line(index.object_xyz[members, :2], index.object_xyz[seed, :2], config)
-    if line is None:
-        return members, None
-    kept = members[index.object_xyz[members, :2] @ line[0] < line[1]]
-    return (kept, line) if len(kept) >= config.min_points else (members, None)
+    split = before_backdrop(index.object_xyz[members, :2], index.object_xyz[seed, :2], config, config.min_points)
+    return (members, None) if split is None else (members[split[0]], split[1])
 
 
 def _around(index: FrameIndex, centre: np.ndarray, prior, config: OneClickConfig,

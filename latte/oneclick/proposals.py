@@ -18,7 +18,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D, bev_iou, within
-from latte.oneclick.backdrop import backdrop_line
+from latte.oneclick.backdrop import backdrop_line, before_backdrop
 from latte.oneclick.boxfit import cell_tops, fit_box, reaches_top_beam
 from latte.oneclick.config import NoObjectError
 from latte.oneclick.index import FrameIndex
@@ -46,8 +46,8 @@ class ProposalConfig:
     max_length_ratio: float = 1.6  # a box longer than its class's prior by this factor is not that class...
     max_length_margin: float = 2.0  # ...plus this margin
     min_mask_score: float = 0.3  # instances scored lower propose nothing
-    # A proposal scored lower is no object (a bush, a kerb stone, a piece of a wall: two thirds of
-    # the shape proposals on real frames, against two right boxes of 34, on cars of 16-18 points)
+    # A proposal scored lower is no object (a bush, a kerb stone, a piece of a wall: 70 of the 105
+    # false proposals in the real frames' camera view, against 2 of the 34 right ones, cars of 16-18 points)
     min_score: float = 0.02
     overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object,
     #                           and so is one overlapping a bigger group's (more points) shape proposal,
@@ -205,8 +205,9 @@ def _shape_class(xyz: np.ndarray, box: Box3D, label: str | None, config: Proposa
     long = max(seen[0], seen[1])
     if label is None:
         # Its width as its body shows it: a tanker's mirror and a few strays beside it are not
-        lo, hi = np.percentile(local[:, :2], [config.truck_width_trim, 100 - config.truck_width_trim], axis=0)
-        wide = float(min(hi - lo))
+        body_lo, body_hi = np.percentile(local[:, :2], [config.truck_width_trim, 100 - config.truck_width_trim],
+                                         axis=0)
+        wide = float(min(body_hi - body_lo))
         lo, hi = config.truck_length
         if lo <= long <= hi and (seen[2] >= config.truck_min_height or top_cut) and wide <= config.truck_max_width:
             return "Truck"
@@ -368,12 +369,9 @@ def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -
 def _before_backdrop(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -> np.ndarray | None:
     """The points of a group (object positions (K,)) in front of a backdrop it holds (a fence just
     beyond a car, see :func:`~latte.oneclick.backdrop.backdrop_line`), or None where it holds none."""
-    xy = index.object_xyz[positions, :2]
-    line = backdrop_line(xy, np.zeros(2), index.config)  # no click to keep: the sensor is in front of any
-    if line is None:
-        return None
-    front = positions[xy @ line[0] < line[1]]
-    return front if len(front) >= config.min_points else None
+    # No click to keep: the sensor is in front of any backdrop
+    split = before_backdrop(index.object_xyz[positions, :2], np.zeros(2), index.config, config.min_points)
+    return None if split is None else positions[split[0]]
 
 
 def _longer_than_class(box: Box3D, prior: tuple[float, float, float], config: ProposalConfig) -> bool:
