@@ -5,7 +5,10 @@
 Real KITTI object frames: share of label-box points more than 0.3 m above the box
 bottom kept as non-ground (must be >= 98 %), share of the scan called ground, and
 how far the fitted plane passes from the labelled box bottoms.  Synthetic scenes:
-ground F1 against exact truth (must be >= 0.97).
+ground F1 against exact truth (must be >= 0.97).  Then the ground boxes stand on
+(``FrameIndex.ground_under``: the median of the ground points within 3 m, the plane
+where there are too few) against the planes, under the KITTI labels and the raw
+reference boxes (tests/fixtures/raw_reference) holding 10 points or more.
 """
 
 from __future__ import annotations
@@ -59,6 +62,34 @@ def main() -> None:
             f1.append(2 * tp / (mask.sum() + scene.ground_truth.sum()))
         real = f"{kept / total:>10.4f}{np.mean(share):>8.3f}{np.mean(errors):>10.3f} m   " if frames else " " * 34
         print(f"{name:<30}{real}{np.mean(f1):>10.4f}")
+    _under_objects(frames)
+
+
+def _under_objects(frames) -> None:
+    from common import KITTI_DATA
+
+    from latte.dataset import Dataset
+    from latte.frame import prepare_frame
+    from latte.reference import RAW_REFERENCE, reference_frames
+
+    sets = {"KITTI labels": frames}
+    sequence = "2011_09_26_drive_unknown_sync"
+    if frames and sequence in (found := Dataset.discover(KITTI_DATA).sequences):
+        sets["raw reference"] = [(load_points(found[sequence].frame(frame_id).velodyne), [b for _, b in refs])
+                                 for frame_id, refs in reference_frames(RAW_REFERENCE / f"{sequence}.json").items()]
+    for name, pairs in sets.items():
+        local, plane = [], []
+        for points, boxes in pairs:
+            index = prepare_frame(points).index
+            for box in boxes:
+                if np.count_nonzero(box.contains(points)) < 10:
+                    continue
+                centre = np.asarray(box.center[:2])
+                local.append(abs(index.ground_under(centre) - box.bottom_z))
+                plane.append(abs(index.ground_model.ground_z(centre[None])[0] - box.bottom_z))
+        if local:
+            print(f"ground under {len(local)} {name} boxes: |ground - bottom| mean {np.mean(local):.3f} m, "
+                  f"max {np.max(local):.3f} (the planes: mean {np.mean(plane):.3f}, max {np.max(plane):.3f})")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 
 Where one-click cannot help (a refused cluster, an object with too few points), the
 annotator draws the footprint, or takes the class's prior footprint at the click; the
-box then stands on the frame's ground model with the prior's height.  LiDAR frame,
+box then stands on the frame's ground with the prior's height.  LiDAR frame,
 metres, yaw about +z.
 """
 
@@ -13,13 +13,14 @@ import numpy as np
 from latte.geometry import Box3D, wrap_angle
 from latte.ground import GroundModel
 from latte.oneclick import SIZE_PRIORS
+from latte.oneclick.index import FrameIndex
 
 MIN_SIDE = 0.1  # m: a thinner footprint is a slip of the mouse, not an object
 MAX_SIDE = 30.0  # m: longer than any class (a tram is ~16 m, a semi-trailer ~17 m)
 
 
 def place_box(
-    ground: GroundModel,
+    ground: GroundModel | FrameIndex,
     center_xy: tuple[float, float],
     label: str,
     size_lw: tuple[float, float] | None = None,
@@ -29,8 +30,10 @@ def place_box(
     """Stand a box of class ``label`` on the ground at ``center_xy`` (LiDAR frame, metres).
 
     ``size_lw`` (length along ``yaw``, width) is the drawn footprint; without it the
-    class prior's.  The height is always the prior's; the bottom is the ground model's z
-    under the centre.  Raises ValueError for an unknown class or an implausible footprint.
+    class prior's.  The height is always the prior's; the bottom is the ground's z under the
+    centre: with a frame's :class:`~latte.oneclick.index.FrameIndex`, the road around it
+    (``ground_under``), with a bare :class:`~latte.ground.GroundModel`, its plane.  Raises
+    ValueError for an unknown class or an implausible footprint.
     """
     if label not in priors:
         raise ValueError(f"no size prior for class {label!r}; one of {', '.join(priors)}")
@@ -40,11 +43,14 @@ def place_box(
         if not (MIN_SIDE <= min(length, width) and max(length, width) <= MAX_SIDE):
             raise ValueError(f"a footprint's sides must be {MIN_SIDE}-{MAX_SIDE} m, got {length:.2f} x {width:.2f}")
     x, y = (float(v) for v in center_xy)
-    bottom = float(ground.ground_z(np.array([[x, y]]))[0])
+    if isinstance(ground, FrameIndex):
+        bottom = ground.ground_under(np.array([x, y]))
+    else:
+        bottom = float(ground.ground_z(np.array([[x, y]]))[0])
     return Box3D(center=(x, y, bottom + height / 2), size=(length, width, height), yaw=float(wrap_angle(yaw)))
 
 
-def refused_click_offer(ground: GroundModel, click_xy: tuple[float, float], label: str | None,
+def refused_click_offer(ground: GroundModel | FrameIndex, click_xy: tuple[float, float], label: str | None,
                         oversized: bool) -> tuple[str, Box3D]:
     """What to offer where one-click found no object: ``(class, box)`` standing at the click.
 

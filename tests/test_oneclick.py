@@ -283,6 +283,54 @@ def test_raw_reference_frames_dense_traffic(kitti_data):
     assert found / total >= 0.85
 
 
+def test_the_ground_under_an_object_is_the_road_s_not_its_plane_s(kitti_data, kitti_object):
+    """A box's bottom stands on the median of the ground points within 3 m: the planes, one per
+    quarter of a range ring, miss the road under far traffic (raw frame 20's van at 35 m by 0.42 m,
+    which made it 1.57 m tall: a car).  Bottoms against the raw reference's (mean error 0.085 m with
+    the planes) and KITTI's labels (0.068 m); where no ground points are near, the plane answers."""
+    from latte.reference import RAW_REFERENCE, reference_frames
+
+    errors = {"raw": ([], []), "kitti": ([], [])}
+
+    def measure(key, points, boxes):
+        index = _index(points)
+        for box in boxes:
+            if np.count_nonzero(box.contains(points)) < 10:
+                continue
+            centre = np.asarray(box.center[:2])
+            errors[key][0].append(abs(index.ground_under(centre) - box.bottom_z))
+            errors[key][1].append(abs(index.ground_model.ground_z(centre[None])[0] - box.bottom_z))
+
+    seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
+    for frame_id, refs in reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json").items():
+        measure("raw", load_points(seq.frame(frame_id).velodyne), [b for _, b in refs])
+    for ref in next(iter(Dataset.discover(kitti_object).sequences.values())).frames:
+        calib = load_calibration(ref)
+        measure("kitti", load_points(ref.velodyne),
+                [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare])
+    for key, bound in (("raw", 0.03), ("kitti", 0.055)):
+        local, plane = (np.mean(e) for e in errors[key])
+        assert len(errors[key][0]) >= 15 and local <= bound and local < plane, (key, local, plane)
+    index = _index(make_scene(0).points)
+    far = np.array([150.0, 150.0])  # no point within 3 m
+    assert index.ground_under(far) == pytest.approx(index.ground_model.ground_z(far[None])[0])
+
+
+def test_a_roof_beyond_its_rear_window_is_a_car_s_not_a_pedestrian(kitti_data):
+    """Raw frame 10's estate car 9.5 m ahead: the point nearest its centre is on its roof, which the
+    rear window (glass returns nothing) parts from the rest.  Under the roof the car's own rear hides
+    the view, so the roof piece stands on the ground, 1.48 m tall and 0.7 m across: a pedestrian's
+    size.  The car around it decides: one car box (it was a pedestrian, BEV 0.05)."""
+    from latte.reference import RAW_REFERENCE, reference_frames
+
+    seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
+    refs = reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json")["0000000010"]
+    car = next(b for label, b in refs if label == "Car" and b.size[0] > 4.6)  # the Passat estate
+    index = _index(load_points(seq.frame("0000000010").velodyne))
+    result = one_click(index, _click_near_centre(index, car))
+    assert result.shape_class == "Car" and bev_iou(result.box, car) >= 0.7, result.box
+
+
 def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():
     """People's heights vary little: a 0.6 x 0.55 m thing 2.2 m tall (a post, a tree trunk; KITTI 000006's
     trunk scored 0.63 as a pedestrian) is proposed as one with a score under 0.5, a 1.75 m pedestrian

@@ -44,6 +44,11 @@ def test_a_placed_box_stands_on_the_ground_model_with_the_prior_height(synthetic
         place_box(model, (5.0, 0.0), "Misc")
     with pytest.raises(ValueError, match="sides must be"):
         place_box(model, (5.0, 0.0), "Car", size_lw=(0.0, 1.0))
+    # With the frame's index the box stands on the ground points around it, the road under it
+    index = prepare_frame(points).index
+    road = points[index.ground & (np.hypot(points[:, 0] - 12.0, points[:, 1] + 3.0) <= 3.0), 2]
+    assert len(road) >= 10
+    assert place_box(index, (12.0, -3.0), "Car").bottom_z == pytest.approx(float(np.median(road)), abs=1e-6)
 
 
 def test_place_route_validates_and_answers_an_unsaved_manual_box(client, synthetic_root):

@@ -105,7 +105,7 @@ def oneclick(seq: str, frame: str):
         result = one_click(prepared.index, point, label=label, hint=camera,
                            keep=instance.keep if instance is not None else None)
     except NoObjectError as exc:
-        guess, placed = refused_click_offer(prepared.ground_model, point[:2], label or camera, exc.oversized)
+        guess, placed = refused_click_offer(prepared.index, point[:2], label or camera, exc.oversized)
         box = _new_box(seq, placed, guess, "manual")
         raise ApiError(422, "no_object", str(exc), place=box.to_json()) from None
     label, source, attributes = click_box_label(label, camera, result.shape_class)
@@ -153,7 +153,7 @@ def place(seq: str, frame: str):
     size = _numbers(data["size"], 2, "size") if data.get("size") is not None else None
     [yaw] = _numbers([data.get("yaw", 0.0)], 1, "yaw")
     try:
-        placed = place_box(state.frames.get(ref).frame.ground_model, center, label, size, yaw)
+        placed = place_box(state.frames.get(ref).frame.index, center, label, size, yaw)
     except ValueError as exc:
         raise ValidationError(str(exc)) from None
     return jsonify({"box": _new_box(seq, placed, label, "manual").to_json()})

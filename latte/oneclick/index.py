@@ -71,6 +71,22 @@ class FrameIndex:
         self.object_position[self.object_indices] = np.arange(len(self.object_indices))
 
     @cached_property
+    def _ground_tree(self) -> tuple[cKDTree, np.ndarray]:
+        ground = np.asarray(self.points[self.ground, :3], dtype=np.float64)
+        return cKDTree(ground[:, :2]), ground[:, 2]
+
+    def ground_under(self, xy: np.ndarray) -> float:
+        """The ground's height (m) under a (2,) position: the median of the frame's ground points within
+        ``config.ground_radius`` of it where there are ``config.ground_min_points`` of them, else the
+        ground plane's.  The road under an object, not a plane fitted over a quarter of a range ring."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(2)
+        tree, z = self._ground_tree
+        near = tree.query_ball_point(xy, self.config.ground_radius) if tree.n else []
+        if len(near) >= self.config.ground_min_points:
+            return float(np.median(z[near]))
+        return float(self.ground_model.ground_z(xy[None])[0])
+
+    @cached_property
     def voxels(self) -> Voxels:
         """The object points pooled in ``config.voxel`` cells of the clustering metric, for cluster growth."""
         return Voxels.build(self.object_xyz * np.array([1.0, 1.0, self.z_scale]), self.config.voxel)

@@ -19,6 +19,7 @@ from latte.oneclick.index import FrameIndex
 from latte.oneclick.window import best_window
 
 VEHICLE_CLASSES = ("Car", "Van", "Truck")
+PEOPLE = ("Pedestrian", "Cyclist")
 
 
 @dataclass(frozen=True)
@@ -73,9 +74,14 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
     _refuse_clutter(index, members, config)
     box, shape, observed = _fit_members(index, members, config, label)
     prior = config.size_priors.get(shape) if shape in config.vehicles else None
-    if prior is None and label is None and len(members) < config.few_points:
-        # A handful of points (a far roof, a rear seen through a gap) tells no class: look for
-        # the rest of a vehicle around it, as for a sparse view, and let the pooled points say.
+    # A person's size stood on the ground because something nearer hides what is under it: a
+    # pedestrian behind a parked car, or a vehicle's roof beyond its own rear window (glass returns
+    # nothing), hidden by its own rear.
+    stood = shape in PEOPLE and float(index.object_xyz[members, 2].min()) - box.bottom_z > config.ground_gap + 0.01
+    if prior is None and label is None and (len(members) < config.few_points or stood):
+        # A handful of points (a far roof, a rear seen through a gap) tells no class, nor a person's
+        # top stood on the ground: look for the rest of a vehicle around it, as for a sparse view,
+        # and let the pooled points say (a pedestrian's footprint takes no car's part beside it).
         prior = config.size_priors[config.vehicles[0]]
     too_big = prior is not None and max(observed[0] - prior[0], observed[1] - prior[1]) > config.merge_margin
     if too_big:
@@ -98,8 +104,9 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
         gathered = np.union1d(members, pool[inside])
         if len(gathered) > len(members):
-            members = gathered
-            box, shape, observed = _fit_members(index, members, config, label)
+            fit = _fit_members(index, gathered, config, label)
+            if not stood or fit[1] in config.vehicles:  # a person's top stays one unless a vehicle's roof
+                members, (box, shape, observed) = gathered, fit
     if shape in (None, "Truck") and label in (None, "Truck") and box.size[0] >= config.truck_length[0]:
         # A long vehicle falls apart where its parts leave a gap (a tractor and its trailer): the
         # clusters in line with it, as wide, join it up to the longest vehicle, where together
@@ -199,8 +206,7 @@ def _fit_members(
     index: FrameIndex, members: np.ndarray, config: OneClickConfig, label: str | None
 ) -> tuple[Box3D, str | None, tuple[float, float]]:
     xyz = index.object_xyz[members]
-    centre = xyz[:, :2].mean(axis=0, keepdims=True)
-    ground_z = float(index.ground_model.ground_z(centre)[0])
+    ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
     box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation,
                          rays=index)
     local = box.to_local(xyz)

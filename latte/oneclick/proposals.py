@@ -104,7 +104,7 @@ class Proposal:
 
 def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[Box3D, str | None]:
     xyz = index.object_xyz[positions]
-    ground_z = float(index.ground_model.ground_z(xyz[:, :2].mean(axis=0, keepdims=True))[0])
+    ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
     return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index)
 
 

@@ -155,10 +155,10 @@ def test_draw_a_box_on_the_ground_in_the_3d_view(page, server):
     assert box["size"][0] == pytest.approx(8.0, abs=0.25) and box["size"][1] == pytest.approx(3.0, abs=0.25)
     assert box["size"][2] == pytest.approx(SIZE_PRIORS["Truck"][2])
     assert box["center"][:2] == pytest.approx([18.0, 2.5], abs=0.25) and abs(np.sin(box["yaw"])) < 0.05
-    ground = server["app"].extensions["latte"].frames.get(
-        server["app"].extensions["latte"].dataset.frame(SEQ, FRAME0)).frame.ground_model
+    index = server["app"].extensions["latte"].frames.get(
+        server["app"].extensions["latte"].dataset.frame(SEQ, FRAME0)).frame.index
     bottom = box["center"][2] - box["size"][2] / 2
-    assert bottom == pytest.approx(float(ground.ground_z(np.array([box["center"][:2]]))[0]), abs=1e-6)
+    assert bottom == pytest.approx(index.ground_under(np.array(box["center"][:2])), abs=1e-6)  # the road there
     assert page.locator("#draw").get_attribute("aria-pressed") == "false"
     page.keyboard.press("Control+z")  # one undoable step
     assert _boxes(page) == []
