@@ -1,6 +1,6 @@
 """Whole-frame proposals on real KITTI object frames and synthetic scenes: recall, precision, time.
 
-    python bench/bench_proposals.py [--verbose]
+    python bench/bench_proposals.py [--verbose] [--frames N]
 
 Real object frames (no masks files: proposals from the points alone): cars with >= 50
 points in the camera's view within 50 m; a car is found by a proposal at BEV IoU >= 0.5
@@ -17,7 +17,8 @@ import statistics
 import time
 
 import numpy as np
-from common import real_frames
+from common import frames_argument, labelled_frames
+from PIL import Image
 from scipy.optimize import linear_sum_assignment
 
 from latte.dataset import load_calibration
@@ -50,12 +51,10 @@ def _timed(fn):
     return out, statistics.median(times)
 
 
-def real() -> None:
+def real(limit: int | None = None) -> None:
     found = cars = sure = sure_ok = made = in_view = 0
     times = []
-    for _, ref in real_frames():
-        if ref.label is None:
-            continue
+    for _, ref in labelled_frames(limit):
         frame = read_frame(ref.velodyne)
         calib = load_calibration(ref)
         labels = read_label_file(ref.label)
@@ -63,10 +62,12 @@ def real() -> None:
         proposals, ms = _timed(lambda f=frame: propose(f.index))
         times.append(ms)
 
-        def counted(box, calib=calib, dontcare=dontcare) -> bool:
+        width, height = Image.open(ref.image).size if ref.image else (1242, 375)  # KITTI's vary a little
+
+        def counted(box, calib=calib, dontcare=dontcare, width=width, height=height) -> bool:
             uv, depth = calib.project_velo(np.array([box.center]))
             u, v = uv[0]
-            if not (depth[0] > 0 and 0 <= u < 1242 and 0 <= v < 375) or np.hypot(*box.center[:2]) > 50:
+            if not (depth[0] > 0 and 0 <= u < width and 0 <= v < height) or np.hypot(*box.center[:2]) > 50:
                 return False
             return not any(l <= u <= r and t <= v <= b for l, t, r, b in dontcare)
 
@@ -130,6 +131,8 @@ def synthetic() -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--verbose", action="store_true", help="print every real frame's proposal of score >= 0.5")
-    VERBOSE = parser.parse_args().verbose
-    real()
+    frames_argument(parser)
+    args = parser.parse_args()
+    VERBOSE = args.verbose
+    real(args.frames)
     synthetic()

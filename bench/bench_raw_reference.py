@@ -32,13 +32,17 @@ def main() -> None:
         print(f"(real KITTI data not found at {KITTI_DATA}; set LATTE_KITTI_DATA)")
         return
     seq = Dataset.discover(KITTI_DATA).sequences[SEQUENCE]
-    outcomes, found, total, sure, sure_ok = [], 0, 0, 0, 0
+    outcomes, known, found, total, sure, sure_ok = [], [], 0, 0, 0, 0
     for frame_id, refs in reference_frames(RAW_REFERENCE / f"{SEQUENCE}.json").items():
         points = load_points(seq.frame(frame_id).velodyne)
         index = prepare_frame(points).index
         rows = click_each(index, points, refs)
         outcomes += rows
         proposals = propose(index)
+        well_seen = [p.box for p in proposals if p.score >= 0.5 and p.label in VEHICLES
+                     and p.points >= index.config.heading_prior_points]
+        known_rows = click_each(index, points, refs, well_seen)
+        known += known_rows
         pairs = matched([p.box for p in proposals], [b for _, b in refs])
         found += len(pairs)
         total += len(refs)
@@ -64,6 +68,10 @@ def main() -> None:
           f"= {good / len(vehicles):.2f} (target 0.80); trucks refused {refused_trucks} (target 0); "
           f"class right {right}/{len(vehicles)} = {right / len(vehicles):.2f} (target 0.90); mean BEV "
           f"{np.mean([r.bev for r in vehicles]):.3f}")
+    cars = [r for r in known if r.label in VEHICLES]
+    print(f"  the same, the frame's sure vehicle proposals of 40 points or more known (a sparser cluster takes "
+          f"the way they run): at BEV >= 0.7 {sum(r.bev >= 0.7 for r in cars)}/{len(cars)}, class right "
+          f"{sum(r.shape_class == r.label for r in cars)}/{len(cars)}, mean BEV {np.mean([r.bev for r in cars]):.3f}")
     print(f"  proposals, points alone: recall {found}/{total} = {found / total:.2f} (target 0.85); precision of "
           f"score >= 0.5 in the camera's view within 40 m: {sure_ok}/{sure} = {sure_ok / max(sure, 1):.2f}")
 

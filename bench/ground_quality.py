@@ -1,6 +1,6 @@
 """Ground removal quality: why the defaults are what they are.
 
-    python bench/ground_quality.py
+    python bench/ground_quality.py [--frames N]
 
 Real KITTI object frames: share of label-box points more than 0.3 m above the box
 bottom kept as non-ground (must be >= 98 %), share of the scan called ground, and
@@ -13,10 +13,11 @@ reference boxes (tests/fixtures/raw_reference) holding 10 points or more.
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import replace
 
 import numpy as np
-from common import real_frames
+from common import frames_argument, labelled_frames
 
 from latte.dataset import load_calibration, load_points
 from latte.ground import SEED_GROUND_CONFIG, GroundConfig, segment_ground
@@ -36,12 +37,14 @@ CONFIGS = {
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    frames_argument(parser)
+    args = parser.parse_args()
     frames = []
-    for _, ref in real_frames():
-        if ref.label is not None:
-            calib = load_calibration(ref)
-            boxes = [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare]
-            frames.append((load_points(ref.velodyne), boxes))
+    for _, ref in labelled_frames(args.frames):  # held in memory: keep N to a few hundred
+        calib = load_calibration(ref)
+        boxes = [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare]
+        frames.append((load_points(ref.velodyne), boxes))
     scenes = [make_scene(seed) for seed in range(6)]
     print(f"{'config':<30}{'kept>0.3m':>10}{'ground':>8}{'|plane-bottom|':>16}{'synthetic F1':>14}")
     for name, config in CONFIGS.items():

@@ -1,6 +1,6 @@
 """One-click quality on the real KITTI object labels (and on synthetic truth).
 
-    python bench/oneclick_quality.py [--verbose]
+    python bench/oneclick_quality.py [--verbose] [--frames N]
 
 Protocol (the foundation issue's): for each label box, click the non-ground point
 nearest its centre; compare the fitted box with the label converted to the LiDAR
@@ -12,23 +12,26 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from common import real_frames
+from common import frames_argument, labelled_frames
 
 from latte.dataset import load_calibration, load_points
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
-from latte.oneclick import NoObjectError, one_click
+from latte.oneclick import NoObjectError, one_click, propose
 from latte.reference import heading_error
 from latte.synthetic import make_scene
 
 
-def _evaluate(index, boxes_by_class, verbose: bool, where: str) -> dict[str, list[tuple[float, float]]]:
+def _evaluate(index, boxes_by_class, verbose: bool, where: str, known=None) -> dict[str, list[tuple[float, float]]]:
+    """``known``: the frame's vehicle boxes an annotator has (the sure proposals), those touching the
+    clicked label's left out: one-click's neighbours (a sparse car takes their heading)."""
     rows: dict[str, list[tuple[float, float]]] = {}
     for key, box, n in boxes_by_class:
         click = index.object_xyz[np.argmin(np.linalg.norm(index.object_xyz - np.asarray(box.center), axis=1))]
+        neighbours = [b for b in known if bev_iou(b, box) == 0] if known is not None else ()
         try:
-            fitted = one_click(index, click).box
+            fitted = one_click(index, click, neighbours=neighbours).box
             scores = (bev_iou(fitted, box), iou_3d(fitted, box), heading_error(fitted.yaw, box.yaw))
             note = f"size {np.round(fitted.size, 2)} yaw {fitted.yaw:+.2f}"
         except NoObjectError as exc:
@@ -52,11 +55,11 @@ def _print(title: str, rows: dict[str, list[tuple[float, float]]]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--verbose", action="store_true", help="print every box")
+    frames_argument(parser)
     args = parser.parse_args()
     rows: dict[str, list] = {}
-    for seq, ref in real_frames():
-        if ref.label is None:
-            continue
+    known_rows: dict[str, list] = {}
+    for seq, ref in labelled_frames(args.frames):
         points = load_points(ref.velodyne)
         calib = load_calibration(ref)
         index = prepare_frame(points).index
@@ -70,9 +73,15 @@ def main() -> None:
             boxes.append((key, box, n))
         for key, scores in _evaluate(index, boxes, args.verbose, f"{seq.id}/{ref.frame_id}").items():
             rows.setdefault(key, []).extend(scores)
+        sure = [p.box for p in propose(index) if p.score >= 0.5 and p.label in ("Car", "Van", "Truck")
+                and p.points >= index.config.heading_prior_points]
+        for key, scores in _evaluate(index, boxes, False, "", sure).items():
+            known_rows.setdefault(key, []).extend(scores)
     if rows:
         _print("one-click on real KITTI object labels (issue 13's targets, Cars >= 50 pts: BEV 0.82, 3D 0.70, "
                ">= 85 % at BEV 0.7, >= 90 % heading within 15 deg; Pedestrian and Cyclist BEV 0.65)", rows)
+        _print("  the same, the frame's sure vehicle proposals (score >= 0.5, 40 points or more) known: a cluster "
+               "of fewer than 40 points takes the way they run where they agree", known_rows)
     syn: dict[str, list] = {}
     for seed in range(6):
         scene = make_scene(seed)

@@ -52,15 +52,19 @@ def heading_error(a: float, b: float) -> float:
     return math.degrees(min(d, math.pi - d))
 
 
-def click_each(index, points: np.ndarray, references: list[tuple[str, Box3D]]) -> list[ClickOutcome]:
-    """One-click every reference box at the non-ground point nearest its centre."""
+def click_each(index, points: np.ndarray, references: list[tuple[str, Box3D]],
+               known: list[Box3D] | None = None) -> list[ClickOutcome]:
+    """One-click every reference box at the non-ground point nearest its centre.  ``known``: the
+    frame's vehicle boxes an annotator has (its sure proposals), one-click's neighbours, those
+    touching the clicked reference box left out."""
     out = []
     xyz = index.object_xyz
     for label, box in references:
         n = int(np.count_nonzero(box.contains(points)))
         click = xyz[np.argmin(np.linalg.norm(xyz - np.asarray(box.center), axis=1))]
+        neighbours = [b for b in known if bev_iou(b, box) == 0] if known is not None else ()
         try:
-            result = one_click(index, click)
+            result = one_click(index, click, neighbours=neighbours)
         except NoObjectError as exc:
             out.append(ClickOutcome(label, n, 0.0, 0.0, 90.0, None, str(exc)))
             continue

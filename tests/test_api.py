@@ -65,6 +65,25 @@ def test_oneclick_on_a_car_matches_its_truth(client, synthetic_root):
     assert set(wire.ids(body["point_indices"]).tolist()) <= set(np.flatnonzero(ids == car["id"]).tolist())
 
 
+def test_the_vehicles_the_page_has_tell_one_click_the_traffic_s_way():
+    """Of the frame's boxes sent with a click, the vehicles the annotator made or verified, and the
+    proposals scored 0.5 or more, are one-click's neighbours; unsure proposals, people, boxes with
+    a score that is no number and a box holding the clicked point are not."""
+    from app.api.frame_data import known_vehicles
+    from latte.annotation import parse_boxes
+
+    def box(i, x, label="Car", source="manual", verified=False, score=None):
+        attributes = {} if score is None else {"score": score}
+        return {"id": f"b{i}", "center": [x, 4.0, -0.9], "size": [4.0, 1.7, 1.5], "yaw": 0.1, "label": label,
+                "source": source, "verified": verified, "attributes": attributes}
+
+    boxes = parse_boxes([box(0, 10.0), box(1, 20.0, "Pedestrian"), box(2, 30.0, source="auto", score=0.3),
+                         box(3, 40.0, source="auto", score=0.8), box(4, 50.0, source="auto", score=0.3, verified=True),
+                         box(5, 60.0, source="auto", score="high"), box(6, 70.0, "Truck")])
+    known = known_vehicles(boxes, [70.5, 4.2, -0.5])
+    assert [b.center[0] for b in known] == [10.0, 40.0, 50.0]
+
+
 def test_oneclick_on_empty_space_is_422(client):
     r = client.post(f"{BASE}/oneclick", json={"point": [0.0, 0.0, 40.0]})
     assert r.status_code == 422 and r.get_json()["error"] == "no_object"

@@ -6,6 +6,7 @@ from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, fit_yaw, one_click
+from latte.reference import heading_error
 from latte.synthetic import make_scene
 
 
@@ -329,6 +330,52 @@ def test_a_roof_beyond_its_rear_window_is_a_car_s_not_a_pedestrian(kitti_data):
     index = _index(load_points(seq.frame("0000000010").velodyne))
     result = one_click(index, _click_near_centre(index, car))
     assert result.shape_class == "Car" and bev_iou(result.box, car) >= 0.7, result.box
+
+
+def test_the_traffic_heading_is_the_way_the_vehicles_around_agree_on():
+    """Boxes within reach that agree (modulo 180 degrees: 178 and 2 are one way) give their way;
+    boxes that disagree (a crossing) or none near give none."""
+    from latte.oneclick.config import OneClickConfig
+    from latte.oneclick.heading import traffic_heading
+
+    config = OneClickConfig()
+    car = lambda x, y, deg: Box3D((x, y, 0.0), (4.0, 1.7, 1.5), np.radians(deg))  # noqa: E731
+    at = np.array([20.0, 0.0])
+    way = traffic_heading([car(10, 3, 178), car(25, -3, 2), car(30, 3, 181)], at, config)
+    assert way is not None and heading_error(way, 0.0) <= 1.5
+    assert traffic_heading([car(10, 3, 30)], at, config) == pytest.approx(np.radians(30))  # one is enough
+    assert traffic_heading([car(10, 3, 0), car(25, -3, 90)], at, config) is None  # a crossing
+    assert heading_error(traffic_heading([car(10, 3, 0), car(25, -3, 15)], at, config), np.radians(7.5)) < 0.1
+    assert traffic_heading([car(10, 3, 0), car(25, -3, 30)], at, config) is None  # 15 degrees each way off
+    assert traffic_heading([car(80, 3, 0)], at, config) is None  # out of reach
+    assert traffic_heading([], at, config) is None
+
+
+def test_a_car_of_eight_roof_points_runs_the_way_the_traffic_does(kitti_data):
+    """Raw frame 20's car 34 m ahead shows 8 roof points over the white car before it: no face to
+    read a heading from, it was boxed 89 degrees off.  With the frame's sure vehicle proposals known
+    (what "propose all" gives, all but its own), it runs the way they do."""
+    from latte.oneclick import propose
+    from latte.reference import RAW_REFERENCE, reference_frames
+
+    seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
+    refs = reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json")["0000000020"]
+    points = load_points(seq.frame("0000000020").velodyne)
+    far = next(b for label, b in refs if label == "Car" and np.count_nonzero(b.contains(points)) < 10)
+    index = _index(points)
+    known = [p.box for p in propose(index) if p.label in ("Car", "Van", "Truck") and p.score >= 0.5
+             and p.points >= index.config.heading_prior_points and bev_iou(p.box, far) == 0]
+    assert len(known) >= 5
+    click = _click_near_centre(index, far)
+    alone = one_click(index, click).box
+    assert heading_error(alone.yaw, far.yaw) > 45  # nothing to read it from
+    among = one_click(index, click, neighbours=known).box
+    assert heading_error(among.yaw, far.yaw) <= 15 and bev_iou(among, far) >= 0.7, among
+    # A well-seen car keeps its own heading among them: the prior is for sparse clusters only
+    dense = next(b for label, b in refs if label == "Car" and np.count_nonzero(b.contains(points)) > 1000)
+    mine = one_click(index, _click_near_centre(index, dense)).box
+    turned = [Box3D(b.center, b.size, b.yaw + 0.5) for b in known]
+    assert one_click(index, _click_near_centre(index, dense), neighbours=turned).box == mine
 
 
 def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():

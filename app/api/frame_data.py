@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import uuid
 
+import numpy as np
 from flask import Blueprint, Response, jsonify, request, send_file
 
 from app.api.fusion import clicked_instance_of, frame_fusion_or_none
@@ -83,7 +84,8 @@ def oneclick(seq: str, frame: str):
     "fusion"); without one either, the size class the box was fitted with is proposed
     (``attributes.proposal`` "size", unverified).  ``boxes``: the frame's boxes as the page
     has them; a new box overlapping one of them (BEV IoU > 0.5) answers ``duplicate_of``
-    its id and no box.  In a sequence a new box has a track id of its own already.  422
+    its id and no box, and their vehicles tell a sparse cluster the way the traffic runs
+    (:func:`known_vehicles`).  In a sequence a new box has a track id of its own already.  422
     when no object is there, with ``place``: a box of a plausible class standing on the
     ground at the click, for the page to offer.
     """
@@ -103,7 +105,8 @@ def oneclick(seq: str, frame: str):
     prepared = state.frames.get(ref).frame
     try:
         result = one_click(prepared.index, point, label=label, hint=camera,
-                           keep=instance.keep if instance is not None else None)
+                           keep=instance.keep if instance is not None else None,
+                           neighbours=known_vehicles(existing, point))
     except NoObjectError as exc:
         guess, placed = refused_click_offer(prepared.index, point[:2], label or camera, exc.oversized)
         box = _new_box(seq, placed, guess, "manual")
@@ -118,6 +121,28 @@ def oneclick(seq: str, frame: str):
         "label": label,
         "duplicate_of": duplicate.id if duplicate else None,
     })
+
+
+KNOWN_SCORE = 0.5  # an unverified proposal scored this much counts as a vehicle the frame knows
+
+
+def known_vehicles(boxes: list[BoxAnnotation], point) -> list:
+    """The vehicle boxes of ``boxes`` one-click may take the traffic's way from: made or verified by
+    the annotator, or proposed with a score of ``KNOWN_SCORE`` at least; not one holding the
+    clicked ``point`` (a box of the object clicked again says nothing new of it)."""
+    out = []
+    click = np.asarray(point, dtype=np.float64).reshape(1, 3)
+    for b in boxes:
+        if b.label not in ("Car", "Van", "Truck"):
+            continue
+        score = b.attributes.get("score")
+        sure = isinstance(score, (int, float)) and not isinstance(score, bool) and score >= KNOWN_SCORE
+        if not b.verified and b.source == "auto" and not sure:
+            continue
+        if bool(b.box.contains(click, margin=0.5)[0]):
+            continue
+        out.append(b.box)
+    return out
 
 
 def _new_box(seq: str, box, label: str | None, source: str, attributes: dict | None = None) -> BoxAnnotation:

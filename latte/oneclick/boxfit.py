@@ -272,6 +272,13 @@ def _hidden_below(rays, axes: np.ndarray, lo: np.ndarray, hi: np.ndarray, ground
     return _view(rays.rays_at(axes, lo, hi, z_lo, z_hi, config.see_through_beyond), config) == "hidden"
 
 
+def stood_on_ground(xyz: np.ndarray, box: Box3D, config: OneClickConfig = DEFAULT_CONFIG) -> bool:
+    """Whether :func:`fit_box` stood (N, 3) points on the ground because something nearer hides what is
+    under them (see :func:`_hidden_below`): their lowest is higher over the box's bottom than a
+    bottom reaches down on its own (``ground_gap``; the centimetre keeps that reach's rounding out)."""
+    return float(xyz[:, 2].min()) - box.bottom_z > config.ground_gap + 0.01
+
+
 def _view(counts: tuple[int, int, int], config: OneClickConfig) -> str | None:
     """What a region's ``(through, hidden, stopped)`` ray counts (``FrameIndex.rays_at``) say of it:
     "empty" where most rays (``see_through_min`` at least) went through it, "hidden" where most ended
@@ -332,6 +339,7 @@ def fit_box(
     top_elevation: float | None = None,
     rays=None,
     near_yaw: tuple[float, float] | None = None,
+    along_yaw: float | None = None,
 ) -> tuple[Box3D, str | None]:
     """Fit an oriented box to (N, 3) cluster points; return it and the class whose prior shaped it.
 
@@ -343,8 +351,14 @@ def fit_box(
     ``rays_at``, the sensor at the origin); with them a side shorter than the prior grows where
     the sensor did not see through, or where something nearer hides it (see :func:`_growth_share`),
     not always away from the sensor.  ``near_yaw`` (yaw, within), radians: the heading is searched
-    only within ``within`` of ``yaw`` (a tracked object's, modulo pi/2).
+    only within ``within`` of ``yaw`` (a tracked object's, modulo pi/2).  ``along_yaw`` (rad, modulo
+    pi): the way the traffic around runs (:func:`~latte.oneclick.heading.traffic_heading`), for a
+    cluster too sparse to show its heading: it is searched within ``config.heading_within`` of
+    that way, and a vehicle's length runs along it.
     """
+    tracked = near_yaw is not None
+    if along_yaw is not None and not tracked:
+        near_yaw = (along_yaw, config.heading_within)
     xy = xyz[:, :2]
     sample = xy[:: max(1, -(-len(xy) // config.yaw_points))]  # the heading needs no more points than this
     if config.yaw_criterion == "both":
@@ -383,7 +397,7 @@ def fit_box(
         # A cab and a cargo body apart, tall over most of the footprint (not a car merged with a
         # fence): a light truck, seen whole (both parts), so its own size.
         shape, prior = "Truck", None
-    if shape in config.keeps_footprint and len(xyz) >= config.footprint_min_points and near_yaw is None \
+    if shape in config.keeps_footprint and len(xyz) >= config.footprint_min_points and not tracked \
             and _on_faces(c, lo, hi, config.person_face) < config.person_faces_share:
         # A person's points are a body's, not a box's faces (legs in a stride, shoulders, arms):
         # the box runs along their principal axis, which no L-shape reads.
@@ -396,10 +410,15 @@ def fit_box(
     if prior is not None and extent.max() <= prior[1] + config.one_face_margin \
             and prior[0] > prior[1] + config.one_face_margin:
         # Only one face's worth is seen (a car from behind or in front): which axis
-        # is the length cannot be told from the points, and the face seen is the
-        # one across the line of sight, so the length runs along it.
-        centre_dir = (lo + hi) / 2 - s
-        long_axis = int(np.argmax(np.abs(centre_dir)))
+        # is the length cannot be told from the points.  Among traffic it runs the
+        # traffic's way; else the face seen is the one across the line of sight, so
+        # the length runs along that.
+        if along_yaw is not None:
+            off = abs((theta - along_yaw + math.pi / 2) % math.pi - math.pi / 2)
+            long_axis = 0 if off <= math.pi / 4 else 1
+        else:
+            centre_dir = (lo + hi) / 2 - s
+            long_axis = int(np.argmax(np.abs(centre_dir)))
     if shape in config.mirror_classes:
         lo, hi = _without_mirrors(c, xyz[:, 2] - bottom, lo, hi, 1 - long_axis, config)
         extent = hi - lo

@@ -53,6 +53,15 @@ class OneClickConfig:
     # (yaw, within) rad: only the headings within `within` of `yaw` (mod pi) are tried; set by the
     # re-fit of a tracked object, which turns no further than that
     window_heading: tuple[float, float] | None = None
+    # A cluster of fewer than heading_prior_points points shows no heading to read: where the frame's vehicle
+    # boxes within heading_reach (m) of it, heading_min_boxes at least, share a direction (their spread at most
+    # heading_spread rad, see heading.traffic_heading), its heading is searched within heading_within (rad) of
+    # that direction and its length runs along it
+    heading_prior_points: int = 40
+    heading_reach: float = 30.0
+    heading_min_boxes: int = 1
+    heading_spread: float = 0.17  # 10 degrees
+    heading_within: float = 0.26  # 15 degrees
     pick_radius: float = 0.6  # m: the click must be this close to a point
     snap_radius: float = 2.5  # m: a click on a stray point joins the nearest core point this close
     max_restarts: int = 4  # clusters too small to be objects tried before giving up

@@ -6,15 +6,17 @@ with clutter, a much smaller one is a sparse view (see :mod:`latte.oneclick.wind
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from latte.geometry import Box3D
 from latte.oneclick.backdrop import before_backdrop
-from latte.oneclick.boxfit import fit_box, reaches_top_beam
+from latte.oneclick.boxfit import fit_box, reaches_top_beam, stood_on_ground
 from latte.oneclick.cluster import grow_cluster, smaller_than_any_object
 from latte.oneclick.config import NoObjectError, OneClickConfig
+from latte.oneclick.heading import traffic_heading
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.window import best_window
 
@@ -32,7 +34,8 @@ class OneClickResult:
 
 
 def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
-              keep: np.ndarray | None = None, hint: str | None = None) -> OneClickResult:
+              keep: np.ndarray | None = None, hint: str | None = None,
+              neighbours: Sequence[Box3D] = ()) -> OneClickResult:
     """Fit a box to the object under a clicked LiDAR-frame point (3,), with the index's config.
 
     ``label`` forces that class's size prior.  ``keep`` (N,) bool over the frame's points:
@@ -43,13 +46,15 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
     vehicles the points choose, otherwise the hint's prior shapes the box.  Raises
     :class:`NoObjectError` with a readable reason when there is no object: the click is far
     from every point, on the ground, on a lone point, or on something lower or smaller than
-    any object class (a kerb, ground residue, a post).
+    any object class (a kerb, ground residue, a post).  ``neighbours``: the frame's vehicle boxes
+    known so far (the annotator's, or proposals): a cluster too sparse to show its heading takes
+    the way they run where they agree (:func:`~latte.oneclick.heading.traffic_heading`).
     """
     if hint is not None and label is None:
-        result = one_click(index, click, keep=keep)
+        result = one_click(index, click, keep=keep, neighbours=neighbours)
         if hint in VEHICLE_CLASSES and result.shape_class in VEHICLE_CLASSES:
             return result
-        return one_click(index, click, label=hint, keep=keep)
+        return one_click(index, click, label=hint, keep=keep, neighbours=neighbours)
     config = index.config
     click = np.asarray(click, dtype=np.float64).reshape(3)
     if len(index.points) == 0:
@@ -72,12 +77,16 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         front = index.points[:, :2] @ backdrop[0] < backdrop[1]
         keep = front if keep is None else front & np.asarray(keep, dtype=bool)
     _refuse_clutter(index, members, config)
-    box, shape, observed = _fit_members(index, members, config, label)
+    traffic = traffic_heading(neighbours, index.object_xyz[members, :2].mean(axis=0), config) if neighbours else None
+    if traffic is not None and len(members) < config.heading_prior_points:
+        # The footprint searches of a sparse view look the traffic's way too
+        config = replace(config, window_heading=(traffic, config.heading_within))
+    box, shape, observed = _fit_members(index, members, config, label, traffic)
     prior = config.size_priors.get(shape) if shape in config.vehicles else None
     # A person's size stood on the ground because something nearer hides what is under it: a
     # pedestrian behind a parked car, or a vehicle's roof beyond its own rear window (glass returns
     # nothing), hidden by its own rear.
-    stood = shape in PEOPLE and float(index.object_xyz[members, 2].min()) - box.bottom_z > config.ground_gap + 0.01
+    stood = shape in PEOPLE and stood_on_ground(index.object_xyz[members], box, config)
     if prior is None and label is None and (len(members) < config.few_points or stood):
         # A handful of points (a far roof, a rear seen through a gap) tells no class, nor a person's
         # top stood on the ground: look for the rest of a vehicle around it, as for a sparse view,
@@ -95,7 +104,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
                                                    config)])
         if config.min_points <= np.count_nonzero(inside) < len(members):
             members = members[inside]
-            box, shape, observed = _fit_members(index, members, config, label)
+            box, shape, observed = _fit_members(index, members, config, label, traffic)
     elif prior is not None and (observed[0] < config.sparse_ratio * prior[0] or shape not in config.vehicles):
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters.  Pool the points around it and keep the best footprint.
@@ -104,7 +113,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         inside = best_window(index.object_xyz[pool], index.object_xyz[seed], prior[:2], config)
         gathered = np.union1d(members, pool[inside])
         if len(gathered) > len(members):
-            fit = _fit_members(index, gathered, config, label)
+            fit = _fit_members(index, gathered, config, label, traffic)
             if not stood or fit[1] in config.vehicles:  # a person's top stays one unless a vehicle's roof
                 members, (box, shape, observed) = gathered, fit
     if shape in (None, "Truck") and label in (None, "Truck") and box.size[0] >= config.truck_length[0]:
@@ -113,7 +122,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         # they are a truck.
         joined = _in_line(index, members, box, config, keep)
         if len(joined) > len(members):
-            fit = _fit_members(index, joined, config, label)
+            fit = _fit_members(index, joined, config, label, traffic)
             if fit[1] == "Truck":
                 members, (box, shape, observed) = joined, fit
     if shape is None and box.size[0] > config.truck_length[1]:
@@ -203,12 +212,15 @@ def _refuse_clutter(index: FrameIndex, members: np.ndarray, config: OneClickConf
 
 
 def _fit_members(
-    index: FrameIndex, members: np.ndarray, config: OneClickConfig, label: str | None
+    index: FrameIndex, members: np.ndarray, config: OneClickConfig, label: str | None, traffic: float | None = None
 ) -> tuple[Box3D, str | None, tuple[float, float]]:
+    """The box of the cluster ``members``, the class that shaped it and the footprint its points span;
+    too sparse to show a heading, it runs the ``traffic``'s way where that is known."""
     xyz = index.object_xyz[members]
     ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
+    along = traffic if traffic is not None and len(members) < config.heading_prior_points else None
     box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation,
-                         rays=index)
+                         rays=index, along_yaw=along)
     local = box.to_local(xyz)
     observed = np.ptp(local[:, :2], axis=0)
     return box, shape, (float(observed[0]), float(observed[1]))

@@ -19,8 +19,9 @@ from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D, bev_iou, within
 from latte.oneclick.backdrop import backdrop_line, before_backdrop
-from latte.oneclick.boxfit import cell_tops, fit_box, reaches_top_beam
+from latte.oneclick.boxfit import cell_tops, fit_box, reaches_top_beam, stood_on_ground
 from latte.oneclick.config import NoObjectError
+from latte.oneclick.heading import traffic_heading
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.policy import VEHICLE_CLASSES, one_click
 
@@ -49,6 +50,7 @@ class ProposalConfig:
     # A proposal scored lower is no object (a bush, a kerb stone, a piece of a wall: 70 of the 105
     # false proposals in the real frames' camera view, against 2 of the 34 right ones, cars of 16-18 points)
     min_score: float = 0.02
+    known_score: float = 0.5  # well-seen vehicles scored this much tell sparse groups the traffic's way
     overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object,
     #                           and so is one overlapping a bigger group's (more points) shape proposal,
     part_share: float = 0.5  # or one with this share of its points in such a proposal's box grown by
@@ -102,10 +104,13 @@ class Proposal:
     points: int
 
 
-def _fit(index: FrameIndex, positions: np.ndarray, label: str | None) -> tuple[Box3D, str | None]:
+def _fit(index: FrameIndex, positions: np.ndarray, label: str | None,
+         traffic: float | None = None) -> tuple[Box3D, str | None]:
     xyz = index.object_xyz[positions]
     ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
-    return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index)
+    along = traffic if len(positions) < index.config.heading_prior_points else None
+    return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index,
+                   along_yaw=along)
 
 
 def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig,
@@ -291,44 +296,58 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
     shaped: list[tuple[Proposal, np.ndarray]] = []  # shape proposals and their points, kept below
     order = np.argsort(groups, kind="stable")
     bounds = np.searchsorted(groups[order], np.arange(count + 1))
-    for g in range(count):
-        members = order[bounds[g]:bounds[g + 1]]
-        if len(members) < config.min_points or has_instance[g]:
-            continue
+
+    def shape_proposal(members: np.ndarray, known: list[Box3D]) -> tuple[Proposal, np.ndarray] | None:
+        """The shape proposal of a group (positions in ``usable``), or None; a sparse group's heading
+        runs the way the ``known`` vehicles around it do, where they agree."""
         if camera and seen[members].mean() >= 0.5:
-            continue  # the camera sees it and found no object there
+            return None  # the camera sees it and found no object there
         positions = usable[members]
         if np.ptp(xyz[positions, :2], axis=0).max() > config.max_extent:
-            continue
-        fitted = _classed(index, positions, config)
+            return None
+        fitted = _classed(index, positions, config, known)
         if fitted is None or fitted[1] == "Truck":
             # No class's shape, longer than its class can be (a wall or a hedge row as high as a
             # car), or a truck's: or an object and the fence just behind it, which the grid joined.
             front = _before_backdrop(index, positions, config)
-            split = _classed(index, front, config) if front is not None else None
+            split = _classed(index, front, config, known) if front is not None else None
             if split is not None:
                 fitted, positions = split, front
         if fitted is None:
-            continue
+            return None
         box, label = fitted
         if any(bev_iou(box, p.box) > config.overlap_iou for p in out):
-            continue  # the camera's object
+            return None  # the camera's object
         confidence = min(1.0, len(positions) / config.full_points)
         # A truck's body is as varied as its load (a tanker's round tank keeps its points off the
         # box's faces): there a surface as smooth as a vehicle's panels counts as solid too (and
         # its smoothness then counts twice, as solid and as smooth).
         smooth_solid = label in config.smooth_is_solid
         smooth = _smooth(xyz[positions], config) if smooth_solid else 1.0
-        # Standing on the ground though its points start higher than a box's bottom reaches down on
-        # its own (ground_gap; the centimetre keeps that reach's rounding out): boxfit._hidden_below
-        hidden = float(xyz[positions, 2].min()) - box.bottom_z > index.config.ground_gap + 0.01
+        hidden = stood_on_ground(xyz[positions], box, index.config)  # its lower part hidden by something nearer
         score = _shape_score(box, xyz[positions], label, priors, config, smooth if smooth_solid else 0.0, hidden) \
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
             * _free_space(index, box, xyz[positions], config) \
             * (config.small_shape if label in config.people else 1.0)
         if score > 0:
             score *= smooth if smooth_solid else _smooth(xyz[positions], config)
-        shaped.append((Proposal(box, label, score, "shape", len(positions)), xyz[positions]))
+        return Proposal(box, label, score, "shape", len(positions)), xyz[positions]
+
+    candidates = [order[bounds[g]:bounds[g + 1]] for g in range(count) if not has_instance[g]]
+    candidates = [m for m in candidates if len(m) >= config.min_points]
+    dense = index.config.heading_prior_points
+    # The well-seen groups first: the vehicles among them (and the camera's) tell the sparse ones
+    # the way the traffic runs (one-click's heading prior, see heading.traffic_heading).
+    for members in (m for m in candidates if len(m) >= dense):
+        made = shape_proposal(members, [])
+        if made is not None:
+            shaped.append(made)
+    known = [p.box for p in [*out, *(p for p, _ in shaped)]
+             if p.label in VEHICLE_CLASSES and p.score >= config.known_score and p.points >= dense]
+    for members in (m for m in candidates if len(m) < dense):
+        made = shape_proposal(members, known)
+        if made is not None:
+            shaped.append(made)
     # The biggest groups first: a piece the grid cut off a vehicle (its roof beyond a window's gap)
     # lies in that vehicle's box, and a box overlapping one already kept is the same object.
     for proposal, own in sorted(shaped, key=lambda item: -item[1].shape[0]):
@@ -343,11 +362,16 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
     return sorted((p for p in out if p.score >= config.min_score), key=lambda p: -p.score)  # masks' too
 
 
-def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -> tuple[Box3D, str] | None:
+def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig,
+             known: list[Box3D] = ()) -> tuple[Box3D, str] | None:
     """The box of a group of the frame's object points (positions (K,)) and the class its shape shows,
-    or None where it shows none (clutter) or is longer than that class can be."""
+    or None where it shows none (clutter) or is longer than that class can be.  ``known``: the
+    frame's well-seen vehicle boxes, whose way a sparse group's heading runs where they agree."""
     priors = index.config.size_priors
-    box, guessed = _fit(index, positions, None)
+    traffic = None
+    if known and len(positions) < index.config.heading_prior_points:
+        traffic = traffic_heading(known, index.object_xyz[positions, :2].mean(axis=0), index.config)
+    box, guessed = _fit(index, positions, None, traffic)
     xyz = index.object_xyz[positions]
     label = _shape_class(xyz, box, guessed, config, reaches_top_beam(xyz, index.top_elevation, index.config))
     if label is None or label not in priors:
@@ -359,9 +383,9 @@ def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig) -
         lo, hi = np.percentile(local[:, k], [config.truck_width_trim, 100 - config.truck_width_trim])
         body = (local[:, k] >= lo) & (local[:, k] <= hi)
         if guessed != "Truck":
-            box, _ = _fit(index, positions[body], "Truck")
+            box, _ = _fit(index, positions[body], "Truck", traffic)
         elif not body.all():  # one-click's own truck (a light one's cab and body seen whole keep their size)
-            trimmed, again = _fit(index, positions[body], None)
+            trimmed, again = _fit(index, positions[body], None, traffic)
             box = trimmed if again == "Truck" else box
     return None if _longer_than_class(box, priors[label], config) else (box, label)
 

@@ -267,7 +267,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
         return None
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
-                       index.ground_model, sized)
+                       index.ground_model, sized, road=index)
     # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
     # from the seed points' clusters nearest the prediction and keeps the box, of the track's
     # size, that holds the most of them.
