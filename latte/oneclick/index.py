@@ -49,14 +49,9 @@ class FrameIndex:
     """
 
     def __init__(
-        self, points: np.ndarray, ground: np.ndarray, ground_model: GroundModel, config: OneClickConfig | None = None,
-        road: FrameIndex | None = None,
+        self, points: np.ndarray, ground: np.ndarray, ground_model: GroundModel, config: OneClickConfig | None = None
     ):
-        """``road``: the whole frame's index, whose ground points give the road's height (``ground_under``)
-        to an index of a part of its object points (a tracked object's region)."""
         self.config = config or OneClickConfig()  # the one config of every click on this index
-        if road is not None:
-            self.__dict__["_ground_tree"] = road._ground_tree  # built once per frame, shared
         z_scale = self.config.z_scale
         self.points = points
         self.ground = ground

@@ -266,8 +266,10 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     if len(seeds) < config.min_points:
         return None
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
+    # (No ground points: its boxes stand on the ground planes.  Standing them on the frame's road, as
+    # one-click's, re-found 14 of raw's 16 vehicles at frame 29 instead of 15.)
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
-                       index.ground_model, sized, road=index)
+                       index.ground_model, sized)
     # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
     # from the seed points' clusters nearest the prediction and keeps the box, of the track's
     # size, that holds the most of them.
