@@ -6,8 +6,8 @@ Real KITTI object frames: share of label-box points more than 0.3 m above the bo
 bottom kept as non-ground (must be >= 98 %), share of the scan called ground, and
 how far the fitted plane passes from the labelled box bottoms.  Synthetic scenes:
 ground F1 against exact truth (must be >= 0.97).  Then the ground boxes stand on
-(``FrameIndex.ground_under``: the median of the ground points within 3 m, the plane
-where there are too few) against the planes, under the KITTI labels and the raw
+(``FrameIndex.ground_under``: the median of the ground points within a tenth of the
+range, 1 to 3 m, the plane where there are too few) against the planes, under the KITTI labels and the raw
 reference boxes (tests/fixtures/raw_reference) holding 10 points or more.
 """
 

@@ -285,9 +285,9 @@ def test_raw_reference_frames_dense_traffic(kitti_data):
 
 
 def test_the_ground_under_an_object_is_the_road_s_not_its_plane_s(kitti_data, kitti_object):
-    """A box's bottom stands on the median of the ground points within 3 m: the planes, one per
-    quarter of a range ring, miss the road under far traffic (raw frame 20's van at 35 m by 0.42 m,
-    which made it 1.57 m tall: a car).  Bottoms against the raw reference's (mean error 0.085 m with
+    """A box's bottom stands on the median of the ground points within a tenth of its range (1-3 m):
+    the planes, one per quarter of a range ring, miss the road under far traffic (raw frame 20's van
+    at 35 m by 0.42 m, which made it 1.57 m tall: a car).  Bottoms against the raw reference's (mean error 0.085 m with
     the planes) and KITTI's labels (0.068 m); where no ground points are near, the plane answers."""
     from latte.reference import RAW_REFERENCE, reference_frames
 

@@ -46,7 +46,8 @@ def test_a_placed_box_stands_on_the_ground_model_with_the_prior_height(synthetic
         place_box(model, (5.0, 0.0), "Car", size_lw=(0.0, 1.0))
     # With the frame's index the box stands on the ground points around it, the road under it
     index = prepare_frame(points).index
-    road = points[index.ground & (np.hypot(points[:, 0] - 12.0, points[:, 1] + 3.0) <= 3.0), 2]
+    reach = max(1.0, 0.1 * np.hypot(12.0, -3.0))  # a tenth of the range, 1 m at least
+    road = points[index.ground & (np.hypot(points[:, 0] - 12.0, points[:, 1] + 3.0) <= reach), 2]
     assert len(road) >= 10
     assert place_box(index, (12.0, -3.0), "Car").bottom_z == pytest.approx(float(np.median(road)), abs=1e-6)
 

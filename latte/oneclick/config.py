@@ -154,10 +154,10 @@ class OneClickConfig:
     mirror_inset: float = 0.6
     # Box completion (fit_box):
     ground_gap: float = 0.6  # m: a box's bottom reaches down to the ground from at most this above it
-    # The ground under an object is the median height of the frame's ground points within ground_radius (m)
-    # of it, where it has ground_min_points of them, else its ground plane's: the planes span a range ring's
-    # quarter and miss the road under far traffic by up to 0.4 m (raw reference bottoms: mean error 0.085 m
-    # -> 0.017; KITTI's labelled objects 0.068 -> 0.043)
+    # The ground under an object is the median height of the frame's ground points within a tenth of its
+    # range (1 m at least, ground_radius at most) of it, where it has ground_min_points of them, else its
+    # ground plane's: the planes span a range ring's quarter and miss the road under far traffic by up to
+    # 0.4 m (raw reference bottoms: mean error 0.085 m -> 0.021; KITTI's labelled objects 0.068 -> 0.043)
     ground_radius: float = 3.0
     ground_min_points: int = 10
     min_box_side: float = 0.05  # m: no box side is thinner

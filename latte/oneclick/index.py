@@ -77,11 +77,13 @@ class FrameIndex:
 
     def ground_under(self, xy: np.ndarray) -> float:
         """The ground's height (m) under a (2,) position: the median of the frame's ground points within
-        ``config.ground_radius`` of it where there are ``config.ground_min_points`` of them, else the
-        ground plane's.  The road under an object, not a plane fitted over a quarter of a range ring."""
+        ``config.ground_radius`` of it (a tenth of its range, 1 m at least: near the sensor the road is
+        dense) where there are ``config.ground_min_points`` of them, else the ground plane's.  The road
+        under an object, not a plane fitted over a quarter of a range ring."""
         xy = np.asarray(xy, dtype=np.float64).reshape(2)
         tree, z = self._ground_tree
-        near = tree.query_ball_point(xy, self.config.ground_radius) if tree.n else []
+        radius = min(self.config.ground_radius, max(1.0, 0.1 * float(np.hypot(xy[0], xy[1]))))
+        near = tree.query_ball_point(xy, radius, return_sorted=False) if tree.n else []
         if len(near) >= self.config.ground_min_points:
             return float(np.median(z[near]))
         return float(self.ground_model.ground_z(xy[None])[0])
