@@ -67,8 +67,8 @@ def test_oneclick_on_a_car_matches_its_truth(client, synthetic_root):
 
 def test_the_vehicles_the_page_has_tell_one_click_the_traffic_s_way():
     """Of the frame's boxes sent with a click, the vehicles the annotator made or verified, and the
-    proposals scored 0.5 or more, are one-click's neighbours; unsure proposals, people, boxes with
-    a score that is no number and a box holding the clicked point are not."""
+    proposals scored 0.5 or more, are one-click's neighbours; unsure proposals, unchecked tracked
+    boxes, people, boxes with a score that is no number and a box holding the clicked point are not."""
     from app.api.frame_data import known_vehicles
     from latte.annotation import parse_boxes
 
@@ -79,9 +79,11 @@ def test_the_vehicles_the_page_has_tell_one_click_the_traffic_s_way():
 
     boxes = parse_boxes([box(0, 10.0), box(1, 20.0, "Pedestrian"), box(2, 30.0, source="auto", score=0.3),
                          box(3, 40.0, source="auto", score=0.8), box(4, 50.0, source="auto", score=0.3, verified=True),
-                         box(5, 60.0, source="auto", score="high"), box(6, 70.0, "Truck")])
+                         box(5, 60.0, source="auto", score="high"), box(6, 70.0, "Truck"),
+                         box(7, 80.0, source="tracked", score=0.9), box(8, 90.0, source="oneclick"),
+                         box(9, 100.0, source="interpolated", verified=True)])
     known = known_vehicles(boxes, [70.5, 4.2, -0.5])
-    assert [b.center[0] for b in known] == [10.0, 40.0, 50.0]
+    assert [b.center[0] for b in known] == [10.0, 40.0, 50.0, 90.0, 100.0]
 
 
 def test_oneclick_on_empty_space_is_422(client):

@@ -333,8 +333,8 @@ def test_a_roof_beyond_its_rear_window_is_a_car_s_not_a_pedestrian(kitti_data):
 
 
 def test_the_traffic_heading_is_the_way_the_vehicles_around_agree_on():
-    """Boxes within reach that agree (modulo 180 degrees: 178 and 2 are one way) give their way;
-    boxes that disagree (a crossing) or none near give none."""
+    """Two boxes or more within reach that agree (modulo 180 degrees: 178 and 2 are one way) give their
+    way; boxes that disagree (a crossing), one alone or none near give none."""
     from latte.oneclick.config import OneClickConfig
     from latte.oneclick.heading import traffic_heading
 
@@ -343,7 +343,8 @@ def test_the_traffic_heading_is_the_way_the_vehicles_around_agree_on():
     at = np.array([20.0, 0.0])
     way = traffic_heading([car(10, 3, 178), car(25, -3, 2), car(30, 3, 181)], at, config)
     assert way is not None and heading_error(way, 0.0) <= 1.5
-    assert traffic_heading([car(10, 3, 30)], at, config) == pytest.approx(np.radians(30))  # one is enough
+    assert traffic_heading([car(10, 3, 30)], at, config) is None  # one alone may be turning into a side street
+    assert traffic_heading([car(10, 3, 30), car(14, 3, 30)], at, config) == pytest.approx(np.radians(30))
     assert traffic_heading([car(10, 3, 0), car(25, -3, 90)], at, config) is None  # a crossing
     assert heading_error(traffic_heading([car(10, 3, 0), car(25, -3, 15)], at, config), np.radians(7.5)) < 0.1
     assert traffic_heading([car(10, 3, 0), car(25, -3, 30)], at, config) is None  # 15 degrees each way off
@@ -376,6 +377,35 @@ def test_a_car_of_eight_roof_points_runs_the_way_the_traffic_does(kitti_data):
     mine = one_click(index, _click_near_centre(index, dense)).box
     turned = [Box3D(b.center, b.size, b.yaw + 0.5) for b in known]
     assert one_click(index, _click_near_centre(index, dense), neighbours=turned).box == mine
+
+
+@pytest.mark.parametrize("car, person", [((8.0, 3.0, 0.0), (9.0, 4.7)), ((10.0, 4.0, 0.0), (11.0, 5.7)),
+                                         ((12.0, 0.0, np.pi / 2), (13.6, 0.0))])
+def test_a_pedestrian_just_behind_a_parked_car_is_no_part_of_it(car, person):
+    """A pedestrian 1.6-1.8 m behind a parked car shows its top only (from 1.5 m up) and stands on the
+    ground, as a roof beyond its car's rear window does; pooled like a sparse view it takes the car in.
+    The car goes on no further than the person's points, away from the sensor, where a roof's car
+    does: it stays a pedestrian (these three were cars, BEV 0.03-0.05)."""
+    scene = _scene(("Car", *car, (4.2, 1.75, 1.5)), ("Pedestrian", *person, 0.3, (0.6, 0.55, 1.75)))
+    index = _index(scene.points)
+    result = one_click(index, _click_on(index, scene, 1))
+    assert result.shape_class == "Pedestrian" and bev_iou(result.box, scene.objects[1].box) >= 0.6, result.box
+
+
+@pytest.mark.parametrize("x", [35.0, 45.0])
+def test_people_keep_their_own_heading_among_traffic(x):
+    """A cyclist of 16-25 points riding along x between two cars parked across it: the traffic's way
+    (across) is no prior for people, asked for as a cyclist or guessed (it was turned 85-89 degrees
+    as a Cyclist, BEV 0.20-0.26)."""
+    scene = _scene(("Cyclist", x, 1.0, 0.0, (1.8, 0.6, 1.75)))
+    index = _index(scene.points)
+    across = [Box3D((x - 5, 8.0, -1.0), (4.2, 1.75, 1.5), np.pi / 2), Box3D((x + 3, -8.0, -1.0), (4.2, 1.75, 1.5),
+                                                                          -np.pi / 2)]
+    click = _click_on(index, scene, 0)
+    for label in ("Cyclist", None):
+        alone = one_click(index, click, label=label).box
+        assert one_click(index, click, label=label, neighbours=across).box == alone
+    assert heading_error(one_click(index, click, label="Cyclist", neighbours=across).box.yaw, 0.0) <= 15
 
 
 def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():

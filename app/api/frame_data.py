@@ -18,6 +18,8 @@ from latte.exchange import reference_boxes
 from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click, propose
+from latte.oneclick.policy import VEHICLE_CLASSES
+from latte.oneclick.proposals import ProposalConfig
 from latte.placement import place_box, refused_click_offer
 from latte.tracking.sequence import propagate_frames, track_through
 
@@ -123,21 +125,24 @@ def oneclick(seq: str, frame: str):
     })
 
 
-KNOWN_SCORE = 0.5  # an unverified proposal scored this much counts as a vehicle the frame knows
+KNOWN_SCORE = ProposalConfig().known_score  # an unverified proposal scored this much is a vehicle the frame knows
+BY_HAND = ("manual", "oneclick", "fusion")  # sources of boxes the annotator made
 
 
 def known_vehicles(boxes: list[BoxAnnotation], point) -> list:
-    """The vehicle boxes of ``boxes`` one-click may take the traffic's way from: made or verified by
-    the annotator, or proposed with a score of ``KNOWN_SCORE`` at least; not one holding the
-    clicked ``point`` (a box of the object clicked again says nothing new of it)."""
+    """The vehicle boxes of ``boxes`` one-click may take the traffic's way from: made (``BY_HAND``)
+    or verified by the annotator, or proposed with a score of ``KNOWN_SCORE`` at least (not tracked,
+    interpolated or imported ones nobody has checked); not one holding the clicked ``point`` (a box
+    of the object clicked again says nothing new of it)."""
     out = []
     click = np.asarray(point, dtype=np.float64).reshape(1, 3)
     for b in boxes:
-        if b.label not in ("Car", "Van", "Truck"):
+        if b.label not in VEHICLE_CLASSES:
             continue
         score = b.attributes.get("score")
-        sure = isinstance(score, (int, float)) and not isinstance(score, bool) and score >= KNOWN_SCORE
-        if not b.verified and b.source == "auto" and not sure:
+        sure = b.source == "auto" and isinstance(score, (int, float)) and not isinstance(score, bool) \
+            and score >= KNOWN_SCORE
+        if not (b.verified or b.source in BY_HAND or sure):
             continue
         if bool(b.box.contains(click, margin=0.5)[0]):
             continue
@@ -165,8 +170,8 @@ def _numbers(value, n: int, name: str) -> list[float]:
 def place(seq: str, frame: str):
     """``{center: [x, y], label, size?: [l, w], yaw?}`` -> ``{box}``: a box drawn by hand, unsaved.
 
-    It stands on the frame's ground model with the height of ``label``'s size prior;
-    without ``size`` the prior's footprint.  Source "manual".
+    It stands on the road under it (the frame's ground points around it) with the height of
+    ``label``'s size prior; without ``size`` the prior's footprint.  Source "manual".
     """
     state = get_state()
     ref = state.dataset.frame(seq, frame)

@@ -5,7 +5,7 @@ fit (Zhang et al., 2017), measured against the faces that look towards the senso
 LiDAR sees only an object's near side, so the far faces carry no points.  The
 footprint is the points' extent in that orientation; where it is shorter than the
 class's size prior, it is grown away from the sensor, keeping the visible faces where
-the points put them.  The height runs from the local ground plane to the highest point.
+the points put them.  The height runs from the ground under it to the highest point.
 """
 
 from __future__ import annotations
@@ -413,7 +413,7 @@ def fit_box(
         # is the length cannot be told from the points.  Among traffic it runs the
         # traffic's way; else the face seen is the one across the line of sight, so
         # the length runs along that.
-        if along_yaw is not None:
+        if along_yaw is not None and shape in ("Car", "Van", "Truck"):
             off = abs((theta - along_yaw + math.pi / 2) % math.pi - math.pi / 2)
             long_axis = 0 if off <= math.pi / 4 else 1
         else:

@@ -59,9 +59,11 @@ class OneClickConfig:
     # that direction and its length runs along it
     heading_prior_points: int = 40
     heading_reach: float = 30.0
-    heading_min_boxes: int = 1
+    heading_min_boxes: int = 2
     heading_spread: float = 0.17  # 10 degrees
     heading_within: float = 0.26  # 15 degrees
+    beyond_top: float = 0.5  # m: a vehicle pooled around a person-sized top stood on the ground goes on this
+    #                          far past it where the top is its roof (policy._reaches_beyond)
     pick_radius: float = 0.6  # m: the click must be this close to a point
     snap_radius: float = 2.5  # m: a click on a stray point joins the nearest core point this close
     max_restarts: int = 4  # clusters too small to be objects tried before giving up

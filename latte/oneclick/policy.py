@@ -77,7 +77,9 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         front = index.points[:, :2] @ backdrop[0] < backdrop[1]
         keep = front if keep is None else front & np.asarray(keep, dtype=bool)
     _refuse_clutter(index, members, config)
-    traffic = traffic_heading(neighbours, index.object_xyz[members, :2].mean(axis=0), config) if neighbours else None
+    traffic = None
+    if neighbours and label not in PEOPLE:  # people go their own ways
+        traffic = traffic_heading(neighbours, index.object_xyz[members, :2].mean(axis=0), config)
     if traffic is not None and len(members) < config.heading_prior_points:
         # The footprint searches of a sparse view look the traffic's way too
         config = replace(config, window_heading=(traffic, config.heading_within))
@@ -114,7 +116,7 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         gathered = np.union1d(members, pool[inside])
         if len(gathered) > len(members):
             fit = _fit_members(index, gathered, config, label, traffic)
-            if not stood or fit[1] in config.vehicles:  # a person's top stays one unless a vehicle's roof
+            if not stood or (fit[1] in config.vehicles and _reaches_beyond(index, gathered, members, config)):
                 members, (box, shape, observed) = gathered, fit
     if shape in (None, "Truck") and label in (None, "Truck") and box.size[0] >= config.truck_length[0]:
         # A long vehicle falls apart where its parts leave a gap (a tractor and its trailer): the
@@ -130,6 +132,15 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
             f"the cluster is {box.size[0]:.1f} m long, longer than any vehicle ({config.truck_length[1]:.0f} m): "
             "a wall, a hedge or a building, not an object", oversized=True)
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
+
+
+def _reaches_beyond(index: FrameIndex, gathered: np.ndarray, members: np.ndarray, config: OneClickConfig) -> bool:
+    """Whether the vehicle pooled around a person-sized top stood on the ground (``gathered``, holding
+    ``members``) goes on ``beyond_top`` m past it, away from the sensor: the top is then the middle of
+    that vehicle (a roof beyond its rear window, hidden below by its own rear), not a pedestrian
+    behind a parked car, which has nothing of the car beyond it."""
+    rng = index.object_range
+    return float(rng[gathered].max() - rng[members].max()) >= config.beyond_top
 
 
 def _without_backdrop(index: FrameIndex, members: np.ndarray, seed: int,
@@ -221,6 +232,8 @@ def _fit_members(
     along = traffic if traffic is not None and len(members) < config.heading_prior_points else None
     box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation,
                          rays=index, along_yaw=along)
+    if along is not None and shape in PEOPLE:  # people go their own ways: the traffic's is no prior
+        box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation, rays=index)
     local = box.to_local(xyz)
     observed = np.ptp(local[:, :2], axis=0)
     return box, shape, (float(observed[0]), float(observed[1]))

@@ -23,7 +23,7 @@ from latte.oneclick.boxfit import cell_tops, fit_box, reaches_top_beam, stood_on
 from latte.oneclick.config import NoObjectError
 from latte.oneclick.heading import traffic_heading
 from latte.oneclick.index import FrameIndex
-from latte.oneclick.policy import VEHICLE_CLASSES, one_click
+from latte.oneclick.policy import PEOPLE, VEHICLE_CLASSES, one_click
 
 
 @dataclass(frozen=True)
@@ -108,9 +108,12 @@ def _fit(index: FrameIndex, positions: np.ndarray, label: str | None,
          traffic: float | None = None) -> tuple[Box3D, str | None]:
     xyz = index.object_xyz[positions]
     ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
-    along = traffic if len(positions) < index.config.heading_prior_points else None
-    return fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index,
-                   along_yaw=along)
+    along = traffic if len(positions) < index.config.heading_prior_points and label not in PEOPLE else None
+    box, shape = fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index,
+                         along_yaw=along)
+    if along is not None and shape in PEOPLE:  # people go their own ways: the traffic's is no prior
+        box, shape = fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index)
+    return box, shape
 
 
 def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig,

@@ -266,8 +266,9 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     if len(seeds) < config.min_points:
         return None
     keep = near[:: max(1, -(-len(near) // config.max_refit_points))]
-    # (No ground points: its boxes stand on the ground planes.  Standing them on the frame's road, as
-    # one-click's, re-found 14 of raw's 16 vehicles at frame 29 instead of 15.)
+    # (No ground points: its boxes stand on the ground planes, as the quick re-fit's do.  Standing every
+    # re-fit on the frame's road, as one-click's boxes stand, re-found 14 of the raw drive's 16 vehicles
+    # at frame 29 instead of 15, and 7 of 9 reference boxes tracked 0 -> 20 instead of 8.)
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
                        index.ground_model, sized)
     # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
@@ -352,7 +353,7 @@ def _quick_refit(index: FrameIndex, predicted: Box3D, shape: str, sized: OneClic
             np.abs(coords[:, 1]) <= half[1]) & clear & (coords[:, 2] <= half[2])
         if np.count_nonzero(beyond) > max(config.quick_band_points, config.quick_band_share * len(members)):
             return None
-    ground_z = index.ground_under(members[:, :2].mean(axis=0))
+    ground_z = float(index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
     fitted, _ = fit_box(members, ground_z, sized, shape, top_elevation=index.top_elevation, rays=index,
                         near_yaw=(predicted.yaw, config.quick_turn))
     turn = abs(align_yaw(fitted.yaw, predicted.yaw) - predicted.yaw)
@@ -386,7 +387,7 @@ def _settle(index: FrameIndex, predicted: Box3D, fitted: Box3D, members: np.ndar
     # van's rear): where the prediction holds the object's points as well, it is the better place.
     # Not so a box placed around a top that stands over the object's middle (a rider whose bicycle
     # a parked car hides, see fit_box): it moves with its points, which any longer box holds.
-    ground_z = index.ground_under(members[:, :2].mean(axis=0))
+    ground_z = float(index.ground_model.ground_z(members[:, :2].mean(axis=0, keepdims=True))[0])
     centred = shows_top_only(shape, float(members[:, 2].min()), ground_z, config.oneclick)
     holds = not centred and _prediction_holds(predicted, fitted, members, config)
     # Seen once, the prediction is the old place; it stands only where the part of it the fit
