@@ -19,6 +19,7 @@ from latte.dataset import Dataset, load_calibration, load_points
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou
 from latte.oneclick import propose
+from latte.oneclick.proposals import well_seen
 from latte.reference import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
 
 SEQUENCE = "2011_09_26_drive_unknown_sync"
@@ -39,9 +40,7 @@ def main() -> None:
         rows = click_each(index, points, refs)
         outcomes += rows
         proposals = propose(index)
-        well_seen = [p.box for p in proposals if p.score >= 0.5 and p.label in VEHICLES
-                     and p.points >= index.config.heading_prior_points]
-        known_rows = click_each(index, points, refs, well_seen)
+        known_rows = click_each(index, points, refs, well_seen(proposals, index))
         known += known_rows
         pairs = matched([p.box for p in proposals], [b for _, b in refs])
         found += len(pairs)

@@ -19,6 +19,7 @@ from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, one_click, propose
+from latte.oneclick.proposals import well_seen
 from latte.reference import heading_error
 from latte.synthetic import make_scene
 
@@ -73,9 +74,7 @@ def main() -> None:
             boxes.append((key, box, n))
         for key, scores in _evaluate(index, boxes, args.verbose, f"{seq.id}/{ref.frame_id}").items():
             rows.setdefault(key, []).extend(scores)
-        sure = [p.box for p in propose(index) if p.score >= 0.5 and p.label in ("Car", "Van", "Truck")
-                and p.points >= index.config.heading_prior_points]
-        for key, scores in _evaluate(index, boxes, False, "", sure).items():
+        for key, scores in _evaluate(index, boxes, False, "", well_seen(propose(index), index)).items():
             known_rows.setdefault(key, []).extend(scores)
     if rows:
         _print("one-click on real KITTI object labels (issue 13's targets, Cars >= 50 pts: BEV 0.82, 3D 0.70, "

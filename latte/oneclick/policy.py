@@ -222,18 +222,27 @@ def _refuse_clutter(index: FrameIndex, members: np.ndarray, config: OneClickConf
                             "than any object")
 
 
+def fit_on_index(index: FrameIndex, xyz: np.ndarray, config: OneClickConfig, label: str | None,
+                 traffic: float | None = None) -> tuple[Box3D, str | None]:
+    """:func:`~latte.oneclick.boxfit.fit_box` of a cluster's (K, 3) points on the road under them and
+    with the frame's rays; fewer than ``heading_prior_points``, not a person's (asked for or fitted:
+    people go their own ways), they run the ``traffic``'s way where that is known."""
+    ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
+    along = traffic if len(xyz) < config.heading_prior_points and label not in PEOPLE else None
+    box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation, rays=index,
+                         along_yaw=along)
+    if along is not None and shape in PEOPLE:  # the traffic's way is no prior for them
+        box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation, rays=index)
+    return box, shape
+
+
 def _fit_members(
     index: FrameIndex, members: np.ndarray, config: OneClickConfig, label: str | None, traffic: float | None = None
 ) -> tuple[Box3D, str | None, tuple[float, float]]:
     """The box of the cluster ``members``, the class that shaped it and the footprint its points span;
     too sparse to show a heading, it runs the ``traffic``'s way where that is known."""
     xyz = index.object_xyz[members]
-    ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
-    along = traffic if traffic is not None and len(members) < config.heading_prior_points else None
-    box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation,
-                         rays=index, along_yaw=along)
-    if along is not None and shape in PEOPLE:  # people go their own ways: the traffic's is no prior
-        box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation, rays=index)
+    box, shape = fit_on_index(index, xyz, config, label, traffic)
     local = box.to_local(xyz)
     observed = np.ptp(local[:, :2], axis=0)
     return box, shape, (float(observed[0]), float(observed[1]))

@@ -19,11 +19,11 @@ from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D, bev_iou, within
 from latte.oneclick.backdrop import backdrop_line, before_backdrop
-from latte.oneclick.boxfit import cell_tops, fit_box, reaches_top_beam, stood_on_ground
+from latte.oneclick.boxfit import cell_tops, reaches_top_beam, stood_on_ground
 from latte.oneclick.config import NoObjectError
 from latte.oneclick.heading import traffic_heading
 from latte.oneclick.index import FrameIndex
-from latte.oneclick.policy import PEOPLE, VEHICLE_CLASSES, one_click
+from latte.oneclick.policy import VEHICLE_CLASSES, fit_on_index, one_click
 
 
 @dataclass(frozen=True)
@@ -106,14 +106,14 @@ class Proposal:
 
 def _fit(index: FrameIndex, positions: np.ndarray, label: str | None,
          traffic: float | None = None) -> tuple[Box3D, str | None]:
-    xyz = index.object_xyz[positions]
-    ground_z = index.ground_under(xyz[:, :2].mean(axis=0))
-    along = traffic if len(positions) < index.config.heading_prior_points and label not in PEOPLE else None
-    box, shape = fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index,
-                         along_yaw=along)
-    if along is not None and shape in PEOPLE:  # people go their own ways: the traffic's is no prior
-        box, shape = fit_box(xyz, ground_z, index.config, label, top_elevation=index.top_elevation, rays=index)
-    return box, shape
+    return fit_on_index(index, index.object_xyz[positions], index.config, label, traffic)
+
+
+def well_seen(proposals, index: FrameIndex, config: ProposalConfig = ProposalConfig()) -> list[Box3D]:
+    """The boxes of the vehicle ``proposals`` sure enough (``known_score``) and seen with enough points
+    (one-click's ``heading_prior_points``) to tell sparse clusters the way the traffic runs."""
+    return [p.box for p in proposals if p.label in VEHICLE_CLASSES and p.score >= config.known_score
+            and p.points >= index.config.heading_prior_points]
 
 
 def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: ProposalConfig,
@@ -345,8 +345,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
         made = shape_proposal(members, [])
         if made is not None:
             shaped.append(made)
-    known = [p.box for p in [*out, *(p for p, _ in shaped)]
-             if p.label in VEHICLE_CLASSES and p.score >= config.known_score and p.points >= dense]
+    known = well_seen([*out, *(p for p, _ in shaped)], index, config)
     for members in (m for m in candidates if len(m) < dense):
         made = shape_proposal(members, known)
         if made is not None:
