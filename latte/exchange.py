@@ -26,7 +26,7 @@ from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_
 from latte.calibration import KITTI_IMAGE_SIZE, Calibration
 from latte.dataset import Dataset, FrameRef, Sequence, load_calibration
 from latte.geometry import Box3D
-from latte.labels.classes import CLASSES
+from latte.labels.classes import CLASSES, keyword_label
 from latte.labels.formats import FORMATS, JSON_FORMAT
 from latte.labels.kitti import (
     KittiObject,
@@ -155,6 +155,10 @@ def to_kitti_object(box: BoxAnnotation, calib: Calibration, image_size: tuple[in
     if human is not None and "alpha" in human:
         # The label's own alpha was computed before its values were rounded to 2 decimals.
         obj = KittiObject(**{**obj.__dict__, "alpha": float(human["alpha"])})
+    numbers = [obj.truncated, obj.alpha, *obj.bbox, *obj.dimensions, *obj.location, obj.rotation_y]
+    if not all(math.isfinite(v) for v in numbers):  # never a nan or inf in a KITTI file
+        raise NotWritten(f"box {box.id} ({box.label}) has no finite KITTI form through this frame's "
+                         "calibration: not written")
     return obj
 
 
@@ -228,7 +232,9 @@ def _frame_number(seq: Sequence, ref: FrameRef) -> int:
 def _imported_box(box_id: str, obj: KittiObject, calib: Calibration, track_id: int | None,
                   level: bool = False) -> tuple[BoxAnnotation, str | None]:
     box = object_to_box(obj, calib)
-    label = obj.type if obj.type in CLASSES else None
+    # Another data set's names go through the keyword table (Argoverse's PEDESTRIAN is a Pedestrian;
+    # its ON_ROAD_OBSTACLE, and KITTI's DontCare-like types, are no class).
+    label = obj.type if obj.type in CLASSES else keyword_label(obj.type)
     kitti = {"bbox": list(obj.bbox), "truncated": obj.truncated, "occluded": obj.occluded, "alpha": obj.alpha,
              "geometry": _geometry(box)}
     if level:

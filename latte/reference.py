@@ -37,6 +37,22 @@ class ClickOutcome:
     refused: str | None = None
 
 
+# The real labelled frames are split once: quality is tuned (and tests assert) on the tuning part
+# only; the report part is measured by the benches and never tuned on.  The tuning part is what
+# the rules were tuned on before the split: KITTI object frames 000000-000007, the first Argoverse
+# sweep and the raw drive's hand-checked reference frames.  Every other labelled frame (any KITTI
+# object frame besides these, under ``LATTE_KITTI_DATA``) is the report part.
+TUNING_FRAMES = {
+    "object-training": frozenset(f"{i:06d}" for i in range(8)),
+    "argoverse-training": frozenset({"000000"}),
+}
+
+
+def split_of(sequence_id: str, frame_id: str) -> str:
+    """``"tuning"`` or ``"report"``: which part of the real labelled frames a frame belongs to."""
+    return "tuning" if frame_id in TUNING_FRAMES.get(sequence_id, ()) else "report"
+
+
 def reference_frames(path: Path) -> dict[str, list[tuple[str, Box3D]]]:
     """``{frame_id: [(label, box)]}`` from a JSON export file (the fixture's format)."""
     doc = json.loads(Path(path).read_text())

@@ -105,10 +105,16 @@ def test_missing_data_folder_is_a_clear_error(tmp_path):
 
 def test_real_data_folder_lists_both_recordings(kitti_data):
     dataset = Dataset.discover(kitti_data)
-    assert {s.layout for s in dataset.sequences.values()} == {"kitti_object", "kitti_raw"}
+    assert {s.id: s.layout for s in dataset.sequences.values()} == {
+        "object-training": "kitti_object", "argoverse-training": "kitti_object",
+        "2011_09_26_drive_unknown_sync": "kitti_raw"}
     obj = dataset.sequence("object-training")
-    assert obj.frame_ids == [f"{i:06d}" for i in range(8)]
+    assert obj.frame_ids == [f"{i:06d}" for i in (*range(8), 10, 15, 19, 20, 21, 1545)]
     assert all(f.label is not None and f.image is not None for f in obj.frames)
+    argo = dataset.sequence("argoverse-training")  # another sensor, no images
+    assert argo.frame_ids == ["000000", "000001", "000002"]
+    assert all(f.label is not None and f.image is None and f.calib for f in argo.frames)
+    assert 80_000 < len(load_points(argo.frames[0].velodyne)) < 95_000
     raw = dataset.sequence("2011_09_26_drive_unknown_sync")
     assert len(raw.frames) == 30
     points = load_points(raw.frames[0].velodyne)

@@ -12,6 +12,7 @@ from latte.dataset import Dataset, load_calibration
 from latte.exchange import ExchangeError, export_sequence, import_sequence
 from latte.frame import read_frame
 from latte.geometry import Box3D, bev_iou
+from latte.labels.classes import CLASSES
 from latte.labels.kitti import object_to_box, parse_label_line, project_box_2d, read_label_file
 from latte.labels.tracking import parse_tracking_line
 from latte.oneclick import one_click
@@ -30,7 +31,7 @@ def kitti_round_trip(kitti_object, tmp_path):
     dataset = Dataset.discover(kitti_object)
     store = AnnotationStore(tmp_path / "ann")
     imported = import_sequence(dataset, store, "object-training", "kitti")
-    assert len(imported.imported) == 8
+    assert len(imported.imported) == 14
     return dataset, store, export_sequence(dataset, store, "object-training", "kitti")
 
 
@@ -61,7 +62,8 @@ def test_dontcare_regions_survive(kitti_object, kitti_round_trip):
 
 
 def test_projected_2d_boxes_match_the_hand_drawn_ones(kitti_object):
-    """A low overlap would mean the calibration path is wrong (measured mean IoU: 0.970)."""
+    """A low overlap would mean the calibration path is wrong (measured on the 14 frames: vehicles mean
+    IoU 0.988, least 0.963; everything 0.950, least 0.568)."""
     dataset = Dataset.discover(kitti_object)
     ious = []
     for ref in dataset.sequence("object-training").frames:
@@ -69,8 +71,12 @@ def test_projected_2d_boxes_match_the_hand_drawn_ones(kitti_object):
         for obj in read_label_file(ref.label):
             if not obj.is_dontcare:
                 bbox, truncation = project_box_2d(object_to_box(obj, calib), calib, (1242, 375))
-                ious.append(_iou_2d(bbox, obj.bbox))
-    assert np.mean(ious) > 0.95 and min(ious) > 0.75
+                ious.append((obj.type, _iou_2d(bbox, obj.bbox)))
+    vehicles = [iou for kind, iou in ious if kind in ("Car", "Van", "Truck")]
+    assert len(vehicles) == 42 and np.mean(vehicles) > 0.97 and min(vehicles) > 0.9
+    # A person's 3D box is wider than the body its rectangle is drawn round (arms, a stride):
+    # 000015's person 7.6 m away, one hand out, projects 140 px wide around an 80 px rectangle.
+    assert np.mean([iou for _, iou in ious]) > 0.93 and min(iou for _, iou in ious) > 0.5
 
 
 def test_moved_box_gets_a_projected_2d_box(kitti_round_trip):
@@ -209,7 +215,7 @@ def test_cli_import_and_export(kitti_object, tmp_path, capsys):
     args = ["--data", str(kitti_object), "--annotations", str(tmp_path / "ann")]
     assert cli_main(["import", *args, "--sequence", "object-training"]) == 0
     assert cli_main(["export", *args, "--format", "kitti", "--out", str(tmp_path / "out")]) == 0
-    assert len(list((tmp_path / "out" / "object-training" / "label_2").glob("*.txt"))) == 8
+    assert len(list((tmp_path / "out" / "object-training" / "label_2").glob("*.txt"))) == 14
     assert cli_main(["import", *args, "--sequence", "missing"]) == 2
     assert "no sequence 'missing'" in capsys.readouterr().err
 
@@ -274,3 +280,80 @@ def test_malformed_kitti_attributes_are_reported_not_a_crash(client, kitti):
     archive = zipfile.ZipFile(io.BytesIO(r.data))
     assert len(archive.read("label_2/0000000000.txt").decode().splitlines()) == 1  # the good box
     assert "box b: attributes.kitti is malformed" in archive.read("export_notes.txt").decode()
+
+
+def _kitti_numbers_check(line: str, fields: int, image_size: tuple[int, int]) -> list[float]:
+    """Every number of a written KITTI line is finite and its 2D box lies inside the image."""
+    values = [float(v) for v in line.split()[-14:]]  # truncated ... rotation_y, no score
+    assert len(line.split()) >= fields and all(np.isfinite(values)), line
+    truncated, occluded, alpha, left, top, right, bottom = values[:7]
+    width, height = image_size
+    assert 0 <= left <= right <= width - 1 and 0 <= top <= bottom <= height - 1, line
+    assert occluded in (0, 1, 2, 3) and -np.pi <= alpha <= np.pi, line
+    return values
+
+
+def _awkward_boxes(frame_id: str) -> list[BoxAnnotation]:
+    """Boxes a recording has that cross the camera's near plane (a van alongside, 0.3-0.5 m in front of the
+    camera), lie wholly behind it, or beside the image."""
+    boxes = []
+    for k, (x, y) in enumerate([(0.3, -3.3), (0.5, 3.0), (-1.5, -2.5), (2.0, -2.2), (4.0, 1.8), (0.0, 0.0)]):
+        boxes.append(BoxAnnotation(f"{frame_id}-near{k}", Box3D((x, y, -0.9), (5.1, 1.9, 2.2), 0.05 * k), "Van"))
+    boxes.append(BoxAnnotation(f"{frame_id}-behind", Box3D((-12.0, 0.5, -0.9), (4.0, 1.7, 1.5), 0.0), "Car"))
+    boxes.append(BoxAnnotation(f"{frame_id}-aside", Box3D((1.0, 25.0, -0.9), (4.0, 1.7, 1.5), 0.3), "Car"))
+    return boxes
+
+
+def _export_checked(dataset, store, seq, written: int, out_of_view: int) -> None:
+    """Both KITTI formats: every line parses with finite numbers and an in-image 2D box; each box is a
+    line or a note; the notes are the boxes out of the camera's view."""
+    for fmt, fields in (("kitti", 15), ("kitti_tracking", 17)):
+        result = export_sequence(dataset, store, seq.id, fmt)
+        lines = [line for payload in result.files.values() for line in payload.decode().splitlines()]
+        ref = seq.frames[0]
+        size = load_calibration(ref).image_size or (1242, 375)
+        for line in lines:
+            _kitti_numbers_check(line, fields, size)
+            obj = parse_tracking_line(line).object if fmt == "kitti_tracking" else parse_label_line(line)
+            assert obj.type != "DontCare"
+        assert len(lines) + len(result.notes) == written, fmt
+        assert len(result.notes) >= out_of_view and all("outside the camera's view" in n for n in result.notes)
+
+
+def test_every_kitti_line_of_the_real_drive_is_finite_and_in_the_image(kitti_data, tmp_path):
+    """The real drive's 30 frames: every proposal of each frame, and boxes alongside, behind and beside
+    the camera, exported to KITTI object and tracking labels (`nan` was written for 15 label files)."""
+    from latte.oneclick import propose
+
+    dataset = Dataset.discover(kitti_data)
+    seq = dataset.sequence("2011_09_26_drive_unknown_sync")
+    store = AnnotationStore(tmp_path / "ann")
+    written = 0
+    for ref in seq.frames:
+        frame = read_frame(ref.velodyne)
+        boxes = [BoxAnnotation(f"p{k}", p.box, p.label, track_id=k) for k, p in enumerate(propose(frame.index))]
+        boxes += _awkward_boxes(ref.frame_id)
+        store.save(seq.id, ref.frame_id, 0, boxes)
+        written += len(boxes)
+    _export_checked(dataset, store, seq, written, 2 * len(seq.frames))
+    near = export_sequence(dataset, store, seq.id, "kitti").files["label_2/0000000000.txt"].decode()
+    assert "nan" not in near and "inf" not in near
+
+
+def test_every_kitti_line_of_the_demo_is_finite_and_in_the_image(tmp_path):
+    """The demo's truth boxes and the awkward ones, the same checks."""
+    from latte.cli import make_demo_data
+
+    root = make_demo_data(tmp_path / "demo", frames=4)
+    dataset = Dataset.discover(root)
+    [seq] = dataset.sequences.values()
+    store = AnnotationStore(tmp_path / "ann")
+    written = 0
+    for ref in seq.frames:
+        truth = json.loads((ref.velodyne.parents[2] / "truth" / f"{ref.frame_id}.json").read_text())
+        boxes = [BoxAnnotation(f"t{k}", Box3D(b["center"], b["size"], b["yaw"]), b["label"], track_id=k)
+                 for k, b in enumerate(truth["objects"]) if b["label"] in CLASSES]  # not the walls
+        boxes += _awkward_boxes(ref.frame_id)
+        store.save(seq.id, ref.frame_id, 0, boxes)
+        written += len(boxes)
+    _export_checked(dataset, store, seq, written, 2 * len(seq.frames))

@@ -144,8 +144,17 @@ def test_a_pedestrian_seen_with_a_few_dozen_points_gets_its_own_footprint(x):
     assert bev_iou(result.box, scene.objects[0].box) >= 0.7
 
 
+def _tuning_frames(kitti_object):
+    """The KITTI object frames of the tuning part (the report part is the benches' alone)."""
+    from latte.reference import split_of
+
+    seq = Dataset.discover(kitti_object).sequence("object-training")
+    return [ref for ref in seq.frames if split_of(seq.id, ref.frame_id) == "tuning"]
+
+
 def test_real_cars_quality(kitti_object):
-    """Cars with >= 50 points: BEV and 3D IoU against the KITTI labels, heading, and every one a Car.
+    """Cars with >= 50 points of the tuning part: BEV and 3D IoU against the KITTI labels, heading,
+    and every one a Car.
 
     All six are at BEV >= 0.75 and head within 15 degrees of their labels (issue 13's bars: 85 %
     and 90 %); 000002's (35 m, seen from behind, a fence 0.5 m beyond its far side) was at 0.46,
@@ -154,9 +163,8 @@ def test_real_cars_quality(kitti_object):
     """
     from latte.reference import heading_error
 
-    seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
     bev, iou3, classes = [], [], []
-    for ref in seq.frames:
+    for ref in _tuning_frames(kitti_object):
         points = load_points(ref.velodyne)
         calib = load_calibration(ref)
         index = _index(points)
@@ -305,7 +313,7 @@ def test_the_ground_under_an_object_is_the_road_s_not_its_plane_s(kitti_data, ki
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
     for frame_id, refs in reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json").items():
         measure("raw", load_points(seq.frame(frame_id).velodyne), [b for _, b in refs])
-    for ref in next(iter(Dataset.discover(kitti_object).sequences.values())).frames:
+    for ref in _tuning_frames(kitti_object):
         calib = load_calibration(ref)
         measure("kitti", load_points(ref.velodyne),
                 [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare])

@@ -13,7 +13,7 @@ from synth_inputs import make_inputs
 
 from latte.labels.classes import keyword_label
 from latte.segmentation.base import Instance
-from latte.segmentation.maskrcnn import COCO_CATEGORIES, build_maskrcnn, load_maskrcnn, read_checkpoint
+from latte.segmentation.maskrcnn import COCO_CATEGORIES, build_maskrcnn, load_maskrcnn, read_checkpoint, save_checkpoint
 from latte.segmentation.weights import WeightsUnavailable
 from tools.detection.data import CocoDataError, CocoInstances
 from tools.detection.evaluate import evaluate
@@ -80,11 +80,15 @@ def test_the_checkpoint_loads_as_the_apps_segmenter(trained, dataset, tmp_path):
     assert (config.box_nms_thresh, config.box_positive_fraction, config.rpn_post_nms_top_n_test) == (0.3, 0.33, 500)
     segmenter = load_maskrcnn(output / "last.pth", min_score=0.0, device="cpu")
     assert segmenter.model.roi_heads.nms_thresh == 0.3 and segmenter.model.rpn._post_nms_top_n["testing"] == 500
+    # What a model trained for a few steps finds depends on the CPU's rounding (on one machine
+    # nothing): the wiring is checked with the trained checkpoint's heads set to known answers.
+    decided = _with_decided_heads(output / "last.pth", "truck", tmp_path / "decided.pth")
+    segmenter = load_maskrcnn(decided, min_score=0.5, device="cpu")
     sample, _ = CocoInstances(dataset / "images", dataset / "coco_instances.json")[0]
     image = (sample.permute(1, 2, 0).numpy() * 255).astype(np.uint8)
     instances = segmenter.segment(image)
-    assert instances and {i.class_name for i in instances} <= {"rickshaw", "truck"}
-    assert all(i.mask.shape == image.shape[:2] for i in instances)
+    assert instances and {i.class_name for i in instances} == {"truck"}
+    assert all(i.mask.shape == image.shape[:2] and i.mask.any() for i in instances)
     assert keyword_label("rickshaw") == "Cyclist" and keyword_label("truck") == "Truck"  # the seed's table
 
     from app import create_app
@@ -94,14 +98,29 @@ def test_the_checkpoint_loads_as_the_apps_segmenter(trained, dataset, tmp_path):
     for f in (drive / "instances").glob("*.json"):
         f.unlink()
     client = create_app({"DATA_DIR": str(tmp_path / "d"), "ANNOTATIONS_DIR": str(tmp_path / "a"), "DEVICE": "cpu",
-                         "MASKRCNN_WEIGHTS": str(output / "last.pth"), "MIN_SCORE": 0.0}).test_client()
+                         "MASKRCNN_WEIGHTS": str(decided), "MIN_SCORE": 0.5}).test_client()
     body = client.post(f"/api/frames/{drive.name}/0000000000/segmentation").get_json()
-    # A few steps of training find little in a KITTI-sized street image; what it finds is named by the table.
     n = int(client.get(f"/api/frames/{drive.name}/0000000000/points").headers["X-Point-Count"])
     point_instances = wire.ids(body["point_instances"])
     assert body["source"] == "maskrcnn" and len(point_instances) == n  # one id per point
-    assert body["instances"] and {i["label"] for i in body["instances"]} <= {"Cyclist", "Truck"}
+    assert body["instances"] and {(i["class_name"], i["label"]) for i in body["instances"]} == {("truck", "Truck")}
     assert -1 <= point_instances.min() and point_instances.max() < len(body["instances"])
+
+
+def _with_decided_heads(checkpoint, favourite, path):
+    """``checkpoint`` with its box head calling every proposal ``favourite`` (score ~1), its box
+    regression off and its mask head filling each box: outputs that no float rounding changes."""
+    state, names, config, _ = read_checkpoint(checkpoint)
+    model = build_maskrcnn(names, config)
+    model.load_state_dict(state)
+    with torch.no_grad():
+        for layer in (model.roi_heads.box_predictor.cls_score, model.roi_heads.box_predictor.bbox_pred,
+                      model.roi_heads.mask_predictor.mask_fcn_logits):
+            layer.weight.zero_()
+            layer.bias.zero_()
+        model.roi_heads.box_predictor.cls_score.bias[names.index(favourite)] = 20.0
+        model.roi_heads.mask_predictor.mask_fcn_logits.bias.fill_(10.0)
+    return save_checkpoint(path, model, names, config)
 
 
 def test_resume_goes_on_from_the_last_epoch(trained, dataset, tmp_path):

@@ -123,15 +123,21 @@ def project_box_2d(
     or inside the image.
     """
     rect = calib.velo_to_rect(box.corners())
+    if not np.all(np.isfinite(rect)):
+        return None
     points = [rect[i] for i in range(8) if rect[i, 2] >= NEAR_PLANE]
     for i, j in BOX_EDGES:
         zi, zj = rect[i, 2], rect[j, 2]
         if (zi - NEAR_PLANE) * (zj - NEAR_PLANE) < 0:
             t = (NEAR_PLANE - zi) / (zj - zi)
-            points.append(rect[i] + t * (rect[j] - rect[i]))
+            cut = rect[i] + t * (rect[j] - rect[i])
+            cut[2] = NEAR_PLANE  # on the plane exactly: rounding put some cuts a hair in front, without a pixel
+            points.append(cut)
     if not points:
         return None
     uv, _ = calib.project_rect(np.array(points))
+    if not np.all(np.isfinite(uv)):
+        return None
     left, top = uv.min(axis=0)
     right, bottom = uv.max(axis=0)
     width, height = image_size
