@@ -41,7 +41,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     ``NODE_MODULES`` (where ``npm ci`` put three.js; default: beside ``app/``),
     ``PAGE_BUNDLE`` ("auto": the built ``static/build/page.js`` while it is newer than every
     module, else the modules; True or False to choose), ``ACCESS_TOKEN`` (every route but
-    the static files then asks for it: :mod:`app.access`; default None).
+    the static files then asks for it: :mod:`app.access`; default None), ``ALLOWED_HOSTS``
+    (host names the server answers to besides the loopback ones; ``["*"]``: any).
 
     Models (see ``latte.segmentation.weights`` for where weights are looked for):
     ``MASKRCNN_WEIGHTS`` and ``CLASSIFIER_WEIGHTS`` (files; default: the environment
@@ -68,8 +69,9 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     if not app.config.get("DATA_DIR"):
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
-    from app import access, errors, frames, state
+    from app import access, errors, frames, jobs, state
     from app.api import annotations, frame_data, fusion, page, sequences
+    from app.api import jobs as job_routes
 
     cfg = app.config
     # Relative settings mean the working directory (Flask would take its package folder).
@@ -86,6 +88,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         cache_dir=(cache := Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache")),
         poses=PoseJobs(cache),
         review=ReviewIndex(store),
+        jobs=jobs.Jobs(describe_error=errors.describe),
     )
     app.json.sort_keys = False
     errors.init_app(app)
@@ -95,4 +98,5 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     app.register_blueprint(annotations.bp)
     app.register_blueprint(fusion.bp)
     app.register_blueprint(page.bp)
+    app.register_blueprint(job_routes.bp)
     return app

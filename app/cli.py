@@ -50,8 +50,9 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
     if token is None and not is_loopback(host):
         token = new_token()  # beyond loopback nobody gets in without it
     try:
+        wildcard = host in ("0.0.0.0", "::", "")  # any of the machine's names: the token guards it
         app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations), "ACCESS_TOKEN": token,
-                          **models})
+                          "ALLOWED_HOSTS": ["*"] if wildcard else [host], **models})
     except DatasetError as exc:
         print(f"latte: {exc}", file=sys.stderr)
         return 2

@@ -11,6 +11,7 @@ from latte.dataset import DatasetError, UnknownIdError
 from latte.exchange import ExchangeError
 from latte.oneclick import NoObjectError
 from latte.store import ConflictError, CorruptAnnotationError, UnknownRevisionError
+from latte.tracking.sequence import NothingToTrack
 
 
 class ApiError(Exception):
@@ -29,10 +30,19 @@ STATUS: dict[type[Exception], tuple[int, str]] = {
     UnknownRevisionError: (404, "not_found"),
     ConflictError: (409, "conflict"),
     NoObjectError: (422, "no_object"),
+    NothingToTrack: (422, "nothing_to_track"),
     DatasetError: (422, "unreadable_frame"),
     CalibrationError: (422, "no_calibration"),
     CorruptAnnotationError: (500, "corrupt_annotation"),
 }
+
+
+def describe(exc: Exception) -> tuple[str, str]:
+    """``(error, detail)`` of a library error as the API names it; ``internal_error`` for anything else."""
+    for kind, (_, error) in STATUS.items():
+        if isinstance(exc, kind):
+            return error, str(exc)
+    return "internal_error", "the server failed on this job; its log says why"
 
 
 def _reply(status: int, error: str, detail: str, **extra):

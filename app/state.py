@@ -8,6 +8,7 @@ from pathlib import Path
 from flask import current_app
 
 from app.frames import FrameCache
+from app.jobs import Jobs
 from latte.dataset import Dataset
 from latte.review import ReviewIndex
 from latte.segmentation.sources import ModelSlot
@@ -25,6 +26,7 @@ class LatteState:
     cache_dir: Path  # model results per frame, odometry poses per sequence
     poses: PoseJobs  # odometry computed in the background
     review: ReviewIndex  # what is left to check, per sequence
+    jobs: Jobs  # long work (tracking through frames) off the request threads
 
 
 def get_state() -> LatteState:

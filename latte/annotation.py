@@ -22,6 +22,11 @@ BOX_KEYS = ("id", "track_id", "label", "center", "size", "yaw", "source", "verif
 _ID = re.compile(r"^[A-Za-z0-9_.:-]{1,64}$")
 MAX_ATTRIBUTES_BYTES = 4096
 MAX_BOXES = 2000
+# The ranges a recording's boxes can have: a coordinate within any LiDAR's reach, a size from a
+# bollard's to an articulated lorry's, a track id the page's JavaScript numbers hold exactly.
+MAX_COORDINATE = 500.0  # metres from the sensor
+SIZE_RANGE = (0.01, 30.0)  # metres, (exclusive, inclusive]
+MAX_TRACK_ID = 2**53 - 1
 
 
 class ValidationError(ValueError):
@@ -34,18 +39,45 @@ def _finite(value: Any, what: str) -> float:
     return float(value)
 
 
-def _finite_vector(value: Any, name: str, positive: bool = False) -> tuple[float, float, float]:
+def _finite_vector(value: Any, name: str) -> tuple[float, float, float]:
     if not isinstance(value, list | tuple) or len(value) != 3:
         raise ValidationError(f"{name} must be a list of 3 numbers, got {value!r:.80}")
     out = [_finite(v, f"{name} must hold finite numbers") for v in value]
-    if positive and min(out) <= 0:
-        raise ValidationError(f"{name} must be positive, got {min(out)!r}")
     return out[0], out[1], out[2]
 
 
 def parse_point(value: Any, name: str = "point") -> tuple[float, float, float]:
-    """Validate a JSON ``[x, y, z]`` of finite numbers."""
-    return _finite_vector(value, name)
+    """Validate a JSON ``[x, y, z]`` of finite numbers within :data:`MAX_COORDINATE` of the sensor."""
+    out = _finite_vector(value, name)
+    if max(abs(v) for v in out) > MAX_COORDINATE:
+        raise ValidationError(f"{name} must lie within {MAX_COORDINATE:g} m of the sensor on each axis, "
+                              f"got {[round(v, 3) for v in out]}")
+    return out
+
+
+def parse_size(value: Any, name: str = "size") -> tuple[float, float, float]:
+    """Validate a JSON ``[length, width, height]`` in metres, each within :data:`SIZE_RANGE`."""
+    out = _finite_vector(value, name)
+    low, high = SIZE_RANGE
+    if min(out) <= low or max(out) > high:
+        raise ValidationError(f"{name} must be over {low:g} m and at most {high:g} m on each side, got {list(out)}")
+    return out
+
+
+def parse_angle(value: Any, name: str = "yaw") -> float:
+    """Validate a finite angle in radians, at most 100 turns (a yaw is wrapped on use)."""
+    out = _finite(value, f"{name} must be a finite number")
+    if abs(out) > 200 * math.pi:
+        raise ValidationError(f"{name} must be an angle in radians (|{name}| <= 200 pi), got {out!r}")
+    return out
+
+
+def parse_track_id(value: Any, name: str = "track_id") -> int | None:
+    """Validate a track id: null, or an integer from 0 to 2^53 - 1."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                              or not 0 <= value <= MAX_TRACK_ID):
+        raise ValidationError(f"{name} must be an integer from 0 to 2^53 - 1 or null, got {value!r:.40}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -77,9 +109,7 @@ class BoxAnnotation:
         label = data.get("label")
         if label is not None and label not in CLASSES:
             raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
-        track_id = data.get("track_id")
-        if track_id is not None and (isinstance(track_id, bool) or not isinstance(track_id, int) or track_id < 0):
-            raise ValidationError(f"track_id must be a non-negative integer or null, got {track_id!r:.40}")
+        track_id = parse_track_id(data.get("track_id"))
         source = data.get("source", "manual")
         if source not in BOX_SOURCES:
             raise ValidationError(f"source {source!r:.40} is not one of {list(BOX_SOURCES)}")
@@ -95,11 +125,8 @@ class BoxAnnotation:
             raise ValidationError(f"attributes must be plain finite JSON: {exc}") from None
         if len(encoded) > MAX_ATTRIBUTES_BYTES:
             raise ValidationError(f"attributes take {len(encoded)} bytes; at most {MAX_ATTRIBUTES_BYTES}")
-        box = Box3D(
-            center=_finite_vector(data["center"], "center"),
-            size=_finite_vector(data["size"], "size", positive=True),
-            yaw=_finite(data["yaw"], "yaw must be a finite number"),
-        )
+        box = Box3D(center=parse_point(data["center"], "center"), size=parse_size(data["size"]),
+                    yaw=parse_angle(data["yaw"]))
         return cls(id=box_id, box=box, label=label, track_id=track_id, source=source,
                    verified=verified, attributes=attributes)
 

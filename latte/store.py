@@ -14,6 +14,14 @@ fails with :class:`ConflictError` and writes nothing.  Writes go to a temporary
 file that is fsynced and renamed over the old one, so a crash mid-save leaves the
 previous revision intact.  A file that does not parse is reported, never
 silently overwritten.
+
+The frame file is the truth: it carries its revision whole (boxes, who saved it, when), and
+the history line is appended after it.  A crash between the two leaves the history one
+revision short, never ahead; the next save appends the missing line from the frame file
+first, and reading the history adds it too.  A torn history line (a crash mid-append) is
+cut off before the next append and skipped when read.  Histories written by older versions,
+which appended first, may name a revision the frame never reached: reading leaves such
+revisions out and keeps the last line of a revision written twice.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ import os
 import re
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -100,8 +109,24 @@ def check_user(name: str) -> str:
     return name
 
 
+def merge_boxes(base: list[BoxAnnotation], ours: list[BoxAnnotation],
+                theirs: list[BoxAnnotation]) -> list[BoxAnnotation]:
+    """Three-way merge by box id of a frame's boxes: ``ours`` was made from ``base``, ``theirs`` was
+    saved from ``base`` meanwhile.  A box they added or changed is theirs, a box they deleted stays
+    deleted; every other box is ours (what we added, changed or deleted)."""
+    before = {b.id: b for b in base}
+    changed = [b for b in theirs if before.get(b.id) != b]
+    gone = set(before) - {b.id for b in theirs}
+    taken = {b.id for b in changed} | gone
+    return [b for b in ours if b.id not in taken] + changed
+
+
 class AnnotationStore:
     """Reads and writes frame annotations under ``root``; safe across threads of one process."""
+
+    # A test's hook: called with the name of each step of a save ("validated", "frame_written",
+    # "history_appended", "logged"), so that a crash can be made to happen at any of them.
+    fault: Callable[[str], None] | None = None
 
     def __init__(self, root: Path | str):
         self.root = Path(root)
@@ -117,11 +142,15 @@ class AnnotationStore:
         return self.root / sequence / "history" / f"{frame}.jsonl"
 
     def _read(self, sequence: str, frame: str) -> FrameAnnotation:
+        return self._read_record(sequence, frame)[0]
+
+    def _read_record(self, sequence: str, frame: str) -> tuple[FrameAnnotation, dict | None]:
+        """The frame's annotation and its file's whole record (None before the first save)."""
         path = self._path(sequence, frame)
         try:
             raw = path.read_bytes()
         except FileNotFoundError:
-            return FrameAnnotation(sequence, frame, 0, ())
+            return FrameAnnotation(sequence, frame, 0, ()), None
         except OSError as exc:
             raise StoreError(f"cannot read {path}: {exc.strerror}") from exc
         try:
@@ -137,7 +166,7 @@ class AnnotationStore:
                 f"annotation file {path} is corrupt ({exc}); it was left untouched: "
                 "restore it from its history file or move it away"
             ) from None
-        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes), tuple(dontcare))
+        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes), tuple(dontcare)), data
 
     def load(self, sequence: str, frame: str) -> FrameAnnotation:
         """Return the frame's current annotation (revision 0 and no boxes when none is saved)."""
@@ -155,25 +184,62 @@ class AnnotationStore:
         """
         if user is not None:
             check_user(user)
+        # What is written must read back: a box the schema refuses (a label not in the class table,
+        # a size out of range) is refused here, not found later as a corrupt file.
+        boxes = parse_boxes([b.to_json() for b in boxes])
+        regions = None if dontcare is None else parse_regions([list(r) for r in dontcare])
+        self._step("validated")
         with self._lock:
-            current = self._read(sequence, frame)
+            current, record = self._read_record(sequence, frame)
             if revision != current.revision:
                 raise ConflictError(sequence, frame, revision, current.revision)
-            regions = current.dontcare if dontcare is None else tuple(tuple(r) for r in dontcare)
-            new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes), regions)
-            path = self._path(sequence, frame)
-            history = self._history_path(sequence, frame)
-            history.parent.mkdir(parents=True, exist_ok=True)
-            record = dict(new.to_json(), saved_at=time.time(), user=user)
-            # History first: a crash between the two writes leaves a revision in the
-            # log that the frame file does not show yet, never the other way round.
-            with open(history, "ab") as log:
-                log.write(json.dumps(record, allow_nan=False).encode() + b"\n")
-                log.flush()
-                os.fsync(log.fileno())
-            atomic_write(path, json.dumps(new.to_json(), indent=1, allow_nan=False).encode())
-            self._note_revision(sequence, frame, new.revision)
-            return new
+            return self._write(current, record, boxes, regions, user)
+
+    def update(self, sequence: str, frame: str,
+               change: Callable[[FrameAnnotation], list[BoxAnnotation] | None],
+               user: str | None = None) -> FrameAnnotation | None:
+        """Read the frame, ``change`` its boxes and save them, with no save between the read and the
+        write (``change`` runs under the store's lock: keep it quick).  ``change`` answers the new
+        boxes, or None to leave the frame as it is; a change that changes nothing writes nothing.
+        Returns the new revision's annotation, or None when nothing was written."""
+        if user is not None:
+            check_user(user)
+        with self._lock:
+            current, record = self._read_record(sequence, frame)
+            boxes = change(current)
+            if boxes is None or [b.to_json() for b in boxes] == [b.to_json() for b in current.boxes]:
+                return None
+            boxes = parse_boxes([b.to_json() for b in boxes])
+            self._step("validated")
+            return self._write(current, record, boxes, None, user)
+
+    def _step(self, name: str) -> None:
+        if self.fault is not None:
+            self.fault(name)
+
+    def _write(self, current: FrameAnnotation, previous: dict | None, boxes: list[BoxAnnotation],
+               dontcare: list | None, user: str | None) -> FrameAnnotation:
+        """Write the revision after ``current`` (its file's record ``previous``); the lock is held."""
+        sequence, frame = current.sequence, current.frame
+        regions = current.dontcare if dontcare is None else tuple(tuple(r) for r in dontcare)
+        new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes), regions)
+        record = dict(new.to_json(), saved_at=time.time(), user=user)
+        history = self._history_path(sequence, frame)
+        history.parent.mkdir(parents=True, exist_ok=True)  # the sequence's folder with it
+        atomic_write(self._path(sequence, frame), json.dumps(record, indent=1, allow_nan=False).encode())
+        self._step("frame_written")
+        with open(history, "a+b") as log:
+            last = _last_revision(log)
+            lines = [record]
+            if previous is not None and last < current.revision:  # a crash left its line out: the frame has it
+                lines.insert(0, previous)
+            log.write(b"".join(json.dumps(r, allow_nan=False).encode() + b"\n" for r in lines))
+            log.flush()
+            os.fsync(log.fileno())
+        self._step("history_appended")
+        self._note_revision(sequence, frame, new.revision)
+        self._step("logged")
+        return new
 
     def _note_revision(self, sequence: str, frame: str, revision: int) -> None:
         """Append the save to the sequence's revision log (after the frame file: the log never runs ahead)."""
@@ -295,8 +361,49 @@ class AnnotationStore:
                          parse_regions(record.get("dontcare", [])), user=user)
 
     def history(self, sequence: str, frame: str) -> list[dict]:
-        """Return every saved revision of a frame, oldest first."""
+        """Return every saved revision of a frame, oldest first, one record each: the revisions the
+        frame file reached (a line that does not parse, or names a revision beyond the frame's, is
+        left out; of a revision written twice the last line counts; the frame's own revision is
+        there even where a crash kept its line out of the history file)."""
         path = self._history_path(_check_id(sequence, "sequence"), _check_id(frame, "frame"))
-        if not path.exists():
-            return []
-        return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+        with self._lock:
+            current, record = self._read_record(sequence, frame)
+            try:
+                raw = path.read_bytes()
+            except FileNotFoundError:
+                raw = b""
+        by_revision: dict[int, dict] = {}
+        for line in raw.split(b"\n"):
+            try:
+                item = json.loads(line)
+            except ValueError:  # a torn or damaged line: the rest of the history still serves
+                continue
+            revision = item.get("revision") if isinstance(item, dict) else None
+            if isinstance(revision, int) and not isinstance(revision, bool) and 0 < revision <= current.revision:
+                by_revision[revision] = item
+        if record is not None and current.revision not in by_revision:
+            by_revision[current.revision] = record
+        return [by_revision[r] for r in sorted(by_revision)]
+
+
+def _last_revision(log) -> int:
+    """The revision of the last whole line of a history file open for ``a+b`` (0 when it has none);
+    a torn last line (a crash mid-append) is cut off first, so the next line starts on its own."""
+    pos = log.seek(0, os.SEEK_END)
+    tail = b""
+    while pos > 0 and tail.count(b"\n") < 2:
+        step = min(1 << 16, pos)
+        pos -= step
+        log.seek(pos)
+        tail = log.read(step) + tail
+    if tail and not tail.endswith(b"\n"):
+        cut = tail.rfind(b"\n") + 1
+        log.truncate(pos + cut)
+        tail = tail[:cut]
+    log.seek(0, os.SEEK_END)
+    for line in reversed(tail.splitlines()):
+        try:
+            return int(json.loads(line)["revision"])
+        except (ValueError, KeyError, TypeError):
+            continue
+    return 0

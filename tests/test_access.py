@@ -88,3 +88,32 @@ def test_serve_beyond_loopback_makes_and_prints_a_token(synthetic_root, tmp_path
     assert "at least 16 characters" in line
     line = _serve_output([], synthetic_root, tmp_path)  # loopback: none
     assert "?token=" not in line and "open http://127.0.0.1:" in line
+
+
+def test_a_rebound_host_name_and_a_cross_origin_write_are_refused(client):
+    """DNS rebinding: a page of attacker.example rebinds its name to 127.0.0.1 and sends the writes from
+    there (Host and Origin its own); the loopback server without a token wrote the frame."""
+    box = {"id": "x", "label": "Car", "center": [12.0, 1.0, -0.9], "size": [4.0, 1.7, 1.5], "yaw": 0.0}
+    port = client.server.port
+    evil = {"Host": f"attacker.example:{port}", "Origin": f"http://attacker.example:{port}"}
+    r = client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": [box]}, headers=evil)
+    assert r.status_code == 403 and r.get_json()["error"] == "host_not_allowed"
+    assert client.get(f"{BASE}/points", headers={"Host": "attacker.example"}).status_code == 403
+    # Our own name, but the write comes from another site's page:
+    r = client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": [box]},
+                   headers={"Origin": "http://attacker.example"})
+    assert r.status_code == 403 and r.get_json()["error"] == "cross_origin"
+    assert client.get(f"{BASE}/annotation").get_json()["revision"] == 0  # nothing written
+    for host in (f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}"):
+        assert client.get("/api/sequences", headers={"Host": host}).status_code == 200, host
+    same = {"Origin": f"http://127.0.0.1:{port}"}  # the page itself
+    assert client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": [box]}, headers=same).status_code == 200
+
+
+def test_a_named_host_is_answered(synthetic_root, tmp_path):
+    app = create_app({"DATA_DIR": str(synthetic_root), "ANNOTATIONS_DIR": str(tmp_path / "ann"),
+                      "ALLOWED_HOSTS": ["lab-box.local"], "ACCESS_TOKEN": TOKEN, "TESTING": True})
+    guarded = app.test_client()
+    bearer = {"Authorization": f"Bearer {TOKEN}"}
+    assert guarded.get("/api/sequences", headers={**bearer, "Host": "lab-box.local:5000"}).status_code == 200
+    assert guarded.get("/api/sequences", headers={**bearer, "Host": "other.local:5000"}).status_code == 403

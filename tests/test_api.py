@@ -1,5 +1,6 @@
 import json
 
+import jobs
 import numpy as np
 import pytest
 import wire
@@ -145,7 +146,9 @@ def test_annotation_round_trip_and_conflict(client, tmp_path):
     ({"boxes": []}, "missing field 'revision'"),
     ({"revision": "1", "boxes": []}, "revision must be"),
     ({"revision": 0, "boxes": {}}, "boxes must be a list"),
-    ({"revision": 0, "boxes": [{"id": "x", "center": [0, 0, 0], "size": [1, 1, 0], "yaw": 0}]}, "positive"),
+    ({"revision": 0, "boxes": [{"id": "x", "center": [0, 0, 0], "size": [1, 1, 0], "yaw": 0}]}, "size must be over"),
+    ({"revision": 0, "boxes": [{"id": "x", "center": [0, 0, 0], "size": [700, 700, 2], "yaw": 0}]}, "at most 30 m"),
+    ({"revision": 0, "boxes": [{"id": "x", "center": [1e308, 0, 0], "size": [4, 2, 2], "yaw": 0}]}, "within 500 m"),
 ])
 def test_bad_saves_change_nothing(client, payload, message):
     r = client.put(f"{BASE}/annotation", json=payload)
@@ -338,9 +341,7 @@ def test_track_through_route_saves_each_frame(client, synthetic_root):
     boxes = [{"id": f"o{o['id']}", "label": o["label"], "center": o["center"], "size": o["size"], "yaw": o["yaw"],
               "track_id": k} for k, o in enumerate(truth)]
     assert client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": boxes}).status_code == 200
-    reply = client.post(f"{BASE}/track_through", json={"frames": 5})
-    assert reply.status_code == 200
-    body = reply.get_json()
+    body = jobs.result(client, client.post(f"{BASE}/track_through", json={"frames": 5}))
     assert body["frames"] == ["0000000001", "0000000002"]
     assert any("ends" in n for n in body["notes"])
     saved = client.get(f"/api/frames/{SYN_SEQ}/0000000002/annotation").get_json()

@@ -4,6 +4,7 @@ import json
 import math
 import time
 
+import jobs
 import numpy as np
 import pytest
 
@@ -229,3 +230,63 @@ def test_track_through_frames_both_ways(drive, tmp_path):
     assert total >= 40 and good / total >= 0.85, (good, total)
     assert main(["track", "--data", str(root), "--annotations", str(tmp_path / "ann"), "--sequence", seq.id,
                  "--from", "nope"]) == 2
+
+
+def test_a_truncated_scan_is_a_gap_in_the_poses_not_a_failed_drive(drive, tmp_path):
+    """One frame's `.bin` cut short: /poses answered 500 odometry_failed and every later request restarted
+    odometry from frame 0.  Now that frame has no pose (the answer says why) and the rest are right."""
+    import shutil
+
+    from app import create_app
+
+    root, truth = drive
+    copy = tmp_path / "data"
+    shutil.copytree(root, copy)
+    seq = _sequence(copy)
+    bad = seq.frames[3]
+    bad.velodyne.write_bytes(bad.velodyne.read_bytes()[:1001])  # not a multiple of 16 bytes
+    poses = odometry_poses(seq)
+    assert set(poses.gaps) == {bad.frame_id} and "16" in poses.gaps[bad.frame_id]
+    assert set(poses.poses) == {r.frame_id for r in seq.frames} - {bad.frame_id}
+    last = poses.poses[seq.frames[-1].frame_id]
+    assert np.linalg.norm(last[:3, 3] - truth[-1][:3, 3]) <= 0.3  # registration went on past the gap
+    client = create_app({"DATA_DIR": str(copy), "ANNOTATIONS_DIR": str(tmp_path / "ann"),
+                         "TESTING": True}).test_client()
+    deadline = time.monotonic() + 120
+    while (reply := client.get(f"/api/sequences/{seq.id}/poses")).status_code == 202:
+        assert time.monotonic() < deadline, "odometry never finished"
+        time.sleep(0.2)
+    body = reply.get_json()
+    assert reply.status_code == 200 and list(body["gaps"]) == [bad.frame_id]
+    assert cached_poses(tmp_path / "ann" / ".cache", seq).gaps == {bad.frame_id: poses.gaps[bad.frame_id]}
+    box = {"id": "a", "label": "Car", "center": [12.0, 1.0, -0.9], "size": [4.0, 1.7, 1.5], "yaw": 0.0,
+           "track_id": 1}
+    base = f"/api/frames/{seq.id}/{seq.frames[1].frame_id}"
+    assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": [box]}).status_code == 200
+    done = jobs.result(client, client.post(f"{base}/track_through", json={"frames": 1}))
+    assert any("no pose" in n for n in done["notes"])
+
+
+def test_a_failed_odometry_stays_failed_until_the_data_changes(drive, tmp_path):
+    import shutil
+
+    from latte.tracking.poses import PoseJobs
+
+    root, _ = drive
+    copy = tmp_path / "data"
+    shutil.copytree(root, copy)
+    seq = _sequence(copy)
+    for ref in seq.frames:  # no scan can be read at all
+        ref.velodyne.write_bytes(b"\0" * 17)
+    jobs = PoseJobs(tmp_path / "cache")
+    assert jobs.get(seq) == (0, len(seq.frames))
+    deadline = time.monotonic() + 60
+    while jobs.failure(seq) is None:
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    for _ in range(3):  # said each time, never started again
+        with pytest.raises(RuntimeError, match="odometry failed"):
+            jobs.get(seq)
+        assert seq.id not in jobs.progress
+    seq.frames[0].velodyne.write_bytes(b"\0" * 32)  # the data changed: computed again
+    assert isinstance(jobs.get(seq), tuple)

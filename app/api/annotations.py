@@ -4,13 +4,12 @@ the name once and keeps it); the history says who saved each revision and when."
 
 from __future__ import annotations
 
-from flask import Blueprint, jsonify, request
+from flask import Blueprint, jsonify
 
-from app.api.requests import json_object, require
+from app.api.requests import json_object, request_user, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import parse_boxes, parse_regions
-from latte.store import check_user
 
 bp = Blueprint("annotations", __name__, url_prefix="/api/frames/<seq>/<frame>")
 
@@ -36,14 +35,8 @@ def put_annotation(seq: str, frame: str):
         raise ApiError(400, "bad_request", f"revision must be a non-negative integer, got {revision!r:.40}")
     boxes = parse_boxes(require(data, "boxes"))
     dontcare = parse_regions(data["dontcare"]) if "dontcare" in data else None
-    saved = state.store.save(seq, frame, revision, boxes, dontcare, user=_user())
+    saved = state.store.save(seq, frame, revision, boxes, dontcare, user=request_user())
     return jsonify(saved.to_json())
-
-
-def _user() -> str | None:
-    """The annotator the request names (``X-Latte-User``), checked; None without one."""
-    name = request.headers.get("X-Latte-User")
-    return None if name is None or name == "" else check_user(name)
 
 
 def _revision(data: dict, key: str) -> int:
@@ -68,5 +61,6 @@ def restore(seq: str, frame: str):
     state = get_state()
     state.dataset.frame(seq, frame)
     data = json_object()
-    saved = state.store.restore(seq, frame, _revision(data, "revision"), _revision(data, "restore"), user=_user())
+    saved = state.store.restore(seq, frame, _revision(data, "revision"), _revision(data, "restore"),
+                                user=request_user())
     return jsonify(saved.to_json())

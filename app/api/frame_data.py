@@ -8,10 +8,17 @@ import numpy as np
 from flask import Blueprint, Response, jsonify, request, send_file
 
 from app.api.fusion import clicked_instance_of, frame_fusion_or_none
-from app.api.requests import int32_base64, json_object, require
+from app.api.requests import int32_base64, json_object, request_user, require
 from app.errors import ApiError
 from app.state import get_state
-from latte.annotation import BoxAnnotation, ValidationError, find_duplicate, parse_boxes, parse_point
+from latte.annotation import (
+    BoxAnnotation,
+    ValidationError,
+    find_duplicate,
+    parse_boxes,
+    parse_point,
+    parse_track_id,
+)
 from latte.calibration import NEAR_PLANE
 from latte.dataset import load_calibration
 from latte.exchange import reference_boxes
@@ -21,7 +28,7 @@ from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click, propose
 from latte.oneclick.policy import VEHICLE_CLASSES
 from latte.oneclick.proposals import ProposalConfig
 from latte.placement import place_box, refused_click_offer
-from latte.tracking.sequence import propagate_frames, track_through
+from latte.tracking.sequence import NothingToTrack, check_something_to_track, propagate_frames, track_through
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
 IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
@@ -229,16 +236,22 @@ def _tracked_recording(sequence) -> None:
                        f"{sequence.id} is a set of unrelated frames: nothing is tracked from one into another")
 
 
-def _poses_or_start(sequence):
+def _poses_or_start(sequence, state=None):
     """The sequence's poses where they are known; else None, with the odometry started in the
     background for the next request (this one goes without; the poses route says why it failed)."""
-    poses = get_state().poses.ready(sequence)
+    state = state or get_state()
+    poses = state.poses.ready(sequence)
     if poses is None:
         try:
-            get_state().poses.get(sequence)
+            state.poses.get(sequence)
         except RuntimeError:
             pass
     return poses
+
+
+def _frame_index_reader(state):
+    """``ref -> FrameIndex`` through the app's frame cache (usable off the request thread too)."""
+    return lambda ref: state.frames.get(ref).frame.index
 
 
 @bp.post("/propagate")
@@ -288,14 +301,18 @@ def propagate(seq: str, frame: str):
     })
 
 
-MAX_TRACK_THROUGH = 50  # frames one request carries tracks through (about 0.3 s a frame here)
+MAX_TRACK_THROUGH = 50  # frames one job carries tracks through (about 0.3 s a frame here)
 
 
 @bp.post("/track_through")
 def track_through_route(seq: str, frame: str):
-    """``{frames: K, backward?: bool, track_ids?: [N]}`` -> ``{frames, lost: {track_id: frame}, notes}``:
-    this frame's tracks (all, or those named) carried through the next (previous) K frames, each
-    frame saved as a new revision as it is reached; a lost track keeps its predicted box there and stops."""
+    """``{frames: K, backward?: bool, track_ids?: [N]}`` -> 202 ``{job}``: this frame's tracks (all, or
+    those named) carried through the next (previous) K frames as a background job (:mod:`app.jobs`),
+    each frame saved as a new revision as it is reached, merged into what was saved there meanwhile;
+    a lost track keeps its predicted box there and stops.  The job's result: ``{frames, unchanged,
+    lost: {track_id: frame}, notes}``.  422 when the frame has no track to carry (nothing starts)."""
+    from app.api.jobs import start
+
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     sequence = state.dataset.sequence(seq)
@@ -308,13 +325,36 @@ def track_through_route(seq: str, frame: str):
     if not isinstance(backward, bool):
         raise ValidationError(f"backward must be true or false, got {backward!r:.20}")
     ids = data.get("track_ids")
-    if ids is not None and (not isinstance(ids, list) or len(ids) > 1000
-                            or not all(isinstance(i, int) and not isinstance(i, bool) for i in ids)):
-        raise ValidationError("track_ids must be a list of integers")
-    poses = _poses_or_start(sequence)
-    result = track_through(state.dataset, state.store, lambda r: state.frames.get(r).frame.index, seq,
-                           ref.frame_id, count, -1 if backward else 1, set(ids) if ids is not None else None, poses)
-    notes = list(result.notes)
-    if poses is None:
-        notes.append("the sensor's poses are still being computed: this run did not follow the ego motion")
-    return jsonify({"frames": result.frames, "lost": {str(k): v for k, v in result.lost.items()}, "notes": notes})
+    if ids is not None:
+        if not isinstance(ids, list) or not 1 <= len(ids) <= 1000:
+            raise ValidationError("track_ids must be a list of 1 to 1000 track ids")
+        ids = [parse_track_id(i, "track_ids[]") for i in ids]
+        if None in ids:
+            raise ValidationError("track_ids must hold track ids, not null")
+    try:
+        check_something_to_track(state.store, seq, ref.frame_id, set(ids) if ids is not None else None)
+    except NothingToTrack as exc:
+        raise ApiError(422, "nothing_to_track", str(exc)) from None
+    user = request_user()
+    index_of = _frame_index_reader(state)
+    jobs_state = state
+
+    def work(progress, cancelled):
+        poses = _poses_or_start(sequence, jobs_state)
+        result = track_through(jobs_state.dataset, jobs_state.store, index_of, seq, ref.frame_id, count,
+                               -1 if backward else 1, set(ids) if ids is not None else None, poses,
+                               progress=progress, user=user, cancelled=cancelled)
+        notes = list(result.notes)
+        if poses is None:
+            failed = jobs_state.poses.failure(sequence)
+            notes.append(f"{failed}: this run did not follow the ego motion" if failed else
+                         "the sensor's poses are still being computed: this run did not follow the ego motion")
+        elif poses.gaps:
+            notes.append(f"{len(poses.gaps)} frame(s) have no pose (their scans could not be read): "
+                         f"{', '.join(sorted(poses.gaps)[:5])}")
+        return {"frames": result.frames, "unchanged": result.unchanged,
+                "lost": {str(k): v for k, v in result.lost.items()}, "notes": notes}
+
+    direction = "previous" if backward else "next"
+    return start("track_through", f"tracking {seq}/{ref.frame_id} through the {direction} {count} frames",
+                 count, work)

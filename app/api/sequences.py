@@ -7,10 +7,10 @@ import zipfile
 
 from flask import Blueprint, Response, jsonify, request
 
-from app.api.requests import json_object, require
+from app.api.requests import json_object, request_user, require
 from app.errors import ApiError
 from app.state import get_state
-from latte.annotation import ValidationError
+from latte.annotation import ValidationError, parse_track_id
 from latte.exchange import FORMATS, export_sequence
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS
@@ -42,7 +42,9 @@ def poses(seq: str):
 
     Without OXTS the poses come from LiDAR odometry (KISS-ICP), computed once in the
     background and kept on disk: while it runs this answers 202 ``{state: "computing",
-    done, total}``.  A set of unrelated frames has none: 422.
+    done, total}``.  A frame whose scan cannot be read has no pose (``gaps``: frame -> why);
+    where odometry fails on the data as it is, every request says so (422) until the data changes.
+    A set of unrelated frames has none: 422.
     """
     state = get_state()
     sequence = state.dataset.sequence(seq)
@@ -51,7 +53,7 @@ def poses(seq: str):
     try:
         answer = state.poses.get(sequence)
     except RuntimeError as exc:
-        raise ApiError(500, "odometry_failed", str(exc)) from None
+        raise ApiError(422, "odometry_failed", str(exc)) from None
     if isinstance(answer, tuple):
         done, total = answer
         return jsonify({"state": "computing", "done": done, "total": total}), 202
@@ -82,9 +84,9 @@ def interpolate(seq: str):
     if not sequence.is_sequence:
         raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: nothing lies between them")
     data = json_object()
-    track = require(data, "track_id")
-    if not isinstance(track, int) or isinstance(track, bool) or track < 0:
-        raise ValidationError(f"track_id must be a non-negative integer, got {track!r:.40}")
+    track = parse_track_id(require(data, "track_id"))
+    if track is None:
+        raise ValidationError("track_id must be an integer from 0 to 2^53 - 1, got null")
     save = data.get("save", False)
     if not isinstance(save, bool):
         raise ValidationError(f"save must be true or false, got {save!r:.20}")
@@ -93,7 +95,7 @@ def interpolate(seq: str):
         try:
             answer = state.poses.get(sequence)
         except RuntimeError as exc:
-            raise ApiError(500, "odometry_failed", str(exc)) from None
+            raise ApiError(422, "odometry_failed", str(exc)) from None
         if isinstance(answer, tuple):
             raise ApiError(503, "poses_computing", f"the sensor's poses are being computed ({answer[0]} of "
                            f"{answer[1]} frames): interpolate again in a moment", retry_after=2)
@@ -103,7 +105,7 @@ def interpolate(seq: str):
                                    track, poses)
     except ValueError as exc:
         raise ApiError(422, "cannot_interpolate", str(exc)) from None
-    written = save_interpolation(state.store, seq, result) if save else []
+    written = save_interpolation(state.store, seq, result, request_user()) if save else []
     return jsonify({"boxes": {f: b.to_json() for f, b in result.boxes.items()}, "keyframes": result.keyframes,
                     "not_refitted": result.not_refitted, "written": written})
 

@@ -97,7 +97,12 @@ def interpolate_track(
                          "(a keyframe box is one made or verified by hand and saved: V verifies a box)")
 
     def world(ref: FrameRef) -> np.ndarray:
-        return poses.poses[ref.frame_id] if poses is not None else np.eye(4)
+        if poses is None:
+            return np.eye(4)
+        if ref.frame_id not in poses.poses:
+            raise ValueError(f"frame {ref.frame_id} has no pose ({poses.gaps.get(ref.frame_id, 'unknown')}): "
+                             "interpolation through it cannot follow the ego motion")
+        return poses.poses[ref.frame_id]
 
     verified = [b for _, b in keys if b.verified]
     size = tuple(float(v) for v in np.mean([b.box.size for b in (verified or [b for _, b in keys])], axis=0))
@@ -119,16 +124,18 @@ def interpolate_track(
     return Interpolation(out, [r.frame_id for r, _ in keys], not_refitted)
 
 
-def save_interpolation(store: AnnotationStore, sequence_id: str, result: Interpolation) -> list[str]:
-    """Write the boxes into their frames as new revisions; a verified box of the track is never
-    replaced (that frame is skipped), an unverified one is.  Returns the frames written."""
+def save_interpolation(store: AnnotationStore, sequence_id: str, result: Interpolation,
+                       user: str | None = None) -> list[str]:
+    """Write the boxes into their frames as new revisions, into what each frame holds at the moment
+    of writing (a save made meanwhile is kept); a verified box of the track is never replaced (that
+    frame is skipped), an unverified one is.  Returns the frames written."""
     written = []
     for frame_id, box in result.boxes.items():
-        current = store.load(sequence_id, frame_id)
-        mine = [b for b in current.boxes if b.track_id == box.track_id]
-        if any(b.verified for b in mine):
-            continue
-        boxes = [b for b in current.boxes if b.track_id != box.track_id] + [box]
-        store.save(sequence_id, frame_id, current.revision, boxes)
-        written.append(frame_id)
+        def change(current, box=box):
+            if any(b.verified for b in current.boxes if b.track_id == box.track_id):
+                return None
+            return [b for b in current.boxes if b.track_id != box.track_id] + [box]
+
+        if store.update(sequence_id, frame_id, change, user=user) is not None:
+            written.append(frame_id)
     return written

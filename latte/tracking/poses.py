@@ -14,13 +14,13 @@ import hashlib
 import json
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from latte.atomic import atomic_write
-from latte.dataset import Sequence, load_points
+from latte.dataset import DatasetError, Sequence, load_points
 from latte.ground import segment_ground
 
 POSES_VERSION = 1
@@ -28,22 +28,32 @@ POSES_VERSION = 1
 
 @dataclass(frozen=True)
 class SequencePoses:
-    """``poses``: frame id -> (4, 4) ``T_world_velo``; ``source`` "oxts" or "odometry"."""
+    """``poses``: frame id -> (4, 4) ``T_world_velo``; ``source`` "oxts" or "odometry".  ``gaps``:
+    frame id -> why that frame has no pose (its scan could not be read); odometry goes on past it."""
 
     source: str
     poses: dict[str, np.ndarray]
+    gaps: dict[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict:
         return {"source": self.source,
-                "poses": {fid: [float(v) for v in pose.reshape(-1)] for fid, pose in self.poses.items()}}
+                "poses": {fid: [float(v) for v in pose.reshape(-1)] for fid, pose in self.poses.items()},
+                "gaps": dict(self.gaps)}
+
+    def missing(self, frame_ids) -> list[str]:
+        """Those of ``frame_ids`` that have no pose."""
+        return [f for f in frame_ids if f not in self.poses]
 
 
 def fingerprint(seq: Sequence) -> str:
-    """A digest of the sequence's scans (names, sizes, modification times)."""
+    """A digest of the sequence's scans (names, sizes, modification times; a missing scan counts too)."""
     digest = hashlib.sha256()
     for ref in seq.frames:
-        stat = ref.velodyne.stat()
-        digest.update(f"{ref.frame_id}:{stat.st_size}:{stat.st_mtime_ns};".encode())
+        try:
+            stat = ref.velodyne.stat()
+            digest.update(f"{ref.frame_id}:{stat.st_size}:{stat.st_mtime_ns};".encode())
+        except OSError:
+            digest.update(f"{ref.frame_id}:missing;".encode())
     return digest.hexdigest()
 
 
@@ -59,7 +69,9 @@ def oxts_poses(seq: Sequence) -> SequencePoses | None:
 
 def odometry_poses(seq: Sequence, progress: Callable[[int, int], None] | None = None,
                    max_range: float = 100.0) -> SequencePoses:
-    """KISS-ICP over the sequence's scans in order; ``progress(done, total)`` after each frame."""
+    """KISS-ICP over the sequence's scans in order; ``progress(done, total)`` after each frame.  A scan
+    that cannot be read (truncated, missing) is left out: its frame has no pose (``gaps`` says why)
+    and registration goes on with the next scan."""
     from kiss_icp.config import load_config
     from kiss_icp.kiss_icp import KissICP
 
@@ -69,9 +81,16 @@ def odometry_poses(seq: Sequence, progress: Callable[[int, int], None] | None = 
     config.mapping.voxel_size = max_range / 100.0  # KISS-ICP's own default rule
     odometry = KissICP(config)
     poses: dict[str, np.ndarray] = {}
+    gaps: dict[str, str] = {}
     total = len(seq.frames)
     for k, ref in enumerate(seq.frames):
-        points = load_points(ref.velodyne)
+        try:
+            points = load_points(ref.velodyne)
+        except DatasetError as exc:
+            gaps[ref.frame_id] = str(exc)
+            if progress is not None:
+                progress(k + 1, total)
+            continue
         ground, _ = segment_ground(points)
         # The ground's rings move with the sensor: on a level road they match best at no motion at
         # all, so registration uses the rest of the scan (walls, poles, parked cars).
@@ -79,7 +98,9 @@ def odometry_poses(seq: Sequence, progress: Callable[[int, int], None] | None = 
         poses[ref.frame_id] = np.array(odometry.last_pose, dtype=np.float64)
         if progress is not None:
             progress(k + 1, total)
-    return SequencePoses("odometry", poses)
+    if not poses:
+        raise ValueError(f"no scan of {seq.id} could be read: {next(iter(gaps.values()), 'no frames')}")
+    return SequencePoses("odometry", poses, gaps)
 
 
 def cache_path(cache_dir: Path, seq: Sequence) -> Path:
@@ -94,11 +115,12 @@ def cached_poses(cache_dir: Path, seq: Sequence) -> SequencePoses | None:
         if doc.get("version") != POSES_VERSION or doc.get("fingerprint") != fingerprint(seq):
             return None
         poses = {fid: np.asarray(v, dtype=np.float64).reshape(4, 4) for fid, v in doc["poses"].items()}
-    except (OSError, ValueError, KeyError, TypeError):
+        gaps = {str(k): str(v) for k, v in doc.get("gaps", {}).items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None
-    if set(poses) != {ref.frame_id for ref in seq.frames}:
+    if set(poses) | set(gaps) != {ref.frame_id for ref in seq.frames}:
         return None
-    return SequencePoses(doc.get("source", "odometry"), poses)
+    return SequencePoses(doc.get("source", "odometry"), poses, gaps)
 
 
 def save_poses(cache_dir: Path, seq: Sequence, poses: SequencePoses) -> None:
@@ -137,7 +159,7 @@ class PoseJobs:
         self.cache_dir = Path(cache_dir)
         self.lock = threading.Lock()
         self.progress: dict[str, tuple[int, int]] = {}
-        self.errors: dict[str, str] = {}
+        self.errors: dict[str, tuple[str, str]] = {}  # sequence -> (its scans' fingerprint, why it failed)
         # Once found, a sequence's poses are kept for the server's life, as its frames are (the
         # dataset is read once): no request pays for reading every OXTS packet or stat-ing every scan.
         self.known: dict[str, SequencePoses] = {}
@@ -151,13 +173,22 @@ class PoseJobs:
             self.known[seq.id] = poses
         return poses
 
+    def failure(self, seq: Sequence) -> str | None:
+        """Why the sequence's odometry failed, where it did on the data as it is now."""
+        failed = self.errors.get(seq.id)
+        return failed[1] if failed is not None and failed[0] == fingerprint(seq) else None
+
     def get(self, seq: Sequence) -> SequencePoses | tuple[int, int]:
+        """The poses, or the running job's ``(done, total)``; RuntimeError where it failed on this data."""
         poses = self.ready(seq)
         if poses is not None:
             return poses
         with self.lock:
             if seq.id in self.errors:
-                raise RuntimeError(self.errors.pop(seq.id))
+                scans, why = self.errors[seq.id]
+                if scans == fingerprint(seq):  # the same data fails the same way: not computed again
+                    raise RuntimeError(why)
+                del self.errors[seq.id]
             if seq.id not in self.progress:
                 self.progress[seq.id] = (0, len(seq.frames))
                 threading.Thread(target=self._run, args=(seq,), name=f"poses-{seq.id}", daemon=True).start()
@@ -170,8 +201,8 @@ class PoseJobs:
         try:
             poses = sequence_poses(seq, self.cache_dir, step)
             self.known[seq.id] = poses
-        except Exception as exc:  # noqa: BLE001 - the next request reports it
-            self.errors[seq.id] = f"odometry failed for {seq.id}: {exc}"
+        except Exception as exc:  # noqa: BLE001 - every request reports it until the data changes
+            self.errors[seq.id] = (fingerprint(seq), f"odometry failed for {seq.id}: {exc}")
         finally:
             with self.lock:
                 self.progress.pop(seq.id, None)

@@ -128,6 +128,7 @@ class PropagationResult:
     notes: list[str] = field(default_factory=list)
     hidden: dict[int, Box3D] = field(default_factory=dict)  # tracks with no points where predicted: their prediction
     source_track_ids: dict[str, int] = field(default_factory=dict)  # source boxes given a track id: box id -> id
+    base: list[BoxAnnotation] = field(default_factory=list)  # the target frame's saved boxes it was made from
 
 
 def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> BoxTrack:

@@ -13,7 +13,7 @@ from latte.calibration import read_rigid_transform
 from latte.dataset import Dataset, FrameRef, Sequence
 from latte.geometry import bev_overlap
 from latte.oneclick import FrameIndex, Proposal
-from latte.store import AnnotationStore
+from latte.store import AnnotationStore, merge_boxes
 from latte.tracking.ego import read_oxts, transform_box, velo_poses
 from latte.tracking.poses import SequencePoses
 from latte.tracking.propagate import PropagationResult, TrackingConfig, build_track, points_in, propagate
@@ -68,11 +68,12 @@ def propagate_frames(
     step = 1 if dst.index >= src.index else -1  # backwards, the filter's time runs the other way
     reach = max(config.history_frames, config.revive_frames)
     refs = [seq.frames[i] for i in range(src.index, src.index - step * reach, -step) if 0 <= i < len(seq.frames)]
-    if poses is not None:
+    gap = poses.missing([r.frame_id for r in refs + [dst]]) if poses is not None else []
+    if poses is not None and not gap:
         poses_by_index = {r.index: poses.poses[r.frame_id] for r in refs + [dst]}
     else:
         poses_by_index = ego_poses(seq, refs + [dst])
-    poses_known = poses is not None
+    poses_known = poses is not None and not gap
     poses = poses_by_index
 
     def seen_from_dst(box, ref):
@@ -115,11 +116,15 @@ def propagate_frames(
     result = propagate(tracks, step * dst.index * config.frame_period, index_of(dst), existing, config,
                        world=poses_by_index is not None)
     result.source_track_ids = given
+    result.base = existing
     if propose is not None:
         _add_newcomers(result, propose(dst), store, seq.id, config)
     for box_id, track_id in given.items():
         result.notes.append(f"box {box_id} of {src.frame_id} had no track id: tracked as {track_id}")
-    if poses is None and not poses_known:
+    if gap and poses is None:
+        result.notes.append(f"frame(s) {', '.join(gap[:3])} have no pose (their scans could not be read): "
+                            "the ego motion is not compensated here")
+    elif poses is None and not poses_known:
         result.notes.append("no poses for these frames yet (no OXTS; odometry not computed): the ego motion "
                             "is not compensated")
     return result
@@ -154,15 +159,57 @@ class ThroughResult:
     frames: list[str] = field(default_factory=list)
     lost: dict[int, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    unchanged: list[str] = field(default_factory=list)  # frames reached that it left as they were
+
+
+class NothingToTrack(ValueError):
+    """The frame holds no track to carry (no boxes, or none of the tracks asked for)."""
+
+
+def check_something_to_track(store: AnnotationStore, sequence_id: str, frame_id: str,
+                             track_ids: set[int] | None = None) -> None:
+    """Raise :class:`NothingToTrack` where the frame has no boxes, or none of the tracks ``track_ids``."""
+    held = store.load(sequence_id, frame_id).boxes
+    if not held:
+        raise NothingToTrack(f"{sequence_id}/{frame_id} has no boxes: nothing to track")
+    if track_ids is not None and not {b.track_id for b in held} & set(track_ids):
+        raise NothingToTrack(f"{sequence_id}/{frame_id} holds none of the tracks {sorted(track_ids)[:10]}")
+
+
+def keep_given_track_ids(store: AnnotationStore, sequence_id: str, frame_id: str, given: dict[str, int],
+                         user: str | None = None) -> None:
+    """Save the track ids propagation gave a frame's boxes that had none, into what the frame holds now
+    (a box deleted or given an id meanwhile is left as it is)."""
+    if given:
+        store.update(sequence_id, frame_id, lambda current: [
+            replace(b, track_id=given[b.id]) if b.id in given and b.track_id is None else b for b in current.boxes],
+            user=user)
+
+
+def save_propagated(store: AnnotationStore, sequence_id: str, frame_id: str, result: PropagationResult,
+                    user: str | None = None) -> bool:
+    """Save a propagation's boxes into their frame as any client saves: where someone saved the frame
+    after the propagation read it, their boxes are merged in (:func:`latte.store.merge_boxes`: what they
+    added, changed or deleted stays so).  Nothing is written where nothing changes; True when written."""
+    def change(current):
+        if [b.to_json() for b in current.boxes] == [b.to_json() for b in result.base]:
+            return result.boxes
+        return merge_boxes(result.base, result.boxes, list(current.boxes))
+
+    return store.update(sequence_id, frame_id, change, user=user) is not None
 
 
 def track_through(
     dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex], sequence_id: str,
     from_frame: str, count: int, step: int = 1, track_ids: set[int] | None = None,
     poses: SequencePoses | None = None, progress: Callable[[int, int], None] | None = None,
+    user: str | None = None, cancelled: Callable[[], bool] | None = None,
 ) -> ThroughResult:
     """Carry the tracks of ``from_frame`` (all, or ``track_ids``) through the next ``count`` frames
-    (``step`` -1: the previous ones), saving each frame as a new revision as it goes.
+    (``step`` -1: the previous ones), saving each frame as a new revision as it goes, under ``user``,
+    merged into whatever was saved there meanwhile (:func:`save_propagated`); a frame it would not
+    change is not written.  Raises :class:`NothingToTrack` when ``from_frame`` has no track to carry
+    (nothing is written).  ``cancelled``: asked before each frame; True stops the run there.
 
     Each frame keeps its own boxes (a box there continues its track); a track that is not
     re-found keeps its predicted box in that frame, is reported in ``lost`` and carried no
@@ -174,6 +221,7 @@ def track_through(
         raise ValueError(f"step must be 1 or -1 and count at least 1, got {step} and {count}")
     seq = dataset.sequence(sequence_id)
     current = seq.frame(from_frame)
+    check_something_to_track(store, seq.id, current.frame_id, track_ids)
     out = ThroughResult()
     alive = set(track_ids) if track_ids is not None else None
     unseen: dict[int, int] = {}  # frames in a row a track has been hidden
@@ -184,13 +232,13 @@ def track_through(
             out.notes.append(f"stopped at {current.frame_id}: the sequence ends there")
             break
         target = seq.frames[i]
+        if cancelled is not None and cancelled():
+            out.notes.append(f"cancelled before {target.frame_id}")
+            break
         result = propagate_frames(dataset, store, index_of, seq.id, current.frame_id, target.frame_id,
                                   poses=poses, track_ids=alive)
-        if result.source_track_ids:  # the source's boxes without a track id keep the ids they were given
-            source = store.load(seq.id, current.frame_id)
-            given = result.source_track_ids
-            store.save(seq.id, current.frame_id, source.revision,
-                       [replace(b, track_id=given[b.id]) if b.id in given else b for b in source.boxes])
+        # the source's boxes without a track id keep the ids they were given
+        keep_given_track_ids(store, seq.id, current.frame_id, result.source_track_ids, user)
         if alive is None:  # every track of the first frame, with the ids its untracked boxes were given
             alive = {b.track_id for b in store.load(seq.id, current.frame_id).boxes if b.track_id is not None}
         lost = {b.track_id for b in result.boxes if b.attributes.get("predicted") and b.track_id in alive}
@@ -201,8 +249,10 @@ def track_through(
         for tid in lost:
             out.lost[tid] = target.frame_id
         alive -= lost
-        store.save(seq.id, target.frame_id, store.load(seq.id, target.frame_id).revision, result.boxes)
-        out.frames.append(target.frame_id)
+        if save_propagated(store, seq.id, target.frame_id, result, user):
+            out.frames.append(target.frame_id)
+        else:
+            out.unchanged.append(target.frame_id)
         if progress is not None:
             progress(k + 1, count)
         if not alive:

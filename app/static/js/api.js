@@ -110,10 +110,25 @@ export class Api {
     return this.send('POST', `/api/sequences/${encodeURIComponent(seq)}/interpolate`, { track_id: trackId, save });
   }
 
-  // {frames, lost: {track: frame}, notes}: this frame's tracks carried through `count` frames, each saved.
-  trackThrough(seq, frame, count, backward = false) {
-    return this.send('POST', this.frameUrl(seq, frame, 'track_through'), { frames: count, backward });
+  // {frames, unchanged, lost: {track: frame}, notes}: this frame's tracks carried through `count` frames,
+  // each saved, as a job of the server's; onProgress(done, total, job) while it runs (job.id cancels it).
+  async trackThrough(seq, frame, count, backward = false, onProgress = null) {
+    const { job } = await this.send('POST', this.frameUrl(seq, frame, 'track_through'), { frames: count, backward });
+    return this.waitForJob(job, onProgress);
   }
+
+  // Read a background job until it ends: its result (a cancelled job's too), or an ApiError.
+  async waitForJob(job, onProgress = null, every = 250) {
+    for (;;) {
+      if (onProgress) onProgress(job.done, job.total, job);
+      if (job.state === 'done' || job.state === 'cancelled') return { ...job.result, cancelled: job.state === 'cancelled' };
+      if (job.state === 'failed') throw new ApiError(500, job.error, job.detail, job);
+      await new Promise((resolve) => { setTimeout(resolve, every); });
+      job = await this.json(job.url);
+    }
+  }
+
+  cancelJob(job) { return this.send('POST', `${job.url}/cancel`, {}); }
 
   // {boxes (all of toFrame: its own and the tracked ones), refound, predicted, hidden: [track], new, associated,
   // notes}; proposeNew: the objects that entered it are proposed too

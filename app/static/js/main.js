@@ -242,10 +242,14 @@ async function trackThrough(count = 10) {
   if (editor.dirty && !(await editor.save())) return;
   status(`Tracking through the next ${count} frames…`, 'info', 0);
   try {
-    const result = await api.trackThrough(editor.seq, editor.frame, count);
+    // The server runs it as a job: its progress here, with a way to stop it (frames done stay saved).
+    const progress = (done, total, job) => status(`Tracking through the next ${count} frames… ${done} of ${total}`,
+      'info', 0, { label: 'cancel', run: () => api.cancelJob(job) });
+    const result = await api.trackThrough(editor.seq, editor.frame, count, false, progress);
     await editor.loadSequences(); // the frame list shows the frames now saved
     const lost = Object.entries(result.lost).map(([track, frame]) => `${track} at ${frame}`);
-    status(`Tracked through ${result.frames.length} frame(s)${lost.length ? `; lost: track ${lost.join(', ')}` : ''}`
+    status(`${result.cancelled ? 'Cancelled: t' : 'T'}racked through ${result.frames.length} frame(s)`
+      + `${lost.length ? `; lost: track ${lost.join(', ')}` : ''}`
       + `${result.notes.length ? ` (${result.notes.join('; ')})` : ''}. The boxes are unverified: check them.`,
     lost.length ? 'warn' : 'info', 12000);
   } catch (error) {
