@@ -322,3 +322,18 @@ def threading_wait():
     import threading
 
     threading.Event().wait(0.01)
+
+
+def test_propagating_more_boxes_than_a_request_may_is_refused_at_once(drive, tmp_path):
+    root, seq = drive
+    client = _http(root, tmp_path)
+    try:
+        base = f"/api/frames/{seq}/0000000000"
+        many = [{"id": f"m{k}", "label": "Pedestrian", "center": [-40.0 + (k % 40) * 2.0, -40.0 + (k // 40) * 2.0, 0.0],
+                 "size": [0.6, 0.6, 1.7], "yaw": 0.0, "track_id": k} for k in range(501)]
+        assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": many}).status_code == 200
+        reply = client.post(f"{base}/propagate", json={"to_frame": "0000000001"})
+        assert reply.status_code == 422 and reply.get_json()["error"] == "too_many_boxes"
+        assert "501 boxes" in reply.get_json()["detail"]
+    finally:
+        client.close()

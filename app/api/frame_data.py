@@ -254,6 +254,9 @@ def _frame_index_reader(state):
     return lambda ref: state.frames.get(ref).frame.index
 
 
+MAX_PROPAGATE_BOXES = 500  # boxes one propagate request carries (2,000 took 11.4 s here)
+
+
 @bp.post("/propagate")
 def propagate(seq: str, frame: str):
     """``{to_frame, propose_new?}`` -> ``{boxes, refound, predicted, hidden, new, associated, notes,
@@ -281,6 +284,10 @@ def propagate(seq: str, frame: str):
         raise ValidationError("to_frame must differ from the frame propagated from")
     sequence = state.dataset.sequence(seq)
     _tracked_recording(sequence)
+    carried = len(state.store.load(seq, ref.frame_id).boxes)
+    if carried > MAX_PROPAGATE_BOXES:  # about 6 ms a box: a request holds a thread for seconds at most
+        raise ApiError(422, "too_many_boxes", f"{seq}/{ref.frame_id} has {carried} boxes; one request carries "
+                       f"at most {MAX_PROPAGATE_BOXES} into the next frame: track_through runs more as a job")
     poses = _poses_or_start(sequence)
 
     def proposals(r):
