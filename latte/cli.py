@@ -36,7 +36,8 @@ def make_demo_data(folder: Path, frames: int = 10, seed: int = 1) -> Path:
     return folder
 
 
-def _export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[str] | None) -> int:
+def _export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[str] | None,
+            verified_only: bool = False) -> int:
     from latte.atomic import atomic_write
     from latte.dataset import Dataset
     from latte.exchange import export_sequence
@@ -47,7 +48,7 @@ def _export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[
     wanted = sequences or list(dataset.sequences)
     written = 0
     for seq_id in wanted:
-        result = export_sequence(dataset, store, seq_id, fmt)
+        result = export_sequence(dataset, store, seq_id, fmt, verified_only)
         for name, payload in result.files.items():
             path = out / seq_id / name
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -58,6 +59,8 @@ def _export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[
         for remark in result.remarks:
             print(f"  written: {remark}")
         print(f"{seq_id}: {len(result.files)} file(s), {len(result.notes)} box(es) left out")
+        if result.summary():
+            print(f"  {result.summary()}")
     print(f"{written} file(s) under {out.resolve()}")
     return 0
 
@@ -325,6 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--format", choices=formats, default="kitti")
     export.add_argument("--out", type=path_arg, required=True, help="folder to write into")
     export.add_argument("--sequence", action="append", help="a sequence id (repeatable; default: all)")
+    export.add_argument("--verified-only", action="store_true",
+                        help="write only checked boxes: verified, drawn by hand or imported (tracked, proposed, "
+                             "interpolated and one-clicked boxes nobody verified are left out and counted)")
 
     imp = sub.add_parser("import", help="start a sequence's annotations from existing labels",
                          description="Import KITTI label_2 files, a KITTI tracking label_02 file or a json export "
@@ -433,7 +439,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         if args.command == "export":
-            return _export(args.data, args.annotations, args.format, args.out, args.sequence)
+            return _export(args.data, args.annotations, args.format, args.out, args.sequence, args.verified_only)
         if args.command == "prelabel":
             return _prelabel(args)
         if args.command == "poses":

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +53,25 @@ class ExportResult:
     files: dict[str, bytes] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     remarks: list[str] = field(default_factory=list)
+    unchecked: int = 0  # boxes no person made or verified: written, or (verified_only) left out
+    verified_only: bool = False
+
+    def summary(self) -> str:
+        """What went out unchecked, or was left out for it, in a line (empty when nothing was)."""
+        if not self.unchecked:
+            return ""
+        if self.verified_only:
+            return f"{self.unchecked} unchecked box(es) left out (--verified-only: machine-made and not verified)"
+        return (f"{self.unchecked} unchecked machine-made box(es) written (tracked, proposed, interpolated or "
+                "one-clicked, never verified): --verified-only leaves them out")
+
+
+HAND_SOURCES = ("manual", "imported")  # boxes a person made: drawn here, or another tool's labels
+
+
+def checked(box: BoxAnnotation) -> bool:
+    """Whether a person stands behind the box: verified, drawn by hand, or imported labels."""
+    return box.verified or box.source in HAND_SOURCES
 
 
 @dataclass
@@ -173,12 +192,17 @@ def _text(lines: list[str]) -> bytes:
     return ("\n".join(lines) + "\n" if lines else "").encode()
 
 
-def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, fmt: str) -> ExportResult:
-    """Export a sequence's saved frames in ``fmt``; frames never saved are left out."""
+def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, fmt: str,
+                    verified_only: bool = False) -> ExportResult:
+    """Export a sequence's saved frames in ``fmt``; frames never saved are left out.  Boxes no person
+    made or verified (:func:`checked`) are counted in ``unchecked``; ``verified_only`` leaves them out."""
     _check_format(fmt)
     seq = dataset.sequence(sequence_id)
     saved = list(_saved_frames(store, seq))
-    result = ExportResult()
+    result = ExportResult(verified_only=verified_only)
+    result.unchecked = sum(1 for _, ann in saved for b in ann.boxes if not checked(b))
+    if verified_only:
+        saved = [(ref, replace(ann, boxes=tuple(b for b in ann.boxes if checked(b)))) for ref, ann in saved]
     if fmt == "json":
         frames = {ref.frame_id: {"revision": ann.revision, "boxes": [b.to_json() for b in ann.boxes],
                                  "dontcare": [list(r) for r in ann.dontcare]} for ref, ann in saved}
@@ -287,17 +311,22 @@ def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: 
     result.imported.append(frame_id)
 
 
-def _sustech_boxes(frame_id: str, objects: list[dict], tracked: bool) -> list[BoxAnnotation]:
-    """SUSTechPOINTS objects as boxes: ids ``<frame>-<k>``, the class from the type (the keyword
-    table where it is not one of the tool's), numeric ``obj_id`` as the track id in a sequence."""
-    from latte.labels.classes import keyword_label
+def _sustech_boxes(frame_id: str, objects: list[dict], tracked: bool,
+                   track_of: dict[str, int] | None = None) -> list[BoxAnnotation]:
+    """SUSTechPOINTS objects as boxes: ids ``<frame>-<k>``, the class from the type
+    (:func:`latte.labels.sustech.type_label`), and in a sequence ``obj_id`` as the track id: a number
+    as it is, any other id through ``track_of`` (one track id per obj_id of the scene)."""
+    from latte.labels.sustech import type_label
 
     boxes = []
     for k, obj in enumerate(objects):
-        label = obj["obj_type"] if obj["obj_type"] in CLASSES else keyword_label(obj["obj_type"])
-        track = int(obj["obj_id"]) if obj["obj_id"].isdigit() and tracked else None
+        label = type_label(obj["obj_type"])
+        track = None
+        if tracked and obj["obj_id"]:
+            track = int(obj["obj_id"]) if obj["obj_id"].isdigit() and len(obj["obj_id"]) < 16 else \
+                (track_of or {}).get(obj["obj_id"])
         kept = {"obj_type": obj["obj_type"], "obj_id": obj["obj_id"], "roll": obj["roll"], "pitch": obj["pitch"],
-                "label": label}
+                "label": label, "track_id": track}
         boxes.append(BoxAnnotation(id=f"{frame_id}-{k}", box=obj["box"], label=label, track_id=track,
                                    source="imported", attributes={"sustech": kept}))
     return boxes
@@ -308,15 +337,22 @@ def _import_sustech(store: AnnotationStore, seq: Sequence, source: Path | None, 
     """SUSTechPOINTS ``label/<frame>.json`` files (``source``: that folder; default the scene's own)."""
     from latte.labels.sustech import SustechError, read_label
 
+    scene = []
     for ref in seq.frames:
         path = source / f"{ref.frame_id}.json" if source is not None else ref.label
         if path is None or not path.is_file() or path.suffix != ".json":
             continue
         try:
-            objects = read_label(path)
+            scene.append((ref, read_label(path)))
         except SustechError as exc:
             raise ExchangeError(str(exc)) from None
-        boxes = _sustech_boxes(ref.frame_id, objects, seq.is_sequence)
+    # obj_ids that are not numbers ("a7", a UUID) are one track each through the whole scene
+    named = sorted({o["obj_id"] for _, objects in scene for o in objects
+                    if o["obj_id"] and not (o["obj_id"].isdigit() and len(o["obj_id"]) < 16)})
+    track_of = dict(zip(named, store.allocate_track_ids(seq.id, len(named)), strict=True)) \
+        if seq.is_sequence and named else {}
+    for ref, objects in scene:
+        boxes = _sustech_boxes(ref.frame_id, objects, seq.is_sequence, track_of)
         for box, obj in zip(boxes, objects, strict=True):
             if box.label is None:
                 result.notes.append(f"{seq.id}/{ref.frame_id}: type {obj['obj_type']!r} is not a class; "

@@ -357,3 +357,38 @@ def test_every_kitti_line_of_the_demo_is_finite_and_in_the_image(tmp_path):
         store.save(seq.id, ref.frame_id, 0, boxes)
         written += len(boxes)
     _export_checked(dataset, store, seq, written, 2 * len(seq.frames))
+
+
+def test_verified_only_exports_just_the_checked_boxes_and_says_what_went_out_unchecked(
+        synthetic_root, tmp_path, capsys, client):
+    """Frames tracked and never reviewed were exported silently."""
+    make = lambda k, **kw: BoxAnnotation(f"b{k}", Box3D((12.0 + 5 * k, 1.0, -0.9), (4.0, 1.7, 1.5), 0.1),  # noqa: E731
+                                         "Car", track_id=k, **kw)
+    boxes = [make(0, source="tracked"), make(1, source="tracked", verified=True), make(2, source="manual"),
+             make(3, source="auto"), make(4, source="oneclick")]
+    store = AnnotationStore(tmp_path / "ann")
+    store.save(SYN_SEQ, "0000000001", 0, boxes)
+    dataset = Dataset.discover(synthetic_root)
+    everything = export_sequence(dataset, store, SYN_SEQ, "kitti_tracking")
+    assert len(everything.files[f"label_02/{SYN_SEQ}.txt"].decode().splitlines()) == 5
+    assert everything.unchecked == 3 and "3 unchecked machine-made box(es) written" in everything.summary()
+    checked = export_sequence(dataset, store, SYN_SEQ, "kitti_tracking", verified_only=True)
+    lines = checked.files[f"label_02/{SYN_SEQ}.txt"].decode().splitlines()
+    assert sorted(int(line.split()[1]) for line in lines) == [1, 2]  # the verified one and the hand-drawn one
+    assert "3 unchecked box(es) left out" in checked.summary()
+    assert json.loads(export_sequence(dataset, store, SYN_SEQ, "json", verified_only=True)
+                      .files[f"{SYN_SEQ}.json"])["frames"]["0000000001"]["boxes"][0]["id"] == "b1"
+    args = ["--data", str(synthetic_root), "--annotations", str(tmp_path / "ann"), "--out", str(tmp_path / "o")]
+    assert cli_main(["export", *args, "--format", "kitti", "--verified-only"]) == 0
+    assert "3 unchecked box(es) left out" in capsys.readouterr().out
+    assert cli_main(["export", *args, "--format", "kitti"]) == 0
+    assert "3 unchecked machine-made box(es) written" in capsys.readouterr().out
+    # the route: verified_only=1, the count in a header and in the notes
+    client.put(f"/api/frames/{SYN_SEQ}/0000000001/annotation",
+               json={"revision": 0, "boxes": [b.to_json() for b in boxes]})
+    r = client.get(f"/api/sequences/{SYN_SEQ}/export?format=kitti&verified_only=1")
+    assert r.status_code == 200 and r.headers["X-Export-Unchecked"] == "3"
+    archive = zipfile.ZipFile(io.BytesIO(r.data))
+    assert len(archive.read("label_2/0000000001.txt").decode().splitlines()) == 2
+    assert "3 unchecked box(es) left out" in archive.read("export_notes.txt").decode()
+    assert client.get(f"/api/sequences/{SYN_SEQ}/export?format=kitti&verified_only=yes").status_code == 400

@@ -217,3 +217,36 @@ def test_the_server_serves_a_folder_of_scans_without_a_camera(tmp_path):
     body = client.post(f"/api/frames/{seq['id']}/000000/oneclick", json={"point": click.tolist()}).get_json()
     fitted = Box3D(body["box"]["center"], body["box"]["size"], body["box"]["yaw"])
     assert bev_iou(fitted, car.box) > 0.7 and body["box"]["track_id"] is not None
+
+
+def test_sustechpoints_types_and_named_object_ids_become_classes_and_tracks(tmp_path):
+    """Rider, Motor, Bus and the other SUSTechPOINTS types read as classes (they were all "(none)");
+    an obj_id that is not a number is one track through the scene and goes back out as it came."""
+    from latte.labels.sustech import type_label
+
+    assert {t: type_label(t) for t in ("Rider", "Motor", "Bus", "BicycleRider", "PoliceCar", "ScooterRider",
+                                       "Child", "LongVehicle", "Cone", "Car")} == {
+        "Rider": "Cyclist", "Motor": "Cyclist", "Bus": "Van", "BicycleRider": "Cyclist", "PoliceCar": "Car",
+        "ScooterRider": "Cyclist", "Child": "Pedestrian", "LongVehicle": "Truck", "Cone": None, "Car": "Car"}
+    scenes = [make_scene(seed=s) for s in (5, 6)]
+    scene_dir, labels = _sustech_scene(tmp_path / "data", scenes)
+    for k in range(2):  # string ids, as SUSTechPOINTS' own scenes have them, and its rider types
+        path = scene_dir / "label" / f"{k:06d}.json"
+        objects = json.loads(path.read_text())
+        objects = objects if isinstance(objects, list) else objects["objs"]
+        for o in objects:
+            o["obj_id"] = f"obj-{o['obj_id']}"
+            o["obj_type"] = {"Cyclist": "Rider", "Pedestrian": "Child"}.get(o["obj_type"], o["obj_type"])
+        path.write_text(json.dumps(objects))
+    dataset = Dataset.discover(tmp_path / "data")
+    [seq] = dataset.sequences.values()
+    store = AnnotationStore(tmp_path / "ann")
+    import_sequence(dataset, store, seq.id, "sustechpoints")
+    first, second = (store.load(seq.id, f).boxes for f in seq.frame_ids)
+    assert all(b.track_id is not None and b.label is not None for b in (*first, *second))
+    ids = {b.attributes["sustech"]["obj_id"]: b.track_id for b in (*first, *second)}
+    for b in (*first, *second):
+        assert ids[b.attributes["sustech"]["obj_id"]] == b.track_id  # one track per obj_id, both frames
+    assert len(set(ids.values())) == len(ids)
+    out = json.loads(export_sequence(dataset, store, seq.id, "sustechpoints").files[f"label/{seq.frame_ids[0]}.json"])
+    assert sorted(o["obj_id"] for o in out) == sorted(b.attributes["sustech"]["obj_id"] for b in first)

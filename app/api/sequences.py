@@ -118,7 +118,8 @@ def classes():
 
 @bp.get("/sequences/<seq>/export")
 def export(seq: str):
-    """``?format=kitti|kitti_tracking|json|sustechpoints``: the sequence's saved labels as a zip download.
+    """``?format=kitti|kitti_tracking|json|sustechpoints[&verified_only=1]``: the sequence's saved labels as a
+    zip download (``verified_only``: only boxes verified, drawn by hand or imported).
 
     What was not written (boxes without a label, outside the camera) is listed in
     ``export_notes.txt`` inside the zip and counted in the ``X-Export-Notes`` header; boxes
@@ -128,15 +129,20 @@ def export(seq: str):
     fmt = request.args.get("format", "kitti")
     if fmt not in FORMATS:
         raise ApiError(400, "bad_request", f"unknown format {fmt!r:.40}; choose one of {', '.join(FORMATS)}")
-    result = export_sequence(state.dataset, state.store, seq, fmt)
+    only = request.args.get("verified_only", "0")
+    if only not in ("0", "1", "true", "false"):
+        raise ApiError(400, "bad_request", f"verified_only must be 1 or 0, got {only!r:.20}")
+    result = export_sequence(state.dataset, state.store, seq, fmt, verified_only=only in ("1", "true"))
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         for name, data in sorted(result.files.items()):
             archive.writestr(name, data)
         lines = [f"not written: {n}" for n in result.notes] + [f"written: {r}" for r in result.remarks]
+        lines += [result.summary()] if result.summary() else []
         if lines:
             archive.writestr("export_notes.txt", "\n".join(lines) + "\n")
     response = Response(buffer.getvalue(), mimetype="application/zip")
     response.headers["Content-Disposition"] = f'attachment; filename="{seq}-{fmt}.zip"'
     response.headers["X-Export-Notes"] = str(len(result.notes))
+    response.headers["X-Export-Unchecked"] = str(result.unchecked)  # written, or left out with verified_only
     return response

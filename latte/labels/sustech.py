@@ -12,11 +12,35 @@ keeps what the tool does not edit.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D
 from latte.jsonfile import read_json
+
+
+# SUSTechPOINTS' own object types the seed's keyword table has no word for (its others, Car,
+# Pedestrian, Van, Bus, Truck, PoliceCar, BicycleRider and so on, are read through that table
+# word by word, "PoliceCar" as "police car").  A type matching nothing imports without a label.
+SUSTECH_TYPES = {
+    "rider": "Cyclist", "motor": "Cyclist", "scooter": "Cyclist", "scooterrider": "Cyclist",
+    "motorcylerider": "Cyclist", "motorcyclerider": "Cyclist", "tricycle": "Cyclist",
+    "child": "Pedestrian", "roadworker": "Pedestrian",
+    "longvehicle": "Truck", "tourcar": "Van",
+}
+
+
+def type_label(obj_type: str) -> str | None:
+    """The tool's class for a SUSTechPOINTS ``obj_type`` (its own types first, then the keyword table)."""
+    from latte.labels.classes import CLASSES, keyword_label
+
+    if obj_type in CLASSES:
+        return obj_type
+    if obj_type.lower() in SUSTECH_TYPES:
+        return SUSTECH_TYPES[obj_type.lower()]
+    words = re.sub(r"(?<=[a-z])(?=[A-Z])", " ", obj_type)  # CamelCase: one word each
+    return keyword_label(words.replace("_", " "))
 
 
 class SustechError(ValueError):
@@ -64,6 +88,13 @@ def read_label(path: Path) -> list[dict]:
     return objects
 
 
+def _obj_id(box: BoxAnnotation, kept: dict) -> str:
+    """The imported ``obj_id`` while the box is still on the track it was imported to, else its track id."""
+    if isinstance(kept.get("obj_id"), str) and kept.get("obj_id") and kept.get("track_id") == box.track_id:
+        return kept["obj_id"]
+    return "" if box.track_id is None else str(box.track_id)
+
+
 def to_object(box: BoxAnnotation) -> dict:
     """A box as a SUSTechPOINTS object (its imported type, roll and pitch where it has them)."""
     kept = box.attributes.get("sustech") if isinstance(box.attributes.get("sustech"), dict) else {}
@@ -75,7 +106,7 @@ def to_object(box: BoxAnnotation) -> dict:
     b = box.box
     return {
         "obj_type": obj_type,
-        "obj_id": "" if box.track_id is None else str(box.track_id),
+        "obj_id": _obj_id(box, kept),
         "psr": {"position": dict(zip("xyz", map(float, b.center), strict=True)),
                 "rotation": {"x": float(roll), "y": float(pitch), "z": float(b.yaw)},
                 "scale": dict(zip("xyz", map(float, b.size), strict=True))},

@@ -10,6 +10,12 @@ const SOURCE_TITLES = {
   manual: 'drawn by hand', imported: 'imported labels', auto: 'proposed for the whole frame',
 };
 
+// A box id short enough for a table cell and still telling boxes apart: the tail, where imported
+// boxes ("<frame>-<k>") differ (their heads are all the frame's id).
+export function shortId(id) {
+  return id.length <= 8 ? id : `…${id.slice(-6)}`;
+}
+
 export class ObjectTable {
   constructor(element, editor, viewer) {
     this.element = element;
@@ -75,7 +81,7 @@ export class ObjectTable {
     verified.addEventListener('change', () => {
       this.editor.execute(new SetBoxCommand(this.editor, id, { verified: verified.checked }));
     });
-    for (const content of [id.slice(0, 6), '', label, '', verified]) {
+    for (const content of [shortId(id), '', label, '', verified]) {
       const td = document.createElement('td');
       td.append(content);
       tr.append(td);

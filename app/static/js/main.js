@@ -12,7 +12,7 @@ import { Editor } from './Editor.js';
 import { KEY_ACTIONS } from './keymap.js';
 import { FramePanel } from './FramePanel.js';
 import { HandleDrag } from './HandleDrag.js';
-import { ObjectTable } from './ObjectTable.js';
+import { ObjectTable, shortId } from './ObjectTable.js';
 import { ReferencePanel } from './ReferencePanel.js';
 import { ReviewPanel } from './ReviewPanel.js';
 import { ShortcutHelp } from './ShortcutHelp.js';
@@ -277,7 +277,7 @@ async function openTrackBox(frame, trackId) {
 async function nextUnverified() {
   const after = editor.boxes.slice(editor.boxes.findIndex((b) => b.id === editor.selectedId) + 1);
   const here = after.find((b) => !b.verified);
-  if (here) { show(here); status(`Unverified: ${here.label ?? 'no label'} ${here.id.slice(0, 6)} (Enter accepts it).`); return; }
+  if (here) { show(here); status(`Unverified: ${here.label ?? 'no label'} ${shortId(here.id)} (Enter accepts it).`); return; }
   if (editor.dirty && !(await editor.save())) return;
   let overview;
   try {
@@ -297,7 +297,7 @@ async function nextUnverified() {
   if (box) {
     show(box);
     const left = Object.values(overview.unverified).reduce((n, ids) => n + ids.length, 0);
-    status(`Unverified: ${box.label ?? 'no label'} ${box.id.slice(0, 6)} in ${frame} (${left} left to check; Enter accepts).`);
+    status(`Unverified: ${box.label ?? 'no label'} ${shortId(box.id)} in ${frame} (${left} left to check; Enter accepts).`);
   }
 }
 
@@ -451,7 +451,7 @@ window.addEventListener('keydown', (event) => {
     accept: () => inTurn(accept),
     draw: () => draw.toggle(),
     propose: () => proposeAll(),
-    verify: () => { const box = table.toggleVerified(); if (box) status(`${box.id.slice(0, 6)} ${box.verified ? 'no longer verified' : 'verified'}.`); },
+    verify: () => { const box = table.toggleVerified(); if (box) status(`${shortId(box.id)} ${box.verified ? 'no longer verified' : 'verified'}.`); },
     remove: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
     moveAhead: () => nudge(move(step, 0), 'move'),
     moveBack: () => nudge(move(-step, 0), 'move'),
