@@ -19,7 +19,6 @@ from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D
 from latte.jsonfile import read_json
 
-
 # SUSTechPOINTS' own object types the seed's keyword table has no word for (its others, Car,
 # Pedestrian, Van, Bus, Truck, PoliceCar, BicycleRider and so on, are read through that table
 # word by word, "PoliceCar" as "police car").  A type matching nothing imports without a label.
