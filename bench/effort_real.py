@@ -41,7 +41,7 @@ from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import CLASSES, keyword_label
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, one_click, propose
-from latte.reference import RAW_REFERENCE, reference_frames, split_of
+from latte.reference import RAW_REFERENCE, facing_error, reference_frames, split_of
 
 GROUPS = {"Car": "vehicle", "Van": "vehicle", "Truck": "vehicle", "Pedestrian": "pedestrian", "Cyclist": "cyclist"}
 SETS = {"object-training": "KITTI", "argoverse-training": "Argoverse", "2011_09_26_drive_unknown_sync": "raw reference"}
@@ -59,11 +59,6 @@ class Label:
     @property
     def counts(self) -> bool:
         return self.group is not None and self.points >= MIN_POINTS
-
-
-def directed_error(a: float, b: float) -> float:
-    """Degrees between two headings, direction included (0-180)."""
-    return abs(math.degrees(math.remainder(a - b, 2 * math.pi)))
 
 
 def _class_of(kind: str) -> str | None:
@@ -125,7 +120,7 @@ def _right(proposal, label: Label) -> bool:
         return False
     if bev_iou(proposal.box, label.box) < (0.7 if label.group == "vehicle" else 0.5):
         return False
-    return label.group != "vehicle" or directed_error(proposal.box.yaw, label.box.yaw) <= 30
+    return label.group != "vehicle" or facing_error(proposal.box.yaw, label.box.yaw) <= 30
 
 
 def _on_something(box: Box3D, labels: list[Label]) -> bool:
@@ -183,7 +178,7 @@ def measure(limit=None) -> dict:
             if lab.group == "vehicle" and same:
                 best = max(same, key=lambda p, lab=lab: bev_iou(p.box, lab.box))
                 s["vehicle proposals"] += 1
-                s["vehicle proposals facing right"] += directed_error(best.box.yaw, lab.box.yaw) <= 30
+                s["vehicle proposals facing right"] += facing_error(best.box.yaw, lab.box.yaw) <= 30
         s["sure"] += len(sure)
         s["sure right"] += sum(1 for p in sure if _on_something(p.box, [lab for lab in labels if lab.group]))
         xyz = index.object_xyz
@@ -197,7 +192,7 @@ def measure(limit=None) -> dict:
                 continue
             if bev_iou(box, lab.box) >= 0.5:
                 s["one-click vehicles"] += 1
-                s["one-click vehicles facing right"] += directed_error(box.yaw, lab.box.yaw) <= 30
+                s["one-click vehicles facing right"] += facing_error(box.yaw, lab.box.yaw) <= 30
     return {f"{name} / {part}": {k: v for k, v in sorted(s.items())} for (name, part), s in stats.items()}, misses
 
 

@@ -35,6 +35,7 @@ class ClickOutcome:
     heading: float
     shape_class: str | None
     refused: str | None = None
+    facing: float = 180.0  # degrees between the fitted and the reference heading, direction included
 
 
 # The real labelled frames are split once: quality is tuned (and tests assert) on the tuning part
@@ -62,6 +63,11 @@ def reference_frames(path: Path) -> dict[str, list[tuple[str, Box3D]]]:
             for fid, frame in doc["frames"].items()}
 
 
+def facing_error(a: float, b: float) -> float:
+    """Degrees between two headings, direction included (0-180): a box facing backwards is 180 off."""
+    return abs(math.degrees(math.remainder(a - b, 2 * math.pi)))
+
+
 def heading_error(a: float, b: float) -> float:
     """Degrees between two headings, modulo 180 (a box's front and back look alike)."""
     d = (a - b) % math.pi
@@ -85,7 +91,8 @@ def click_each(index, points: np.ndarray, references: list[tuple[str, Box3D]],
             out.append(ClickOutcome(label, n, 0.0, 0.0, 90.0, None, str(exc)))
             continue
         out.append(ClickOutcome(label, n, bev_iou(result.box, box), iou_3d(result.box, box),
-                                heading_error(result.box.yaw, box.yaw), result.shape_class))
+                                heading_error(result.box.yaw, box.yaw), result.shape_class,
+                                facing=facing_error(result.box.yaw, box.yaw)))
     return out
 
 

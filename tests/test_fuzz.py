@@ -51,11 +51,13 @@ BODIES = {
     "label": st.fixed_dictionaries({"box": box}, optional={"source": scalars}),
     "segmentation": st.fixed_dictionaries({}, optional={"source": scalars}),
     "interpolate": st.fixed_dictionaries({"track_id": st.integers(-1, 4) | scalars}, optional={"save": scalars}),
+    "flip_track": st.fixed_dictionaries({"track_id": st.integers(-1, 4) | scalars, "from_frame": frames}),
 }
 ROUTES = [
     ("PUT", f"{FRAME}/annotation"), ("POST", f"{FRAME}/restore"), ("POST", f"{FRAME}/oneclick"),
     ("POST", f"{FRAME}/place"), ("POST", f"{FRAME}/propagate"), ("POST", f"{FRAME}/track_through"),
     ("POST", f"{FRAME}/label"), ("POST", f"{FRAME}/segmentation"), ("POST", f"/api/sequences/{SYN_SEQ}/interpolate"),
+    ("POST", f"/api/sequences/{SYN_SEQ}/flip_track"),
 ]
 
 

@@ -768,3 +768,52 @@ def test_a_van_seen_squarely_from_behind_is_a_van_and_a_cyclist_a_cyclist(x):
     assert guess_shape_class(1.8, 0.3, 2.7, body=2.6, profile=(1.0, 0.1)) is None  # a sign board
     assert guess_shape_class(1.8, 0.3, 2.0, body=2.0, profile=(1.0, 1.0)) == "Van"  # a van's rear
     assert guess_shape_class(1.8, 0.5, 1.75, body=1.1, profile=(0.35, 1.0)) == "Cyclist"
+
+
+def test_a_vehicle_faces_the_end_its_cabin_is_not_at():
+    """A car's roof stands behind its bonnet: the box faces the lower end, whichever way the fit's axis
+    points; with too few points to tell, the ego road's traffic side decides."""
+    import math
+
+    from latte.oneclick.config import OneClickConfig
+    from latte.oneclick.heading import facing
+
+    rng = np.random.default_rng(3)
+    along = rng.uniform(-2.0, 2.0, 400)
+    across = rng.uniform(-0.8, 0.8, 400)
+    height = np.where(along < 0.6, 1.45, 0.9) + rng.normal(0, 0.02, 400)  # bonnet ahead (+along), cabin behind
+    config = OneClickConfig()
+    for true_yaw in (0.3, 2.5, -1.2):
+        c, s = math.cos(true_yaw), math.sin(true_yaw)
+        xyz = np.column_stack([10 + along * c - across * s, 5 + along * s + across * c, height - 1.7])
+        for fitted in (true_yaw, true_yaw + math.pi):  # the fit's axis either way
+            box, why = facing(Box3D((10.0, 5.0, -1.0), (4.0, 1.6, 1.5), fitted), xyz, config)
+            assert why == "shape" and abs(math.remainder(box.yaw - true_yaw, 2 * math.pi)) < 1e-9
+    few = np.zeros((5, 3))
+    ahead, why = facing(Box3D((20.0, -1.0, -1.0), (4.0, 1.6, 1.5), math.pi - 0.05), few, config)
+    assert why == "road" and abs(ahead.yaw) < 0.1  # in our lane: goes the way we look
+    coming, _ = facing(Box3D((20.0, 5.0, -1.0), (4.0, 1.6, 1.5), 0.05), few, config)
+    assert abs(abs(coming.yaw) - math.pi) < 0.1  # over the middle of the road: comes towards us
+    crossing, why = facing(Box3D((20.0, 5.0, -1.0), (4.0, 1.6, 1.5), 1.5), few, config)
+    assert why == "unknown" and crossing.yaw == 1.5
+
+
+def test_one_click_and_proposals_face_the_raw_references_vehicles_their_way(kitti_data):
+    """The raw drive's reference vehicles all drive ahead of the sensor (yaw about 0): half the boxes
+    faced backwards (the fit's heading was only an axis).  Tuning part."""
+    from latte.oneclick import propose
+    from latte.reference import RAW_REFERENCE, VEHICLES, click_each, facing_error, reference_frames
+
+    seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
+    clicked, proposed = [], []
+    for frame_id, refs in reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json").items():
+        points = load_points(seq.frame(frame_id).velodyne)
+        index = _index(points)
+        clicked += [r.facing for r in click_each(index, points, refs) if r.label in VEHICLES and r.bev >= 0.5]
+        proposals = propose(index)
+        for _, box in refs:
+            near = [p for p in proposals if bev_iou(p.box, box) >= 0.5]
+            if near:
+                proposed.append(facing_error(max(near, key=lambda p: bev_iou(p.box, box)).box.yaw, box.yaw))
+    assert len(clicked) >= 20 and len(proposed) >= 20
+    assert max(clicked) <= 30 and max(proposed) <= 30, (clicked, proposed)

@@ -14,6 +14,7 @@ from latte.annotation import ValidationError, parse_track_id
 from latte.exchange import FORMATS, export_sequence
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS
+from latte.tracking.edits import flip_track_after
 from latte.tracking.interpolate import interpolate_track, save_interpolation
 
 bp = Blueprint("sequences", __name__, url_prefix="/api")
@@ -108,6 +109,26 @@ def interpolate(seq: str):
     written = save_interpolation(state.store, seq, result, request_user()) if save else []
     return jsonify({"boxes": {f: b.to_json() for f, b in result.boxes.items()}, "keyframes": result.keyframes,
                     "not_refitted": result.not_refitted, "written": written})
+
+
+@bp.post("/sequences/<seq>/flip_track")
+def flip_track(seq: str):
+    """``{track_id, from_frame}`` -> ``{written}``: the track's unverified boxes in the frames after
+    ``from_frame`` turned 180 degrees (the page flipped its box there), each frame a new revision; a
+    verified box stays as it is."""
+    state = get_state()
+    sequence = state.dataset.sequence(seq)
+    if not sequence.is_sequence:
+        raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: it has no tracks")
+    data = json_object()
+    track = parse_track_id(require(data, "track_id"))
+    if track is None:
+        raise ValidationError("track_id must be an integer from 0 to 2^53 - 1, got null")
+    start = require(data, "from_frame")
+    if not isinstance(start, str):
+        raise ValidationError(f"from_frame must be a frame id string, got {start!r:.40}")
+    ref = state.dataset.frame(seq, start)
+    return jsonify({"written": flip_track_after(state.store, sequence, track, ref.frame_id, request_user())})
 
 
 @bp.get("/classes")

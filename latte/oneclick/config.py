@@ -62,6 +62,16 @@ class OneClickConfig:
     heading_min_boxes: int = 2
     heading_spread: float = 0.17  # 10 degrees
     heading_within: float = 0.26  # 15 degrees
+    # Which way a vehicle faces (heading.facing): its roof's highest points (the top facing_top share of them)
+    # lie behind its middle, a cabin or a trailer behind a bonnet or a cab, by facing_offset of its length at
+    # least where facing_points or more points show it; else the road's way: on the ego road (axis within
+    # 45 degrees of the sensor's x) traffic keeps to the traffic_side ("right" or "left"), so a vehicle more
+    # than lane_half_width (m) over to the other side comes towards the sensor and one on this side goes along
+    facing_points: int = 30
+    facing_top: float = 0.2
+    facing_offset: float = 0.05
+    traffic_side: str = "right"
+    lane_half_width: float = 1.75
     beyond_top: float = 0.5  # m: a vehicle pooled around a person-sized top stood on the ground goes on this
     #                          far past it where the top is its roof (policy._reaches_beyond)
     pick_radius: float = 0.6  # m: the click must be this close to a point

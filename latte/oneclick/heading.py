@@ -6,6 +6,11 @@ around it that are well seen (the frame's boxes: an annotator's, or the proposal
 dense groups) mostly share one direction, the road's.  Where those within reach agree,
 their direction (modulo 180 degrees: a box's heading is mod pi) is the sparse cluster's
 prior; where they disagree (a crossing, a car park), there is none.
+
+Which way along that axis a vehicle faces (:func:`facing`): a car's cabin and roof stand behind
+its bonnet, a van's and a lorry's trailer behind the cab's front, so the highest points of a
+well-seen vehicle lie behind its middle (on the tuning part's 22 vehicles of 100 points or more,
+all of them).  Where too few points show that, the ego road's traffic side decides.
 """
 
 from __future__ import annotations
@@ -35,3 +40,27 @@ def traffic_heading(neighbours: Sequence[Box3D], xy: np.ndarray, config: OneClic
     if resultant <= 0.0 or math.sqrt(-2.0 * math.log(min(resultant, 1.0))) / 2.0 > config.heading_spread:
         return None
     return (math.atan2(s, c) / 2.0) % math.pi
+
+
+def facing(box: Box3D, xyz: np.ndarray, config: OneClickConfig) -> tuple[Box3D, str]:
+    """``box`` (a vehicle's, fitted to its (K, 3+) points ``xyz``) turned to face its front, and what
+    said so: ``"shape"`` (its highest points lie behind its middle), ``"road"`` (the ego road's traffic
+    side) or ``"unknown"`` (crossing the ego road, too few points: left as fitted)."""
+    c, s = math.cos(box.yaw), math.sin(box.yaw)
+    xyz = np.asarray(xyz, dtype=np.float64)
+    if len(xyz) >= config.facing_points:
+        along = (xyz[:, 0] - box.center[0]) * c + (xyz[:, 1] - box.center[1]) * s
+        high = xyz[:, 2] >= np.quantile(xyz[:, 2], 1.0 - config.facing_top)
+        behind = float(np.mean(along[high])) / max(box.size[0], 1e-6)
+        if abs(behind) >= config.facing_offset:
+            return (box if behind < 0 else _turned(box)), "shape"
+    if abs(c) >= math.sqrt(0.5):  # along the ego road
+        side = 1.0 if config.traffic_side == "right" else -1.0
+        oncoming = side * box.center[1] > config.lane_half_width  # over on the other side of the road
+        ahead = c > 0  # faces the way the sensor looks
+        return (box if ahead != oncoming else _turned(box)), "road"
+    return box, "unknown"
+
+
+def _turned(box: Box3D) -> Box3D:
+    return Box3D(box.center, box.size, math.remainder(box.yaw + math.pi, 2 * math.pi))

@@ -16,7 +16,7 @@ from latte.oneclick.backdrop import before_backdrop
 from latte.oneclick.boxfit import fit_box, reaches_top_beam, stood_on_ground
 from latte.oneclick.cluster import grow_cluster, smaller_than_any_object
 from latte.oneclick.config import NoObjectError, OneClickConfig
-from latte.oneclick.heading import traffic_heading
+from latte.oneclick.heading import facing, traffic_heading
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.window import best_window
 
@@ -233,6 +233,8 @@ def fit_on_index(index: FrameIndex, xyz: np.ndarray, config: OneClickConfig, lab
                          along_yaw=along)
     if along is not None and shape in PEOPLE:  # the traffic's way is no prior for them
         box, shape = fit_box(xyz, ground_z, config, label, top_elevation=index.top_elevation, rays=index)
+    if (label or shape) in VEHICLE_CLASSES:  # a vehicle's box faces its front (KITTI's convention)
+        box, _ = facing(box, xyz, config)
     return box, shape
 
 

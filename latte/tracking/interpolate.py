@@ -139,3 +139,4 @@ def save_interpolation(store: AnnotationStore, sequence_id: str, result: Interpo
         if store.update(sequence_id, frame_id, change, user=user) is not None:
             written.append(frame_id)
     return written
+

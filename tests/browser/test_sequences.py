@@ -133,3 +133,39 @@ def test_the_overview_shows_each_track_frame_by_frame_and_opens_a_cell(page, ser
     page.wait_for_function("window.latte.editor.frame === '0000000002' && window.latte.editor.selectedId === 't2b'")
     assert page.locator("#review").is_hidden()
     assert page.errors == []
+
+
+def test_f_flips_the_selected_box_and_its_tracks_unverified_boxes_after_this_frame(page, server, page_data):
+    """Vehicles came facing backwards about half the time, with no flip key (6 actions through the yaw
+    field).  F turns the selected box 180 degrees in one undo step and the track's unverified boxes of
+    the later frames with it; a verified one there stays.  Shift+R shortens, R lengthens."""
+    import math
+
+    store = AnnotationStore(server["annotations"])
+    objects0, ids, _ = _truth(page_data)
+    car = max((o for o in objects0 if o["label"] == "Car"), key=lambda o: (ids == o["id"]).sum())
+    box = Box3D(car["center"], car["size"], car["yaw"])
+    store.save(SEQ, FRAME0, 0, [BoxAnnotation("k0", box, "Car", track_id=5, verified=True)])
+    store.save(SEQ, "0000000001", 0, [BoxAnnotation("t1", box, "Car", track_id=5, source="tracked")])
+    store.save(SEQ, "0000000002", 0, [BoxAnnotation("t2", box, "Car", track_id=5, source="tracked", verified=True)])
+    _open(page, server)
+    page.click("#objects tbody tr td >> nth=0")
+    page.wait_for_function("window.latte.editor.selectedId === 'k0'")
+    page.keyboard.press("f")
+    page.wait_for_function("document.querySelector('#status').textContent.includes('flipped')", timeout=30000)
+    [flipped] = page.evaluate("window.latte.editor.boxes")
+    assert abs(math.remainder(flipped["yaw"] - car["yaw"] - math.pi, 2 * math.pi)) < 1e-9
+    assert "1 later frame(s)" in page.inner_text("#status")
+    later = store.load(SEQ, "0000000001").boxes[0]
+    assert abs(math.remainder(later.box.yaw - car["yaw"] - math.pi, 2 * math.pi)) < 1e-9
+    assert store.load(SEQ, "0000000002").boxes[0].box.yaw == car["yaw"]  # verified: the annotator's
+    page.keyboard.press("Control+z")  # one undo step brings this frame's box back
+    page.wait_for_function(f"Math.abs(window.latte.editor.boxes[0].yaw - {car['yaw']}) < 1e-9")
+    length = page.evaluate("window.latte.editor.boxes[0].size[0]")
+    page.keyboard.press("Shift+R")
+    assert abs(page.evaluate("window.latte.editor.boxes[0].size[0]") - (length - 0.05)) < 1e-9
+    page.keyboard.press("r")
+    assert abs(page.evaluate("window.latte.editor.boxes[0].size[0]") - length) < 1e-9
+    page.click(".flip")  # the button does what F does
+    page.wait_for_function(f"Math.abs(Math.cos(window.latte.editor.boxes[0].yaw - {car['yaw']}) + 1) < 1e-9")
+    assert page.errors == []

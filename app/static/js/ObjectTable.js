@@ -13,7 +13,7 @@ const SOURCE_TITLES = {
 // A box id short enough for a table cell and still telling boxes apart: the tail, where imported
 // boxes ("<frame>-<k>") differ (their heads are all the frame's id).
 export function shortId(id) {
-  return id.length <= 8 ? id : `…${id.slice(-6)}`;
+  return id.slice(-6);
 }
 
 export class ObjectTable {

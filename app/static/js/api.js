@@ -110,6 +110,11 @@ export class Api {
     return this.send('POST', `/api/sequences/${encodeURIComponent(seq)}/interpolate`, { track_id: trackId, save });
   }
 
+  // {written: [frame]}: the track's unverified boxes after fromFrame turned 180 degrees (each frame saved).
+  flipTrack(seq, trackId, fromFrame) {
+    return this.send('POST', `/api/sequences/${enc(seq)}/flip_track`, { track_id: trackId, from_frame: fromFrame });
+  }
+
   // {frames, unchanged, lost: {track: frame}, notes}: this frame's tracks carried through `count` frames,
   // each saved, as a job of the server's; onProgress(done, total, job) while it runs (job.id cancels it).
   async trackThrough(seq, frame, count, backward = false, onProgress = null) {

@@ -13,7 +13,8 @@ export const SHORTCUTS = [
   { label: 'Enter', help: 'accept the selected box (verified) and go on to the next unverified one', keys: { Enter: 'accept' } },
   { label: 'arrow keys', help: 'move the selected box 0.1 m (Shift: 0.5 m) in x / y', keys: { ArrowUp: 'moveAhead', ArrowDown: 'moveBack', ArrowLeft: 'moveLeft', ArrowRight: 'moveRight' } },
   { label: 'Q / E', help: 'rotate the selected box 1° (Shift: 5°)', keys: { q: 'turnLeft', e: 'turnRight' } },
-  { label: 'R / F', help: 'longer / shorter (0.05 m)', keys: { r: 'longer', f: 'shorter' } },
+  { label: 'F', help: 'flip the selected box: turn it 180° to face the other way (in a recording, the track\'s unverified boxes after this frame too)', keys: { f: 'flip' } },
+  { label: 'R / Shift+R', help: 'longer / shorter (0.05 m)', keys: { r: 'longer', R: 'shorter' } },
   { label: 'T / G', help: 'wider / narrower', keys: { t: 'wider', g: 'narrower' } },
   { label: 'Y / H', help: 'taller / lower', keys: { y: 'taller', h: 'lower' } },
   { label: 'Delete', help: 'delete the selected box', keys: { Delete: 'remove', Backspace: 'remove' } },
@@ -29,5 +30,5 @@ export const SHORTCUTS = [
   { label: '?', help: 'this help', keys: { '?': 'help' } },
 ];
 
-// KeyboardEvent.key (letters lower-cased) -> action name.
+// KeyboardEvent.key -> action name: a key as typed first (Shift+R is "R"), then lower-cased.
 export const KEY_ACTIONS = new Map(SHORTCUTS.flatMap((row) => Object.entries(row.keys)));

@@ -233,6 +233,28 @@ async function interpolateTrack() {
   }
 }
 
+// F: the selected box faces the other way (one undo step).  In a recording the tracker carried that
+// heading on: the track's unverified boxes in the later frames are turned too (saved there at once).
+async function flip() {
+  const box = editor.selected;
+  if (!box) { status('Select a box to flip.', 'warn'); return; }
+  const yaw = Math.atan2(Math.sin(box.yaw + Math.PI), Math.cos(box.yaw + Math.PI));
+  const command = new SetBoxCommand(editor, box.id, { yaw });
+  command.name = 'Flip box';
+  editor.execute(command);
+  if (editor.sequence?.kind !== 'sequence' || box.track_id === null || box.track_id === undefined) {
+    status(`${shortId(box.id)} flipped: it faces the other way.`);
+    return;
+  }
+  try {
+    const { written } = await api.flipTrack(editor.seq, box.track_id, editor.frame);
+    if (written.length) await editor.loadSequences();
+    status(`${shortId(box.id)} flipped${written.length ? `, and track ${box.track_id}'s unverified boxes in ${written.length} later frame(s) (saved)` : ''}.`);
+  } catch (error) {
+    status(`Flipped here; the later frames were not: ${error.message}`, 'error', 8000);
+  }
+}
+
 // Carry this frame's tracks through the next frames, each saved as it is reached.
 async function trackThrough(count = 10) {
   if (editor.sequence?.kind !== 'sequence') {
@@ -465,6 +487,7 @@ window.addEventListener('keydown', (event) => {
     narrower: () => nudge(resize(1, -0.05), 'size'),
     taller: () => nudge(resize(2, 0.05), 'size'),
     lower: () => nudge(resize(2, -0.05), 'size'),
+    flip: () => flip(),
     track: () => track(),
     interpolate: () => interpolateTrack(),
     next: () => go(1),
@@ -473,7 +496,7 @@ window.addEventListener('keydown', (event) => {
     toggleGround: () => { viewer.setShowGround(!viewer.showGround); $('#show-ground').checked = viewer.showGround; },
     toggleColour: () => { const mode = viewer.colourMode === 'height' ? 'reflectance' : 'height'; setColour(mode); $('#colour').value = mode; },
   };
-  const action = actions[KEY_ACTIONS.get(key.length === 1 ? key.toLowerCase() : key)];
+  const action = actions[KEY_ACTIONS.get(key) ?? KEY_ACTIONS.get(key.length === 1 ? key.toLowerCase() : key)];
   if (action) { event.preventDefault(); action(); }
 });
 window.addEventListener('keyup', (event) => { if (event.key === 'a' || event.key === 'A') aHeld = false; });
@@ -485,6 +508,7 @@ window.addEventListener('beforeunload', (event) => {
 $('#save').addEventListener('click', save);
 $('#objects .accept-all').addEventListener('click', acceptAll);
 $('.interpolate').addEventListener('click', interpolateTrack);
+$('.flip').addEventListener('click', flip);
 $('#frames .track-through').addEventListener('click', () => trackThrough(10));
 $('#frames .open-review').addEventListener('click', openReview);
 $('#track').addEventListener('click', track);
