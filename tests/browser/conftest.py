@@ -78,6 +78,10 @@ def page(browser, request, viewport):
     # The tests reach into the page with Playwright's evaluations, which the page's Content-Security-
     # Policy (no eval) would refuse; test_csp.py loads the page with the policy enforced.
     context = browser.new_context(viewport=viewport, bypass_csp=True)
+    if request.node.get_closest_marker("ask_name") is None:
+        # A browser that was asked for the annotator's name once already (the dialog's own tests are
+        # marked ask_name and meet it as a newcomer does).
+        context.add_init_script("localStorage.setItem('latte.userAsked', '1')")
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))

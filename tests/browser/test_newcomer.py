@@ -391,3 +391,57 @@ def test_propose_all_adds_every_object_in_one_step(page, server, page_data):
     assert len(_boxes(page)) == len(boxes)
     page.keyboard.press("Control+z")  # the proposals were one step
     assert _boxes(page) == []
+
+
+def test_enter_and_escape_in_a_field_and_a_picked_class_hand_the_keys_back(page, server, page_data):
+    """After Enter in a numeric field, U, V, N did nothing until a click elsewhere; after picking a class
+    in the table's menu, V turned the class to Van instead of verifying."""
+    _open_with_a_box(page, server, page_data)
+    page.fill("#boxform [name=l]", "4.25")
+    page.press("#boxform [name=l]", "Enter")
+    assert _boxes(page)[0]["size"][0] == 4.25
+    page.keyboard.press("v")  # the page's V, not a "v" typed into the field
+    assert _boxes(page)[0]["verified"] is True
+    page.fill("#boxform [name=w]", "-1")  # a bad value keeps the field to be fixed
+    page.press("#boxform [name=w]", "Enter")
+    assert page.evaluate("document.activeElement.name") == "w"
+    page.press("#boxform [name=w]", "Escape")  # drops the text and hands the keys back
+    page.keyboard.press("v")
+    assert _boxes(page)[0]["verified"] is False and _boxes(page)[0]["size"][1] > 0
+    menu = page.locator("#objects tbody tr select.label").first
+    menu.select_option("Truck")
+    assert _boxes(page)[0]["label"] == "Truck"
+    page.keyboard.press("v")
+    assert _boxes(page)[0]["label"] == "Truck" and _boxes(page)[0]["verified"] is True
+    menu.focus()  # focused again by hand: letters are still shortcuts, never a pick
+    page.keyboard.press("v")
+    assert _boxes(page)[0]["label"] == "Truck" and _boxes(page)[0]["verified"] is False
+    assert page.evaluate("document.activeElement.tagName") != "SELECT"
+    assert page.errors == []
+
+
+def test_zoom_has_limits_home_looks_down_and_the_address_names_the_frame(page, server, page_data):
+    _open(page, server)
+    canvas = page.locator("#viewer canvas").bounding_box()
+    page.mouse.move(canvas["x"] + canvas["width"] / 2, canvas["y"] + canvas["height"] / 2)
+    for _ in range(60):
+        page.mouse.wheel(0, -2000)  # in as far as it goes
+    page.wait_for_timeout(200)
+    near = page.evaluate("window.latte.viewer.camera.position.distanceTo(window.latte.viewer.controls.target)")
+    for _ in range(80):
+        page.mouse.wheel(0, 4000)  # and out
+    page.wait_for_timeout(200)
+    far = page.evaluate("window.latte.viewer.camera.position.distanceTo(window.latte.viewer.controls.target)")
+    assert 0.99 <= near <= 1.5 and 400 <= far <= 600.01, (near, far)
+    page.keyboard.press("Home")
+    page.wait_for_timeout(100)
+    sx, sy = _screen(page, (0.0, 0.0, 0.0))
+    ahead = _screen(page, (20.0, 0.0, 0.0))
+    assert canvas["x"] < sx < canvas["x"] + canvas["width"] and canvas["y"] < sy < canvas["y"] + canvas["height"]
+    assert ahead[1] < sy - 50 and abs(ahead[0] - sx) < 5  # straight down, the road ahead up the screen
+    assert f"seq={SEQ}" in page.url and f"frame={FRAME0}" in page.url
+    page.keyboard.press("n")
+    page.wait_for_function(f"location.search.includes('frame={FRAME1}')")
+    page.reload()  # a reload comes back to that frame
+    page.wait_for_function(f"window.latte && window.latte.editor.frame === '{FRAME1}'", timeout=30000)
+    assert page.errors == []

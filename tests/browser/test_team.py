@@ -3,6 +3,7 @@ each revision; an old revision comes back as a new one."""
 
 from __future__ import annotations
 
+import pytest
 from pagehelpers import FRAME0, SEQ, _open, _open_with_a_box
 
 from latte.store import AnnotationStore
@@ -70,3 +71,34 @@ def test_two_annotators_in_two_browsers_save_the_same_frame(browser, server, pag
     assert ben.evaluate("window.latte.editor.boxes[0].id") == store.load(SEQ, FRAME0).boxes[0].id != bens_box
     for page in pages:
         page.context.close()
+
+
+@pytest.mark.ask_name
+def test_the_name_is_asked_once_before_the_first_save(page, server, page_data):
+    """The README said the page asks for the name once; it did not ("user": null until typed)."""
+    _open_with_a_box(page, server, page_data)
+    page.keyboard.press("Control+s")
+    page.wait_for_selector("#ask-name:not([hidden])")
+    page.fill("#ask-name input", "-bad")
+    page.press("#ask-name input", "Enter")
+    assert "1-64 letters" in page.inner_text("#ask-name .why") and page.evaluate("window.latte.editor.dirty")
+    page.fill("#ask-name input", "cleo")
+    page.press("#ask-name input", "Enter")
+    page.wait_for_function("window.latte.editor.revision === 1")
+    assert page.locator("#ask-name").is_hidden() and page.input_value("#annotator") == "cleo"
+    store = AnnotationStore(server["annotations"])
+    assert [r["user"] for r in store.revision_list(SEQ, FRAME0)] == ["cleo"]
+    page.keyboard.press("Delete")
+    page.keyboard.press("Control+s")  # asked once: the next save goes straight through
+    page.wait_for_function("window.latte.editor.revision === 2")
+    page.fill("#annotator", "")  # cleared on purpose: saves go unnamed, and it is not asked again
+    page.press("#annotator", "Enter")
+    page.reload()
+    page.wait_for_function("window.latte && window.latte.editor.frame")
+    page.keyboard.press("o")
+    page.wait_for_function("window.latte.editor.boxes.length > 0")
+    page.keyboard.press("Control+s")
+    page.wait_for_function("window.latte.editor.revision === 3")
+    assert page.locator("#ask-name").is_hidden()
+    assert [r["user"] for r in store.revision_list(SEQ, FRAME0)] == ["cleo", "cleo", None]
+    assert page.errors == []

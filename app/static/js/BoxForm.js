@@ -35,9 +35,11 @@ export class BoxForm {
       this.render(true);
     } else if (event.key === 'Escape') {
       this.render(true); // drop the text typed, keep the box
+      event.target.blur(); // and the keys are the page's shortcuts again
     } else if (event.key === 'Enter') {
       event.preventDefault();
       this.apply(name);
+      if (!event.target.classList.contains('invalid')) event.target.blur(); // a bad value stays to be fixed
     }
   }
 

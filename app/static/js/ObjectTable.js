@@ -73,6 +73,7 @@ export class ObjectTable {
     label.append(new Option('(none)', ''), ...this.editor.classes.map((c) => new Option(c, c)));
     label.addEventListener('change', () => {
       this.editor.execute(new SetBoxCommand(this.editor, id, { label: label.value || null }));
+      label.blur(); // the keys go back to the page: V verifies, it does not pick "Van"
     });
     const verified = document.createElement('input');
     verified.type = 'checkbox';

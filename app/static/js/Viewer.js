@@ -28,6 +28,9 @@ export class Viewer extends EventTarget {
     this.camera.up.set(0, 0, 1);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.addEventListener('change', () => this.requestRender());
+    // The wheel stops 1 m from what it looks at and 600 m out (it went to 2e-5 m and 4e9 m: a black view).
+    this.controls.minDistance = 1;
+    this.controls.maxDistance = 600;
     this.home();
     this.material = new THREE.PointsMaterial({ size: 2.5, sizeAttenuation: false, vertexColors: true });
     this.cloud = null;
@@ -59,6 +62,14 @@ export class Viewer extends EventTarget {
     this.camera.position.set(2, 0, 25);
     this.controls.target.set(19, 0, 0);
     this.controls.update();
+  }
+
+  // Home: straight down over the sensor, the road ahead (+x) up the screen, 0-40 m in view.
+  topView() {
+    this.camera.position.set(14.99, 0, 70);
+    this.controls.target.set(15, 0, 0);
+    this.controls.update();
+    this.requestRender();
   }
 
   resize() {

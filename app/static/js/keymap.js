@@ -24,6 +24,7 @@ export const SHORTCUTS = [
   { label: 'P', help: 'track the previous frame\'s boxes into this one', keys: { p: 'track' } },
   { label: 'I', help: 'interpolate the selected box\'s track: fill the frames between its keyframes (saved, unverified)', keys: { i: 'interpolate' } },
   { label: 'Z', help: 'look at the selected box from the sensor\'s side', keys: { z: 'frameBox' } },
+  { label: 'Home', help: 'the view from straight above the sensor (the wheel zooms from 1 m to 600 m)', keys: { Home: 'topView' } },
   { label: 'X', help: 'show or hide the ground points', keys: { x: 'toggleGround' } },
   { label: 'C', help: 'colour by height or reflectance (the colour menu has fusion instances too)', keys: { c: 'toggleColour' } },
   { label: 'Escape', help: 'stop drawing, clear the selection, close this help', keys: { Escape: 'escape' } },

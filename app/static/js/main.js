@@ -69,6 +69,8 @@ async function open(seq, frame) {
     const opened = await editor.open(seq, frame);
     if (!opened) return;
     timings.frameLoaded = performance.now();
+    // The address names the frame: a reload comes back here, a link opens it.
+    history.replaceState(null, '', `?seq=${encodeURIComponent(seq)}&frame=${encodeURIComponent(frame)}`);
     // The seed's behaviour: a frame with no boxes starts from the previous frame's, tracked.
     const previous = editor.neighbour(-1);
     if (editor.sequence.kind === 'sequence' && editor.boxes.length === 0 && editor.revision === 0 && previous
@@ -351,6 +353,42 @@ setAnnotator(annotator.value);
 annotator.addEventListener('change', () => { setAnnotator(annotator.value); status(api.user ? `Saving as ${api.user}.` : 'Saving without a name.'); });
 annotator.addEventListener('keydown', (event) => { if (event.key === 'Enter') annotator.blur(); }); // the keys are the page's again
 
+// Before the first save of a browser with no name set, ask for it once ("save without a name" is
+// remembered too: asked once, never again); the name field in the header changes it later.
+const NAME_PATTERN = /^[A-Za-z0-9][A-Za-z0-9 ._@+-]{0,62}[A-Za-z0-9._-]?$/; // the server's rule (latte.store)
+function askNameOnce() {
+  if (api.user || localStorage.getItem('latte.userAsked')) return Promise.resolve();
+  const dialog = $('#ask-name');
+  const form = dialog.querySelector('form');
+  const input = form.elements.name;
+  const why = dialog.querySelector('.why');
+  dialog.hidden = false;
+  input.focus();
+  return new Promise((resolve) => {
+    const done = (name) => {
+      localStorage.setItem('latte.userAsked', '1');
+      if (name) { annotator.value = name; setAnnotator(name); }
+      dialog.hidden = true;
+      form.onsubmit = null;
+      dialog.querySelector('.skip').onclick = null;
+      resolve();
+    };
+    form.onsubmit = (event) => {
+      event.preventDefault();
+      const name = input.value.trim();
+      if (!NAME_PATTERN.test(name)) {
+        why.textContent = '1-64 letters, digits, spaces and ._@+-, starting with a letter or digit.';
+        why.hidden = false;
+        return;
+      }
+      done(name);
+    };
+    dialog.querySelector('.skip').onclick = () => done(null);
+  });
+}
+const saveFrame = editor.save.bind(editor);
+editor.save = async () => { await askNameOnce(); return saveFrame(); };
+
 // The frame's revisions: who saved each and when; any old one can be restored as a new revision.
 async function openHistory() {
   if (editor.dirty && !(await editor.save())) return;
@@ -446,11 +484,18 @@ async function go(step) {
 }
 
 window.addEventListener('keydown', (event) => {
-  // Typing into a field or a menu is not a shortcut; after a click on a checkbox the keys still are.
-  if (event.target.closest('input:not([type=checkbox]):not([type=radio]), select, textarea')) return;
   const key = event.key;
+  // A focused menu takes only its own keys (arrows, Enter, space, Tab); a letter is a shortcut, never a
+  // pick (V verified, it did not choose "Van"): the menu lets go of the keys and the shortcut runs.
+  const menu = event.target.closest('select');
+  if (menu && !['ArrowUp', 'ArrowDown', 'Enter', ' ', 'Tab', 'Home', 'End'].includes(key) && !event.ctrlKey) {
+    event.preventDefault();
+    menu.blur();
+  } else if (event.target.closest('input:not([type=checkbox]):not([type=radio]), select, textarea')) {
+    return; // typing into a field is not a shortcut (Enter or Escape there hands the keys back)
+  }
   if (key === 'Enter' && event.target.closest('button')) return; // Enter on a button presses it
-  const dialogOpen = review.isOpen || !$('#history').hidden;
+  const dialogOpen = review.isOpen || !$('#history').hidden || !$('#ask-name').hidden;
   if (dialogOpen && key !== 'Escape') return; // a dialog is on top: Escape closes it
   const ctrl = event.ctrlKey || event.metaKey;
   const step = event.shiftKey ? 0.5 : 0.1;
@@ -493,6 +538,7 @@ window.addEventListener('keydown', (event) => {
     next: () => go(1),
     previous: () => go(-1),
     frameBox: () => editor.selected && viewer.frameBox(editor.selected),
+    topView: () => viewer.topView(),
     toggleGround: () => { viewer.setShowGround(!viewer.showGround); $('#show-ground').checked = viewer.showGround; },
     toggleColour: () => { const mode = viewer.colourMode === 'height' ? 'reflectance' : 'height'; setColour(mode); $('#colour').value = mode; },
   };
