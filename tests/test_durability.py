@@ -149,6 +149,15 @@ def _http(root, tmp_path):
     return HttpClient(create_app({"DATA_DIR": str(root), "ANNOTATIONS_DIR": str(tmp_path / "ann"), "TESTING": True}))
 
 
+@pytest.fixture()
+def served(drive, tmp_path):
+    """The drive served over real HTTP (annotations under tmp_path/ann): (client, sequence id)."""
+    root, seq = drive
+    client = _http(root, tmp_path)
+    yield client, seq
+    client.close()
+
+
 def _frames(seq_count=8):
     return [f"{i:010d}" for i in range(seq_count)]
 
@@ -219,43 +228,35 @@ def test_every_acknowledged_save_survives_track_through_and_interpolation(drive,
         client.close()
 
 
-def test_track_through_with_nothing_to_carry_writes_nothing(drive, tmp_path):
-    root, seq = drive
-    client = _http(root, tmp_path)
-    try:
-        base = f"/api/frames/{seq}/0000000000"
-        reply = client.post(f"{base}/track_through", json={"frames": 3})
-        assert reply.status_code == 422 and reply.get_json()["error"] == "nothing_to_track"
-        box = {"id": "a", "label": "Car", "center": [12.0, 1.0, -0.9], "size": [4.0, 1.7, 1.5], "yaw": 0.0,
-               "track_id": 3}
-        assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": [box]}).status_code == 200
-        for ids, status in (([-1, 10**30], 400), ([7], 422), ([2**53], 400)):
-            reply = client.post(f"{base}/track_through", json={"frames": 3, "track_ids": ids})
-            assert reply.status_code == status, (ids, reply.get_json())
-        revisions = client.get("/api/sequences").get_json()["sequences"][0]["revisions"]
-        assert revisions == {"0000000000": 1}  # no empty revision anywhere
-    finally:
-        client.close()
+def test_track_through_with_nothing_to_carry_writes_nothing(served):
+    client, seq = served
+    base = f"/api/frames/{seq}/0000000000"
+    reply = client.post(f"{base}/track_through", json={"frames": 3})
+    assert reply.status_code == 422 and reply.get_json()["error"] == "nothing_to_track"
+    box = {"id": "a", "label": "Car", "center": [12.0, 1.0, -0.9], "size": [4.0, 1.7, 1.5], "yaw": 0.0,
+           "track_id": 3}
+    assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": [box]}).status_code == 200
+    for ids, status in (([-1, 10**30], 400), ([7], 422), ([2**53], 400)):
+        reply = client.post(f"{base}/track_through", json={"frames": 3, "track_ids": ids})
+        assert reply.status_code == status, (ids, reply.get_json())
+    revisions = client.get("/api/sequences").get_json()["sequences"][0]["revisions"]
+    assert revisions == {"0000000000": 1}  # no empty revision anywhere
 
 
-def test_a_torn_history_line_still_serves_the_history_and_restore(drive, tmp_path):
-    root, seq = drive
-    client = _http(root, tmp_path)
-    try:
-        base = f"/api/frames/{seq}/0000000002"
-        box = {"id": "a", "label": "Car", "center": [12.0, 1.0, -0.9], "size": [4.0, 1.7, 1.5], "yaw": 0.0}
-        for revision in range(3):
-            assert client.put(f"{base}/annotation", json={"revision": revision, "boxes": [box]}).status_code == 200
-        history = tmp_path / "ann" / seq / "history" / "0000000002.jsonl"
-        lines = history.read_bytes().splitlines(keepends=True)
-        history.write_bytes(lines[0] + b'{"revision": 2, "boxes": [{"id"\n' + lines[2])
-        listed = client.get(f"{base}/history").get_json()["revisions"]
-        assert [r["revision"] for r in listed] == [1, 3]
-        reply = client.post(f"{base}/restore", json={"revision": 3, "restore": 1})
-        assert reply.status_code == 200 and reply.get_json()["revision"] == 4
-        assert client.post(f"{base}/restore", json={"revision": 4, "restore": 2}).status_code == 404
-    finally:
-        client.close()
+def test_a_torn_history_line_still_serves_the_history_and_restore(served, tmp_path):
+    client, seq = served
+    base = f"/api/frames/{seq}/0000000002"
+    box = {"id": "a", "label": "Car", "center": [12.0, 1.0, -0.9], "size": [4.0, 1.7, 1.5], "yaw": 0.0}
+    for revision in range(3):
+        assert client.put(f"{base}/annotation", json={"revision": revision, "boxes": [box]}).status_code == 200
+    history = tmp_path / "ann" / seq / "history" / "0000000002.jsonl"
+    lines = history.read_bytes().splitlines(keepends=True)
+    history.write_bytes(lines[0] + b'{"revision": 2, "boxes": [{"id"\n' + lines[2])
+    listed = client.get(f"{base}/history").get_json()["revisions"]
+    assert [r["revision"] for r in listed] == [1, 3]
+    reply = client.post(f"{base}/restore", json={"revision": 3, "restore": 1})
+    assert reply.status_code == 200 and reply.get_json()["revision"] == 4
+    assert client.post(f"{base}/restore", json={"revision": 4, "restore": 2}).status_code == 404
 
 
 def test_jobs_report_progress_cancel_between_steps_and_keep_one_a_client():
@@ -324,16 +325,12 @@ def threading_wait():
     threading.Event().wait(0.01)
 
 
-def test_propagating_more_boxes_than_a_request_may_is_refused_at_once(drive, tmp_path):
-    root, seq = drive
-    client = _http(root, tmp_path)
-    try:
-        base = f"/api/frames/{seq}/0000000000"
-        many = [{"id": f"m{k}", "label": "Pedestrian", "center": [-40.0 + (k % 40) * 2.0, -40.0 + (k // 40) * 2.0, 0.0],
-                 "size": [0.6, 0.6, 1.7], "yaw": 0.0, "track_id": k} for k in range(501)]
-        assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": many}).status_code == 200
-        reply = client.post(f"{base}/propagate", json={"to_frame": "0000000001"})
-        assert reply.status_code == 422 and reply.get_json()["error"] == "too_many_boxes"
-        assert "501 boxes" in reply.get_json()["detail"]
-    finally:
-        client.close()
+def test_propagating_more_boxes_than_a_request_may_is_refused_at_once(served):
+    client, seq = served
+    base = f"/api/frames/{seq}/0000000000"
+    many = [{"id": f"m{k}", "label": "Pedestrian", "center": [-40.0 + (k % 40) * 2.0, -40.0 + (k // 40) * 2.0, 0.0],
+             "size": [0.6, 0.6, 1.7], "yaw": 0.0, "track_id": k} for k in range(501)]
+    assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": many}).status_code == 200
+    reply = client.post(f"{base}/propagate", json={"to_frame": "0000000001"})
+    assert reply.status_code == 422 and reply.get_json()["error"] == "too_many_boxes"
+    assert "501 boxes" in reply.get_json()["detail"]

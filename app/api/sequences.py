@@ -71,6 +71,18 @@ def review(seq: str):
     return jsonify(state.review.overview(state.dataset.sequence(seq)))
 
 
+def _track_request(seq: str):
+    """The recording (a sequence: a frame set has no tracks, 422), the JSON body and its ``track_id``."""
+    sequence = get_state().dataset.sequence(seq)
+    if not sequence.is_sequence:
+        raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: it has no tracks")
+    data = json_object()
+    track = parse_track_id(require(data, "track_id"))
+    if track is None:
+        raise ValidationError("track_id must be an integer from 0 to 2^53 - 1, got null")
+    return sequence, data, track
+
+
 @bp.post("/sequences/<seq>/interpolate")
 def interpolate(seq: str):
     """``{track_id, save?}`` -> ``{boxes: {frame_id: box}, keyframes, not_refitted, written}``.
@@ -81,13 +93,7 @@ def interpolate(seq: str):
     written into its frame as a new revision (``written``), never over a verified box.
     """
     state = get_state()
-    sequence = state.dataset.sequence(seq)
-    if not sequence.is_sequence:
-        raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: nothing lies between them")
-    data = json_object()
-    track = parse_track_id(require(data, "track_id"))
-    if track is None:
-        raise ValidationError("track_id must be an integer from 0 to 2^53 - 1, got null")
+    sequence, data, track = _track_request(seq)
     save = data.get("save", False)
     if not isinstance(save, bool):
         raise ValidationError(f"save must be true or false, got {save!r:.20}")
@@ -117,13 +123,7 @@ def flip_track(seq: str):
     ``from_frame`` turned 180 degrees (the page flipped its box there), each frame a new revision; a
     verified box stays as it is."""
     state = get_state()
-    sequence = state.dataset.sequence(seq)
-    if not sequence.is_sequence:
-        raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: it has no tracks")
-    data = json_object()
-    track = parse_track_id(require(data, "track_id"))
-    if track is None:
-        raise ValidationError("track_id must be an integer from 0 to 2^53 - 1, got null")
+    sequence, data, track = _track_request(seq)
     start = require(data, "from_frame")
     if not isinstance(start, str):
         raise ValidationError(f"from_frame must be a frame id string, got {start!r:.40}")
