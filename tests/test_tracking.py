@@ -514,3 +514,26 @@ def test_a_walker_seen_in_the_world_frame_heads_where_it_goes():
         (box,) = [b for b in propagate(tracks, 0.5, index, [], world=world).boxes if b.track_id == 4]
         assert not box.attributes["predicted"]
         assert abs(math.remainder(box.box.yaw - walker[5].yaw - off, math.pi)) <= math.radians(15), (world, box.box)
+
+
+def test_a_heading_the_annotator_turned_holds_for_the_track(tmp_path):
+    """Car track 68 was turned to 180 degrees and verified in frames 1-3; each next frame brought it back
+    to 1-2 degrees: the filter, fed oldest first, read every later heading as the first one's axis.  The
+    size verified holds too."""
+    scenes = make_sequence(seed=1, n_frames=5)
+    dataset, store, seq, index_of = _recording(tmp_path, scenes, drive=8)
+    cars = [tid for tid, o in _truth(scenes[0]).items() if o.label == "Car"
+            and all(tid in _truth(scenes[t]) for t in range(5))]
+    tid = cars[0]
+    for t in range(4):
+        o = _truth(scenes[t])[tid]
+        yaw = o.box.yaw if t == 0 else math.remainder(o.box.yaw + math.pi, 2 * math.pi)  # turned from frame 1 on
+        size = o.box.size if t == 0 else (4.6, 1.9, 1.55)  # and made longer: the annotator's size
+        store.save(seq.id, seq.frames[t].frame_id, 0, [BoxAnnotation(
+            f"c{t}", Box3D(o.box.center, size, yaw), "Car", track_id=tid, verified=t > 0)])
+    result = propagate_frames(dataset, store, index_of, seq.id, seq.frames[3].frame_id, seq.frames[4].frame_id)
+    [box] = [b for b in result.boxes if b.track_id == tid]
+    truth = _truth(scenes[4])[tid].box
+    assert abs(math.remainder(box.box.yaw - truth.yaw - math.pi, 2 * math.pi)) < math.radians(10)
+    assert np.hypot(*np.subtract(box.box.center[:2], truth.center[:2])) < 0.5  # and it is still followed
+    assert box.box.size == (4.6, 1.9, 1.55)  # the size verified, not the filter's blend nor the points'

@@ -108,6 +108,13 @@ class BoxTrack:
         self.kf.update(z)
         return self.box()
 
+    def face(self, yaw: float) -> None:
+        """Turn the state's heading to the direction of ``yaw`` (rad) where it points the other way:
+        measurements are aligned to the state's axis, so the direction comes from here (the newest box,
+        an annotator's turn)."""
+        if abs(wrap_angle(float(self.kf.x[3]) - yaw)) > math.pi / 2:
+            self.kf.x[3] = wrap_angle(float(self.kf.x[3]) + math.pi)
+
     def observe(self, box: Box3D, time: float) -> Box3D:
         self.predict(time)
         return self.update(box)

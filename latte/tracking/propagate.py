@@ -132,11 +132,14 @@ class PropagationResult:
 
 
 def build_track(history: list[tuple[float, Box3D]], config: TrackingConfig) -> BoxTrack:
-    """A filter fed with a track's (time, box) observations, oldest first."""
-    (t0, first), *rest = sorted(history, key=lambda item: item[0])
+    """A filter fed with a track's (time, box) observations, oldest first, facing the way the newest
+    box faces (an annotator who turned the track's box turned the track)."""
+    ordered = sorted(history, key=lambda item: item[0])
+    (t0, first), *rest = ordered
     track = BoxTrack(first, t0, config.kalman)
     for time, box in rest:
         track.observe(box, time)
+    track.face(ordered[-1][1].yaw)
     return track
 
 
@@ -484,7 +487,7 @@ def propagate(
                                 "(hidden or out of view): no box in this frame")
             continue
         if fitted is None:
-            box, is_predicted = predicted[tid], True
+            box, is_predicted = Box3D(predicted[tid].center, ann.box.size, predicted[tid].yaw), True
             result.predicted += 1
             result.notes.append(f"track {tid} ({ann.label or 'no label'}) not re-found: its predicted box is kept")
         else:
@@ -492,8 +495,9 @@ def propagate(
             yaw = corrected.yaw
             if world and ann.label in config.motion_heading:
                 yaw = _heading_from_motion(track, history, yaw, config)
-            # Sizes carry over from the track (an annotator's correction stays); position and heading follow the fit.
-            box, is_predicted = Box3D(corrected.center, predicted[tid].size, yaw), False
+            # A rigid object keeps its size: the track's latest box's (an annotator's correction stays, never
+            # shrunk to the points seen); position and heading follow the fit.
+            box, is_predicted = Box3D(corrected.center, ann.box.size, yaw), False
             result.refound += 1
         result.boxes.append(BoxAnnotation(
             id=f"t{tid}-{uuid.uuid4().hex[:8]}", box=box, label=ann.label, track_id=tid, source="tracked",
