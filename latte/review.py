@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Sequence
+from latte.geometry import bev_iou
 from latte.store import AnnotationStore
 
 # One character per cell, in the JSON answer and the page.
@@ -33,6 +34,21 @@ def box_state(box: BoxAnnotation) -> str:
 class _FrameSummary:
     revision: int
     boxes: tuple[tuple[str, int | None, str | None, str], ...]  # (box id, track id, label, state), saved order
+    twins: tuple[tuple[str, str], ...] = ()  # pairs of box ids that are one object (BEV IoU over TWIN_IOU)
+
+
+TWIN_IOU = 0.5  # two boxes of a frame overlapping this much (bird's eye) are one object boxed twice
+
+
+def _twins(boxes) -> tuple[tuple[str, str], ...]:
+    """Pairs of boxes of one frame that box one object twice."""
+    out = []
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            if abs(a.box.center[0] - b.box.center[0]) < 10 and abs(a.box.center[1] - b.box.center[1]) < 10 \
+                    and bev_iou(a.box, b.box) > TWIN_IOU:
+                out.append((a.id, b.id))
+    return tuple(out)
 
 
 class ReviewIndex:
@@ -50,26 +66,31 @@ class ReviewIndex:
         if known is not None and known.revision == revision:
             return known
         saved = self.store.load(sequence, frame)
-        summary = _FrameSummary(saved.revision, tuple((b.id, b.track_id, b.label, box_state(b)) for b in saved.boxes))
+        summary = _FrameSummary(saved.revision, tuple((b.id, b.track_id, b.label, box_state(b)) for b in saved.boxes),
+                                _twins(saved.boxes))
         with self._lock:
             self._frames[key] = summary
         return summary
 
     def overview(self, sequence: Sequence) -> dict:
         """``{frames, tracks: [{track_id, label, cells}], untracked: [{frame, box_id, state}],
-        unverified: {frame: [box ids]}, counts: {state name: n}}``; ``cells`` is one character a
-        frame (see STATES), the label the track's latest."""
+        unverified: {frame: [box ids]}, twins: {frame: [[box id, box id]]}, counts: {state name: n}}``;
+        ``cells`` is one character a frame (see STATES), the label the track's latest; ``twins``: two
+        boxes of one object in a frame."""
         revisions = self.store.revisions(sequence.id)
         frames = sequence.frame_ids
         tracks: dict[int, dict] = {}
-        untracked, unverified = [], {}
+        untracked, unverified, twins = [], {}, {}
         counts = dict.fromkeys(STATES.values(), 0)
         del counts[STATES[OUTSIDE]]
         for k, frame in enumerate(frames):
             revision = revisions.get(frame, 0)
             if revision == 0:
                 continue
-            for box_id, track_id, label, state in self._summary(sequence.id, frame, revision).boxes:
+            summary = self._summary(sequence.id, frame, revision)
+            if summary.twins:
+                twins[frame] = [list(pair) for pair in summary.twins]
+            for box_id, track_id, label, state in summary.boxes:
                 counts[STATES[state]] += 1
                 if state != VERIFIED:
                     unverified.setdefault(frame, []).append(box_id)
@@ -89,4 +110,4 @@ class ReviewIndex:
             counts[STATES[MISSING]] += line.count(MISSING)
             rows.append({"track_id": track_id, "label": tracks[track_id]["label"], "cells": "".join(line)})
         return {"frames": frames, "tracks": rows, "untracked": untracked, "unverified": unverified,
-                "counts": counts}
+                "twins": twins, "counts": counts}

@@ -51,3 +51,16 @@ def test_an_unannotated_recording_has_nothing_to_review(tmp_path):
     view = ReviewIndex(AnnotationStore(tmp_path / "ann")).overview(seq)
     assert view["tracks"] == [] and view["unverified"] == {} and view["untracked"] == []
     assert set(view["counts"].values()) == {0}
+
+
+def test_one_object_boxed_twice_in_a_frame_is_flagged(tmp_path):
+    """Tracking into frames that held one-click boxes of the same cars left both sets; the review grid
+    did not say so."""
+    write_raw_sequence(make_sequence(seed=1, n_frames=3), tmp_path / "data", date="2000_01_01", drive=9)
+    seq = next(iter(Dataset.discover(tmp_path / "data").sequences.values()))
+    f = seq.frame_ids
+    store = AnnotationStore(tmp_path / "ann")
+    store.save(seq.id, f[0], 0, [_box("a", 1, 10), _box("b", 2, 20)])
+    store.save(seq.id, f[1], 0, [_box("a", 1, 10), _box("twin", 7, 10.4), _box("far", 3, 14.5)])
+    view = ReviewIndex(store).overview(seq)
+    assert view["twins"] == {f[1]: [["a", "twin"]]}  # 0.4 m apart: one car; 4.5 m: two

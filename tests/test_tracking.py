@@ -537,3 +537,40 @@ def test_a_heading_the_annotator_turned_holds_for_the_track(tmp_path):
     assert abs(math.remainder(box.box.yaw - truth.yaw - math.pi, 2 * math.pi)) < math.radians(10)
     assert np.hypot(*np.subtract(box.box.center[:2], truth.center[:2])) < 0.5  # and it is still followed
     assert box.box.size == (4.6, 1.9, 1.55)  # the size verified, not the filter's blend nor the points'
+
+
+def test_tracking_into_boxes_of_other_tracks_merges_them_and_never_changes_a_verified_one(sequence):
+    """"track 10 on" into a frame that already held one-click boxes of the same cars (each with a track id
+    of its own) left both sets there (23 boxes)."""
+    scenes, indexes = sequence
+    truth = _truth(scenes[2])
+    cars = [tid for tid, o in truth.items() if o.label == "Car"][:2]
+    clicked = BoxAnnotation("clicked", truth[cars[0]].box, "Car", track_id=900, source="oneclick")
+    checked = BoxAnnotation("checked", truth[cars[1]].box, "Car", track_id=901, source="oneclick", verified=True)
+    result = propagate(_tracks_from_truth(scenes, 1), 2 * PERIOD, indexes[2], [clicked, checked])
+    assert result.merged == 2 and len(result.boxes) == len(truth)  # one box an object
+    by_id = {b.id: b for b in result.boxes}
+    assert by_id["clicked"].track_id == cars[0] and by_id["clicked"].box == clicked.box  # the track goes on
+    assert by_id["checked"] == checked  # verified: not a value of it changed
+    assert not [b for b in result.boxes if b.track_id == cars[1] and b.id != "checked"]
+
+
+def test_track_through_never_changes_a_verified_box(tmp_path):
+    """Verified values (heading, size, class, track id) are the annotator's: tracking ten frames on keeps
+    a verified box of a later frame as it was, to the bit."""
+    from latte.tracking.sequence import track_through
+
+    scenes = make_sequence(seed=2, n_frames=8)
+    dataset, store, seq, index_of = _recording(tmp_path, scenes, drive=9)
+    _saved_truth(store, seq, scenes, 0)
+    later = [replace(b, box=Box3D(b.box.center, (b.box.size[0] + 0.3, *b.box.size[1:]),
+                                  math.remainder(b.box.yaw + math.pi, 2 * math.pi)), label="Van")
+             for b in store.load(seq.id, seq.frames[0].frame_id).boxes[:2]]
+    moved = [replace(b, id=f"late{k}", box=_truth(scenes[5])[b.track_id].box) for k, b in enumerate(later)
+             if b.track_id in _truth(scenes[5])]
+    store.save(seq.id, seq.frames[5].frame_id, 0, moved)
+    before = [b.to_json() for b in store.load(seq.id, seq.frames[5].frame_id).boxes]
+    track_through(dataset, store, index_of, seq.id, seq.frames[0].frame_id, 7)
+    after = {b.id: b.to_json() for b in store.load(seq.id, seq.frames[5].frame_id).boxes}
+    assert all(after[b["id"]] == b for b in before)
+    assert len(after) == len({b["track_id"] for b in after.values()})  # and no second box of a track

@@ -303,6 +303,7 @@ def propagate(seq: str, frame: str):
         "hidden": sorted(result.hidden),
         "new": sum(1 for b in result.boxes if b.attributes.get("new")),
         "associated": result.associated,
+        "merged": result.merged,
         "notes": result.notes,
         "source_track_ids": result.source_track_ids,
     })

@@ -2,8 +2,8 @@
 
 For each track: its filter is built from the track's saved boxes (so the state
 survives restarts and jumps), then predicted to the target frame's time.  A box
-already in the target frame that lies near the prediction is associated with the
-track (Hungarian assignment on centre distance) instead of being duplicated.
+already in the target frame that is the track's object takes the track instead of
+being duplicated (:mod:`latte.tracking.associate`).
 Otherwise the object is re-found as LATTE does: the non-ground points in and near
 the predicted box seed a one-click re-fit sized to the track's box; the fit must
 stay near the prediction.  A track whose object cannot be re-found keeps its
@@ -21,13 +21,13 @@ import uuid
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D, bev_iou, footprints_apart, within
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
 from latte.oneclick.boxfit import fit_box, shows_top_only
 from latte.oneclick.boxquery import outside, rays_cross
+from latte.tracking.associate import associate
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
 
 
@@ -45,6 +45,7 @@ class TrackingConfig:
     refit_voxel: float = 0.1  # m: the re-fit's clusters grow over cells this big (see latte.oneclick.cluster)
     max_refit_shift: float = 1.5  # m: a re-fit farther than this from the prediction is not the object
     associate_distance: float = 2.0  # m: an existing box this near a prediction is that track
+    duplicate_iou: float = 0.3  # BEV IoU: a box of another track on a prediction is the same object
     min_points: int = 5  # fewer points in and near the prediction and the object is not re-found
     hidden_points: int = 3  # fewer non-ground points than this in the prediction, grown by hidden_margin,
     hidden_margin: float = 0.3  # and the object is hidden or out of view: no box for it in this frame
@@ -125,6 +126,7 @@ class PropagationResult:
     refound: int = 0
     predicted: int = 0
     associated: int = 0
+    merged: int = 0  # predictions that met a box of another track there (the same object): no second box
     notes: list[str] = field(default_factory=list)
     hidden: dict[int, Box3D] = field(default_factory=dict)  # tracks with no points where predicted: their prediction
     source_track_ids: dict[str, int] = field(default_factory=dict)  # source boxes given a track id: box id -> id
@@ -439,20 +441,10 @@ def propagate(
     """
     predictions = {tid: (ann, build_track(history, config)) for tid, (ann, history) in tracks.items()}
     predicted = {tid: track.predict(target_time) for tid, (_, track) in predictions.items()}
-    result = PropagationResult(boxes=list(existing))
-    # Existing boxes near a prediction are that track's box in this frame.
-    taken = {b.track_id for b in existing if b.track_id is not None}
-    free_tracks = [tid for tid in predicted if tid not in taken]
-    free_boxes = [k for k, b in enumerate(existing) if b.track_id is None]
-    if free_tracks and free_boxes:
-        cost = np.array([[np.hypot(*(np.subtract(existing[k].box.center[:2], predicted[t].center[:2])))
-                          for k in free_boxes] for t in free_tracks])
-        for i, j in zip(*linear_sum_assignment(cost), strict=True):
-            if cost[i, j] <= config.associate_distance:
-                k = free_boxes[j]
-                result.boxes[k] = replace(existing[k], track_id=free_tracks[i])
-                taken.add(free_tracks[i])
-                result.associated += 1
+    matched = associate(existing, predicted, set(tracks), config.associate_distance, config.duplicate_iou)
+    result = PropagationResult(boxes=matched.boxes, associated=matched.associated, merged=matched.merged,
+                               notes=list(matched.notes))
+    taken = matched.taken
     # Tracks with a velocity first (they know where to look), then by distance: two tracks never
     # take the same points.
     held: list[Box3D] = []

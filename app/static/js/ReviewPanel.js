@@ -42,12 +42,14 @@ export class ReviewPanel {
   close() { this.element.hidden = true; }
 
   summarise() {
-    const { counts, tracks, untracked, unverified } = this.data;
+    const { counts, tracks, untracked, unverified, twins = {} } = this.data;
     const check = counts['machine-made'] + counts.predicted;
     const frames = Object.keys(unverified).length;
     const parts = [`${tracks.length} track(s)`, `${counts.verified} verified`,
       `${check} to check in ${frames} frame(s)`, `${counts.missing} missing`];
     if (untracked.length) parts.push(`${untracked.length} box(es) without a track`);
+    const twinFrames = Object.keys(twins);
+    if (twinFrames.length) parts.push(`one object boxed twice in ${twinFrames.length} frame(s): ${twinFrames.slice(0, 3).join(', ')}`);
     this.element.querySelector('.summary').textContent = parts.join(' · ');
     this.element.querySelector('.empty').hidden = tracks.length > 0;
   }

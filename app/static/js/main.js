@@ -98,6 +98,7 @@ async function track() {
     if (result.new) parts.push(`${result.new} new object(s) proposed`);
     if (result.hidden?.length) parts.push(`${result.hidden.length} hidden here (no points; looked for next frame)`);
     if (result.associated) parts.push(`${result.associated} matched to boxes here`);
+    if (result.merged) parts.push(`${result.merged} met a box of another track here (kept, no second box)`);
     status(`Tracked from ${previous}: ${parts.join(', ')}.`, 'info', 8000);
   } catch (error) {
     status(`Tracking failed: ${error.message}`, 'error');
