@@ -16,6 +16,7 @@ import { ObjectTable, shortId } from './ObjectTable.js';
 import { ReferencePanel } from './ReferencePanel.js';
 import { ReviewPanel } from './ReviewPanel.js';
 import { ShortcutHelp } from './ShortcutHelp.js';
+import { AskName } from './AskName.js';
 import { SideViews } from './SideViews.js';
 import { Viewer } from './Viewer.js';
 
@@ -354,41 +355,10 @@ setAnnotator(annotator.value);
 annotator.addEventListener('change', () => { setAnnotator(annotator.value); status(api.user ? `Saving as ${api.user}.` : 'Saving without a name.'); });
 annotator.addEventListener('keydown', (event) => { if (event.key === 'Enter') annotator.blur(); }); // the keys are the page's again
 
-// Before the first save of a browser with no name set, ask for it once ("save without a name" is
-// remembered too: asked once, never again); the name field in the header changes it later.
-const NAME_PATTERN = /^[A-Za-z0-9][A-Za-z0-9 ._@+-]{0,62}[A-Za-z0-9._-]?$/; // the server's rule (latte.store)
-function askNameOnce() {
-  if (api.user || localStorage.getItem('latte.userAsked')) return Promise.resolve();
-  const dialog = $('#ask-name');
-  const form = dialog.querySelector('form');
-  const input = form.elements.name;
-  const why = dialog.querySelector('.why');
-  dialog.hidden = false;
-  input.focus();
-  return new Promise((resolve) => {
-    const done = (name) => {
-      localStorage.setItem('latte.userAsked', '1');
-      if (name) { annotator.value = name; setAnnotator(name); }
-      dialog.hidden = true;
-      form.onsubmit = null;
-      dialog.querySelector('.skip').onclick = null;
-      resolve();
-    };
-    form.onsubmit = (event) => {
-      event.preventDefault();
-      const name = input.value.trim();
-      if (!NAME_PATTERN.test(name)) {
-        why.textContent = '1-64 letters, digits, spaces and ._@+-, starting with a letter or digit.';
-        why.hidden = false;
-        return;
-      }
-      done(name);
-    };
-    dialog.querySelector('.skip').onclick = () => done(null);
-  });
-}
+// Before the first save of a browser with no name set, the name is asked for once (AskName.js).
+const askName = new AskName($('#ask-name'), () => Boolean(api.user), (name) => { annotator.value = name; setAnnotator(name); });
 const saveFrame = editor.save.bind(editor);
-editor.save = async () => { await askNameOnce(); return saveFrame(); };
+editor.save = async () => { await askName.once(); return saveFrame(); };
 
 // The frame's revisions: who saved each and when; any old one can be restored as a new revision.
 async function openHistory() {
