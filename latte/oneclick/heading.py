@@ -49,9 +49,10 @@ def facing(box: Box3D, xyz: np.ndarray, config: OneClickConfig) -> tuple[Box3D, 
     c, s = math.cos(box.yaw), math.sin(box.yaw)
     xyz = np.asarray(xyz, dtype=np.float64)
     if len(xyz) >= config.facing_points:
-        along = (xyz[:, 0] - box.center[0]) * c + (xyz[:, 1] - box.center[1]) * s
-        high = xyz[:, 2] >= np.quantile(xyz[:, 2], 1.0 - config.facing_top)
-        behind = float(np.mean(along[high])) / max(box.size[0], 1e-6)
+        k = min(len(xyz) - 1, int((1.0 - config.facing_top) * (len(xyz) - 1)))
+        top = xyz[np.argpartition(xyz[:, 2], k)[k:]]  # the highest facing_top share of the points
+        along = (top[:, 0] - box.center[0]) * c + (top[:, 1] - box.center[1]) * s
+        behind = float(np.mean(along)) / max(box.size[0], 1e-6)
         if abs(behind) >= config.facing_offset:
             return (box if behind < 0 else _turned(box)), "shape"
     if abs(c) >= math.sqrt(0.5):  # along the ego road
