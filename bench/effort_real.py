@@ -38,7 +38,7 @@ from scipy.optimize import linear_sum_assignment
 from latte.dataset import Dataset, load_calibration, load_points
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
-from latte.labels.classes import CLASSES, keyword_label
+from latte.labels.classes import class_of
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, one_click, propose
 from latte.reference import RAW_REFERENCE, facing_error, reference_frames, split_of
@@ -61,10 +61,6 @@ class Label:
         return self.group is not None and self.points >= MIN_POINTS
 
 
-def _class_of(kind: str) -> str | None:
-    return kind if kind in CLASSES else keyword_label(kind)
-
-
 def frames(limit):
     """(data set, part, frame id, points, labels, dontcare regions, in_scope(box) -> bool)."""
     dataset = Dataset.discover(KITTI_DATA)
@@ -81,7 +77,7 @@ def frames(limit):
                 if o.is_dontcare:
                     continue
                 box = object_to_box(o, calib)
-                label = _class_of(o.type)
+                label = class_of(o.type)
                 labels.append(Label(GROUPS.get(label), o.type, box, int(np.count_nonzero(box.contains(points)))))
             dontcare = [o.bbox for o in objects if o.is_dontcare]
             camera_only = ref.image is not None  # KITTI labels the camera's view; Argoverse all round

@@ -26,7 +26,7 @@ from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_
 from latte.calibration import KITTI_IMAGE_SIZE, Calibration
 from latte.dataset import Dataset, FrameRef, Sequence, load_calibration
 from latte.geometry import Box3D
-from latte.labels.classes import CLASSES, keyword_label
+from latte.labels.classes import class_of
 from latte.labels.formats import FORMATS, JSON_FORMAT
 from latte.labels.kitti import (
     KittiObject,
@@ -258,7 +258,7 @@ def _imported_box(box_id: str, obj: KittiObject, calib: Calibration, track_id: i
     box = object_to_box(obj, calib)
     # Another data set's names go through the keyword table (Argoverse's PEDESTRIAN is a Pedestrian;
     # its ON_ROAD_OBSTACLE, and KITTI's DontCare-like types, are no class).
-    label = obj.type if obj.type in CLASSES else keyword_label(obj.type)
+    label = class_of(obj.type)
     kitti = {"bbox": list(obj.bbox), "truncated": obj.truncated, "occluded": obj.occluded, "alpha": obj.alpha,
              "geometry": _geometry(box)}
     if level:
@@ -311,6 +311,11 @@ def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: 
     result.imported.append(frame_id)
 
 
+def _numeric_obj_id(obj_id: str) -> bool:
+    """A SUSTechPOINTS obj_id that is a track id as it is (a number the page holds exactly)."""
+    return obj_id.isdigit() and len(obj_id) < 16
+
+
 def _sustech_boxes(frame_id: str, objects: list[dict], tracked: bool,
                    track_of: dict[str, int] | None = None) -> list[BoxAnnotation]:
     """SUSTechPOINTS objects as boxes: ids ``<frame>-<k>``, the class from the type
@@ -323,8 +328,7 @@ def _sustech_boxes(frame_id: str, objects: list[dict], tracked: bool,
         label = type_label(obj["obj_type"])
         track = None
         if tracked and obj["obj_id"]:
-            track = int(obj["obj_id"]) if obj["obj_id"].isdigit() and len(obj["obj_id"]) < 16 else \
-                (track_of or {}).get(obj["obj_id"])
+            track = int(obj["obj_id"]) if _numeric_obj_id(obj["obj_id"]) else (track_of or {}).get(obj["obj_id"])
         kept = {"obj_type": obj["obj_type"], "obj_id": obj["obj_id"], "roll": obj["roll"], "pitch": obj["pitch"],
                 "label": label, "track_id": track}
         boxes.append(BoxAnnotation(id=f"{frame_id}-{k}", box=obj["box"], label=label, track_id=track,
@@ -348,7 +352,7 @@ def _import_sustech(store: AnnotationStore, seq: Sequence, source: Path | None, 
             raise ExchangeError(str(exc)) from None
     # obj_ids that are not numbers ("a7", a UUID) are one track each through the whole scene
     named = sorted({o["obj_id"] for _, objects in scene for o in objects
-                    if o["obj_id"] and not (o["obj_id"].isdigit() and len(o["obj_id"]) < 16)})
+                    if o["obj_id"] and not _numeric_obj_id(o["obj_id"])})
     track_of = dict(zip(named, store.allocate_track_ids(seq.id, len(named)), strict=True)) \
         if seq.is_sequence and named else {}
     for ref, objects in scene:

@@ -16,6 +16,11 @@ import numpy as np
 from shapely.geometry import Polygon
 
 
+def turned_around(box: Box3D) -> Box3D:
+    """The box facing the other way: the same place and size, its heading turned 180 degrees."""
+    return Box3D(box.center, box.size, wrap_angle(box.yaw + math.pi))
+
+
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
     """Wrap radians to (-pi, pi]; angles already there come back unchanged, bit for bit."""
     if isinstance(angle, float):  # one angle (the common case): no array round trip

@@ -345,16 +345,15 @@ def track_through_route(seq: str, frame: str):
         raise ApiError(422, "nothing_to_track", str(exc)) from None
     user = request_user()
     index_of = _frame_index_reader(state)
-    jobs_state = state
 
     def work(progress, cancelled):
-        poses = _poses_or_start(sequence, jobs_state)
-        result = track_through(jobs_state.dataset, jobs_state.store, index_of, seq, ref.frame_id, count,
+        poses = _poses_or_start(sequence, state)
+        result = track_through(state.dataset, state.store, index_of, seq, ref.frame_id, count,
                                -1 if backward else 1, set(ids) if ids is not None else None, poses,
                                progress=progress, user=user, cancelled=cancelled)
         notes = list(result.notes)
         if poses is None:
-            failed = jobs_state.poses.failure(sequence)
+            failed = state.poses.failure(sequence)
             notes.append(f"{failed}: this run did not follow the ego motion" if failed else
                          "the sensor's poses are still being computed: this run did not follow the ego motion")
         elif poses.gaps:

@@ -20,6 +20,12 @@ KEYWORDS: dict[str, str] = {
 }
 
 
+def class_of(name: str) -> str | None:
+    """A label name from another tool or data set as a class: one of :data:`CLASSES` as it is, else
+    through the keyword table (Argoverse's PEDESTRIAN is a Pedestrian), else None."""
+    return name if name in CLASSES else keyword_label(name)
+
+
 def keyword_label(words: str) -> str | None:
     """Map a detector or classifier phrase ("sports car, sport car") to a class, or None.
 

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from latte.geometry import Box3D
+from latte.geometry import Box3D, turned_around
 from latte.oneclick.config import OneClickConfig
 
 
@@ -54,14 +54,11 @@ def facing(box: Box3D, xyz: np.ndarray, config: OneClickConfig) -> tuple[Box3D, 
         along = (top[:, 0] - box.center[0]) * c + (top[:, 1] - box.center[1]) * s
         behind = float(np.mean(along)) / max(box.size[0], 1e-6)
         if abs(behind) >= config.facing_offset:
-            return (box if behind < 0 else _turned(box)), "shape"
+            return (box if behind < 0 else turned_around(box)), "shape"
     if abs(c) >= math.sqrt(0.5):  # along the ego road
         side = 1.0 if config.traffic_side == "right" else -1.0
         oncoming = side * box.center[1] > config.lane_half_width  # over on the other side of the road
         ahead = c > 0  # faces the way the sensor looks
-        return (box if ahead != oncoming else _turned(box)), "road"
+        return (box if ahead != oncoming else turned_around(box)), "road"
     return box, "unknown"
 
-
-def _turned(box: Box3D) -> Box3D:
-    return Box3D(box.center, box.size, math.remainder(box.yaw + math.pi, 2 * math.pi))

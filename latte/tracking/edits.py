@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 from latte.dataset import Sequence
-from latte.geometry import Box3D
+from latte.geometry import turned_around
 from latte.store import AnnotationStore
 
 
@@ -21,8 +20,8 @@ def flip_track_after(store: AnnotationStore, seq: Sequence, track_id: int, from_
         def change(current):
             if not any(b.track_id == track_id and not b.verified for b in current.boxes):
                 return None
-            return [replace(b, box=Box3D(b.box.center, b.box.size, math.remainder(b.box.yaw + math.pi, 2 * math.pi)))
-                    if b.track_id == track_id and not b.verified else b for b in current.boxes]
+            return [replace(b, box=turned_around(b.box)) if b.track_id == track_id and not b.verified else b
+                    for b in current.boxes]
 
         if store.update(seq.id, ref.frame_id, change, user=user) is not None:
             written.append(ref.frame_id)
