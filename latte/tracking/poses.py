@@ -189,20 +189,26 @@ class PoseJobs:
                 if scans == fingerprint(seq):  # the same data fails the same way: not computed again
                     raise RuntimeError(why)
                 del self.errors[seq.id]
-            if seq.id not in self.progress:
-                self.progress[seq.id] = (0, len(seq.frames))
-                threading.Thread(target=self._run, args=(seq,), name=f"poses-{seq.id}", daemon=True).start()
-            return self.progress[seq.id]
+            if seq.id in self.progress:
+                return self.progress[seq.id]
+            # Answered as started, read before the thread runs: a fast job may already have stepped
+            # (or ended and dropped its entry) by the time this returns.
+            started = self.progress[seq.id] = (0, len(seq.frames))
+            threading.Thread(target=self._run, args=(seq,), name=f"poses-{seq.id}", daemon=True).start()
+            return started
 
     def _run(self, seq: Sequence) -> None:
         def step(done: int, total: int) -> None:
             self.progress[seq.id] = (done, total)
 
+        poses, failed = None, None
         try:
             poses = sequence_poses(seq, self.cache_dir, step)
-            self.known[seq.id] = poses
         except Exception as exc:  # noqa: BLE001 - every request reports it until the data changes
-            self.errors[seq.id] = (fingerprint(seq), f"odometry failed for {seq.id}: {exc}")
-        finally:
-            with self.lock:
-                self.progress.pop(seq.id, None)
+            failed = (fingerprint(seq), f"odometry failed for {seq.id}: {exc}")
+        with self.lock:  # the outcome and the job's end are seen together, never one without the other
+            if poses is not None:
+                self.known[seq.id] = poses
+            if failed is not None:
+                self.errors[seq.id] = failed
+            self.progress.pop(seq.id, None)
