@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+
+from latte.sensor import REFERENCE_SENSOR, SensorModel
 
 # Median KITTI sizes (length, width, height) in metres, used to complete partial views.
 SIZE_PRIORS: dict[str, tuple[float, float, float]] = {
@@ -184,6 +186,31 @@ class OneClickConfig:
     low_unseen: float = 0.8  # m: a cluster whose lowest point is this high over the ground shows no lower part:
     centred_top: tuple[str, ...] = ("Cyclist",)  # then these classes grow both ways (a rider is over the middle)
     broadside_view: float = 0.5  # an axis the line of sight meets at less than this cosine is seen broadside
+    # The sensor the point counts above are set for (see for_sensor); None: the reference sensor's
+    sensor: SensorModel | None = None
+
+
+# The settings that count points to tell something from noise or to find a part of a known size (a
+# mirror, a backdrop, the road around an object): set for the reference sensor (latte.sensor), they
+# scale with another sensor's density (half the beams, half the points on a mirror).  The counts
+# that say how much a shape must show before it is read (a class, a heading, a facing, a footprint:
+# few_points, heading_prior_points, facing_points, footprint_min_points) stay: fewer points show
+# less, whatever the sensor (scaling few_points too took KITTI's tuning cars seen through half the
+# beams from BEV 0.766 to 0.657).
+POINT_COUNTS = ("min_samples", "min_points", "mirror_points", "mirror_body_points", "backdrop_min_points",
+                "backdrop_min_rest", "ground_min_points")
+
+
+def for_sensor(config: OneClickConfig, sensor: SensorModel) -> OneClickConfig:
+    """``config`` as the recording's ``sensor`` sees objects: its point counts scaled by the sensor's
+    density and its clustering radius by how far apart its beams lie.  The same config again for the
+    sensor it is already set for."""
+    if config.sensor == sensor:
+        return config
+    was = config.sensor or REFERENCE_SENSOR
+    counts = {name: sensor.points(round(getattr(config, name) / min(1.0, was.density)))
+              for name in POINT_COUNTS}
+    return replace(config, sensor=sensor, **counts)
 
 
 DEFAULT_CONFIG = OneClickConfig()  # frozen: one shared default

@@ -11,8 +11,9 @@ from scipy.spatial import cKDTree
 from latte.geometry import Box3D
 from latte.ground import GroundModel
 from latte.oneclick.boxquery import SortedPoints, ray_counts
-from latte.oneclick.config import OneClickConfig
+from latte.oneclick.config import OneClickConfig, for_sensor
 from latte.oneclick.growth import CellGrid
+from latte.sensor import SensorModel, measure_sensor
 
 
 @dataclass(frozen=True)
@@ -49,23 +50,25 @@ class FrameIndex:
     """
 
     def __init__(
-        self, points: np.ndarray, ground: np.ndarray, ground_model: GroundModel, config: OneClickConfig | None = None
+        self, points: np.ndarray, ground: np.ndarray, ground_model: GroundModel, config: OneClickConfig | None = None,
+        sensor: SensorModel | None = None,
     ):
-        self.config = config or OneClickConfig()  # the one config of every click on this index
-        z_scale = self.config.z_scale
         self.points = points
         self.ground = ground
         self.ground_model = ground_model
         self.all_tree = cKDTree(points[:, :3])
+        # The sensor as its scan shows it (a part of a frame is no scan: its index is given the frame's)
+        self.sensor = sensor if sensor is not None else measure_sensor(points, self.all_tree)
+        # The one config of every click on this index, set for its sensor
+        self.config = for_sensor(config or OneClickConfig(), self.sensor)
+        z_scale = self.config.z_scale
         self.object_indices = np.flatnonzero(~ground)
         self.object_xyz = np.asarray(points[self.object_indices, :3], dtype=np.float64)
         self.z_scale = z_scale
         self.object_tree = cKDTree(self.object_xyz * np.array([1.0, 1.0, z_scale]))
         self.object_range = np.hypot(self.object_xyz[:, 0], self.object_xyz[:, 1])
         # The highest beam's elevation (rad): a top seen there may be cut by the field of view.
-        far = np.hypot(points[:, 0], points[:, 1]) > 2.0
-        self.top_elevation = float(np.percentile(np.arctan2(points[far, 2], np.hypot(points[far, 0], points[far, 1])),
-                                                 99.9)) if far.any() else None
+        self.top_elevation = self.sensor.top_elevation
         # Position of each frame point in the object arrays (-1 for ground points).
         self.object_position = np.full(len(points), -1, dtype=np.int64)
         self.object_position[self.object_indices] = np.arange(len(self.object_indices))

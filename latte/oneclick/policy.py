@@ -107,7 +107,8 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
         if config.min_points <= np.count_nonzero(inside) < len(members):
             members = members[inside]
             box, shape, observed = _fit_members(index, members, config, label, traffic)
-    elif prior is not None and (observed[0] < config.sparse_ratio * prior[0] or shape not in config.vehicles):
+    elif prior is not None and (observed[0] < config.sparse_ratio * prior[0] or shape not in config.vehicles
+                                or _only_top(index, members, prior, config)):
         # A sparse view (far, grazing, behind glass): other parts of the object are
         # separate clusters.  Pool the points around it and keep the best footprint.
         pool = np.union1d(members, _around(index, index.object_xyz[members].mean(axis=0), prior, config, keep))
@@ -132,6 +133,15 @@ def one_click(index: FrameIndex, click: np.ndarray, label: str | None = None,
             f"the cluster is {box.size[0]:.1f} m long, longer than any vehicle ({config.truck_length[1]:.0f} m): "
             "a wall, a hedge or a building, not an object", oversized=True)
     return OneClickResult(box=box, point_indices=index.object_indices[members], shape_class=shape)
+
+
+def _only_top(index: FrameIndex, members: np.ndarray, prior, config: OneClickConfig) -> bool:
+    """Whether a cluster is the top of something only: flat (rising less than half its prior's height)
+    and high over the road (its lowest point ``low_unseen`` up at least), as a roof seen from above
+    is where the beams that graze it leave a gap to the sides below (a dense sensor near a car)."""
+    z = index.object_xyz[members, 2]
+    lift = float(z.min()) - index.ground_under(index.object_xyz[members, :2].mean(axis=0))
+    return float(np.ptp(z)) < 0.5 * prior[2] and lift >= config.low_unseen
 
 
 def _reaches_beyond(index: FrameIndex, gathered: np.ndarray, members: np.ndarray, config: OneClickConfig) -> bool:

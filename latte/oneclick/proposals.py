@@ -11,7 +11,7 @@ not.  Nothing is saved; every proposal is unverified.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
@@ -24,6 +24,7 @@ from latte.oneclick.config import NoObjectError
 from latte.oneclick.heading import traffic_heading
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.policy import VEHICLE_CLASSES, fit_on_index, one_click
+from latte.sensor import REFERENCE_SENSOR, SensorModel
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,6 @@ class ProposalConfig:
     #                                guess stops at 6 m
     pedestrian_min_side: float = 0.3  # a pedestrian's points span at least this (poles span less)
     pedestrian_max_height: float = 2.2  # and rise at most this (poles and posts rise more)
-    beam_gap: float = 0.006  # rad between the beams that hit objects (the HDL-64E's upper block: 1/3 degree)
     skin: float = 0.25  # an object's points lie this near its faces turned to the sensor...
     top_cell: float = 0.3  # m: the bird's-eye cells whose top points are on the upper surface
     solid_share: tuple[float, float] = (0.4, 0.8)  # ...this share of them scores 0 .. 1 (vegetation is hollow)
@@ -81,15 +81,32 @@ class ProposalConfig:
     #                          a wall or a hedge row the grid cut off; the structure goes on beside it)
     smooth_is_solid: tuple[str, ...] = ("Truck", "Tram")  # classes whose smooth surface counts as solid (see propose)
     # A vehicle's panels are smooth along each beam's scan line, leaves and twigs are not: the median
-    # jump of a point's range off the mean of its two neighbours on the scan line (degrees apart at
-    # most scan_step in azimuth, scan_ring in elevation: the same beam) scores 1 up to rough[0] (m)
-    # and 0 from rough[1] (range noise alone makes about a centimetre); fewer than rough_samples
+    # jump of a point's range off the mean of its two neighbours on the scan line (at most scan_step
+    # azimuth steps apart, and scan_ring beam steps in elevation: the same beam) scores 1 up to rough[0]
+    # (m) and 0 from rough[1] (range noise alone makes about a centimetre); fewer than rough_samples
     # such points tell nothing.  (Real KITTI: most vehicles 1-2.5 cm, a few far ones up to 5; hedges 6-22 cm.)
-    scan_step: float = 0.25
-    scan_ring: float = 0.15
+    scan_step: float = 1.4
+    scan_ring: float = 0.4
     rough: tuple[float, float] = (0.05, 0.10)
     rough_samples: int = 8
     rough_probes: int = 300  # points of a group whose jumps are measured, evenly strided
+    # The sensor the point counts (PROPOSAL_POINT_COUNTS) are set for, and whose beams' angles the
+    # height and smoothness scores read; the reference sensor's by default (see for_sensor)
+    sensor: SensorModel = REFERENCE_SENSOR
+
+    def for_sensor(self, sensor: SensorModel) -> ProposalConfig:
+        """These settings as the recording's ``sensor`` sees objects (its density scales the point
+        counts); the same settings again for the sensor they are set for."""
+        if sensor == self.sensor:
+            return self
+        was = min(1.0, self.sensor.density)
+        return replace(self, sensor=sensor, **{name: sensor.points(round(getattr(self, name) / was))
+                                               for name in PROPOSAL_POINT_COUNTS})
+
+
+# Noise floors, and the count that makes a proposal well seen (its faces covered: half the points
+# through half the beams; scaled, the synthetic scenes seen by 32 beams got 34 sure proposals, not 31)
+PROPOSAL_POINT_COUNTS = ("min_points", "min_mask_points", "full_points")
 
 
 @dataclass(frozen=True)
@@ -134,7 +151,7 @@ def _shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: 
     rise = float(xyz[:, 2].max() - (box.bottom_z if hidden_below else xyz[:, 2].min()))
     # ...which falls short of the object's by a beam gap on average (its top and its feet lie between
     # beams: half a gap each; stood on the ground, only its top's)
-    rise += (0.5 if hidden_below else 1.0) * config.beam_gap * float(np.hypot(*box.center[:2]))
+    rise += (0.5 if hidden_below else 1.0) * config.sensor.vertical_step * float(np.hypot(*box.center[:2]))
     err[2] = max(err[2], abs(math.log(max(min(rise, height), 0.05) / height)))
     size_score = math.exp(-(err[0] ** 2 + err[1] ** 2 + 2 * err[2] ** 2))
     if label in config.people:
@@ -194,9 +211,10 @@ def _smooth(xyz: np.ndarray, config: ProposalConfig) -> float:
     _, nearest = cKDTree(angles).query(angles[probe], k=3)
     a, b = nearest[:, 1], nearest[:, 2]
     da, db = azimuth[a] - azimuth[probe], azimuth[b] - azimuth[probe]
-    line = (da * db < 0) & (np.abs(da) <= config.scan_step) & (np.abs(db) <= config.scan_step) \
-        & (np.abs(elevation[a] - elevation[probe]) <= config.scan_ring) \
-        & (np.abs(elevation[b] - elevation[probe]) <= config.scan_ring)
+    step = config.scan_step * math.degrees(config.sensor.azimuth_step)
+    ring = config.scan_ring * math.degrees(config.sensor.vertical_step)
+    line = (da * db < 0) & (np.abs(da) <= step) & (np.abs(db) <= step) \
+        & (np.abs(elevation[a] - elevation[probe]) <= ring) & (np.abs(elevation[b] - elevation[probe]) <= ring)
     if np.count_nonzero(line) < config.rough_samples:
         return 1.0
     jump = float(np.median(np.abs(r[probe[line]] - (r[a[line]] + r[b[line]]) / 2)))
@@ -236,6 +254,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = ProposalCon
     """
     from latte.labels.classes import keyword_label
 
+    config = config.for_sensor(index.sensor)
     priors = index.config.size_priors
     xyz = index.object_xyz
     n = len(xyz)

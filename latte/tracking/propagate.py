@@ -276,7 +276,7 @@ def refit(index: FrameIndex, predicted: Box3D, label: str | None, config: Tracki
     # re-fit on the frame's road, as one-click's boxes stand, re-found 14 of the raw drive's 16 vehicles
     # at frame 29 instead of 15, and 7 of 9 reference boxes tracked 0 -> 20 instead of 8.)
     local = FrameIndex(index.points[index.object_indices[keep]], np.zeros(len(keep), dtype=bool),
-                       index.ground_model, sized)
+                       index.ground_model, sized, sensor=index.sensor)
     # Far and sparse, an object falls apart into clusters (a bonnet, a cabin): the re-fit starts
     # from the seed points' clusters nearest the prediction and keeps the box, of the track's
     # size, that holds the most of them.
