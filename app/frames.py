@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from latte.dataset import FrameRef
-from latte.frame import Frame, read_frame
+from latte.frame import Frame, SensorCache
 from latte.fusion.camera import FusionCache
 
 
@@ -26,9 +26,9 @@ class ServedFrame:
     fusion: FusionCache = field(default_factory=FusionCache)
 
 
-def serve_frame(ref: FrameRef) -> ServedFrame:
-    """Read and prepare a frame; raises ``DatasetError`` naming a bad file."""
-    frame = read_frame(ref.velodyne)
+def serve_frame(ref: FrameRef, sensors: SensorCache | None = None) -> ServedFrame:
+    """Read and prepare a frame, with its recording's sensor; raises ``DatasetError`` naming a bad file."""
+    frame = (sensors or SensorCache()).read(ref)
     return ServedFrame(ref, frame, np.ascontiguousarray(frame.points, dtype="<f4").tobytes(),
                        frame.ground.astype(np.uint8).tobytes())
 
@@ -45,6 +45,7 @@ class FrameCache:
         self._loading: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
         self.loads = 0
+        self.sensors = SensorCache()  # each recording's, measured on its first frame served
 
     def _cached(self, key: tuple[str, str]) -> ServedFrame | None:
         frame = self._frames.get(key)
@@ -65,7 +66,7 @@ class FrameCache:
             if frame is not None:
                 return frame
             try:
-                frame = serve_frame(ref)
+                frame = serve_frame(ref, self.sensors)
                 with self._lock:
                     self.loads += 1
                     self._frames[key] = frame

@@ -230,7 +230,7 @@ def _track(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from latte.dataset import Dataset
-    from latte.frame import read_frame
+    from latte.frame import SensorCache
     from latte.store import AnnotationStore
     from latte.tracking.poses import sequence_poses
     from latte.tracking.sequence import track_through
@@ -243,7 +243,8 @@ def _track(args: argparse.Namespace) -> int:
     with tqdm(total=len(seq.frames), desc="poses", unit="frame", leave=False) as bar:
         poses = sequence_poses(seq, args.annotations / ".cache", lambda done, _total: bar.update(done - bar.n))
     with tqdm(total=args.frames, desc=f"tracking from {args.from_frame}", unit="frame") as bar:
-        result = track_through(dataset, AnnotationStore(args.annotations), lambda r: read_frame(r.velodyne).index,
+        sensors = SensorCache()  # the recording's sensor, measured once
+        result = track_through(dataset, AnnotationStore(args.annotations), lambda r: sensors.read(r).index,
                                seq.id, args.from_frame, args.frames, -1 if args.backward else 1,
                                set(args.track) if args.track else None, poses,
                                lambda done, _total: bar.update(done - bar.n))

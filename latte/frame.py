@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from latte.dataset import load_points
+from latte.dataset import FrameRef, load_points
 from latte.ground import GroundConfig, GroundModel, segment_ground
 from latte.oneclick import FrameIndex, OneClickConfig
+from latte.sensor import SensorModel, measure_sensor
 
 
 @dataclass(frozen=True, eq=False)
@@ -27,11 +28,12 @@ class Frame:
     ground: np.ndarray
     ground_model: GroundModel
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
+    sensor: SensorModel | None = None  # the recording's; None: measured on this frame's scan
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @cached_property
     def _built_index(self) -> FrameIndex:
-        return FrameIndex(self.points, self.ground, self.ground_model, self.oneclick)
+        return FrameIndex(self.points, self.ground, self.ground_model, self.oneclick, sensor=self.sensor)
 
     @property
     def index(self) -> FrameIndex:
@@ -40,12 +42,35 @@ class Frame:
 
 
 def prepare_frame(points: np.ndarray, ground: GroundConfig | None = None,
-                  oneclick: OneClickConfig | None = None) -> Frame:
-    """Remove the ground of (N, 4) float32 ``points`` and wrap them as a :class:`Frame`."""
+                  oneclick: OneClickConfig | None = None, sensor: SensorModel | None = None) -> Frame:
+    """Remove the ground of (N, 4) float32 ``points`` and wrap them as a :class:`Frame`; ``sensor``:
+    the recording's (see :class:`SensorCache`), else the frame's own scan is measured."""
     mask, model = segment_ground(points, ground or GroundConfig())
-    return Frame(points, mask, model, oneclick or OneClickConfig())
+    return Frame(points, mask, model, oneclick or OneClickConfig(), sensor)
 
 
-def read_frame(path: Path, ground: GroundConfig | None = None, oneclick: OneClickConfig | None = None) -> Frame:
+def read_frame(path: Path, ground: GroundConfig | None = None, oneclick: OneClickConfig | None = None,
+               sensor: SensorModel | None = None) -> Frame:
     """:func:`prepare_frame` of a KITTI ``.bin`` scan; raises ``DatasetError`` naming a bad file."""
-    return prepare_frame(load_points(path), ground, oneclick)
+    return prepare_frame(load_points(path), ground, oneclick, sensor)
+
+
+class SensorCache:
+    """Each recording's sensor, measured once on the first of its frames read (its frames come
+    from one sensor: their settings do not change from frame to frame); safe across threads."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self.sensors: dict[str, SensorModel] = {}
+
+    def read(self, ref: FrameRef, ground: GroundConfig | None = None,
+             oneclick: OneClickConfig | None = None) -> Frame:
+        """:func:`read_frame` of a frame of a recording, with the recording's sensor."""
+        points = load_points(ref.velodyne)
+        with self._lock:
+            sensor = self.sensors.get(ref.sequence_id)
+        if sensor is None:
+            sensor = measure_sensor(points)
+            with self._lock:
+                sensor = self.sensors.setdefault(ref.sequence_id, sensor)
+        return prepare_frame(points, ground, oneclick, sensor)

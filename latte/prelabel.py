@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset, DatasetError, load_calibration, load_image
-from latte.frame import read_frame
+from latte.frame import SensorCache
 from latte.fusion.camera import NoImageError, frame_image
 from latte.fusion.frame import FrameFusion
 from latte.oneclick import propose
@@ -140,12 +140,13 @@ def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str,
     sequence = dataset.sequence(sequence_id)
     result = ProposeResult()
     bar = tqdm(sequence.frames, desc=f"{sequence_id} boxes", unit="frame", disable=not progress)
+    sensors = SensorCache()  # the recording's sensor, measured once
     for ref in bar:
         if store.load(sequence.id, ref.frame_id).revision > 0:
             result.saved_before.append(ref.frame_id)
             continue
         try:
-            frame = read_frame(ref.velodyne)
+            frame = sensors.read(ref)
         except DatasetError as exc:
             result.failed.append((ref.frame_id, str(exc)))
             continue

@@ -124,3 +124,15 @@ def test_no_setting_writes_the_hdl_64e_s_numbers_down():
         assert re.search(literal, text) is None, literal
     counted = {f.name for f in fields(OneClickConfig)}
     assert set(POINT_COUNTS) <= counted
+
+
+def test_a_recording_s_frames_share_the_sensor_measured_on_its_first(synthetic_root):
+    from latte.dataset import Dataset
+    from latte.frame import SensorCache
+
+    seq = next(iter(Dataset.discover(synthetic_root).sequences.values()))
+    sensors = SensorCache()
+    first, second = (sensors.read(ref) for ref in seq.frames[:2])
+    assert first.sensor is second.sensor is sensors.sensors[seq.id]
+    assert second.index.sensor is first.sensor
+    assert first.sensor == measure_sensor(first.points)  # the first frame's own scan
