@@ -11,7 +11,7 @@ import statistics
 import tempfile
 
 import numpy as np
-from common import median_ms, real_frames
+from common import figure, median_ms, real_frames
 
 from latte.dataset import load_points
 from latte.frame import prepare_frame
@@ -60,6 +60,7 @@ def _label_clicks(ref, index: FrameIndex) -> np.ndarray:
 
 def row(name: str, value: float, target: str = "", note: str = "") -> None:
     print(f"  {name:<58}{value:8.2f} ms  {target:<10}{note}")
+    figure(name, round(value, 3), "ms", target or None)
 
 
 def main() -> None:

@@ -1,9 +1,19 @@
-"""Shared helpers for the benchmarks: where the real data is, timing medians."""
+"""Shared helpers for the benchmarks: where the real data is, timing medians, and the results file.
+
+Every bench writes what it printed, and the figures it names with :func:`figure`, to
+``bench/results/<bench>.json`` (git-ignored) when it ends, with the commit and the date, so
+figures are compared between runs, not copied by hand.
+"""
 
 from __future__ import annotations
 
+import atexit
+import datetime
+import io
+import json
 import os
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -11,6 +21,76 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 KITTI_DATA = Path(os.environ.get("LATTE_KITTI_DATA", REPO.parent / "shared" / "data"))
+RESULTS = REPO / "bench" / "results"
+
+
+class _Record(io.TextIOBase):
+    """Standard output as it was, and a copy of what the running bench printed."""
+
+    def __init__(self, out):
+        self.out = out
+        self.bench: str | None = None
+        self.printed: dict[str, list[str]] = {}
+        self.figures: dict[str, dict] = {}
+
+    def write(self, text: str) -> int:
+        if self.bench is not None:
+            self.printed[self.bench].append(text)
+        return self.out.write(text)
+
+    def flush(self) -> None:
+        self.out.flush()
+
+    def fileno(self) -> int:
+        return self.out.fileno()
+
+    def isatty(self) -> bool:
+        return self.out.isatty()
+
+    @property
+    def encoding(self) -> str:
+        return self.out.encoding
+
+    def start(self, bench: str) -> None:
+        self.bench = bench
+        self.printed.setdefault(bench, [])
+        self.figures.setdefault(bench, {})
+
+    def save(self) -> None:
+        if {"-h", "--help"} & set(sys.argv[1:]):
+            return  # a bench's help is no result of it
+        try:
+            commit = subprocess.run(["git", "-C", str(REPO), "describe", "--always", "--dirty"], capture_output=True,
+                                    text=True, timeout=10).stdout.strip() or None
+        except (OSError, subprocess.SubprocessError):
+            commit = None
+        RESULTS.mkdir(exist_ok=True)
+        for bench, lines in self.printed.items():
+            doc = {"bench": bench, "commit": commit, "date": datetime.datetime.now().isoformat(timespec="seconds"),
+                   "figures": self.figures[bench], "printed": "".join(lines).splitlines()}
+            tmp = RESULTS / f".{bench}.json.tmp"
+            tmp.write_text(json.dumps(doc, indent=1))
+            tmp.replace(RESULTS / f"{bench}.json")
+
+
+_RECORD = _Record(sys.stdout)
+sys.stdout = _RECORD
+atexit.register(_RECORD.save)
+
+
+def start(bench: str) -> None:
+    """Record what follows as the bench ``bench`` (its file's stem); run_all calls it for each."""
+    _RECORD.start(bench)
+
+
+def figure(name: str, value, unit: str | None = None, target=None) -> None:
+    """Name a figure of the running bench for its results file (``unit``, ``target`` as printed)."""
+    if _RECORD.bench is not None:
+        _RECORD.figures[_RECORD.bench][name] = {"value": value, "unit": unit, "target": target}
+
+
+if Path(sys.argv[0]).parent.resolve() == Path(__file__).parent and Path(sys.argv[0]).stem != "run_all":
+    start(Path(sys.argv[0]).stem)
 
 
 def median_ms(fn, repeat: int = 30, warmup: int = 3) -> float:

@@ -26,13 +26,12 @@ bench/results/effort_real.json.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from collections import defaultdict
 from dataclasses import dataclass
 
 import numpy as np
-from common import KITTI_DATA, REPO
+from common import KITTI_DATA, figure
 from scipy.optimize import linear_sum_assignment
 
 from latte.dataset import Dataset, load_calibration, load_points
@@ -46,6 +45,7 @@ from latte.reference import RAW_REFERENCE, facing_error, reference_frames, split
 GROUPS = {"Car": "vehicle", "Van": "vehicle", "Truck": "vehicle", "Pedestrian": "pedestrian", "Cyclist": "cyclist"}
 SETS = {"object-training": "KITTI", "argoverse-training": "Argoverse", "2011_09_26_drive_unknown_sync": "raw reference"}
 MIN_POINTS = 30
+TARGETS = {"KITTI / report": 3.0, "Argoverse / report": 2.5}  # issue 32's
 VERBOSE = False
 
 
@@ -235,9 +235,8 @@ def main() -> None:
         if VERBOSE:
             for line in misses[tuple(key.split(" / "))]:
                 print(f"      {line}")
-    out = REPO / "bench" / "results"
-    out.mkdir(exist_ok=True)
-    (out / "effort_real.json").write_text(json.dumps(figures, indent=1))
+        figure(f"{key}: objects per action", round(s["objects"] / actions, 3), target=TARGETS.get(key))
+        figure(f"{key}: counts", {k: int(v) for k, v in s.items()})
 
 
 if __name__ == "__main__":

@@ -8,17 +8,16 @@ one after another), seen as a 32-beam sensor would.  The protocol is ``latte.ref
 non-ground point nearest each label's centre is clicked, no class given; labels with 30 points
 or more in the full scan count.  Printed per part (tuning, report) and class: mean BEV IoU full
 and half, and their ratio (target >= 0.95 for cars and pedestrians).  Figures also go to
-bench/results/sensor_beams.json.
+bench/results/sensor_beams.json (as every bench's do).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from collections import defaultdict
 
 import numpy as np
-from common import REPO, frames_argument, labelled_frames
+from common import figure, frames_argument, labelled_frames
 
 from latte.dataset import load_calibration, load_points
 from latte.frame import prepare_frame
@@ -54,7 +53,6 @@ def main() -> None:
             if args.verbose:
                 print(f"  {part:>6} {ref.frame_id} {cls:<10} {a.points:5d} -> {b.points:5d} pts  "
                       f"bev {a.bev:.2f} -> {b.bev:.2f}  {b.refused or ''}")
-    out = {}
     print("one-click BEV IoU, full scan -> every second ring (target: half keeps >= 95 % for cars and pedestrians)")
     print(f"  {'part':<8}{'class':<12}{'n':>4}{'full':>8}{'half':>8}{'ratio':>8}")
     for (part, cls), v in sorted(rows.items()):
@@ -62,10 +60,9 @@ def main() -> None:
         full, half = float(a[:, 0].mean()), float(a[:, 1].mean())
         ratio = half / full if full > 0 else float("nan")
         print(f"  {part:<8}{cls:<12}{len(a):>4}{full:>8.3f}{half:>8.3f}{ratio:>8.2f}")
-        out[f"{part}/{cls}"] = {"n": len(a), "full": round(full, 4), "half": round(half, 4), "ratio": round(ratio, 4)}
-    results = REPO / "bench" / "results"
-    results.mkdir(exist_ok=True)
-    (results / "sensor_beams.json").write_text(json.dumps({"bev": out, "sensors": sensors}, indent=1))
+        figure(f"{part}/{cls}: BEV IoU kept through half the beams", round(ratio, 4), target=0.95)
+        figure(f"{part}/{cls}: BEV IoU full, half, n", [round(full, 4), round(half, 4), len(a)])
+    figure("sensors measured (full, half)", sensors)
 
 
 if __name__ == "__main__":
