@@ -35,7 +35,8 @@ from latte.dataset import Dataset, load_calibration, load_image
 from latte.frame import read_frame
 from latte.fusion.frame import FrameFusion
 from latte.geometry import bev_iou
-from latte.oneclick import NoObjectError, one_click, propose
+from latte.oneclick import NoObjectError, one_click
+from latte.proposals import propose
 from latte.segmentation.precomputed import instances_path, load_instances
 from latte.store import AnnotationStore
 from latte.synthetic import make_sequence, write_raw_sequence

@@ -26,7 +26,7 @@ from latte.frame import prepare_frame, read_frame
 from latte.fusion.frame import FrameFusion
 from latte.geometry import bev_iou
 from latte.labels.kitti import object_to_box, read_label_file
-from latte.oneclick import propose
+from latte.proposals import propose
 from latte.segmentation.base import Instance
 from latte.synthetic import make_scene
 

@@ -18,8 +18,7 @@ from common import KITTI_DATA
 from latte.dataset import Dataset, load_calibration, load_points
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou
-from latte.oneclick import propose
-from latte.oneclick.proposals import well_seen
+from latte.proposals import propose, well_seen
 from latte.reference import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
 
 SEQUENCE = "2011_09_26_drive_unknown_sync"

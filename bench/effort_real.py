@@ -39,7 +39,8 @@ from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import class_of
 from latte.labels.kitti import object_to_box, read_label_file
-from latte.oneclick import NoObjectError, one_click, propose
+from latte.oneclick import NoObjectError, one_click
+from latte.proposals import propose
 from latte.reference import RAW_REFERENCE, facing_error, reference_frames, split_of
 
 GROUPS = {"Car": "vehicle", "Van": "vehicle", "Truck": "vehicle", "Pedestrian": "pedestrian", "Cyclist": "cyclist"}

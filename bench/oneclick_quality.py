@@ -18,8 +18,8 @@ from latte.dataset import load_calibration, load_points
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
-from latte.oneclick import NoObjectError, one_click, propose
-from latte.oneclick.proposals import well_seen
+from latte.oneclick import NoObjectError, one_click
+from latte.proposals import propose, well_seen
 from latte.reference import heading_error
 from latte.synthetic import make_scene
 

@@ -22,7 +22,7 @@ from latte.dataset import Dataset, DatasetError, load_calibration, load_image
 from latte.frame import SensorCache
 from latte.fusion.camera import NoImageError, frame_image
 from latte.fusion.frame import FrameFusion
-from latte.oneclick import propose
+from latte.proposals import propose
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
 from latte.segmentation.precomputed import instances_from_document, instances_path, load_instances

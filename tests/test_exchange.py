@@ -323,7 +323,7 @@ def _export_checked(dataset, store, seq, written: int, out_of_view: int) -> None
 def test_every_kitti_line_of_the_real_drive_is_finite_and_in_the_image(kitti_data, tmp_path):
     """The real drive's 30 frames: every proposal of each frame, and boxes alongside, behind and beside
     the camera, exported to KITTI object and tracking labels (`nan` was written for 15 label files)."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
 
     dataset = Dataset.discover(kitti_data)
     seq = dataset.sequence("2011_09_26_drive_unknown_sync")

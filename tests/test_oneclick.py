@@ -125,7 +125,7 @@ def test_a_pedestrian_whose_legs_a_parked_car_hides_stands_on_the_ground(x, y):
     assert result.box.bottom_z == pytest.approx(scene.objects[1].box.bottom_z, abs=0.15)
     assert bev_iou(result.box, scene.objects[1].box) >= 0.8
     # Proposed too, and not as a shape that shows only 0.3 m of a person's height (it scored 0.0004)
-    from latte.oneclick import propose
+    from latte.proposals import propose
 
     person = [p for p in propose(index) if bev_iou(p.box, scene.objects[1].box) >= 0.5]
     assert [p.label for p in person] == ["Pedestrian"] and person[0].score >= 0.3, person
@@ -274,7 +274,7 @@ def test_camera_instance_splits_two_touching_cars():
 def test_raw_reference_frames_dense_traffic(kitti_data):
     """The hand-checked boxes of raw frames 0, 10, 20 (tests/fixtures/raw_reference): no truck is
     refused, most vehicles get a good box, and the proposals find the reference boxes."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.reference import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
@@ -364,7 +364,7 @@ def test_a_car_of_eight_roof_points_runs_the_way_the_traffic_does(kitti_data):
     """Raw frame 20's car 34 m ahead shows 8 roof points over the white car before it: no face to
     read a heading from, it was boxed 89 degrees off.  With the frame's sure vehicle proposals known
     (what "propose all" gives, all but its own), it runs the way they do."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.reference import RAW_REFERENCE, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
@@ -420,7 +420,7 @@ def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():
     """People's heights vary little: a 0.6 x 0.55 m thing 2.2 m tall (a post, a tree trunk; KITTI 000006's
     trunk scored 0.63 as a pedestrian) is proposed as one with a score under 0.5, a 1.75 m pedestrian
     beside it over 0.5."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
 
     scene = _scene(("Pedestrian", 12.0, 3.0, 0.3, (0.6, 0.55, 1.75)), ("Pedestrian", 12.0, -3.0, 0.3, (0.6, 0.55, 2.2)))
     proposals = propose(_index(scene.points))
@@ -434,7 +434,7 @@ def test_a_piece_the_grid_cut_off_a_vehicle_is_no_proposal_of_its_own(seed):
     """Near vehicles (300 points or more) get one proposal each: a piece of one that the bird's-eye
     grid cut off (27-81 points: a roof beyond a window's gap; seed 2's was a sure pedestrian, 0.57)
     lies in the bigger group's box and proposes nothing (seeds 0-2 had one each)."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
 
     scene = make_scene(seed)
     proposals = propose(_index(scene.points))
@@ -447,18 +447,19 @@ def test_a_piece_the_grid_cut_off_a_vehicle_is_no_proposal_of_its_own(seed):
 def test_a_long_tall_group_is_a_truck_only_as_wide_as_trucks_are():
     """With no class from its fit, a group 6-18 m long and 2.2 m tall is a truck when it is seen at
     most 3.2 m wide (side-on a truck shows little of its width); a block 4.5 m wide is none."""
-    from latte.oneclick.proposals import ProposalConfig, _shape_class
+    from latte.proposals import ProposalConfig
+    from latte.proposals.scoring import shape_class
 
     box = Box3D((20.0, 0.0, 0.0), (9.0, 2.5, 3.2), 0.0)
     for width, expected in ((0.3, "Truck"), (2.5, "Truck"), (4.5, None)):
         corners = np.array([[x, y, z] for x in (15.5, 24.5) for y in (-width / 2, width / 2) for z in (-1.6, 1.6)])
-        assert _shape_class(corners, box, None, ProposalConfig()) == expected, width
+        assert shape_class(corners, box, None, ProposalConfig()) == expected, width
 
 
 def test_a_tanker_s_round_tank_is_a_sure_truck_proposal(kitti_data):
     """Raw frame 20's tanker beside the sensor: its round tank keeps the points off the box's faces
     (it scored 0 as hollow as a bush), but the tank is as smooth as a vehicle's panels."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.reference import RAW_REFERENCE, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
@@ -477,7 +478,7 @@ def test_a_tanker_beside_the_sensor_is_proposed_though_its_top_is_cut(kitti_data
     the highest beam counts as a truck's height, and its width is its body's (the outermost 0.5 % of
     the points at each side left out), for the test and for its box (frame 20's was 3.0 m wide,
     BEV 0.74)."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.reference import RAW_REFERENCE, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
@@ -596,7 +597,7 @@ def test_a_car_with_a_fence_just_beyond_it_is_a_sure_proposal(x, y, yaw, gap):
     group, proposed as nothing like the car), and one 0.5 m beyond stands in the free-space band
     around the car's box (its score was 0): the fence is a backdrop, split off the group and not
     counted in the band."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
 
     scene = _car_and_fence(x, y, yaw, gap)
     proposals = propose(_index(scene.points))
@@ -610,7 +611,8 @@ def test_far_pieces_of_one_car_are_one_group_and_what_is_not_one_car_is_not():
     azimuth wraps round between them (and ahead of the sensor as behind it).  Two 3 m pieces of a
     wall 0.4 m apart in line stay two (together they are longer than a van), and so do a car's side
     and a fence 0.45 m beside it (across the line of sight the scan is dense)."""
-    from latte.oneclick.proposals import ProposalConfig, _groups, _joined
+    from latte.proposals import ProposalConfig
+    from latte.proposals.grouping import grid_groups, joined
 
     rng = np.random.default_rng(5)
 
@@ -624,9 +626,9 @@ def test_far_pieces_of_one_car_are_one_group_and_what_is_not_one_car_is_not():
                              ((patch(33.0, 36.0, -0.1, 0.0, 120), patch(36.4, 39.4, -0.1, 0.0, 120)), 2),
                              ((patch(33.0, 37.0, -0.7, -0.65, 200), patch(33.0, 37.0, -0.2, -0.15, 200)), 2)):
         xy = np.vstack(pieces)
-        groups = _groups(xy, config.cell)
+        groups = grid_groups(xy, config.cell)
         assert groups.max() + 1 == len(pieces)  # the grid parts them all
-        assert _joined(xy, groups, config).max() + 1 == expected
+        assert joined(xy, groups, config).max() + 1 == expected
 
 
 def test_a_far_car_whose_beams_came_apart_is_proposed_and_clutter_is_left_out(kitti_object):
@@ -634,8 +636,7 @@ def test_a_far_car_whose_beams_came_apart_is_proposed_and_clutter_is_left_out(ki
     22-point groups, its bumper and its boot lid, and its proposal scored 0 (the bumper and the fence
     crowded its free-space band); joined and with the fence a backdrop, it is found.  Proposals
     scored under ``min_score`` are left out (bushes, kerb stones, pieces of walls: 13 of 000002's 30)."""
-    from latte.oneclick import propose
-    from latte.oneclick.proposals import ProposalConfig
+    from latte.proposals import ProposalConfig, propose
 
     ref = next(iter(Dataset.discover(kitti_object).sequences.values())).frame("000002")
     calib = load_calibration(ref)
@@ -655,7 +656,7 @@ def test_far_cars_whose_roofs_fell_between_beams_are_sure_proposals(kitti_object
     its roof between beams.  The height its points show is short of the car's by a beam gap on
     average (half at the top, half at the feet), so the shape score counts that (000002's car
     scored 0.35, 000004's 0.25, both drawn dim)."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
 
     ref = next(iter(Dataset.discover(kitti_object).sequences.values())).frame(frame_id)
     calib = load_calibration(ref)
@@ -801,7 +802,7 @@ def test_a_vehicle_faces_the_end_its_cabin_is_not_at():
 def test_one_click_and_proposals_face_the_raw_references_vehicles_their_way(kitti_data):
     """The raw drive's reference vehicles all drive ahead of the sensor (yaw about 0): half the boxes
     faced backwards (the fit's heading was only an axis).  Tuning part."""
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.reference import RAW_REFERENCE, VEHICLES, click_each, facing_error, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]

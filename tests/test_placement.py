@@ -11,8 +11,9 @@ from synthetic_data import SYN_SEQ
 from latte.dataset import load_points
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
-from latte.oneclick import SIZE_PRIORS, NoObjectError, OneClickConfig, one_click, propose
+from latte.oneclick import SIZE_PRIORS, NoObjectError, OneClickConfig, one_click
 from latte.placement import place_box
+from latte.proposals import propose
 
 FRAME = "0000000000"
 BASE = f"/api/frames/{SYN_SEQ}/{FRAME}"
@@ -224,14 +225,15 @@ def _scan_lines(range_at, jitter=0.0, seed=0):
 def test_a_surface_as_rough_along_the_scan_lines_as_a_hedge_scores_low():
     """A car's panel is smooth along each beam's scan line (its range jumps by the noise alone);
     a hedge's leaves scatter the range by tens of centimetres from one point to the next."""
-    from latte.oneclick.proposals import ProposalConfig, _smooth
+    from latte.proposals import ProposalConfig
+    from latte.proposals.scoring import smoothness
 
     config = ProposalConfig()
     panel = _scan_lines(lambda az, el: 20.0 / np.cos(az - 0.3))  # a plane 20 m off, seen obliquely
-    assert _smooth(panel, config) == 1.0
+    assert smoothness(panel, config) == 1.0
     hedge = _scan_lines(lambda az, el: 20.0 / np.cos(az - 0.3), jitter=0.35)
-    assert _smooth(hedge, config) <= 0.2
-    assert _smooth(hedge[:4], config) == 1.0  # a handful of points tells nothing
+    assert smoothness(hedge, config) <= 0.2
+    assert smoothness(hedge[:4], config) == 1.0  # a handful of points tells nothing
 
 
 def test_real_hedges_are_not_proposed_as_sure_vehicles(kitti_object):
@@ -314,7 +316,7 @@ def test_a_camera_instance_merged_with_the_wall_behind_it_is_repaired_to_its_cla
     and the instance's box ran 24 m along the wall.
     One-click on the instance's points repairs it to the car."""
     from latte.geometry import bev_iou
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.synthetic import make_sequence
 
     scene = make_sequence(seed=5, n_frames=1)[0]
@@ -335,7 +337,7 @@ def test_a_camera_car_merged_with_the_car_parked_behind_it_gets_a_car_s_box():
     hidden; the car's instance took the points of both and its box was 6.3 m long, 1 m off.  A
     car or van box longer than its prior by one-click's merge margin is repaired as a click is."""
     from latte.geometry import bev_iou
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.synthetic import make_sequence
 
     scene = make_sequence(seed=2, n_frames=1)[0]
@@ -354,7 +356,7 @@ def test_a_camera_truck_that_took_points_of_the_car_behind_it_gets_a_truck_s_wid
     7.6 m wide.
     A vehicle box wider than its prior by one-click's merge margin is repaired as a click is."""
     from latte.geometry import bev_iou
-    from latte.oneclick import propose
+    from latte.proposals import propose
     from latte.synthetic import make_sequence
 
     scene = make_sequence(seed=6, n_frames=7)[6]

@@ -12,8 +12,9 @@ import pytest
 
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou
-from latte.oneclick import NoObjectError, OneClickConfig, ProposalConfig, one_click, propose
+from latte.oneclick import NoObjectError, OneClickConfig, one_click
 from latte.oneclick.config import POINT_COUNTS, for_sensor
+from latte.proposals import ProposalConfig, propose
 from latte.reference import matched
 from latte.sensor import REFERENCE_SENSOR, SensorModel, every_other_ring, measure_sensor, scan_rings
 from latte.synthetic import LidarConfig, make_scene

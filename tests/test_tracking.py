@@ -226,7 +226,7 @@ def test_a_deleted_box_where_its_object_is_seen_is_not_brought_back(tmp_path):
 
 
 def test_objects_entering_a_frame_are_proposed_as_new_tracks(tmp_path):
-    from latte.oneclick import propose
+    from latte.proposals import propose
 
     scenes = make_sequence(seed=1, n_frames=2)
     dataset, store, seq, index_of = _recording(tmp_path, scenes, 8)

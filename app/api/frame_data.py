@@ -24,10 +24,10 @@ from latte.dataset import load_calibration
 from latte.exchange import reference_boxes
 from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
-from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click, propose
+from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
 from latte.oneclick.policy import VEHICLE_CLASSES
-from latte.oneclick.proposals import ProposalConfig
 from latte.placement import place_box, refused_click_offer
+from latte.proposals import ProposalConfig, propose
 from latte.tracking.sequence import NothingToTrack, check_something_to_track, propagate_frames, track_through
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")

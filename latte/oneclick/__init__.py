@@ -4,8 +4,8 @@ One module per step: :mod:`~latte.oneclick.index` (the frame's points and KD-tre
 :mod:`~latte.oneclick.cluster` (DBSCAN-semantics growth from the click),
 :mod:`~latte.oneclick.boxfit` (L-shape heading, completion from size priors),
 :mod:`~latte.oneclick.window` (the merged / sparse vehicle repair) and
-:mod:`~latte.oneclick.policy` (how they make one box), :mod:`~latte.oneclick.proposals`
-(a box for every object of a frame); every threshold is a field of
+:mod:`~latte.oneclick.policy` (how they make one box; :mod:`latte.proposals` makes one for every
+object of a frame the same way); every threshold is a field of
 :class:`~latte.oneclick.config.OneClickConfig`, the one config a frame index carries.
 """
 
@@ -14,7 +14,6 @@ from latte.oneclick.cluster import grow_cluster
 from latte.oneclick.config import SIZE_PRIORS, NoObjectError, OneClickConfig
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.policy import OneClickResult, one_click
-from latte.oneclick.proposals import Proposal, ProposalConfig, propose
 from latte.oneclick.window import best_window
 
 
@@ -32,6 +31,5 @@ def warm_up() -> None:
     window.warm_up()
 
 
-__all__ = ["SIZE_PRIORS", "FrameIndex", "NoObjectError", "OneClickConfig", "OneClickResult", "Proposal",
-           "ProposalConfig", "best_window", "propose",
+__all__ = ["SIZE_PRIORS", "FrameIndex", "NoObjectError", "OneClickConfig", "OneClickResult", "best_window",
            "fit_box", "fit_yaw", "grow_cluster", "guess_shape_class", "one_click", "warm_up"]

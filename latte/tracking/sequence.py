@@ -12,7 +12,8 @@ from latte.annotation import BoxAnnotation
 from latte.calibration import read_rigid_transform
 from latte.dataset import Dataset, FrameRef, Sequence
 from latte.geometry import bev_overlap
-from latte.oneclick import FrameIndex, Proposal
+from latte.oneclick import FrameIndex
+from latte.proposals import Proposal
 from latte.store import AnnotationStore, merge_boxes
 from latte.tracking.ego import read_oxts, transform_box, velo_poses
 from latte.tracking.poses import SequencePoses
