@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from latte.geometry import Box3D, within
-from latte.oneclick import boxfit, boxquery
+from latte.oneclick import boxquery, lshape
 from latte.oneclick.boxquery import SortedPoints, outside
 
 
@@ -91,7 +91,7 @@ def test_the_compiled_heading_search_scores_as_the_array_definition(sensor):
         local += rng.normal(0, 0.03, local.shape)
         xy = local @ np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
         xy += rng.uniform(-30, 30, 2)
-        close, cost = boxfit._yaw_scores(xy, theta, *sensor, 0.1)
+        close, cost = lshape._yaw_scores(xy, theta, *sensor, 0.1)
         ref_close, ref_cost = _reference_yaws(xy, theta, sensor, 0.1)
         np.testing.assert_allclose(close, ref_close, rtol=1e-9)
         np.testing.assert_allclose(cost, ref_cost, rtol=1e-7, atol=1e-12)
@@ -175,5 +175,5 @@ def test_warm_ups_compile_the_kernels():
     from latte.oneclick import warm_up
 
     warm_up()  # what latte serve runs at start
-    assert boxquery._members.signatures and boxquery._outside.signatures and boxfit._yaw_scores.signatures
+    assert boxquery._members.signatures and boxquery._outside.signatures and lshape._yaw_scores.signatures
     assert boxquery._ray_counts.signatures and boxquery._rays_cross.signatures

@@ -720,7 +720,7 @@ def test_a_real_car_s_mirrors_are_left_out_of_its_width(kitti_object):
 def test_a_van_with_a_long_bonnet_is_a_van_and_a_car_beside_a_pole_is_not():
     """Seen wider than cars are and as tall as a van, a vehicle is a van even where most of its
     cells are lower (its bonnet); a car's cells are lower still, whatever a pole beside it adds."""
-    from latte.oneclick.boxfit import guess_shape_class
+    from latte.oneclick.shape import guess_shape_class
 
     assert guess_shape_class(3.15, 1.99, 1.96, body=1.62) == "Van"  # a van from behind, three quarters on
     assert guess_shape_class(3.8, 1.75, 1.96, body=1.62) == "Car"  # as tall, but a car's width
@@ -731,7 +731,7 @@ def test_a_van_with_a_long_bonnet_is_a_van_and_a_car_beside_a_pole_is_not():
 def test_a_light_truck_s_cab_and_cargo_body_make_it_a_truck_boxed_as_seen():
     """A 5.5 m truck with a cab and a cargo body apart (only the chassis between them) is a
     Truck boxed at its own size; a van of the same length, whose roof runs on, stays a Van."""
-    from latte.oneclick.boxfit import cab_and_body
+    from latte.oneclick.shape import cab_and_body
 
     along = np.repeat(np.arange(0.0, 5.5, 0.1), 3)
     rise = np.where((along > 1.5) & (along < 2.0), 1.0, 2.3)  # the gap between cab and body
@@ -758,7 +758,7 @@ def test_a_van_seen_squarely_from_behind_is_a_van_and_a_cyclist_a_cyclist(x):
     """A van's rear, seen squarely, is as wide as a cyclist is long and as thin: it is tall and low
     all across, where a cyclist's rider is over the middle of the bicycle only.  A sign board on
     a post has those extents too and is no class at all."""
-    from latte.oneclick.boxfit import guess_shape_class
+    from latte.oneclick.shape import guess_shape_class
 
     scene = _scene(("Van", x, 0.0, 0.0, (5.0, 2.0, 2.1)), ("Cyclist", x, 6.0, 0.0, (1.8, 0.6, 1.75)))
     index = _index(scene.points)

@@ -6,213 +6,20 @@ LiDAR sees only an object's near side, so the far faces carry no points.  The
 footprint is the points' extent in that orientation; where it is shorter than the
 class's size prior, it is grown away from the sensor, keeping the visible faces where
 the points put them.  The height runs from the ground under it to the highest point.
+The heading search is :mod:`~latte.oneclick.lshape`'s, the class a shape shows
+:mod:`~latte.oneclick.shape`'s.
 """
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from latte.geometry import Box3D, wrap_angle
 from latte.oneclick.config import DEFAULT_CONFIG, OneClickConfig
-
-
-def fit_yaw(
-    xy: np.ndarray, steps: int = 90, sensor: tuple[float, float] = (0.0, 0.0), criterion: str = "closeness",
-    floor: float = 0.1,
-) -> float:
-    """Return the footprint orientation in [0, pi/2) of (N, 2) points by an L-shape search over ``steps`` angles.
-
-    At each candidate angle every point is measured against the nearer of the two
-    faces turned to the sensor.  ``"variance"`` (LATTE's criterion) picks the
-    angle whose two point groups have the least summed variance of that distance;
-    ``"closeness"`` (Zhang et al.) the one maximising the sum of inverse distances
-    (each at least ``floor``), which holds up better when one face dominates.
-    """
-    return fit_yaws(xy, steps, sensor, (criterion,), floor)[0]
-
-
-def fit_yaws(xy: np.ndarray, steps: int, sensor: tuple[float, float], criteria: tuple[str, ...],
-             floor: float = 0.1, near: tuple[float, float] | None = None) -> list[float]:
-    """:func:`fit_yaw`'s orientation under each of ``criteria``, the distances measured once.
-    ``near`` (yaw, within), radians: only the search's angles within ``within`` of ``yaw``
-    (modulo pi/2) are tried."""
-    for criterion in criteria:
-        if criterion not in ("closeness", "variance"):  # "both" is fit_box's choice between them
-            raise ValueError(f"criterion must be 'closeness' or 'variance', got {criterion!r}")
-    step = np.pi / 2 / steps
-    if near is None:
-        theta = np.arange(steps) * step
-    else:
-        centre, reach = round((near[0] % (np.pi / 2)) / step), int(near[1] / step)
-        theta = (np.arange(centre - reach, centre + reach + 1) % steps) * step
-    close, cost = _yaw_scores(np.ascontiguousarray(xy, dtype=np.float64), theta, float(sensor[0]), float(sensor[1]),
-                              float(floor))
-    return [float(theta[int(np.argmax(close))]) if criterion == "closeness" else float(theta[int(np.argmin(cost))])
-            for criterion in criteria]
-
-
-@numba.njit(cache=True, nogil=True)
-def _yaw_scores(xy, theta, sx, sy, floor):  # pragma: no cover - compiled
-    """For each angle of (A,) ``theta``: the closeness score (the sum of inverse distances, each at
-    least ``floor``, of the (N, 2) points to the nearer of the two faces turned to the sensor at
-    ``(sx, sy)``) and the variance cost (the two point groups' summed variance of that distance)."""
-    close = np.zeros(len(theta))
-    cost = np.zeros(len(theta))
-    for a in range(len(theta)):
-        c, s = math.cos(theta[a]), math.sin(theta[a])
-        lo1, hi1, lo2, hi2 = np.inf, -np.inf, np.inf, -np.inf
-        for i in range(len(xy)):
-            u = xy[i, 0] * c + xy[i, 1] * s
-            v = xy[i, 1] * c - xy[i, 0] * s
-            lo1, hi1, lo2, hi2 = min(lo1, u), max(hi1, u), min(lo2, v), max(hi2, v)
-        s1, s2 = sx * c + sy * s, sy * c - sx * s
-        f1 = lo1 if abs(lo1 - s1) <= abs(hi1 - s1) else hi1
-        f2 = lo2 if abs(lo2 - s2) <= abs(hi2 - s2) else hi2
-        n1 = n2 = 0
-        m1 = q1 = m2 = q2 = 0.0
-        for i in range(len(xy)):
-            d1 = abs(xy[i, 0] * c + xy[i, 1] * s - f1)
-            d2 = abs(xy[i, 1] * c - xy[i, 0] * s - f2)
-            close[a] += 1.0 / max(min(d1, d2), floor)
-            if d1 <= d2:
-                n1 += 1
-                m1 += d1
-                q1 += d1 * d1
-            else:
-                n2 += 1
-                m2 += d2
-                q2 += d2 * d2
-        if n1 > 0:
-            cost[a] += q1 / n1 - (m1 / n1) ** 2
-        if n2 > 0:
-            cost[a] += q2 / n2 - (m2 / n2) ** 2
-    return close, cost
-
-
-def warm_up() -> None:
-    """Compile (or load from numba's cache) the heading search on a handful of points."""
-    fit_yaws(np.array([[10.0, 0.0], [10.5, 0.2], [11.0, -0.3]]), 90, (0.0, 0.0), ("variance", "closeness"))
-
-
-def _rectangle_area(xy: np.ndarray, theta: float) -> float:
-    c, s = math.cos(theta), math.sin(theta)
-    return float(np.ptp(xy @ np.array([c, s])) * np.ptp(xy @ np.array([-s, c])))
-
-
-def guess_shape_class(length: float, width: float, height: float,
-                      config: OneClickConfig = DEFAULT_CONFIG, body: float | None = None,
-                      top_cut: bool = False, profile: tuple[float, float] | None = None) -> str | None:
-    """Guess which size prior fits a cluster's observed extent (metres), or None for no prior.
-
-    ``length`` and ``width`` are the longer and shorter footprint extents, ``height`` the
-    top's above the bottom and ``body`` the height profile's (:func:`body_height`; the
-    height when not given): a van is tall over most of its footprint, a car beside a pole
-    or a fence only in a few cells.  ``top_cut``: the top is at the highest beam, so the
-    object is taller than seen (a long one near the sensor is a truck or a bus).  ``profile``:
-    how much of its length its tall and its low points span (:func:`spans`), which tells a
-    cyclist (the rider over the middle only) from a vehicle's end seen squarely and a sign board;
-    unchecked (a cyclist's) when not given.
-    """
-    c = config
-    body = height if body is None else body
-    if height < c.shape_min_height:
-        return None
-    if length > c.shape_max_length:
-        lo, hi = c.truck_length
-        if length <= hi and width <= c.truck_max_width and (body >= c.truck_min_height or top_cut):
-            return "Truck"
-        return None  # a wall, a hedge row, a building
-    if length <= c.pedestrian_max_footprint and width <= c.pedestrian_max_footprint \
-            and height >= c.pedestrian_min_height:
-        return "Pedestrian"
-    if c.cyclist_length[0] <= length <= c.cyclist_length[1] and width <= c.cyclist_max_width \
-            and height >= c.cyclist_min_height:
-        tall, low = (0.0, 1.0) if profile is None else profile
-        if tall <= c.cyclist_max_tall:
-            return "Cyclist"  # the rider over the middle of the bicycle only
-        if low < c.cyclist_max_tall:
-            return None  # tall all across but standing on a post: a sign board
-        # As tall and as low all across: a vehicle's end seen squarely (a van's rear).
-    if body >= c.truck_min_body and width >= c.truck_width_end_on:
-        return "Truck"  # seen end-on: the length is hidden, the height and width are a truck's
-    if body >= c.van_min_height:
-        return "Van"
-    # Wider than cars are, as tall as a van and not low in body: a van whose bonnet is long.
-    wide_van = width >= c.van_min_width and height >= c.van_min_height and body >= c.van_min_body
-    return "Van" if wide_van else "Car"
-
-
-def spans(along: np.ndarray, rise: np.ndarray, height: float,
-          config: OneClickConfig = DEFAULT_CONFIG) -> tuple[float, float]:
-    """How much of a cluster's length (its points' ``along`` (N,), m) its tall points (rising over the
-    bottom (N,) to ``cyclist_tall`` of its ``height``) span, and how much its low ones (up to
-    ``cyclist_low`` of it) do.  A cyclist's rider is over the middle of the bicycle, whose wheels
-    run its length; a van's rear, seen squarely, is tall and low all across; a sign board stands
-    on a post."""
-    span = float(np.ptp(along))
-    out = []
-    for part in (rise >= config.cyclist_tall * height, rise <= config.cyclist_low * height):
-        out.append(float(np.ptp(along[part])) / span if part.any() and span > 0 else 1.0)
-    return out[0], out[1]
-
-
-def shows_top_only(shape: str | None, lowest: float, ground_z: float,
-                   config: OneClickConfig = DEFAULT_CONFIG) -> bool:
-    """Whether a cluster fitted as ``shape``, whose lowest point is at ``lowest`` over ground at
-    ``ground_z`` (m), shows only the top of an object whose top stands over its middle (a rider
-    whose bicycle a parked car hides): its points are no face, the box is centred on them."""
-    return shape in config.centred_top and lowest - ground_z > config.low_unseen
-
-
-def cab_and_body(along: np.ndarray, rise: np.ndarray, config: OneClickConfig = DEFAULT_CONFIG) -> bool:
-    """Whether a vehicle's height profile along its length (points' ``along`` (N,), m, and ``rise``
-    over the bottom (N,)) shows two tall parts apart, a cab and a cargo body: a stretch
-    (``cab_gap_bin`` long) between two parts at least ``cab_part_height`` tall whose top is below
-    ``cab_gap_ratio`` of the lower part's.  A van's roof runs on, a car's cabin is one part."""
-    bins = np.floor((along - along.min()) / config.cab_gap_bin).astype(np.int64)
-    counts = np.bincount(bins)
-    tops = np.full(len(counts), -np.inf)
-    np.maximum.at(tops, bins, rise)
-    tops[counts == 0] = np.nan  # a stretch without points says nothing
-    for k in np.flatnonzero(counts >= config.cab_gap_points):
-        before, after = tops[:k], tops[k + 1:]
-        if not (np.isfinite(before).any() and np.isfinite(after).any()):
-            continue
-        part = min(np.nanmax(before), np.nanmax(after))
-        if part >= config.cab_part_height and tops[k] < config.cab_gap_ratio * part:
-            return True
-    return False
-
-
-def cell_tops(xy: np.ndarray, z: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """The highest ``z`` of each occupied ``cell``-sized bird's-eye cell of (N, 2) ``xy``, and each
-    point's cell: ``(tops (C,), cell of each point (N,))``."""
-    cells = np.floor(xy / cell).astype(np.int64)
-    cells -= cells.min(axis=0)
-    _, of = np.unique(cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1], return_inverse=True)
-    tops = np.full(int(of.max()) + 1, -np.inf)
-    np.maximum.at(tops, of, z)
-    return tops, of
-
-
-def body_height(local: np.ndarray, bottom: float, config: OneClickConfig = DEFAULT_CONFIG) -> float:
-    """The height of a cluster's body above ``bottom``: the ``body_quantile`` of its bird's-eye
-    cells' tops, from (N, 3) points in the box's axes (any rotation of the footprint works)."""
-    tops, _ = cell_tops(local[:, :2], local[:, 2], config.body_cell)
-    return float(np.quantile(tops, config.body_quantile) - bottom)
-
-
-def reaches_top_beam(xyz: np.ndarray, top_elevation: float | None, config: OneClickConfig = DEFAULT_CONFIG) -> bool:
-    """Whether any of (N, 3) points lies at the frame's highest beam (``top_elevation``, rad), so the
-    field of view cut the object's top.  Any point, not only the highest: alongside a long vehicle
-    the highest point is its far end's, below that beam, and the near end's top is at it."""
-    if top_elevation is None or len(xyz) == 0:
-        return False
-    elevation = np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1]))
-    return float(elevation.max()) >= top_elevation - config.top_cut_margin
+from latte.oneclick.lshape import fit_yaws, rectangle_area
+from latte.oneclick.shape import body_height, cab_and_body, guess_shape_class, reaches_top_beam, shows_top_only, spans
 
 
 def _growth_share(rays, axes: np.ndarray, along: tuple[float, float], across: tuple[float, float], k: int,
@@ -365,7 +172,7 @@ def fit_box(
         # Each criterion fails where the other holds: keep the one whose rectangle is tighter.
         candidates = fit_yaws(sample, config.yaw_steps, sensor, ("variance", "closeness"), config.closeness_floor,
                               near_yaw)
-        theta = min(candidates, key=lambda t: _rectangle_area(sample, t))
+        theta = min(candidates, key=lambda t: rectangle_area(sample, t))
     else:
         theta = fit_yaws(sample, config.yaw_steps, sensor, (config.yaw_criterion,), config.closeness_floor,
                          near_yaw)[0]

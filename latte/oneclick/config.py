@@ -108,7 +108,7 @@ class OneClickConfig:
     truck_max_width: float = 3.2  # no truck is wider
     truck_width_end_on: float = 1.8  # a cluster at least this wide and truck_min_body tall is a truck's end
     # A shorter vehicle this long and wide whose height profile shows a cab and a cargo body apart
-    # (see boxfit.cab_and_body) is a light truck, boxed as seen:
+    # (see shape.cab_and_body) is a light truck, boxed as seen:
     cab_truck_length: float = 4.5  # m seen
     cab_truck_width: float = 2.2  # m seen (vans are 1.9-2.1)
     cab_gap_bin: float = 0.25  # m: the profile's stretches along the length (a cab stands 0.3-1 m off its body)

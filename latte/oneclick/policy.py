@@ -13,11 +13,12 @@ import numpy as np
 
 from latte.geometry import Box3D
 from latte.oneclick.backdrop import before_backdrop
-from latte.oneclick.boxfit import fit_box, reaches_top_beam, stood_on_ground
+from latte.oneclick.boxfit import fit_box, stood_on_ground
 from latte.oneclick.cluster import grow_cluster, smaller_than_any_object
 from latte.oneclick.config import NoObjectError, OneClickConfig
 from latte.oneclick.heading import facing, traffic_heading
 from latte.oneclick.index import FrameIndex
+from latte.oneclick.shape import reaches_top_beam
 from latte.oneclick.window import best_window
 
 VEHICLE_CLASSES = ("Car", "Van", "Truck")

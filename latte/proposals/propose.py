@@ -14,11 +14,12 @@ import numpy as np
 
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick.backdrop import before_backdrop
-from latte.oneclick.boxfit import reaches_top_beam, stood_on_ground
+from latte.oneclick.boxfit import stood_on_ground
 from latte.oneclick.config import NoObjectError
 from latte.oneclick.heading import traffic_heading
 from latte.oneclick.index import FrameIndex
 from latte.oneclick.policy import VEHICLE_CLASSES, fit_on_index, one_click
+from latte.oneclick.shape import reaches_top_beam
 from latte.proposals.config import DEFAULT_PROPOSALS, Proposal, ProposalConfig
 from latte.proposals.grouping import grid_groups, joined
 from latte.proposals.scoring import free_space, shape_class, shape_score, smoothness

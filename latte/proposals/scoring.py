@@ -10,8 +10,8 @@ from scipy.spatial import cKDTree
 
 from latte.geometry import Box3D, within
 from latte.oneclick.backdrop import backdrop_line
-from latte.oneclick.boxfit import cell_tops
 from latte.oneclick.index import FrameIndex
+from latte.oneclick.shape import cell_tops
 from latte.proposals.config import ProposalConfig
 
 
@@ -26,7 +26,7 @@ def shape_score(box: Box3D, xyz: np.ndarray, label: str, priors: dict, config: P
     length, width, height = priors[label]
     if label == "Truck" and box.size[0] < config.truck_length[0]:
         # Shorter than a truck's prior can complete: one-click saw a light truck's cab and cargo
-        # body apart (boxfit.cab_and_body); it is as big as a van.
+        # body apart (shape.cab_and_body); it is as big as a van.
         length, width, height = priors["Van"]
     err = [abs(math.log(max(s, 0.05) / p)) for s, p in zip(box.size, (length, width, height), strict=True)]
     # The height the points show, before the prior completed the box...

@@ -25,8 +25,9 @@ import numpy as np
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D, bev_iou, footprints_apart, within
 from latte.oneclick import FrameIndex, NoObjectError, OneClickConfig, one_click
-from latte.oneclick.boxfit import fit_box, shows_top_only
+from latte.oneclick.boxfit import fit_box
 from latte.oneclick.boxquery import outside, rays_cross
+from latte.oneclick.shape import shows_top_only
 from latte.tracking.associate import associate
 from latte.tracking.kalman import BoxTrack, KalmanConfig, align_yaw
 
