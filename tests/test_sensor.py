@@ -119,8 +119,9 @@ SENSOR_LITERALS = [r"0\.006\b", r"scan_step: float = 0\.25", r"scan_ring: float 
 
 def test_no_setting_writes_the_hdl_64e_s_numbers_down():
     root = Path(__file__).resolve().parents[1] / "latte"
-    text = "\n".join(p.read_text() for p in [root / "oneclick" / "config.py", root / "oneclick" / "proposals.py",
-                                               root / "ground.py", root / "tracking" / "propagate.py"])
+    configs = [root / "oneclick" / "config.py", root / "proposals" / "config.py", root / "proposals" / "scoring.py",
+               root / "ground.py", root / "tracking" / "config.py", root / "tracking" / "refit.py"]
+    text = "\n".join(p.read_text() for p in configs)
     for literal in SENSOR_LITERALS:
         assert re.search(literal, text) is None, literal
     counted = {f.name for f in fields(OneClickConfig)}

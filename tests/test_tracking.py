@@ -255,7 +255,8 @@ def test_objects_entering_a_frame_are_proposed_as_new_tracks(tmp_path):
 def test_a_single_keyframe_stays_put_only_where_the_part_it_left_is_hidden():
     """Seen once, a box that slid 0.6 m away from the sensor keeps its old place only when the strip it
     left is hidden behind something nearer (a parked car behind), not when that strip is in plain view."""
-    from latte.tracking.propagate import TrackingConfig, _left_part_hidden
+    from latte.tracking.config import TrackingConfig
+    from latte.tracking.refit import _left_part_hidden
 
     predicted = Box3D((20.0, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)
     fitted = Box3D((20.6, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)  # slid away from the sensor
@@ -294,7 +295,8 @@ def test_a_single_keyframe_stays_put_only_where_the_part_it_left_is_hidden():
 def test_a_single_keyframe_stays_put_where_the_part_the_fit_left_still_holds_points():
     """Seen once, a fit that slid 0.6 m onto a pole beside a parked van (the van's rear still in the
     strip it left) keeps the van's old place; where that strip is empty the object moved."""
-    from latte.tracking.propagate import TrackingConfig, _left_part_occupied
+    from latte.tracking.config import TrackingConfig
+    from latte.tracking.refit import _left_part_occupied
 
     predicted = Box3D((20.0, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)
     fitted = Box3D((20.6, 0.0, -1.0), (5.0, 2.0, 2.1), 0.0)
@@ -324,7 +326,8 @@ def test_along_an_axis_seen_edge_on_the_re_fit_stays_near_the_prediction():
     """A car side-on at 20 m shows 2 m of its 4.2 m side: where along its length the box lies the points
     do not say, so it stays as near the prediction as holding them allows; across (the side seen
     squarely) the fit's place stands."""
-    from latte.tracking.propagate import TrackingConfig, _edge_on_follows_prediction
+    from latte.tracking.config import TrackingConfig
+    from latte.tracking.refit import _edge_on_follows_prediction
 
     rng = np.random.default_rng(0)
     side = np.c_[rng.uniform(-1.0, 1.0, 200), np.full(200, 19.2), rng.uniform(-1.5, -0.2, 200)]
@@ -350,7 +353,8 @@ def test_an_oncoming_car_seen_once_is_re_found_where_it_came_to(x):
     a cluster the first box does not hold (the front), whose box holds more: the car where it is."""
     from test_oneclick import _index, _scene
 
-    from latte.tracking.propagate import TrackingConfig, refit
+    from latte.tracking.config import TrackingConfig
+    from latte.tracking.refit import refit
 
     scene = _scene(("Car", x, 1.0, 3.1, (4.2, 1.75, 1.5)))
     truth = scene.objects[0].box
@@ -383,7 +387,8 @@ def test_a_prediction_holds_the_points_on_its_faces_that_noise_put_just_outside(
     """A van's near side seen from the sensor: its points lie on the predicted box's face, half of
     them just outside by range noise.  A re-fit box slid 0.6 m along the side (its rear hidden)
     puts its face at their outer extreme.  The prediction holds them as well as the slid box does."""
-    from latte.tracking.propagate import TrackingConfig, _prediction_holds
+    from latte.tracking.config import TrackingConfig
+    from latte.tracking.refit import _prediction_holds
 
     rng = np.random.default_rng(0)
     predicted = Box3D((24.0, 10.4, -0.6), (5.0, 2.0, 2.1), 0.0)

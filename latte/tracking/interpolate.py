@@ -22,10 +22,11 @@ from latte.dataset import Dataset, FrameRef
 from latte.geometry import Box3D, wrap_angle
 from latte.oneclick import FrameIndex
 from latte.store import AnnotationStore
+from latte.tracking.config import TrackingConfig
 from latte.tracking.ego import transform_box
 from latte.tracking.kalman import align_yaw
 from latte.tracking.poses import SequencePoses
-from latte.tracking.propagate import TrackingConfig, refit
+from latte.tracking.refit import refit
 
 NOT_KEYFRAMES = ("interpolated", "tracked", "auto")  # machine-made boxes are not keyframes unless verified
 

@@ -15,9 +15,11 @@ from latte.geometry import bev_overlap
 from latte.oneclick import FrameIndex
 from latte.proposals import Proposal
 from latte.store import AnnotationStore, merge_boxes
+from latte.tracking.config import TrackingConfig
 from latte.tracking.ego import read_oxts, transform_box, velo_poses
 from latte.tracking.poses import SequencePoses
-from latte.tracking.propagate import PropagationResult, TrackingConfig, build_track, points_in, propagate
+from latte.tracking.propagate import PropagationResult, build_track, propagate
+from latte.tracking.refit import points_in
 
 
 def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | None:
