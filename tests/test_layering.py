@@ -58,3 +58,45 @@ def test_the_app_starts_without_torch(synthetic_root):
             "print('torch' in sys.modules, 'torchvision' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False False"
+
+
+def _module_imports() -> dict[str, set[str]]:
+    """Each latte module's imports of other latte modules (lazy ones too): a package's name for its
+    ``__init__``, ``from a import b`` counted as an import of ``a.b`` where that is a module."""
+    root = Path(latte.__path__[0])
+    names = {}
+    for path in root.rglob("*.py"):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        names[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    graph = {}
+    for name, path in names.items():
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                out |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                out |= {node.module} | {f"{node.module}.{a.name}" for a in node.names}
+        graph[name] = {m for m in out if m in names and m != name}
+    return graph
+
+
+def test_no_latte_module_imports_itself_round_a_cycle():
+    graph = _module_imports()
+    # Depth-first search for a back edge; a package's __init__ importing its own submodules is no cycle
+    # unless a submodule imports the package's __init__ back.
+    state: dict[str, int] = {}
+    cycles = []
+
+    def visit(node: str, path: list[str]) -> None:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                cycles.append(path[path.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt, path + [nxt])
+        state[node] = 2
+
+    for start in sorted(graph):
+        if start not in state:
+            visit(start, [start])
+    assert cycles == []

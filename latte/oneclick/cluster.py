@@ -19,12 +19,7 @@ import numpy as np
 
 from latte.oneclick.config import NoObjectError, OneClickConfig
 from latte.oneclick.growth import TOO_MANY_POINTS, TOO_WIDE
-from latte.oneclick.index import FrameIndex, Voxels
-
-
-def _radius(vox: Voxels, config: OneClickConfig) -> np.ndarray:
-    # A cell stands at its points' centroid, up to half a cell from any of them: the radius allows for it.
-    return np.maximum(config.eps, config.eps_per_metre * vox.range) + config.voxel / 4
+from latte.oneclick.index import FrameIndex, Voxels, neighbourhood_radius
 
 
 def _grow(vox: Voxels, start: int, radius: np.ndarray, config: OneClickConfig) -> np.ndarray:
@@ -72,7 +67,7 @@ def grow_cluster(index: FrameIndex, seed: int, config: OneClickConfig) -> np.nda
     Raises :class:`NoObjectError` when no object is found that near.
     """
     vox = index.voxels
-    radius = index.voxel_radius if config is index.config else _radius(vox, config)
+    radius = index.voxel_radius if config is index.config else neighbourhood_radius(vox, config)
     home = int(vox.of[seed])
     near = vox.grid.within(vox.centroid[home], config.snap_radius)
     near = near[np.argsort(np.linalg.norm(vox.centroid[near] - vox.centroid[home], axis=1), kind="stable")]

@@ -43,6 +43,13 @@ class Voxels:
         return cls(centroid, count, np.hypot(centroid[:, 0], centroid[:, 1]), CellGrid.build(centroid), of.ravel())
 
 
+def neighbourhood_radius(vox: Voxels, config: OneClickConfig) -> np.ndarray:
+    """Each voxel's DBSCAN radius: ``eps`` near the sensor, ``eps_per_metre`` of its range farther out
+    (the beams spread).  A cell stands at its points' centroid, up to half a cell from any of them:
+    the radius allows for it."""
+    return np.maximum(config.eps, config.eps_per_metre * vox.range) + config.voxel / 4
+
+
 class FrameIndex:
     """A frame's points with its ground labels and spatial indices, built once per frame.
 
@@ -99,9 +106,7 @@ class FrameIndex:
     @cached_property
     def voxel_radius(self) -> np.ndarray:
         """Each voxel's neighbourhood radius for cluster growth under the index's config."""
-        from latte.oneclick.cluster import _radius
-
-        return _radius(self.voxels, self.config)
+        return neighbourhood_radius(self.voxels, self.config)
 
     @cached_property
     def _sorted(self) -> SortedPoints:

@@ -20,8 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from latte.atomic import atomic_write
-from latte.dataset import DatasetError, Sequence, load_points
+from latte.calibration import read_rigid_transform
+from latte.dataset import DatasetError, FrameRef, Sequence, load_points
 from latte.ground import segment_ground
+from latte.tracking.ego import read_oxts, velo_poses
 
 POSES_VERSION = 1
 
@@ -57,10 +59,24 @@ def fingerprint(seq: Sequence) -> str:
     return digest.hexdigest()
 
 
+def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | None:
+    """``T_world_velo`` per frame index where every frame has OXTS and the IMU calibration exists."""
+    if not refs or any(r.oxts is None for r in refs) or not refs[0].calib:
+        return None
+    imu = refs[0].calib[0].parent / "calib_imu_to_velo.txt"
+    if not imu.is_file():
+        return None
+    try:
+        first = read_oxts(seq.frames[0].oxts) if seq.frames[0].oxts else read_oxts(refs[0].oxts)
+        packets = [first] + [read_oxts(r.oxts) for r in refs]
+        poses = velo_poses(packets, read_rigid_transform(imu))[1:]  # T_velo_imu
+    except (OSError, ValueError):  # CalibrationError is a ValueError
+        return None
+    return {r.index: pose for r, pose in zip(refs, poses, strict=True)}
+
+
 def oxts_poses(seq: Sequence) -> SequencePoses | None:
     """The drive's OXTS poses, or None where a frame lacks its packet or the IMU calibration is missing."""
-    from latte.tracking.sequence import ego_poses
-
     poses = ego_poses(seq, list(seq.frames))
     if poses is None:
         return None

@@ -9,33 +9,16 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from latte.annotation import BoxAnnotation
-from latte.calibration import read_rigid_transform
-from latte.dataset import Dataset, FrameRef, Sequence
+from latte.dataset import Dataset, FrameRef
 from latte.geometry import bev_overlap
 from latte.oneclick import FrameIndex
 from latte.proposals import Proposal
 from latte.store import AnnotationStore, merge_boxes
 from latte.tracking.config import TrackingConfig
-from latte.tracking.ego import read_oxts, transform_box, velo_poses
-from latte.tracking.poses import SequencePoses
+from latte.tracking.ego import transform_box
+from latte.tracking.poses import SequencePoses, ego_poses
 from latte.tracking.propagate import PropagationResult, build_track, propagate
 from latte.tracking.refit import points_in
-
-
-def ego_poses(seq: Sequence, refs: list[FrameRef]) -> dict[int, np.ndarray] | None:
-    """``T_world_velo`` per frame index where every frame has OXTS and the IMU calibration exists."""
-    if not refs or any(r.oxts is None for r in refs) or not refs[0].calib:
-        return None
-    imu = refs[0].calib[0].parent / "calib_imu_to_velo.txt"
-    if not imu.is_file():
-        return None
-    try:
-        first = read_oxts(seq.frames[0].oxts) if seq.frames[0].oxts else read_oxts(refs[0].oxts)
-        packets = [first] + [read_oxts(r.oxts) for r in refs]
-        poses = velo_poses(packets, read_rigid_transform(imu))[1:]  # T_velo_imu
-    except (OSError, ValueError):  # CalibrationError is a ValueError
-        return None
-    return {r.index: pose for r, pose in zip(refs, poses, strict=True)}
 
 
 def propagate_frames(
