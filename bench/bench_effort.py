@@ -33,7 +33,7 @@ from scipy.optimize import linear_sum_assignment
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset, load_calibration, load_image
 from latte.frame import read_frame
-from latte.fusion.frame import FrameFusion
+from latte.fusion.frame_fusion import FrameFusion
 from latte.geometry import bev_iou
 from latte.oneclick import NoObjectError, one_click
 from latte.proposals import propose

@@ -23,7 +23,7 @@ from scipy.optimize import linear_sum_assignment
 
 from latte.dataset import load_calibration
 from latte.frame import prepare_frame, read_frame
-from latte.fusion.frame import FrameFusion
+from latte.fusion.frame_fusion import FrameFusion
 from latte.geometry import bev_iou
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.proposals import propose

@@ -16,10 +16,10 @@ import numpy as np
 from common import KITTI_DATA
 
 from latte.dataset import Dataset, load_calibration, load_points
+from latte.evaluation import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou
 from latte.proposals import propose, well_seen
-from latte.reference import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
 
 SEQUENCE = "2011_09_26_drive_unknown_sync"
 

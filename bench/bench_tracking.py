@@ -30,10 +30,10 @@ from common import KITTI_DATA, median_ms, real_frames
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset, load_points
+from latte.evaluation import RAW_REFERENCE, matched, reference_frames
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
 from latte.oneclick import NoObjectError, one_click
-from latte.reference import RAW_REFERENCE, matched, reference_frames
 from latte.store import AnnotationStore
 from latte.synthetic import make_sequence
 from latte.tracking.ego import transform_box

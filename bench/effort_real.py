@@ -4,7 +4,7 @@
 
 Every labelled real frame there is: KITTI object frames, the Argoverse sweeps (another sensor),
 the raw drive's hand-checked reference frames (tests/fixtures/raw_reference), each in its part
-(``latte.reference.split_of``: the tuning part is what rules may be tuned on, the report part is
+(``latte.evaluation.split_of``: the tuning part is what rules may be tuned on, the report part is
 measured only).  Whole-frame proposals from the points alone, as "propose all" gives them.
 
 Protocol (issue 32).  A labelled Car, Van, Truck, Pedestrian or Cyclist with 30 points or more
@@ -35,13 +35,13 @@ from common import KITTI_DATA, figure
 from scipy.optimize import linear_sum_assignment
 
 from latte.dataset import Dataset, load_calibration, load_points
+from latte.evaluation import RAW_REFERENCE, facing_error, reference_frames, split_of
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import class_of
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, one_click
 from latte.proposals import propose
-from latte.reference import RAW_REFERENCE, facing_error, reference_frames, split_of
 
 GROUPS = {"Car": "vehicle", "Van": "vehicle", "Truck": "vehicle", "Pedestrian": "pedestrian", "Cyclist": "cyclist"}
 SETS = {"object-training": "KITTI", "argoverse-training": "Argoverse", "2011_09_26_drive_unknown_sync": "raw reference"}

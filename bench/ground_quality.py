@@ -72,8 +72,8 @@ def _under_objects(frames) -> None:
     from common import KITTI_DATA
 
     from latte.dataset import Dataset
+    from latte.evaluation import RAW_REFERENCE, reference_frames
     from latte.frame import prepare_frame
-    from latte.reference import RAW_REFERENCE, reference_frames
 
     sets = {"KITTI labels": frames}
     sequence = "2011_09_26_drive_unknown_sync"

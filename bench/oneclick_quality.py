@@ -15,12 +15,12 @@ import numpy as np
 from common import frames_argument, labelled_frames
 
 from latte.dataset import load_calibration, load_points
+from latte.evaluation import heading_error
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, one_click
 from latte.proposals import propose, well_seen
-from latte.reference import heading_error
 from latte.synthetic import make_scene
 
 

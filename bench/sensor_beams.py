@@ -4,7 +4,7 @@
 
 Each labelled KITTI object frame is one-clicked twice: the full scan, and the same scan with
 every second ring dropped (``latte.sensor.every_other_ring``: the HDL-64E's rings are stored
-one after another), seen as a 32-beam sensor would.  The protocol is ``latte.reference``'s: the
+one after another), seen as a 32-beam sensor would.  The protocol is ``latte.evaluation``'s: the
 non-ground point nearest each label's centre is clicked, no class given; labels with 30 points
 or more in the full scan count.  Printed per part (tuning, report) and class: mean BEV IoU full
 and half, and their ratio (target >= 0.95 for cars and pedestrians).  Figures also go to
@@ -20,9 +20,9 @@ import numpy as np
 from common import figure, frames_argument, labelled_frames
 
 from latte.dataset import load_calibration, load_points
+from latte.evaluation import click_each, split_of
 from latte.frame import prepare_frame
 from latte.labels.kitti import object_to_box, read_label_file
-from latte.reference import click_each, split_of
 from latte.sensor import every_other_ring, measure_sensor
 
 CLASSES = {"Car": "Car", "Van": "Car", "Pedestrian": "Pedestrian", "Cyclist": "Cyclist"}

@@ -142,7 +142,7 @@ def _summary(r) -> str:
 
 
 def _prelabel_on_ray(args: argparse.Namespace, dataset, wanted: list[str]) -> int:
-    from latte.cluster import ClusterError, ray_prelabel
+    from latte.ray_prelabel import ClusterError, ray_prelabel
     from latte.segmentation.weights import MASKRCNN_WEIGHTS, WeightsUnavailable, resolve_weights
     from latte.store import AnnotationStore
 

@@ -21,7 +21,7 @@ from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset, DatasetError, load_calibration, load_image
 from latte.frame import SensorCache
 from latte.fusion.camera import NoImageError, frame_image
-from latte.fusion.frame import FrameFusion
+from latte.fusion.frame_fusion import FrameFusion
 from latte.proposals import propose
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances

@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 
 from latte.dataset import Dataset, load_calibration, load_points
+from latte.evaluation import heading_error
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou, iou_3d
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.oneclick import NoObjectError, fit_yaw, one_click
-from latte.reference import heading_error
 from latte.synthetic import make_scene
 
 
@@ -88,7 +88,7 @@ def test_real_pedestrians_run_along_their_bodies_not_an_l_shape(kitti_object):
     """KITTI's two pedestrians (000000: 377 points, striding; 000005: 70 points): their points are a
     body's, off any box's faces, and the box runs along their principal axis (000000's L-shape fit
     was 22 degrees off its heading); a synthetic pedestrian, a box, keeps its L-shape fit."""
-    from latte.reference import heading_error
+    from latte.evaluation import heading_error
 
     seq = next(iter(Dataset.discover(kitti_object).sequences.values()))
     bev = {}
@@ -146,7 +146,7 @@ def test_a_pedestrian_seen_with_a_few_dozen_points_gets_its_own_footprint(x):
 
 def _tuning_frames(kitti_object):
     """The KITTI object frames of the tuning part (the report part is the benches' alone)."""
-    from latte.reference import split_of
+    from latte.evaluation import split_of
 
     seq = Dataset.discover(kitti_object).sequence("object-training")
     return [ref for ref in seq.frames if split_of(seq.id, ref.frame_id) == "tuning"]
@@ -161,7 +161,7 @@ def test_real_cars_quality(kitti_object):
     turned 19 degrees, before the fence was told apart from it (`bench/oneclick_quality.py
     --verbose` prints each).
     """
-    from latte.reference import heading_error
+    from latte.evaluation import heading_error
 
     bev, iou3, classes = [], [], []
     for ref in _tuning_frames(kitti_object):
@@ -274,8 +274,8 @@ def test_camera_instance_splits_two_touching_cars():
 def test_raw_reference_frames_dense_traffic(kitti_data):
     """The hand-checked boxes of raw frames 0, 10, 20 (tests/fixtures/raw_reference): no truck is
     refused, most vehicles get a good box, and the proposals find the reference boxes."""
+    from latte.evaluation import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
     from latte.proposals import propose
-    from latte.reference import RAW_REFERENCE, VEHICLES, click_each, matched, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
     outcomes, found, total = [], 0, 0
@@ -297,7 +297,7 @@ def test_the_ground_under_an_object_is_the_road_s_not_its_plane_s(kitti_data, ki
     the planes, one per quarter of a range ring, miss the road under far traffic (raw frame 20's van
     at 35 m by 0.42 m, which made it 1.57 m tall: a car).  Bottoms against the raw reference's (mean error 0.085 m with
     the planes) and KITTI's labels (0.068 m); where no ground points are near, the plane answers."""
-    from latte.reference import RAW_REFERENCE, reference_frames
+    from latte.evaluation import RAW_REFERENCE, reference_frames
 
     errors = {"raw": ([], []), "kitti": ([], [])}
 
@@ -330,7 +330,7 @@ def test_a_roof_beyond_its_rear_window_is_a_car_s_not_a_pedestrian(kitti_data):
     rear window (glass returns nothing) parts from the rest.  Under the roof the car's own rear hides
     the view, so the roof piece stands on the ground, 1.48 m tall and 0.7 m across: a pedestrian's
     size.  The car around it decides: one car box (it was a pedestrian, BEV 0.05)."""
-    from latte.reference import RAW_REFERENCE, reference_frames
+    from latte.evaluation import RAW_REFERENCE, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
     refs = reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json")["0000000010"]
@@ -364,8 +364,8 @@ def test_a_car_of_eight_roof_points_runs_the_way_the_traffic_does(kitti_data):
     """Raw frame 20's car 34 m ahead shows 8 roof points over the white car before it: no face to
     read a heading from, it was boxed 89 degrees off.  With the frame's sure vehicle proposals known
     (what "propose all" gives, all but its own), it runs the way they do."""
+    from latte.evaluation import RAW_REFERENCE, reference_frames
     from latte.proposals import propose
-    from latte.reference import RAW_REFERENCE, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
     refs = reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json")["0000000020"]
@@ -459,8 +459,8 @@ def test_a_long_tall_group_is_a_truck_only_as_wide_as_trucks_are():
 def test_a_tanker_s_round_tank_is_a_sure_truck_proposal(kitti_data):
     """Raw frame 20's tanker beside the sensor: its round tank keeps the points off the box's faces
     (it scored 0 as hollow as a bush), but the tank is as smooth as a vehicle's panels."""
+    from latte.evaluation import RAW_REFERENCE, reference_frames
     from latte.proposals import propose
-    from latte.reference import RAW_REFERENCE, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
     refs = reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json")["0000000020"]
@@ -478,8 +478,8 @@ def test_a_tanker_beside_the_sensor_is_proposed_though_its_top_is_cut(kitti_data
     the highest beam counts as a truck's height, and its width is its body's (the outermost 0.5 % of
     the points at each side left out), for the test and for its box (frame 20's was 3.0 m wide,
     BEV 0.74)."""
+    from latte.evaluation import RAW_REFERENCE, reference_frames
     from latte.proposals import propose
-    from latte.reference import RAW_REFERENCE, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
     refs = reference_frames(RAW_REFERENCE / "2011_09_26_drive_unknown_sync.json")[frame_id]
@@ -802,8 +802,8 @@ def test_a_vehicle_faces_the_end_its_cabin_is_not_at():
 def test_one_click_and_proposals_face_the_raw_references_vehicles_their_way(kitti_data):
     """The raw drive's reference vehicles all drive ahead of the sensor (yaw about 0): half the boxes
     faced backwards (the fit's heading was only an axis).  Tuning part."""
+    from latte.evaluation import RAW_REFERENCE, VEHICLES, click_each, facing_error, reference_frames
     from latte.proposals import propose
-    from latte.reference import RAW_REFERENCE, VEHICLES, click_each, facing_error, reference_frames
 
     seq = Dataset.discover(kitti_data).sequences["2011_09_26_drive_unknown_sync"]
     clicked, proposed = [], []

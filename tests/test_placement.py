@@ -177,9 +177,9 @@ def _matches(boxes, truth, min_iou=0.5):
     return [(i, j) for i, j in zip(*linear_sum_assignment(cost), strict=True) if -cost[i, j] >= min_iou]
 
 
-def test_autolabel_proposes_every_object_and_saves_nothing(client, synthetic_root):
+def test_propose_proposes_every_object_and_saves_nothing(client, synthetic_root):
     points, objects, ids = _frame(synthetic_root)
-    r = client.post(f"{BASE}/autolabel", json={})
+    r = client.post(f"{BASE}/propose", json={})
     assert r.status_code == 200, r.get_json()
     body = r.get_json()
     assert body["camera"] is True  # the synthetic recording ships masks: they propose first
@@ -194,7 +194,7 @@ def test_autolabel_proposes_every_object_and_saves_nothing(client, synthetic_roo
     assert sum(1 for i, _ in pairs if i in sure) >= 0.7 * len(sure)  # precision of the sure ones
     assert all(boxes[i]["label"] == truth[j]["label"] for i, j in pairs)
     assert client.get(f"{BASE}/annotation").get_json()["revision"] == 0
-    again = client.post(f"{BASE}/autolabel", json={"boxes": boxes}).get_json()["boxes"]
+    again = client.post(f"{BASE}/autolabel", json={"boxes": boxes}).get_json()["boxes"]  # the old name too
     assert again == []  # everything overlaps what the page has now
     assert client.post(f"{BASE}/autolabel", json={"boxes": "x"}).status_code == 400
 
@@ -299,7 +299,7 @@ def _exact_mask_fusion(scene):
     """A synthetic scene's frame, its fusion with the scene's exact masks as camera instances, and
     the objects in the instances' order."""
     from latte.frame import prepare_frame
-    from latte.fusion.frame import FrameFusion
+    from latte.fusion.frame_fusion import FrameFusion
     from latte.segmentation.base import Instance
     from latte.synthetic import DETECTOR_WORDS
 

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from latte.evaluation import matched
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou
 from latte.oneclick import NoObjectError, OneClickConfig, one_click
 from latte.oneclick.config import POINT_COUNTS, for_sensor
 from latte.proposals import ProposalConfig, propose
-from latte.reference import matched
 from latte.sensor import REFERENCE_SENSOR, SensorModel, every_other_ring, measure_sensor, scan_rings
 from latte.synthetic import LidarConfig, make_scene
 

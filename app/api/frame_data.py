@@ -207,8 +207,9 @@ def reference(seq: str, frame: str):
 PROPOSAL_OVERLAP = 0.3  # a proposal overlapping a box the page has this much (BEV) is skipped
 
 
-@bp.post("/autolabel")
-def autolabel(seq: str, frame: str):
+@bp.post("/propose")
+@bp.post("/autolabel")  # the route's first name, kept for clients written against it
+def propose_all(seq: str, frame: str):
     """``{boxes?}`` -> ``{boxes, camera}``: a proposed box for every object of the frame, not saved.
 
     Each has a ``label``, source "auto", unverified, and ``attributes.score`` in [0, 1] (how sure

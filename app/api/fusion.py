@@ -37,7 +37,7 @@ def _source(value) -> str:
 
 
 def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True) -> tuple:
-    """The served frame and its fusion (``latte.fusion.frame.FrameFusion``); raises SegmentationUnavailable."""
+    """The served frame and its fusion (``latte.fusion.frame_fusion.FrameFusion``); raises SegmentationUnavailable."""
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     served = state.frames.get(ref)

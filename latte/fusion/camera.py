@@ -16,7 +16,7 @@ import numpy as np
 
 from latte.dataset import FrameRef, load_calibration, load_image
 from latte.frame import Frame
-from latte.fusion.frame import FrameFusion
+from latte.fusion.frame_fusion import FrameFusion
 from latte.fusion.render import crop
 from latte.geometry import Box3D
 from latte.labels.classes import keyword_label

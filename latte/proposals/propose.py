@@ -42,7 +42,7 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = DEFAULT_PRO
     """Propose a box for every object of a frame.
 
     ``index``: the frame's one-click index (its config's priors and fitting).  ``fusion``: the
-    frame's camera fusion where it has masks (``latte.fusion.frame.FrameFusion``: ``instances``,
+    frame's camera fusion where it has masks (``latte.fusion.frame_fusion.FrameFusion``: ``instances``,
     each frame point's instance ``ids`` (N,) and ``in_view`` (N,)); then the camera has the say in
     its view (groups of points it sees but no mask took are not proposed) and shape alone
     proposes outside it.  Returns proposals, best score first.

@@ -81,7 +81,7 @@ export class Api {
 
   // {boxes (source 'auto', attributes.score / .proposal), camera}: proposals for the whole frame, unsaved;
   // those overlapping `boxes` (the page's) are left out.
-  autolabel(seq, frame, boxes = []) { return this.send('POST', this.frameUrl(seq, frame, 'autolabel'), { boxes }); }
+  propose(seq, frame, boxes = []) { return this.send('POST', this.frameUrl(seq, frame, 'propose'), { boxes }); }
 
   // {center: [x, y], label, size?: [l, w], yaw?} -> {box} standing on the ground, unsaved.
   place(seq, frame, footprint) { return this.send('POST', this.frameUrl(seq, frame, 'place'), footprint); }

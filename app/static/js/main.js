@@ -188,7 +188,7 @@ async function proposeAll() {
   proposing = true;
   status('Proposing boxes for the whole frame…', 'info', 0);
   try {
-    const result = await api.autolabel(editor.seq, editor.frame, editor.boxes);
+    const result = await api.propose(editor.seq, editor.frame, editor.boxes);
     if (result.boxes.length) {
       editor.execute(new SetBoxesCommand(editor, [...editor.boxes, ...result.boxes], 'Propose all'));
     }
