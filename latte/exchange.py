@@ -38,6 +38,7 @@ from latte.labels.kitti import (
     read_label_file,
 )
 from latte.labels.tracking import TrackedObject, format_tracking_line, read_tracking_file, truncation_level
+from latte.provenance import checked
 from latte.store import AnnotationStore
 
 
@@ -64,14 +65,6 @@ class ExportResult:
             return f"{self.unchecked} unchecked box(es) left out (--verified-only: machine-made and not verified)"
         return (f"{self.unchecked} unchecked machine-made box(es) written (tracked, proposed, interpolated or "
                 "one-clicked, never verified): --verified-only leaves them out")
-
-
-HAND_SOURCES = ("manual", "imported")  # boxes a person made: drawn here, or another tool's labels
-
-
-def checked(box: BoxAnnotation) -> bool:
-    """Whether a person stands behind the box: verified, drawn by hand, or imported labels."""
-    return box.verified or box.source in HAND_SOURCES
 
 
 @dataclass

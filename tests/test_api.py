@@ -375,3 +375,35 @@ def test_errors_are_json_and_every_answer_says_nosniff(client, monkeypatch):
     page = client.get("/")
     assert "frame-ancestors 'none'" in page.headers["Content-Security-Policy"]
     assert client.get("/api/sequences/x/export?format=kitti").headers["X-Frame-Options"] == "DENY"
+
+
+def test_the_class_table_is_served_once_with_its_groups_and_the_sure_score(client):
+    from latte.oneclick import SIZE_PRIORS
+    from latte.proposals.config import SURE_SCORE
+
+    table = client.get("/api/classes").get_json()
+    assert table["sure_score"] == SURE_SCORE
+    assert {"Car", "Van", "Truck"} <= set(table["vehicles"]) and set(table["people"]) == {"Pedestrian", "Cyclist"}
+    assert table["size_priors"]["Car"] == list(SIZE_PRIORS["Car"])
+    assert set(table["vehicles"]) | set(table["people"]) <= set(table["classes"])
+
+
+def test_what_a_box_s_provenance_lets_the_tool_take_from_it():
+    from latte.annotation import BoxAnnotation
+    from latte.geometry import Box3D
+    from latte.proposals.config import SURE_SCORE
+    from latte.provenance import checked, known_vehicles, sure_proposal
+
+    def box(source, verified=False, score=None, x=10.0, label="Car"):
+        return BoxAnnotation(id=f"{source}{x}", box=Box3D((x, 0.0, -0.9), (4.0, 1.7, 1.5), 0.0), label=label,
+                             source=source, verified=verified, attributes={} if score is None else {"score": score})
+
+    assert checked(box("manual")) and checked(box("imported")) and checked(box("tracked", verified=True))
+    assert not checked(box("tracked")) and not checked(box("auto", score=0.9)) and not checked(box("oneclick"))
+    assert sure_proposal(box("auto", score=SURE_SCORE)) and not sure_proposal(box("auto", score=SURE_SCORE - 0.01))
+    assert not sure_proposal(box("auto", score=True)) and not sure_proposal(box("tracked", score=0.9))
+    boxes = [box("oneclick", x=10.0), box("tracked", x=20.0), box("auto", score=0.9, x=30.0),
+             box("auto", score=0.1, x=40.0), box("manual", x=50.0, label="Pedestrian")]
+    known = known_vehicles(boxes, (100.0, 0.0, 0.0))
+    assert [b.center[0] for b in known] == [10.0, 30.0]
+    assert [b.center[0] for b in known_vehicles(boxes, (10.0, 0.0, -0.9))] == [30.0]  # the clicked one is out

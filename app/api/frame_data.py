@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import uuid
 
-import numpy as np
 from flask import Blueprint, Response, jsonify, request, send_file
 
 from app.api.fusion import clicked_instance_of, frame_fusion_or_none
@@ -25,9 +24,9 @@ from latte.exchange import reference_boxes
 from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
-from latte.oneclick.policy import VEHICLE_CLASSES
 from latte.placement import place_box, refused_click_offer
-from latte.proposals import ProposalConfig, propose
+from latte.proposals import propose
+from latte.provenance import DUPLICATE_IOU, PROPOSAL_OVERLAP, known_vehicles
 from latte.tracking.sequence import NothingToTrack, check_something_to_track, propagate_frames, track_through
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
@@ -82,7 +81,6 @@ def calibration(seq: str, frame: str):
     })
 
 
-DUPLICATE_IOU = 0.5  # a new box overlapping an existing one this much (BEV) is that object again
 
 
 @bp.post("/oneclick")
@@ -94,7 +92,7 @@ def oneclick(seq: str, frame: str):
     (``attributes.proposal`` "size", unverified).  ``boxes``: the frame's boxes as the page
     has them; a new box overlapping one of them (BEV IoU > 0.5) answers ``duplicate_of``
     its id and no box, and their vehicles tell a sparse cluster the way the traffic runs
-    (:func:`known_vehicles`).  In a sequence a new box has a track id of its own already.  422
+    (:func:`latte.provenance.known_vehicles`).  In a sequence a new box has a track id of its own already.  422
     when no object is there, with ``place``: a box of a plausible class standing on the
     ground at the click, for the page to offer.
     """
@@ -130,31 +128,6 @@ def oneclick(seq: str, frame: str):
         "label": label,
         "duplicate_of": duplicate.id if duplicate else None,
     })
-
-
-KNOWN_SCORE = ProposalConfig().known_score  # an unverified proposal scored this much is a vehicle the frame knows
-BY_HAND = ("manual", "oneclick", "fusion")  # sources of boxes the annotator made
-
-
-def known_vehicles(boxes: list[BoxAnnotation], point) -> list:
-    """The vehicle boxes of ``boxes`` one-click may take the traffic's way from: made (``BY_HAND``)
-    or verified by the annotator, or proposed with a score of ``KNOWN_SCORE`` at least (not tracked,
-    interpolated or imported ones nobody has checked); not one holding the clicked ``point`` (a box
-    of the object clicked again says nothing new of it)."""
-    out = []
-    click = np.asarray(point, dtype=np.float64).reshape(1, 3)
-    for b in boxes:
-        if b.label not in VEHICLE_CLASSES:
-            continue
-        score = b.attributes.get("score")
-        sure = b.source == "auto" and isinstance(score, (int, float)) and not isinstance(score, bool) \
-            and score >= KNOWN_SCORE
-        if not (b.verified or b.source in BY_HAND or sure):
-            continue
-        if bool(b.box.contains(click, margin=0.5)[0]):
-            continue
-        out.append(b.box)
-    return out
 
 
 def _new_box(seq: str, box, label: str | None, source: str, attributes: dict | None = None) -> BoxAnnotation:
@@ -204,7 +177,6 @@ def reference(seq: str, frame: str):
     return jsonify({"boxes": [b.to_json() for b in reference_boxes(ref)]})
 
 
-PROPOSAL_OVERLAP = 0.3  # a proposal overlapping a box the page has this much (BEV) is skipped
 
 
 @bp.post("/propose")

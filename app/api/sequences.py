@@ -14,6 +14,8 @@ from latte.annotation import ValidationError, parse_track_id
 from latte.exchange import FORMATS, export_sequence
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS
+from latte.oneclick.policy import PEOPLE, VEHICLE_CLASSES
+from latte.proposals.config import SURE_SCORE
 from latte.tracking.edits import flip_track_after
 from latte.tracking.interpolate import interpolate_track, save_interpolation
 
@@ -133,8 +135,11 @@ def flip_track(seq: str):
 
 @bp.get("/classes")
 def classes():
-    """``{classes, size_priors}``: the label classes and the size prior (l, w, h) of those that have one."""
-    return jsonify({"classes": list(CLASSES), "size_priors": {k: list(v) for k, v in SIZE_PRIORS.items()}})
+    """``{classes, size_priors, vehicles, people, sure_score}``: the label classes, the size prior
+    (l, w, h) of those that have one, which are vehicles and which people, and the score from which a
+    proposal is sure (the page dims those below it)."""
+    return jsonify({"classes": list(CLASSES), "size_priors": {k: list(v) for k, v in SIZE_PRIORS.items()},
+                    "vehicles": list(VEHICLE_CLASSES), "people": list(PEOPLE), "sure_score": SURE_SCORE})
 
 
 @bp.get("/sequences/<seq>/export")

@@ -7,6 +7,10 @@ from dataclasses import dataclass, replace
 from latte.geometry import Box3D
 from latte.sensor import REFERENCE_SENSOR, SensorModel
 
+# A proposal scored this much is sure: the page shows it as such, the effort benches count it as
+# right when it is, and one-click takes the traffic's way from it (latte.provenance)
+SURE_SCORE = 0.5
+
 
 @dataclass(frozen=True)
 class ProposalConfig:
@@ -32,7 +36,7 @@ class ProposalConfig:
     # A proposal scored lower is no object (a bush, a kerb stone, a piece of a wall: 70 of the 105
     # false proposals in the real frames' camera view, against 2 of the 34 right ones, cars of 16-18 points)
     min_score: float = 0.02
-    known_score: float = 0.5  # well-seen vehicles scored this much tell sparse groups the traffic's way
+    known_score: float = SURE_SCORE  # well-seen vehicles scored this much tell sparse groups the traffic's way
     overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object,
     #                           and so is one overlapping a bigger group's (more points) shape proposal,
     part_share: float = 0.5  # or one with this share of its points in such a proposal's box grown by

@@ -38,6 +38,7 @@ export class BoxLayer {
     this.group.add(this.handles);
     this.pickables = [];
     this.drawn = new Map(); // box id -> {object, edges, fill, tick, pick, look}: updated in place
+    this.sureScore = 1; // the server's class table says from which score a proposal is sure
   }
 
   static colour(box, selected) {
@@ -55,7 +56,7 @@ export class BoxLayer {
       seen.add(box.id);
       const colour = this.readOnly ? REFERENCE : BoxLayer.colour(box, box.id === selectedId);
       const style = this.readOnly ? 'reference' : boxStyle(box);
-      const dim = !box.verified && box.source === 'auto' && box.attributes?.score < 0.5; // an unsure proposal
+      const dim = !box.verified && box.source === 'auto' && box.attributes?.score < this.sureScore; // an unsure proposal
       const look = `${style}:${colour}:${dim}`;
       let drawn = this.drawn.get(box.id);
       if (drawn && drawn.look !== look) {

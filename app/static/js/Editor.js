@@ -16,6 +16,7 @@ export class Editor extends EventTarget {
     this.calibration = null;
     this.classes = []; // the tool's label classes, from the server's one table
     this.sizePriors = {}; // class -> [l, w, h], for the classes that have one
+    this.sureScore = 1; // the server's (GET /api/classes); until it answers, no proposal is sure
     this.reference = []; // the recording's own labels of this frame (read-only)
     this.boxes = [];
     this.selectedId = null;
@@ -80,6 +81,7 @@ export class Editor extends EventTarget {
     this.sequences = listed.sequences;
     this.classes = classes.classes;
     this.sizePriors = classes.size_priors;
+    this.sureScore = classes.sure_score; // a proposal scored lower is unsure (shown dim)
     this.emit('sequencesChanged');
   }
 

@@ -192,7 +192,7 @@ async function proposeAll() {
     if (result.boxes.length) {
       editor.execute(new SetBoxesCommand(editor, [...editor.boxes, ...result.boxes], 'Propose all'));
     }
-    const unsure = result.boxes.filter((b) => b.attributes.score < 0.5).length;
+    const unsure = result.boxes.filter((b) => b.attributes.score < editor.sureScore).length;
     status(`${result.boxes.length} box(es) proposed${unsure ? `, ${unsure} unsure (dim)` : ''}`
       + `${result.camera ? ', with the camera\'s masks' : ', from the points alone'}: check them (Ctrl+Z takes them back).`,
     'info', 8000);
@@ -570,6 +570,7 @@ $('#conflict .overwrite').addEventListener('click', async () => {
   if (!seq) { status('No recordings found in the data folder.', 'warn', 0); return; }
   const frame = seq.frames.includes(params.get('frame')) ? params.get('frame') : seq.frames[0];
   draw.setClasses(editor.sizePriors);
+  viewer.boxes.sureScore = editor.sureScore;
   frames.render();
   await open(seq.id, frame);
 })();
