@@ -12,6 +12,7 @@ from latte.review import ReviewIndex
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
 from latte.segmentation.weights import CLASSIFIER_WEIGHTS, MASKRCNN_WEIGHTS, resolve_weights
+from latte.settings import load_settings
 from latte.store import AnnotationStore
 from latte.tracking.poses import PoseJobs
 
@@ -42,7 +43,9 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     ``PAGE_BUNDLE`` ("auto": the built ``static/build/page.js`` while it is newer than every
     module, else the modules; True or False to choose), ``ACCESS_TOKEN`` (every route but
     the static files then asks for it: :mod:`app.access`; default None), ``ALLOWED_HOSTS``
-    (host names the server answers to besides the loopback ones; ``["*"]``: any).
+    (host names the server answers to besides the loopback ones; ``["*"]``: any),
+    ``SETTINGS_FILE`` (a TOML file of :mod:`latte.settings`; a recording's own ``latte.toml`` goes
+    over it for that recording; default None: the defaults).
 
     Models (see ``latte.segmentation.weights`` for where weights are looked for):
     ``MASKRCNN_WEIGHTS`` and ``CLASSIFIER_WEIGHTS`` (files; default: the environment
@@ -63,6 +66,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         DEVICE=None,
         CACHE_DIR=None,
         PAGE_BUNDLE="auto",
+        SETTINGS_FILE=None,
     )
     if config:
         app.config.from_mapping(config)
@@ -75,20 +79,24 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
 
     cfg = app.config
     # Relative settings mean the working directory (Flask would take its package folder).
-    for key in ("DATA_DIR", "ANNOTATIONS_DIR", "CACHE_DIR", "MASKRCNN_WEIGHTS", "CLASSIFIER_WEIGHTS"):
+    for key in ("DATA_DIR", "ANNOTATIONS_DIR", "CACHE_DIR", "MASKRCNN_WEIGHTS", "CLASSIFIER_WEIGHTS", "SETTINGS_FILE"):
         if cfg.get(key):
             cfg[key] = str(Path(cfg[key]).expanduser().absolute())
     store = AnnotationStore(Path(cfg["ANNOTATIONS_DIR"]))
+    dataset = Dataset.discover(Path(cfg["DATA_DIR"]))
+    base = load_settings(Path(cfg["SETTINGS_FILE"]) if cfg.get("SETTINGS_FILE") else None)
+    per_recording = {seq.id: base.for_recording(seq.root) for seq in dataset.sequences.values()}
     app.extensions["latte"] = state.LatteState(
-        dataset=Dataset.discover(Path(cfg["DATA_DIR"])),
+        dataset=dataset,
         store=store,
-        frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"])),
+        frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"]), per_recording.__getitem__),
         segmenter=ModelSlot(lambda: _load_maskrcnn(cfg)),
         classifier=ModelSlot(lambda: _load_classifier(cfg)),
         cache_dir=(cache := Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache")),
         poses=PoseJobs(cache),
         review=ReviewIndex(store),
         jobs=jobs.Jobs(describe_error=errors.describe),
+        settings=per_recording,
     )
     app.json.sort_keys = False
     errors.init_app(app)

@@ -32,7 +32,7 @@ from latte import cli as library
 
 def _model_settings(args: argparse.Namespace) -> dict:
     return {"MASKRCNN_WEIGHTS": args.maskrcnn_weights, "CLASSIFIER_WEIGHTS": args.classifier_weights,
-            "MIN_SCORE": args.min_score, "DEVICE": args.device}
+            "MIN_SCORE": args.min_score, "DEVICE": args.device, "SETTINGS_FILE": args.config}
 
 
 def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, dev: bool = False,
@@ -42,6 +42,7 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
     from app import create_app  # heavy imports only when serving: --help stays instant
     from app.access import is_loopback, new_token
     from latte.dataset import DatasetError
+    from latte.settings import SettingsError
 
     token = token if token is not None else os.environ.get("LATTE_TOKEN")
     if token is not None and len(token) < 16:
@@ -53,7 +54,7 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
         wildcard = host in ("0.0.0.0", "::", "")  # any of the machine's names: the token guards it
         app = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(annotations), "ACCESS_TOKEN": token,
                           "ALLOWED_HOSTS": ["*"] if wildcard else [host], **models})
-    except DatasetError as exc:
+    except (DatasetError, SettingsError) as exc:
         print(f"latte: {exc}", file=sys.stderr)
         return 2
     dataset = app.extensions["latte"].dataset
@@ -90,6 +91,7 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
 
 
 def _server_args(parser: argparse.ArgumentParser) -> None:
+    library.config_arg(parser)
     parser.add_argument("--threads", type=library.int_arg(1, 256), default=8,
                         help="requests served at once by the production server (default: 8)")
     parser.add_argument("--dev", action="store_true",

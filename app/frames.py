@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,6 +13,7 @@ import numpy as np
 from latte.dataset import FrameRef
 from latte.frame import Frame, SensorCache
 from latte.fusion.camera import FusionCache
+from latte.settings import Settings
 
 
 @dataclass(frozen=True, eq=False)
@@ -26,9 +28,11 @@ class ServedFrame:
     fusion: FusionCache = field(default_factory=FusionCache)
 
 
-def serve_frame(ref: FrameRef, sensors: SensorCache | None = None) -> ServedFrame:
-    """Read and prepare a frame, with its recording's sensor; raises ``DatasetError`` naming a bad file."""
-    frame = (sensors or SensorCache()).read(ref)
+def serve_frame(ref: FrameRef, sensors: SensorCache | None = None, settings: Settings | None = None) -> ServedFrame:
+    """Read and prepare a frame, with its recording's sensor and settings; raises ``DatasetError``
+    naming a bad file."""
+    settings = settings or Settings()
+    frame = (sensors or SensorCache()).read(ref, settings.ground, settings.oneclick)
     return ServedFrame(ref, frame, np.ascontiguousarray(frame.points, dtype="<f4").tobytes(),
                        frame.ground.astype(np.uint8).tobytes())
 
@@ -39,13 +43,14 @@ class FrameCache:
     Two requests for a frame not yet loaded wait for one load, not two.
     """
 
-    def __init__(self, capacity: int = 8):
+    def __init__(self, capacity: int = 8, settings_of: Callable[[str], Settings] | None = None):
         self.capacity = max(1, capacity)
         self._frames: OrderedDict[tuple[str, str], ServedFrame] = OrderedDict()
         self._loading: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
         self.loads = 0
         self.sensors = SensorCache()  # each recording's, measured on its first frame served
+        self.settings_of = settings_of or (lambda _sequence: Settings())  # each recording's settings
 
     def _cached(self, key: tuple[str, str]) -> ServedFrame | None:
         frame = self._frames.get(key)
@@ -66,7 +71,7 @@ class FrameCache:
             if frame is not None:
                 return frame
             try:
-                frame = serve_frame(ref, self.sensors)
+                frame = serve_frame(ref, self.sensors, self.settings_of(ref.sequence_id))
                 with self._lock:
                     self.loads += 1
                     self._frames[key] = frame

@@ -12,6 +12,7 @@ from app.jobs import Jobs
 from latte.dataset import Dataset
 from latte.review import ReviewIndex
 from latte.segmentation.sources import ModelSlot
+from latte.settings import Settings
 from latte.store import AnnotationStore
 from latte.tracking.poses import PoseJobs
 
@@ -27,6 +28,10 @@ class LatteState:
     poses: PoseJobs  # odometry computed in the background
     review: ReviewIndex  # what is left to check, per sequence
     jobs: Jobs  # long work (tracking through frames) off the request threads
+    settings: dict[str, Settings]  # each recording's: the settings file's, then its own latte.toml's
+
+    def settings_of(self, sequence: str) -> Settings:
+        return self.settings[sequence]
 
 
 def get_state() -> LatteState:

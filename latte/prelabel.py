@@ -26,6 +26,7 @@ from latte.proposals import propose
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
 from latte.segmentation.precomputed import instances_from_document, instances_path, load_instances
+from latte.settings import Settings
 from latte.store import AnnotationStore, ConflictError
 
 
@@ -97,12 +98,13 @@ def masks_fusion(frame, ref, sequence_root, document: dict | None = None, image=
         return None
 
 
-def frame_proposals(frame, fusion) -> list[BoxAnnotation]:
+def frame_proposals(frame, fusion, settings: Settings | None = None) -> list[BoxAnnotation]:
     """A frame's whole-frame proposals as unverified "auto" boxes without track ids (``save_proposals``
     gives them theirs), best score first; ``fusion`` is its masks fusion or None."""
+    config = (settings or Settings()).proposals
     return [BoxAnnotation(id=uuid.uuid4().hex[:12], box=p.box, label=p.label, source="auto",
                           attributes={"score": round(p.score, 3), "proposal": p.source})
-            for p in propose(frame.index, fusion)]
+            for p in propose(frame.index, fusion, config)]
 
 
 def save_proposals(store: AnnotationStore, sequence, frame_id: str, boxes: list[BoxAnnotation]) -> bool:
@@ -135,9 +137,11 @@ def record_proposals(result: ProposeResult, store: AnnotationStore, sequence, fr
 
 
 def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, progress: bool = True,
-                     on_frame: Callable[[str], None] | None = None) -> ProposeResult:
-    """Save whole-frame proposals as the first revision of every frame of a sequence without saved work."""
+                     on_frame: Callable[[str], None] | None = None, settings: Settings | None = None) -> ProposeResult:
+    """Save whole-frame proposals as the first revision of every frame of a sequence without saved work,
+    with ``settings`` (and the recording's own ``latte.toml`` over them)."""
     sequence = dataset.sequence(sequence_id)
+    settings = (settings or Settings()).for_recording(sequence.root)
     result = ProposeResult()
     bar = tqdm(sequence.frames, desc=f"{sequence_id} boxes", unit="frame", disable=not progress)
     sensors = SensorCache()  # the recording's sensor, measured once
@@ -146,12 +150,12 @@ def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str,
             result.saved_before.append(ref.frame_id)
             continue
         try:
-            frame = sensors.read(ref)
+            frame = sensors.read(ref, settings.ground, settings.oneclick)
         except DatasetError as exc:
             result.failed.append((ref.frame_id, str(exc)))
             continue
         fusion = masks_fusion(frame, ref, sequence.root)
-        if not record_proposals(result, store, sequence, ref.frame_id, frame_proposals(frame, fusion),
+        if not record_proposals(result, store, sequence, ref.frame_id, frame_proposals(frame, fusion, settings),
                                 fusion is not None):
             continue
         bar.set_postfix(boxes=result.boxes)

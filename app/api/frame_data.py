@@ -196,7 +196,7 @@ def propose_all(seq: str, frame: str):
     prepared = state.frames.get(ref).frame
     fusion = frame_fusion_or_none(seq, frame)
     boxes = []
-    for p in propose(prepared.index, fusion):
+    for p in propose(prepared.index, fusion, state.settings_of(seq).proposals):
         if find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
             boxes.append(_new_box(seq, p.box, p.label, "auto", {"score": round(p.score, 3), "proposal": p.source}))
     return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None})
@@ -264,10 +264,12 @@ def propagate(seq: str, frame: str):
     poses = _poses_or_start(sequence)
 
     def proposals(r):
-        return propose(state.frames.get(r).frame.index, frame_fusion_or_none(seq, r.frame_id, run_model=False))
+        return propose(state.frames.get(r).frame.index, frame_fusion_or_none(seq, r.frame_id, run_model=False),
+                       settings.proposals)
 
+    settings = state.settings_of(seq)
     result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).frame.index,
-                              seq, ref.frame_id, target.frame_id, poses=poses,
+                              seq, ref.frame_id, target.frame_id, config=settings.tracking, poses=poses,
                               propose=proposals if propose_new else None)
     return jsonify({
         "boxes": [b.to_json() for b in result.boxes],
@@ -323,7 +325,8 @@ def track_through_route(seq: str, frame: str):
         poses = _poses_or_start(sequence, state)
         result = track_through(state.dataset, state.store, index_of, seq, ref.frame_id, count,
                                -1 if backward else 1, set(ids) if ids is not None else None, poses,
-                               progress=progress, user=user, cancelled=cancelled)
+                               progress=progress, user=user, cancelled=cancelled,
+                               config=state.settings_of(seq).tracking)
         notes = list(result.notes)
         if poses is None:
             failed = state.poses.failure(sequence)

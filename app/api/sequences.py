@@ -111,7 +111,7 @@ def interpolate(seq: str):
         poses = answer
     try:
         result = interpolate_track(state.dataset, state.store, lambda r: state.frames.get(r).frame.index, seq,
-                                   track, poses)
+                                   track, poses, state.settings_of(seq).tracking)
     except ValueError as exc:
         raise ApiError(422, "cannot_interpolate", str(exc)) from None
     written = save_interpolation(state.store, seq, result, request_user()) if save else []

@@ -11,12 +11,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from latte.cli.args import add_model_args, build_parser, int_arg, path_arg
-from latte.cli.labels import cmd_export, cmd_history, cmd_import, make_demo_data
+from latte.cli.args import add_model_args, build_parser, config_arg, int_arg, path_arg
+from latte.cli.labels import cmd_export, cmd_history, cmd_import, cmd_settings, make_demo_data
 from latte.cli.prelabel import cmd_prelabel, cmd_weights
 from latte.cli.sequences import cmd_poses, cmd_track
 
-__all__ = ["add_model_args", "build_parser", "int_arg", "main", "make_demo_data", "path_arg", "run"]
+__all__ = ["add_model_args", "build_parser", "config_arg", "int_arg", "main", "make_demo_data", "path_arg", "run"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,6 +30,7 @@ def run(args: argparse.Namespace) -> int:
         return cmd_weights(args)
     from latte.dataset import DatasetError, UnknownIdError
     from latte.exchange import ExchangeError
+    from latte.settings import SettingsError
     from latte.store import StoreError
 
     try:
@@ -43,7 +44,9 @@ def run(args: argparse.Namespace) -> int:
             return cmd_history(args)
         if args.command == "track":
             return cmd_track(args)
+        if args.command == "settings":
+            return cmd_settings(args)
         return cmd_import(args.data, args.annotations, args.format, args.sequence, args.labels, args.force)
-    except (DatasetError, UnknownIdError, ExchangeError, StoreError, ValueError, OSError) as exc:
+    except (DatasetError, UnknownIdError, ExchangeError, SettingsError, StoreError, ValueError, OSError) as exc:
         print(f"latte {args.command}: {exc}", file=sys.stderr)
         return 2

@@ -45,6 +45,13 @@ def add_model_args(parser: argparse.ArgumentParser, classifier: bool = True) -> 
     group.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when there is one)")
 
 
+def config_arg(parser: argparse.ArgumentParser) -> None:
+    """Add ``--config FILE``: a TOML file of public settings (``latte settings`` lists them)."""
+    parser.add_argument("--config", type=path_arg, default=None, metavar="FILE",
+                        help="a TOML file of settings over the defaults (`latte settings` prints them all); a "
+                             "recording's own latte.toml goes over it for that recording")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="latte", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -93,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="then save whole-frame box proposals (source auto, unverified) as the first revision of "
                           "every frame without saved work; without Mask R-CNN weights, from the masks files there "
                           "are and the points")
+    config_arg(pre)
     pre.add_argument("--annotations", type=path_arg, default="annotations",
                      help="where --boxes saves (default: ./annotations)")
     cluster = pre.add_argument_group(
@@ -142,6 +150,15 @@ def build_parser() -> argparse.ArgumentParser:
     track.add_argument("--frames", type=int, default=10, help="how many frames to carry them (default: 10)")
     track.add_argument("--backward", action="store_true", help="towards the start of the sequence")
     track.add_argument("--track", type=int, action="append", help="a track id to carry (repeatable; default: all)")
+    config_arg(track)
+
+    settings = sub.add_parser("settings", help="print the public settings in force, and where each came from",
+                              description="Print every public setting (latte.settings: about two dozen, in "
+                                          "groups) as TOML, as the defaults, a --config file and a recording's "
+                                          "own latte.toml make them; a setting's source is said beside it.")
+    config_arg(settings)
+    settings.add_argument("--data", type=path_arg, help="the recordings, to read the --sequence's own latte.toml")
+    settings.add_argument("--sequence", help="the recording whose settings to print (needs --data)")
 
     weights = sub.add_parser("weights", help="download model weights into torchvision's cache",
                              description="Model weights are never downloaded by the server or by prelabel; this "

@@ -81,3 +81,37 @@ def cmd_history(args: argparse.Namespace) -> int:
     if not shown:
         print(f"{seq.id}: nothing saved" + (f" in {args.frame}" if args.frame else ""))
     return 0
+
+
+def cmd_settings(args: argparse.Namespace) -> int:
+    """Print the public settings in force as TOML, each changed one with the file that set it."""
+    from latte.settings import load_settings
+
+    settings = load_settings(args.config)
+    if args.sequence is not None:
+        if args.data is None:
+            raise ValueError("--sequence needs --data: the recordings holding it")
+        from latte.dataset import Dataset
+
+        settings = settings.for_recording(Dataset.discover(args.data).sequence(args.sequence).root)
+    elif args.data is not None:
+        raise ValueError("--data needs --sequence: the recording whose own latte.toml to read")
+    print(f"# latte's public settings; read from: {', '.join(settings.sources) or 'the defaults only'}")
+    for group, values in settings.public().items():
+        print(f"\n[{group}]")
+        for key, value in values.items():
+            source = settings.changed.get(f"{group}.{key}")
+            print(f"{key} = {_toml(value)}{f'  # from {source}' if source else ''}")
+    return 0
+
+
+def _toml(value) -> str:
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)

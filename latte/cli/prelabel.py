@@ -30,10 +30,13 @@ def _propose_summary(r) -> str:
             f"{len(r.failed)} failed")
 
 
-def _propose(dataset, store, wanted: list[str]) -> int:
+def _propose(dataset, store, wanted: list[str], config=None) -> int:
     from latte.prelabel import propose_sequence
+    from latte.settings import load_settings
 
-    return _each_sequence(wanted, lambda seq_id: propose_sequence(dataset, store, seq_id), _propose_summary)
+    settings = load_settings(config)
+    return _each_sequence(wanted, lambda seq_id: propose_sequence(dataset, store, seq_id, settings=settings),
+                          _propose_summary)
 
 
 def cmd_prelabel(args: argparse.Namespace) -> int:
@@ -56,13 +59,13 @@ def cmd_prelabel(args: argparse.Namespace) -> int:
             print(f"latte prelabel: {exc}", file=sys.stderr)
             return 2
         print(f"no Mask R-CNN ({str(exc)[:120]}...): proposals from the masks files there are and the points")
-        return _propose(dataset, AnnotationStore(args.annotations), wanted)
+        return _propose(dataset, AnnotationStore(args.annotations), wanted, args.config)
     print(f"Mask R-CNN {segmenter.tag} on {segmenter.device}, minimum score {segmenter.min_score:g}")
     code = _each_sequence(wanted, lambda seq_id: prelabel_sequence(
         dataset, seq_id, segmenter, overwrite=args.overwrite, describe=segmenter.tag), _summary)
     if code == 130 or not args.boxes:
         return code
-    return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted))
+    return max(code, _propose(dataset, AnnotationStore(args.annotations), wanted, args.config))
 
 
 def _summary(r) -> str:

@@ -48,6 +48,7 @@ def cmd_track(args: argparse.Namespace) -> int:
 
     from latte.dataset import Dataset
     from latte.frame import SensorCache
+    from latte.settings import load_settings
     from latte.store import AnnotationStore
     from latte.tracking.poses import sequence_poses
     from latte.tracking.sequence import track_through
@@ -55,16 +56,18 @@ def cmd_track(args: argparse.Namespace) -> int:
     dataset = Dataset.discover(args.data)
     seq = dataset.sequence(args.sequence)
     seq.frame(args.from_frame)  # an unknown frame fails before any work
+    settings = load_settings(args.config).for_recording(seq.root)
     if not seq.is_sequence:
         raise ValueError(f"{seq.id} is a set of unrelated frames: nothing is tracked between them")
     with tqdm(total=len(seq.frames), desc="poses", unit="frame", leave=False) as bar:
         poses = sequence_poses(seq, args.annotations / ".cache", lambda done, _total: bar.update(done - bar.n))
     with tqdm(total=args.frames, desc=f"tracking from {args.from_frame}", unit="frame") as bar:
         sensors = SensorCache()  # the recording's sensor, measured once
-        result = track_through(dataset, AnnotationStore(args.annotations), lambda r: sensors.read(r).index,
+        result = track_through(dataset, AnnotationStore(args.annotations),
+                               lambda r: sensors.read(r, settings.ground, settings.oneclick).index,
                                seq.id, args.from_frame, args.frames, -1 if args.backward else 1,
                                set(args.track) if args.track else None, poses,
-                               lambda done, _total: bar.update(done - bar.n))
+                               lambda done, _total: bar.update(done - bar.n), config=settings.tracking)
     for tid, frame in sorted(result.lost.items()):
         print(f"  track {tid} lost at {frame} (its predicted box is saved there; check it)")
     for note in result.notes:

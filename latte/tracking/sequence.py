@@ -189,7 +189,7 @@ def track_through(
     dataset: Dataset, store: AnnotationStore, index_of: Callable[[FrameRef], FrameIndex], sequence_id: str,
     from_frame: str, count: int, step: int = 1, track_ids: set[int] | None = None,
     poses: SequencePoses | None = None, progress: Callable[[int, int], None] | None = None,
-    user: str | None = None, cancelled: Callable[[], bool] | None = None,
+    user: str | None = None, cancelled: Callable[[], bool] | None = None, config: TrackingConfig | None = None,
 ) -> ThroughResult:
     """Carry the tracks of ``from_frame`` (all, or ``track_ids``) through the next ``count`` frames
     (``step`` -1: the previous ones), saving each frame as a new revision as it goes, under ``user``,
@@ -211,7 +211,8 @@ def track_through(
     out = ThroughResult()
     alive = set(track_ids) if track_ids is not None else None
     unseen: dict[int, int] = {}  # frames in a row a track has been hidden
-    history = TrackingConfig().history_frames
+    config = config or TrackingConfig()
+    history = config.history_frames
     for k in range(count):
         i = current.index + step
         if not 0 <= i < len(seq.frames):
@@ -222,7 +223,7 @@ def track_through(
             out.notes.append(f"cancelled before {target.frame_id}")
             break
         result = propagate_frames(dataset, store, index_of, seq.id, current.frame_id, target.frame_id,
-                                  poses=poses, track_ids=alive)
+                                  config=config, poses=poses, track_ids=alive)
         # the source's boxes without a track id keep the ids they were given
         keep_given_track_ids(store, seq.id, current.frame_id, result.source_track_ids, user)
         if alive is None:  # every track of the first frame, with the ids its untracked boxes were given

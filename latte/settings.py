@@ -1,0 +1,181 @@
+"""The public settings: about two dozen, in a few groups, read from TOML files.
+
+Everything that describes the sensor is measured from the recording (:mod:`latte.sensor`);
+the rest of the library's thresholds are internal.  What a user may want to set is here,
+each with the config field it sets:
+
+    [sensor]     traffic_side, frame_period
+    [ground]     ground_threshold, fit_threshold, max_tilt_deg, ring_edges
+    [oneclick]   pick_radius, snap_radius, eps, eps_per_metre, max_points, max_extent, min_object_top
+    [proposals]  max_range, min_score, max_height
+    [tracking]   history_frames, revive_frames, max_refit_shift, associate_distance, new_object_points,
+                 max_speed (a table: class = m/s)
+    [classes]    size_priors (a table: class = [length, width, height] in metres)
+
+A settings file (``latte serve --config FILE``, the library's commands take it too) overrides
+the defaults; a recording's own ``latte.toml`` beside its frames overrides both for that
+recording.  ``latte settings`` prints the settings in force and where each came from.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+from latte.ground import GroundConfig
+from latte.oneclick import OneClickConfig
+from latte.proposals import ProposalConfig
+from latte.tracking.config import TrackingConfig
+
+RECORDING_SETTINGS = "latte.toml"  # a recording's own settings file, in its folder
+
+# group -> key -> (the config it sets, its field there)
+PUBLIC: dict[str, dict[str, tuple[str, str]]] = {
+    "sensor": {"traffic_side": ("oneclick", "traffic_side"), "frame_period": ("tracking", "frame_period")},
+    "ground": {k: ("ground", k) for k in ("ground_threshold", "fit_threshold", "max_tilt_deg", "ring_edges")},
+    "oneclick": {k: ("oneclick", k) for k in ("pick_radius", "snap_radius", "eps", "eps_per_metre", "max_points",
+                                               "max_extent", "min_object_top")},
+    "proposals": {k: ("proposals", k) for k in ("max_range", "min_score", "max_height")},
+    "tracking": {k: ("tracking", k) for k in ("history_frames", "revive_frames", "max_refit_shift",
+                                               "associate_distance", "new_object_points", "max_speed")},
+    "classes": {"size_priors": ("oneclick", "size_priors")},
+}
+CHOICES = {"traffic_side": ("right", "left")}
+
+
+class SettingsError(ValueError):
+    """A settings file that cannot be used; the message names the file and the setting."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The configs the settings make, and the files they were read from, in order."""
+
+    ground: GroundConfig = field(default_factory=GroundConfig)
+    oneclick: OneClickConfig = field(default_factory=OneClickConfig)
+    proposals: ProposalConfig = field(default_factory=ProposalConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    sources: tuple[str, ...] = ()
+    changed: dict[str, str] = field(default_factory=dict)  # "group.key" -> the file that set it
+
+    def with_file(self, path: Path) -> Settings:
+        """These settings with a TOML file's over them; SettingsError naming what is wrong."""
+        path = Path(path)
+        try:
+            doc = tomllib.loads(path.read_text())
+        except OSError as exc:
+            raise SettingsError(f"cannot read the settings file {path}: {exc.strerror or exc}") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise SettingsError(f"{path} is not a TOML file: {exc}") from None
+        return self.with_values(doc, str(path))
+
+    def with_values(self, doc: dict, source: str) -> Settings:
+        """These settings with ``{group: {key: value}}`` over them (``source`` names where from)."""
+        configs = {"ground": self.ground, "oneclick": self.oneclick, "proposals": self.proposals,
+                   "tracking": self.tracking}
+        changed = dict(self.changed)
+        for group, values in doc.items():
+            if group not in PUBLIC:
+                raise SettingsError(f"{source}: unknown group [{group}]; the groups are {', '.join(PUBLIC)}")
+            if not isinstance(values, dict):
+                raise SettingsError(f"{source}: [{group}] must be a table of settings")
+            for key, value in values.items():
+                if key not in PUBLIC[group]:
+                    raise SettingsError(f"{source}: unknown setting {key!r} in [{group}]; the settings there are "
+                                        f"{', '.join(PUBLIC[group])}")
+                target, name = PUBLIC[group][key]
+                current = getattr(configs[target], name)
+                checked = _checked(value, current, f"{group}.{key}", source)
+                try:
+                    configs[target] = replace(configs[target], **{name: checked})
+                except ValueError as exc:  # a config's own check (GroundConfig's ring edges)
+                    raise SettingsError(f"{source}: {group}.{key}: {exc}") from None
+                changed[f"{group}.{key}"] = source
+        # Tracking's re-fit is a one-click fit: it sees the one-click settings too
+        tracking = replace(configs["tracking"], oneclick=configs["oneclick"])
+        return Settings(configs["ground"], configs["oneclick"], configs["proposals"], tracking,
+                        (*self.sources, source), changed)
+
+    def for_recording(self, root: Path) -> Settings:
+        """These settings with the recording's own ``latte.toml`` over them, where it has one."""
+        own = Path(root) / RECORDING_SETTINGS
+        return self.with_file(own) if own.is_file() else self
+
+    def public(self) -> dict[str, dict]:
+        """``{group: {key: value}}``: every public setting as it stands (lists for tuples)."""
+        configs = {"ground": self.ground, "oneclick": self.oneclick, "proposals": self.proposals,
+                   "tracking": self.tracking}
+        out = {}
+        for group, keys in PUBLIC.items():
+            out[group] = {}
+            for key, (target, name) in keys.items():
+                value = getattr(configs[target], name)
+                if isinstance(value, dict):
+                    value = {k: list(v) if isinstance(v, tuple) else v for k, v in value.items()}
+                out[group][key] = list(value) if isinstance(value, tuple) else value
+        return out
+
+
+def _number(value, what: str, source: str, whole: bool = False) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (whole and not isinstance(value, int)):
+        kind = "a whole number" if whole else "a number"
+        raise SettingsError(f"{source}: {what} must be {kind}, got {value!r:.40}")
+    if not math.isfinite(value) or value < 0:
+        raise SettingsError(f"{source}: {what} must be finite and not negative, got {value!r}")
+    return value
+
+
+def _checked(value, current, what: str, source: str):
+    """``value`` as the setting's type (the type of its ``current`` value), or SettingsError."""
+    if isinstance(current, str):
+        choices = CHOICES.get(what.split(".")[-1])
+        if not isinstance(value, str) or (choices and value not in choices):
+            raise SettingsError(f"{source}: {what} must be one of {', '.join(choices or ())}, got {value!r:.40}")
+        return value
+    if isinstance(current, bool):
+        if not isinstance(value, bool):
+            raise SettingsError(f"{source}: {what} must be true or false, got {value!r:.40}")
+        return value
+    if isinstance(current, int):
+        return _number(value, what, source, whole=True)
+    if isinstance(current, float):
+        return float(_number(value, what, source))
+    if isinstance(current, tuple):
+        if not isinstance(value, list):
+            raise SettingsError(f"{source}: {what} must be a list of numbers, got {value!r:.40}")
+        return tuple(float(_number(v, what, source)) for v in value)
+    if isinstance(current, dict):
+        if not isinstance(value, dict):
+            raise SettingsError(f"{source}: {what} must be a table (class = value), got {value!r:.40}")
+        merged = dict(current)
+        for cls, v in value.items():
+            sample = next(iter(current.values()))
+            if isinstance(sample, tuple):
+                if not isinstance(v, list) or len(v) != len(sample):
+                    raise SettingsError(f"{source}: {what}.{cls} must be [length, width, height], got {v!r:.40}")
+                sizes = tuple(float(_number(x, f"{what}.{cls}", source)) for x in v)
+                if min(sizes) <= 0:
+                    raise SettingsError(f"{source}: {what}.{cls} must be positive sizes, got {v!r:.40}")
+                merged[cls] = sizes
+            else:
+                merged[cls] = float(_number(v, f"{what}.{cls}", source))
+        return merged
+    raise SettingsError(f"{source}: {what} cannot be set from a file")  # pragma: no cover - PUBLIC names none
+
+
+def load_settings(path: Path | None = None) -> Settings:
+    """The defaults, with the settings file at ``path`` over them where one is given."""
+    settings = Settings()
+    return settings.with_file(path) if path is not None else settings
+
+
+def count_public() -> int:
+    """How many public settings there are."""
+    return sum(len(keys) for keys in PUBLIC.values())
+
+
+def config_fields() -> int:
+    """How many fields the internal configs have, for comparison (the settings' docs say it)."""
+    return sum(len(fields(c)) for c in (GroundConfig, OneClickConfig, ProposalConfig, TrackingConfig))
