@@ -446,7 +446,7 @@ def test_a_parked_car_seen_once_takes_the_quick_re_fit_where_it_stands_clear(mon
     car standing clear, with nothing along its heading within that reach, is re-fitted on the points
     near its prediction alone (no cluster search).  With a car parked 1 m behind it in the row, what
     lies beyond its end may be itself moved: the cluster search decides; the box stays on it either way."""
-    import latte.tracking.propagate as module
+    import latte.tracking.refit as module
 
     car = Box3D((12.0, 4.0, -0.98), (4.2, 1.8, 1.5), 0.0)
     index = _parked_car_beside_a_kerb(np.random.default_rng(0), behind=behind)
@@ -463,7 +463,7 @@ def test_a_car_seen_once_that_moved_is_searched_for_not_re_fitted_where_it_was(m
     """Seen once, a car that drove 1.6 m on (out of the quick re-fit's gate) shows in the gate the part
     of itself short of the gate's edge; a box of its size around that part lies too far from the
     prediction: the cluster search finds the whole car where it came to."""
-    import latte.tracking.propagate as module
+    import latte.tracking.refit as module
 
     car = Box3D((12.0, 4.0, -0.98), (4.2, 1.8, 1.5), 0.0)
     index = _parked_car_beside_a_kerb(np.random.default_rng(0), car_x=13.6)
@@ -480,7 +480,7 @@ def test_a_tracked_car_beside_a_kerb_takes_the_quick_re_fit(monkeypatch):
     """A track with a velocity re-fits on the points near its prediction alone where the object
     stands clear; a kerb's low points just beside a parked car do not stand in the way (they are
     not the car), so no cluster search is needed and the box stays on the car."""
-    import latte.tracking.propagate as module
+    import latte.tracking.refit as module
 
     rng = np.random.default_rng(0)
     car = Box3D((12.0, 4.0, -0.98), (4.2, 1.8, 1.5), 0.0)
