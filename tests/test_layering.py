@@ -100,3 +100,12 @@ def test_no_latte_module_imports_itself_round_a_cycle():
         if start not in state:
             visit(start, [start])
     assert cycles == []
+
+
+def test_no_module_of_the_library_or_the_page_runs_past_about_400_lines():
+    repo = Path(latte.__path__[0]).parent
+    files = [*Path(latte.__path__[0]).rglob("*.py"), *(repo / "app" / "static" / "js").rglob("*.js")]
+    long = {str(p.relative_to(repo)): n for p in files if (n := len(p.read_text().splitlines())) > 410}
+    assert long == {}
+    # The page's main.js only composes: the panels and controllers hold the logic
+    assert len((repo / "app" / "static" / "js" / "main.js").read_text().splitlines()) <= 160

@@ -4,6 +4,16 @@
 import { ConflictError } from './api.js';
 import { History } from './History.js';
 
+// Every event the editor sends, declared once: sending or listening for another name is a mistake
+// that fails at once (a listener for a misspelt event would never run).
+export const EDITOR_EVENTS = new Set(['sequencesChanged', 'loading', 'referenceLoaded', 'frameLoaded', 'boxesChanged',
+  'selectionChanged', 'dirtyChanged', 'saved', 'conflict', 'historyChanged']);
+
+function declared(type) {
+  if (!EDITOR_EVENTS.has(type)) throw new Error(`the editor has no event "${type}" (its events: ${[...EDITOR_EVENTS].join(', ')})`);
+  return type;
+}
+
 export class Editor extends EventTarget {
   constructor(api) {
     super();
@@ -27,7 +37,9 @@ export class Editor extends EventTarget {
     this.history = new History(this);
   }
 
-  emit(type, detail = {}) { this.dispatchEvent(new CustomEvent(type, { detail })); }
+  emit(type, detail = {}) { this.dispatchEvent(new CustomEvent(declared(type), { detail })); }
+
+  addEventListener(type, listener, options) { super.addEventListener(declared(type), listener, options); }
 
   box(id) { return this.boxes.find((b) => b.id === id) || null; }
   get selected() { return this.box(this.selectedId); }

@@ -1,0 +1,75 @@
+// Machine-made boxes in a frame: one-click (hold `a` and click a point) and "propose all" (a box
+// for every object of the frame, one undoable step).
+
+import { ApiError } from '../api.js';
+import { AddBoxCommand } from '../commands/AddBoxCommand.js';
+import { SetBoxesCommand } from '../commands/SetBoxesCommand.js';
+
+export class OneClickController {
+  constructor({ editor, viewer, api, status, timings }) {
+    Object.assign(this, { editor, viewer, api, status, timings });
+    this.armed = false; // `a` held
+    this.proposing = false;
+    viewer.addEventListener('pointclick', (e) => this.click(e.detail));
+    window.addEventListener('keyup', (event) => { if (event.key === 'a' || event.key === 'A') this.armed = false; });
+    window.addEventListener('blur', () => { this.armed = false; });
+  }
+
+  async click({ clientX, clientY, boxId }) {
+    const { editor, viewer, status, timings } = this;
+    if (!this.armed) {
+      editor.select(boxId);
+      return;
+    }
+    const picked = viewer.pickPoint(clientX, clientY);
+    if (!picked) {
+      status('No point under the cursor: click a point of the object.', 'warn');
+      return;
+    }
+    const started = performance.now();
+    try {
+      const result = await this.api.oneclick(editor.seq, editor.frame, picked.point, editor.boxes);
+      if (result.duplicate_of) {
+        editor.select(result.duplicate_of);
+        status('This object already has a box: selected it (no second box added).', 'warn');
+        return;
+      }
+      viewer.addEventListener('rendered', () => { timings.oneClickDrawn = performance.now() - started; }, { once: true });
+      editor.execute(new AddBoxCommand(editor, result.box));
+      timings.oneClickAnswered = performance.now() - started;
+      const how = result.box.attributes?.proposal === 'size' ? `, labelled ${result.label} from its size: check it`
+        : (result.label ? `, ${result.label} from the camera` : '');
+      status(`Box added (${result.point_indices.length} points${how})`);
+    } catch (error) {
+      const place = error instanceof ApiError && error.status === 422 ? error.body.place : null;
+      if (place) {
+        status(`No object there: ${error.message}.`, 'warn', 15000, {
+          label: `place a ${place.label} box here`,
+          run: () => { editor.execute(new AddBoxCommand(editor, place)); status(`${place.label} box placed: adjust it to the object.`); },
+        });
+      } else if (error instanceof ApiError && error.status === 422) status(`No object there: ${error.message}`, 'warn');
+      else status(`One-click failed: ${error.message}`, 'error');
+    }
+  }
+
+  async proposeAll() {
+    const { editor, status } = this;
+    if (this.proposing || !editor.frame) return;
+    this.proposing = true;
+    status('Proposing boxes for the whole frame…', 'info', 0);
+    try {
+      const result = await this.api.propose(editor.seq, editor.frame, editor.boxes);
+      if (result.boxes.length) {
+        editor.execute(new SetBoxesCommand(editor, [...editor.boxes, ...result.boxes], 'Propose all'));
+      }
+      const unsure = result.boxes.filter((b) => b.attributes.score < editor.sureScore).length;
+      status(`${result.boxes.length} box(es) proposed${unsure ? `, ${unsure} unsure (dim)` : ''}`
+        + `${result.camera ? ', with the camera\'s masks' : ', from the points alone'}: check them (Ctrl+Z takes them back).`,
+      'info', 8000);
+    } catch (error) {
+      status(`Proposals failed: ${error.message}`, 'error');
+    } finally {
+      this.proposing = false;
+    }
+  }
+}
