@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -287,8 +288,10 @@ def test_every_shortcut_in_the_help_is_bound_to_an_action(page, server):
         const { SHORTCUTS } = await import('/static/js/keymap.js');
         return SHORTCUTS.flatMap(row => Object.values(row.keys));
     }""")
-    source = (Path(__file__).resolve().parents[2] / "app" / "static" / "js" / "main.js").read_text()
-    missing = sorted({n for n in names if f"    {n}: " not in source})
+    js = Path(__file__).resolve().parents[2] / "app" / "static" / "js"
+    # The page's actions (main.js) and the box edits (Keyboard.js), each named as a key of its table
+    source = (js / "main.js").read_text() + (js / "Keyboard.js").read_text()
+    missing = sorted({n for n in names if re.search(rf"^\s+{n}(: |,$)", source, re.M) is None})
     assert names and missing == []
     page.keyboard.press("?")
     rows = page.locator("#help dt").all_inner_texts()

@@ -3,6 +3,7 @@
 
 import { Annotator } from './Annotator.js';
 import { Api } from './api.js';
+import { BoxForm } from './BoxForm.js';
 import { CameraPanel } from './CameraPanel.js';
 import { ConflictBanner } from './ConflictBanner.js';
 import { OneClickController } from './controllers/OneClickController.js';
@@ -11,6 +12,7 @@ import { TrackingController } from './controllers/TrackingController.js';
 import { DrawTool } from './DrawTool.js';
 import { Editor } from './Editor.js';
 import { FramePanel } from './FramePanel.js';
+import { HandleDrag } from './HandleDrag.js';
 import { HistoryDialog } from './HistoryDialog.js';
 import { Keyboard } from './Keyboard.js';
 import { ObjectTable } from './ObjectTable.js';
@@ -40,6 +42,9 @@ const reference = new ReferencePanel($('#objects'), editor, viewer);
 const camera = new CameraPanel($('#camera'), editor);
 const sideViews = new SideViews($('#sideviews'), editor, viewer);
 const draw = new DrawTool(editor, viewer, $('#draw'), $('#draw-class'));
+sideViews.drawTool = draw;
+new BoxForm($('#boxform'), editor, $('.form-error')); // eslint-disable-line no-new
+new HandleDrag(viewer, editor); // eslint-disable-line no-new
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
 const panel = new ReviewPanel($('#review'), editor, api, (frame, trackId) => review.openTrackBox(frame, trackId));
 const history = new HistoryDialog($('#history'), editor, api, status);
