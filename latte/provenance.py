@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from latte.annotation import BoxAnnotation
+from latte.oneclick.config import DEFAULT_CONFIG
 from latte.oneclick.policy import VEHICLE_CLASSES
 from latte.proposals.config import SURE_SCORE
 
@@ -19,6 +20,9 @@ HAND_SOURCES = ("manual", "imported")  # boxes a person made: drawn here, or ano
 MADE_SOURCES = ("manual", "oneclick", "fusion")  # boxes the annotator made here, by hand or by a click
 DUPLICATE_IOU = 0.5  # a new box overlapping an existing one this much (BEV) is that object again
 PROPOSAL_OVERLAP = 0.3  # a proposal overlapping a box the annotator has this much (BEV) is not offered
+# m: the boxes a click can concern lie this near it: its duplicates (no object is longer than
+# one-click's max_extent) and the vehicles whose way a sparse cluster takes (heading_reach)
+CLICK_REACH = max(DEFAULT_CONFIG.heading_reach, DEFAULT_CONFIG.max_extent)
 
 
 def checked(box: BoxAnnotation) -> bool:

@@ -63,7 +63,12 @@ def test_oneclick_on_a_car_matches_its_truth(client, synthetic_root):
     # The clicked point lies in the car's camera mask: the camera proposes its class.
     assert body["box"]["source"] == "fusion" and body["box"]["label"] == body["label"] == "Car"
     assert body["box"]["verified"] is False
-    assert set(wire.ids(body["point_indices"]).tolist()) <= set(np.flatnonzero(ids == car["id"]).tolist())
+    assert "point_indices" not in body and body["point_count"] > 20  # the page only counts them
+    point = points[mine[len(mine) // 2], :3]
+    again = client.post(f"{BASE}/oneclick", json={"point": point.tolist(), "indices": True}).get_json()
+    assert len(wire.ids(again["point_indices"])) == again["point_count"] == body["point_count"]
+    assert set(wire.ids(again["point_indices"]).tolist()) <= set(np.flatnonzero(ids == car["id"]).tolist())
+    assert client.post(f"{BASE}/oneclick", json={"point": point.tolist(), "indices": "yes"}).status_code == 400
 
 
 def test_the_vehicles_the_page_has_tell_one_click_the_traffic_s_way():
@@ -385,6 +390,7 @@ def test_the_class_table_is_served_once_with_its_groups_and_the_sure_score(clien
     assert table["sure_score"] == SURE_SCORE
     assert {"Car", "Van", "Truck"} <= set(table["vehicles"]) and set(table["people"]) == {"Pedestrian", "Cyclist"}
     assert table["size_priors"]["Car"] == list(SIZE_PRIORS["Car"])
+    assert table["click_reach"] >= 20.0  # one-click looks at the boxes this near a click (the page sends those)
     assert set(table["vehicles"]) | set(table["people"]) <= set(table["classes"])
 
 

@@ -85,7 +85,8 @@ def calibration(seq: str, frame: str):
 
 @bp.post("/oneclick")
 def oneclick(seq: str, frame: str):
-    """``{point: [x, y, z], label?, boxes?}`` -> ``{box, point_indices, shape_class, label, duplicate_of}``.
+    """``{point: [x, y, z], label?, boxes?, indices?}`` -> ``{box, point_count, shape_class, label, duplicate_of}``
+    (and ``point_indices``, base64 int32, where ``indices`` is true: the page only counts them).
 
     Without a label the camera's instance under the clicked point proposes one (source
     "fusion"); without one either, the size class the box was fitted with is proposed
@@ -121,13 +122,19 @@ def oneclick(seq: str, frame: str):
     label, source, attributes = click_box_label(label, camera, result.shape_class)
     duplicate = find_duplicate(existing, result.box, DUPLICATE_IOU)
     box = None if duplicate else _new_box(seq, result.box, label, source, attributes)
-    return jsonify({
+    answer = {
         "box": box.to_json() if box else None,
-        "point_indices": int32_base64(result.point_indices),
+        "point_count": int(len(result.point_indices)),
         "shape_class": result.shape_class,
         "label": label,
         "duplicate_of": duplicate.id if duplicate else None,
-    })
+    }
+    indices = data.get("indices", False)
+    if not isinstance(indices, bool):
+        raise ValidationError(f"indices must be true or false, got {indices!r:.20}")
+    if indices:
+        answer["point_indices"] = int32_base64(result.point_indices)
+    return jsonify(answer)
 
 
 def _new_box(seq: str, box, label: str | None, source: str, attributes: dict | None = None) -> BoxAnnotation:

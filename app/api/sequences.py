@@ -16,6 +16,7 @@ from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS
 from latte.oneclick.policy import PEOPLE, VEHICLE_CLASSES
 from latte.proposals.config import SURE_SCORE
+from latte.provenance import CLICK_REACH
 from latte.tracking.edits import flip_track_after
 from latte.tracking.interpolate import interpolate_track, save_interpolation
 
@@ -135,11 +136,13 @@ def flip_track(seq: str):
 
 @bp.get("/classes")
 def classes():
-    """``{classes, size_priors, vehicles, people, sure_score}``: the label classes, the size prior
-    (l, w, h) of those that have one, which are vehicles and which people, and the score from which a
-    proposal is sure (the page dims those below it)."""
+    """``{classes, size_priors, vehicles, people, sure_score, click_reach}``: the label classes, the size
+    prior (l, w, h) of those that have one, which are vehicles and which people, the score from which a
+    proposal is sure (the page dims those below it), and how far from a click (m) the boxes one-click
+    looks at lie (the page sends those only)."""
     return jsonify({"classes": list(CLASSES), "size_priors": {k: list(v) for k, v in SIZE_PRIORS.items()},
-                    "vehicles": list(VEHICLE_CLASSES), "people": list(PEOPLE), "sure_score": SURE_SCORE})
+                    "vehicles": list(VEHICLE_CLASSES), "people": list(PEOPLE), "sure_score": SURE_SCORE,
+                    "click_reach": CLICK_REACH})
 
 
 @bp.get("/sequences/<seq>/export")

@@ -333,11 +333,14 @@ def test_a_second_click_on_a_boxed_object_selects_its_box(page, server, page_dat
     first = _open_with_a_box(page, server, page_data)
     page.keyboard.press("Escape")
     _, point = _best_car(page_data)
+    asked = []
+    page.on("request", lambda r: asked.append(r.url) if r.url.endswith("/oneclick") else None)
     _one_click(page, point)
     page.wait_for_function("window.latte.editor.selectedId !== null")
     assert [b["id"] for b in _boxes(page)] == [first["id"]]
     assert page.evaluate("window.latte.editor.selectedId") == first["id"]
     assert "already has a box" in page.locator("#status").inner_text()
+    assert asked == []  # the point lies in the box: answered on the page, no request
 
 
 def test_reference_labels_show_and_import(page, serve, kitti_object):

@@ -27,6 +27,7 @@ export class Editor extends EventTarget {
     this.classes = []; // the tool's label classes, from the server's one table
     this.sizePriors = {}; // class -> [l, w, h], for the classes that have one
     this.sureScore = 1; // the server's (GET /api/classes); until it answers, no proposal is sure
+    this.clickReach = Infinity; // ...and until then every box goes with a click
     this.reference = []; // the recording's own labels of this frame (read-only)
     this.boxes = [];
     this.selectedId = null;
@@ -94,6 +95,7 @@ export class Editor extends EventTarget {
     this.classes = classes.classes;
     this.sizePriors = classes.size_priors;
     this.sureScore = classes.sure_score; // a proposal scored lower is unsure (shown dim)
+    this.clickReach = classes.click_reach; // m: the boxes a click can concern lie this near it
     this.emit('sequencesChanged');
   }
 

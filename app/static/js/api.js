@@ -72,11 +72,10 @@ export class Api {
   calibration(seq, frame) { return this.json(this.frameUrl(seq, frame, 'calibration')); }
   annotation(seq, frame) { return this.json(this.frameUrl(seq, frame, 'annotation')); }
 
-  // boxes: the frame's boxes as the page has them (a click on one of them answers duplicate_of).
-  // {box, point_indices (Int32Array), shape_class, label, duplicate_of}
-  async oneclick(seq, frame, point, boxes = [], label = null) {
-    const result = await this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, boxes, label });
-    return { ...result, point_indices: decodeInt32(result.point_indices) };
+  // boxes: the frame's boxes near the click as the page has them (a click on one of them answers
+  // duplicate_of).  {box, point_count, shape_class, label, duplicate_of}
+  oneclick(seq, frame, point, boxes = [], label = null) {
+    return this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, boxes, label });
   }
 
   // {boxes (source 'auto', attributes.score / .proposal), camera}: proposals for the whole frame, unsaved;

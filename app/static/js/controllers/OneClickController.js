@@ -5,6 +5,16 @@ import { ApiError } from '../api.js';
 import { AddBoxCommand } from '../commands/AddBoxCommand.js';
 import { SetBoxesCommand } from '../commands/SetBoxesCommand.js';
 
+// Whether box b holds point p ([x, y, z], the LiDAR frame): its footprint turned by its yaw, its height.
+function holds(b, p) {
+  const dx = p[0] - b.center[0];
+  const dy = p[1] - b.center[1];
+  const c = Math.cos(b.yaw);
+  const s = Math.sin(b.yaw);
+  return Math.abs(c * dx + s * dy) <= b.size[0] / 2 && Math.abs(-s * dx + c * dy) <= b.size[1] / 2
+    && Math.abs(p[2] - b.center[2]) <= b.size[2] / 2;
+}
+
 export class OneClickController {
   constructor({ editor, viewer, api, status, timings }) {
     Object.assign(this, { editor, viewer, api, status, timings });
@@ -26,9 +36,18 @@ export class OneClickController {
       status('No point under the cursor: click a point of the object.', 'warn');
       return;
     }
+    // A point inside a box already there is that object: answered here, no request.
+    const holding = editor.boxes.find((b) => holds(b, picked.point));
+    if (holding) {
+      editor.select(holding.id);
+      status('This object already has a box: selected it (no second box added).', 'warn');
+      return;
+    }
     const started = performance.now();
+    const [x, y] = picked.point;
+    const near = editor.boxes.filter((b) => Math.hypot(b.center[0] - x, b.center[1] - y) <= editor.clickReach);
     try {
-      const result = await this.api.oneclick(editor.seq, editor.frame, picked.point, editor.boxes);
+      const result = await this.api.oneclick(editor.seq, editor.frame, picked.point, near);
       if (result.duplicate_of) {
         editor.select(result.duplicate_of);
         status('This object already has a box: selected it (no second box added).', 'warn');
@@ -39,7 +58,7 @@ export class OneClickController {
       timings.oneClickAnswered = performance.now() - started;
       const how = result.box.attributes?.proposal === 'size' ? `, labelled ${result.label} from its size: check it`
         : (result.label ? `, ${result.label} from the camera` : '');
-      status(`Box added (${result.point_indices.length} points${how})`);
+      status(`Box added (${result.point_count} points${how})`);
     } catch (error) {
       const place = error instanceof ApiError && error.status === 422 ? error.body.place : null;
       if (place) {
