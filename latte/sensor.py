@@ -76,7 +76,7 @@ def _half_octave(ratio: float) -> float:
 REFERENCE_SENSOR = SensorModel(REFERENCE_VERTICAL_STEP, REFERENCE_AZIMUTH_STEP, None)
 
 
-def measure_sensor(points: np.ndarray, tree: cKDTree | None = None, probes: int = 1500) -> SensorModel:
+def measure_sensor(points: np.ndarray, tree: cKDTree | None = None, probes: int = 1000) -> SensorModel:
     """The :class:`SensorModel` of the sensor that took the (N, 3+) ``points`` (in its own frame;
     ``tree``: a KD-tree of them, where one is built already).
 
@@ -88,18 +88,28 @@ def measure_sensor(points: np.ndarray, tree: cKDTree | None = None, probes: int 
     """
     xyz = np.asarray(points[:, :3], dtype=np.float64)
     r = np.hypot(xyz[:, 0], xyz[:, 1])
+    elevation = np.arctan2(xyz[:, 2], r)
+    azimuth = np.arctan2(xyz[:, 1], xyz[:, 0])
     far = r > 2.0
-    top = float(np.percentile(np.arctan2(xyz[far, 2], r[far]), 99.9)) if far.any() else None
-    probe = np.flatnonzero((r > 4.0) & (r < 40.0))
+    top = float(np.percentile(elevation[far], 99.9)) if far.any() else None
+    if tree is None:
+        # Without a tree of the whole scan, one of the points in eight wedges of it (8 degrees
+        # each, a sixth of the points) does: the probes lie 2 degrees inside them, their
+        # neighbours (a few returns and beams away) all in the wedge.
+        wedge = np.abs(np.remainder(azimuth + math.radians(4.0), math.pi / 4) - math.radians(4.0))
+        inside = np.flatnonzero(wedge <= math.radians(4.0))
+        probe = inside[(wedge[inside] <= math.radians(2.0)) & (r[inside] > 4.0) & (r[inside] < 40.0)]
+        tree, local = cKDTree(xyz[inside], balanced_tree=False, compact_nodes=False), inside
+    else:
+        probe, local = np.flatnonzero((r > 4.0) & (r < 40.0)), None
     if len(probe) < 100:
         return SensorModel(REFERENCE_VERTICAL_STEP, REFERENCE_AZIMUTH_STEP, top)
     probe = probe[:: max(1, len(probe) // probes)]
-    tree = tree if tree is not None else cKDTree(xyz)
     _, near = tree.query(xyz[probe], k=24)
-    valid = near < len(xyz)  # fewer than k points: the query pads with len(xyz)
+    if local is not None:  # positions in the wedges' points -> in the scan's
+        near = np.where(near < len(local), local[np.minimum(near, len(local) - 1)], len(xyz))
+    valid = near < len(xyz)  # fewer than k points: the query pads with the tree's size
     near = np.where(valid, near, 0)
-    azimuth = np.arctan2(xyz[:, 1], xyz[:, 0])
-    elevation = np.arctan2(xyz[:, 2], r)
     d_azimuth = np.abs(np.remainder(azimuth[near] - azimuth[probe, None] + math.pi, 2 * math.pi) - math.pi)
     d_elevation = np.abs(elevation[near] - elevation[probe, None])
     # Along the beam: the nearest return in azimuth that lies level with it
