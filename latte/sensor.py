@@ -13,8 +13,10 @@ layout); the benches and tests use it to see a frame as a sensor with fewer beam
 
 from __future__ import annotations
 
+import datetime
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -125,6 +127,32 @@ def measure_sensor(points: np.ndarray, tree: cKDTree | None = None, probes: int 
     step = step[np.isfinite(step)]
     vertical_step = float(np.median(step)) if len(step) >= 50 else REFERENCE_VERTICAL_STEP
     return SensorModel(vertical_step, azimuth_step, top)
+
+
+def frame_period(root: Path) -> tuple[float, Path] | None:
+    """The median time (s) between a recording's scans and the file that says it: KITTI raw's
+    ``velodyne_points/timestamps.txt`` in the recording's folder (one ``YYYY-MM-DD HH:MM:SS.f`` line
+    a scan); None where there is none, or it says nothing plausible (under two times, a period
+    outside 5 ms - 2 s)."""
+    path = Path(root) / "velodyne_points" / "timestamps.txt"
+    try:
+        lines = [line.strip() for line in path.read_text().splitlines() if line.strip()]
+    except (OSError, UnicodeDecodeError):
+        return None
+    times = []
+    for line in lines:
+        day, _, clock = line.partition(" ")
+        try:
+            whole, _, fraction = clock.partition(".")
+            stamp = datetime.datetime.fromisoformat(f"{day} {whole}")
+        except ValueError:
+            return None
+        times.append(stamp.timestamp() + (float(f"0.{fraction}") if fraction.isdigit() else 0.0))
+    steps = np.diff(times)
+    if len(steps) < 1:
+        return None
+    period = float(np.median(steps))
+    return (period, path) if 0.005 <= period <= 2.0 else None
 
 
 def scan_rings(points: np.ndarray) -> np.ndarray | None:

@@ -12,6 +12,8 @@ each with the config field it sets:
                  max_speed (a table: class = m/s)
     [classes]    size_priors (a table: class = [length, width, height] in metres)
 
+The frame period is measured where a recording has timestamps (KITTI raw's
+``velodyne_points/timestamps.txt``) and no settings file sets it; else it is 0.1 s (10 Hz).
 A settings file (``latte serve --config FILE``, the library's commands take it too) overrides
 the defaults; a recording's own ``latte.toml`` beside its frames overrides both for that
 recording.  ``latte settings`` prints the settings in force and where each came from.
@@ -27,6 +29,7 @@ from pathlib import Path
 from latte.ground import GroundConfig
 from latte.oneclick import OneClickConfig
 from latte.proposals import ProposalConfig
+from latte.sensor import frame_period
 from latte.tracking.config import TrackingConfig
 
 RECORDING_SETTINGS = "latte.toml"  # a recording's own settings file, in its folder
@@ -99,9 +102,16 @@ class Settings:
                         (*self.sources, source), changed)
 
     def for_recording(self, root: Path) -> Settings:
-        """These settings with the recording's own ``latte.toml`` over them, where it has one."""
+        """These settings with the recording's own ``latte.toml`` over them, where it has one, and its
+        frame period measured from its timestamps where it has them and no file set one."""
         own = Path(root) / RECORDING_SETTINGS
-        return self.with_file(own) if own.is_file() else self
+        settings = self.with_file(own) if own.is_file() else self
+        measured = frame_period(root) if "sensor.frame_period" not in settings.changed else None
+        if measured is None:
+            return settings
+        period, path = measured
+        return replace(settings, tracking=replace(settings.tracking, frame_period=period),
+                       changed={**settings.changed, "sensor.frame_period": f"{path} (measured)"})
 
     def public(self) -> dict[str, dict]:
         """``{group: {key: value}}``: every public setting as it stands (lists for tuples)."""

@@ -98,3 +98,21 @@ def test_a_recording_s_own_settings_go_over_the_file_for_that_recording_only(syn
     (seq.root / RECORDING_SETTINGS).write_text("[proposals]\nmax_range = 'far'\n")
     with pytest.raises(SettingsError, match="max_range must be a number"):
         create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(tmp_path / "ann")})
+
+
+def test_a_recording_s_frame_period_is_measured_from_its_timestamps_unless_a_file_sets_it(synthetic_root, tmp_path):
+    from latte.dataset import Dataset
+
+    data = tmp_path / "data"
+    shutil.copytree(synthetic_root, data)
+    seq = next(iter(Dataset.discover(data).sequences.values()))
+    assert Settings().for_recording(seq.root).tracking.frame_period == 0.1  # no timestamps: 10 Hz
+    stamps = seq.root / "velodyne_points" / "timestamps.txt"
+    stamps.write_text("".join(f"2011-09-26 13:02:25.{50_000_000 * k + 1_000:09d}\n" for k in range(len(seq.frames))))
+    measured = Settings().for_recording(seq.root)
+    assert measured.tracking.frame_period == pytest.approx(0.05, abs=1e-6)
+    assert measured.changed["sensor.frame_period"].endswith("timestamps.txt (measured)")
+    (tmp_path / "s.toml").write_text("[sensor]\nframe_period = 0.2\n")
+    assert load_settings(tmp_path / "s.toml").for_recording(seq.root).tracking.frame_period == 0.2  # said wins
+    stamps.write_text("not a time\n")
+    assert Settings().for_recording(seq.root).tracking.frame_period == 0.1
