@@ -14,29 +14,16 @@ Needs ``pip install pypatchworkpp`` (a yardstick only: the tool does not use it)
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from collections import defaultdict
 
 import numpy as np
-from common import figure, real_frames
+from common import figure, median_ms, real_frames
 
 from latte.dataset import load_points
 from latte.ground import segment_ground
 
 SETS = {"object-training": "KITTI object", "argoverse-training": "Argoverse",
         "2011_09_26_drive_unknown_sync": "KITTI raw"}
-
-
-def _median_ms(fn, repeat: int = 9, warmup: int = 2) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) * 1000
 
 
 def main() -> None:
@@ -60,8 +47,8 @@ def main() -> None:
         seen[name] += 1
         points = load_points(ref.velodyne)
         as_double = points.astype(np.float64)
-        ours_ms = _median_ms(lambda p=points: segment_ground(p))
-        theirs_ms = _median_ms(lambda p=as_double: patchwork.estimateGround(p))
+        ours_ms = median_ms(lambda p=points: segment_ground(p), repeat=9, warmup=2)
+        theirs_ms = median_ms(lambda p=as_double: patchwork.estimateGround(p), repeat=9, warmup=2)
         ours, _ = segment_ground(points)
         patchwork.estimateGround(as_double)
         theirs = np.zeros(len(points), dtype=bool)
