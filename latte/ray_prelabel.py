@@ -31,6 +31,7 @@ from latte.dataset import Dataset, FrameRef
 from latte.prelabel import PrelabelResult, ProposeResult, record_proposals
 from latte.segmentation.coco import write_document
 from latte.segmentation.precomputed import instances_path
+from latte.settings import Settings
 from latte.store import AnnotationStore
 
 
@@ -74,9 +75,11 @@ def start_ray(address: str, workers: int):
     return ray
 
 
-def _frame_item(seq, ref, segment: bool, propose: bool) -> dict:
-    """What a worker needs of one frame, in plain strings (Ray Data carries rows as Arrow tables)."""
+def _frame_item(seq, ref, segment: bool, propose: bool, settings: str = "") -> dict:
+    """What a worker needs of one frame, in plain strings (Ray Data carries rows as Arrow tables);
+    ``settings``: the recording's public settings as JSON (``Settings.public``), "" for the defaults."""
     return {"sequence": seq.id, "root": str(seq.root.resolve()), "frame": ref.frame_id, "index": ref.index,
+            "settings": settings,
             "image": str(ref.image.resolve()) if ref.image is not None else "",
             "name": ref.image.name if ref.image is not None else "", "velodyne": str(ref.velodyne.resolve()),
             "calib": [str(p.resolve()) for p in ref.calib], "calib_format": ref.calib_format,
@@ -120,14 +123,18 @@ class _Segment:
         from latte.dataset import DatasetError
         from latte.frame import read_frame
         from latte.prelabel import frame_proposals, masks_fusion
+        from latte.settings import Settings
 
         ref = _frame_ref(item)
+        settings = Settings().with_values(json.loads(item["settings"]), "the driver") if item["settings"] \
+            else Settings()
         try:
-            frame = read_frame(ref.velodyne)
+            frame = read_frame(ref.velodyne, settings.ground, settings.oneclick)
         except DatasetError as exc:
             return {"error": str(exc)}
         fusion = masks_fusion(frame, ref, Path(item["root"]), document, image)
-        return {"boxes": [b.to_json() for b in frame_proposals(frame, fusion)], "with_masks": fusion is not None}
+        return {"boxes": [b.to_json() for b in frame_proposals(frame, fusion, settings)],
+                "with_masks": fusion is not None}
 
     def __call__(self, batch: dict) -> dict:
         docs, proposals = [], []
@@ -150,16 +157,18 @@ class RayResults:
 
 def ray_prelabel(dataset: Dataset, sequence_ids: list[str], weights: str | Path | None, min_score: float,
                  device: str | None, address: str = "local", workers: int = 2, gpus_per_worker: float = 0.0,
-                 overwrite: bool = False, progress: bool = True, store: AnnotationStore | None = None
-                 ) -> RayResults:
+                 overwrite: bool = False, progress: bool = True, store: AnnotationStore | None = None,
+                 settings: Settings | None = None) -> RayResults:
     """Segment the sequences' frames on Ray; with a ``store``, the workers also propose boxes for the
     frames nobody annotated yet, which the driver saves as their first revision (``latte prelabel
-    --boxes``: saved work is never touched)."""
+    --boxes``: saved work is never touched), with ``settings`` (each recording's own ``latte.toml``
+    over them)."""
     results = RayResults({s: PrelabelResult() for s in sequence_ids},
                          {s: ProposeResult() for s in sequence_ids} if store is not None else None)
     items = []
     for seq_id in sequence_ids:
         seq = dataset.sequence(seq_id)
+        own = json.dumps((settings or Settings()).for_recording(seq.root).public()) if store is not None else ""
         for ref in seq.frames:
             segment = False
             if ref.image is None or not ref.image.is_file():
@@ -175,7 +184,7 @@ def ray_prelabel(dataset: Dataset, sequence_ids: list[str], weights: str | Path 
                 else:
                     propose = True
             if segment or propose:
-                items.append(_frame_item(seq, ref, segment, propose))
+                items.append(_frame_item(seq, ref, segment, propose, own))
     if not items:
         return results
     ray = start_ray(address, workers)

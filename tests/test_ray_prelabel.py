@@ -96,6 +96,10 @@ def test_ray_workers_propose_what_one_process_proposes_from_the_same_masks(tmp_p
     they just made; the driver saves them as the frame's first revision, never over saved work."""
     _recording(tmp_path / "d")
     seq_id = next(iter(Dataset.discover(tmp_path / "d").sequences))
+    # The recording's own settings hold on the workers too: no proposal scored under 0.66 is saved
+    # (from the points alone each of its frames has some)
+    root = Dataset.discover(tmp_path / "d").sequence(seq_id).root
+    (root / "latte.toml").write_text("[proposals]\nmin_score = 0.66\n")
     mine = BoxAnnotation(id="mine", box=Box3D((10.0, 2.0, -0.9), (3.9, 1.6, 1.5), 0.1), label="Car", track_id=1)
     ray_store, local_store = AnnotationStore(tmp_path / "ann_ray"), AnnotationStore(tmp_path / "ann_local")
     for store in (ray_store, local_store):
@@ -119,6 +123,8 @@ def test_ray_workers_propose_what_one_process_proposes_from_the_same_masks(tmp_p
         assert [(b.box, b.label, b.source, b.verified, b.attributes) for b in ours.boxes] == \
             [(b.box, b.label, b.source, b.verified, b.attributes) for b in theirs.boxes]
     assert list(ray_store.load(seq_id, "0000000001").boxes) == [mine]  # saved work untouched
+    assert all(b.attributes["score"] >= 0.66 for f in ("0000000000", "0000000002", "0000000003")
+               for b in ray_store.load(seq_id, f).boxes)
     # each box a new track (the ids themselves differ: each store hands them out from its own block)
     assert len({b.track_id for f in ("0000000000", "0000000002", "0000000003")
                 for b in ray_store.load(seq_id, f).boxes} | {1}) == local.boxes + 1

@@ -76,6 +76,7 @@ def _summary(r) -> str:
 def _prelabel_on_ray(args: argparse.Namespace, dataset, wanted: list[str]) -> int:
     from latte.ray_prelabel import ClusterError, ray_prelabel
     from latte.segmentation.weights import MASKRCNN_WEIGHTS, WeightsUnavailable, resolve_weights
+    from latte.settings import load_settings
     from latte.store import AnnotationStore
 
     try:
@@ -85,10 +86,11 @@ def _prelabel_on_ray(args: argparse.Namespace, dataset, wanted: list[str]) -> in
         return 2
     print(f"Mask R-CNN {weights.name} on Ray ({args.ray}): {args.workers} worker(s)"
           + (f", {args.gpus_per_worker:g} GPU each" if args.gpus_per_worker else ", CPU"))
+    settings = load_settings(args.config)
     try:
         results = ray_prelabel(dataset, wanted, weights, args.min_score, args.device, args.ray, args.workers,
                                args.gpus_per_worker, args.overwrite,
-                               store=AnnotationStore(args.annotations) if args.boxes else None)
+                               store=AnnotationStore(args.annotations) if args.boxes else None, settings=settings)
     except ClusterError as exc:
         print(f"latte prelabel: {exc}", file=sys.stderr)
         return 2
