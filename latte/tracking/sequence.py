@@ -37,7 +37,7 @@ def propagate_frames(
     where it has it, else the ego motion is not compensated (and a note says so).
     A set of unrelated frames (KITTI object frames) propagates nothing: ValueError.
     ``track_ids``: carry only these tracks (the others of ``from_frame`` stay behind).
-    ``propose``: the whole-frame proposals of a frame (:func:`latte.oneclick.propose`); given, the
+    ``propose``: the whole-frame proposals of a frame (:func:`latte.proposals.propose`); given, the
     objects that entered ``to_frame`` (proposals scored at least ``config.new_object_score`` that
     no box there covers) are added as new tracks, source "auto", unverified, with
     ``attributes.new`` set.
