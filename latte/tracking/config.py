@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from latte.oneclick import OneClickConfig
+from latte.proposals.config import SURE_SCORE
 from latte.tracking.kalman import KalmanConfig
 
 
@@ -36,7 +37,7 @@ class TrackingConfig:
     # new_object_score, holds new_object_points (fainter ones wait until they are better seen: a box
     # on 20 points is mostly wrong and the next frames show more), and no box there covers more than
     # new_object_overlap of the smaller footprint or has its centre within new_object_distance (m).
-    new_object_score: float = 0.5
+    new_object_score: float = SURE_SCORE
     new_object_points: int = 30
     new_object_overlap: float = 0.1
     new_object_distance: float = 1.0
