@@ -7,7 +7,11 @@ every second ring dropped (``latte.sensor.every_other_ring``: the HDL-64E's ring
 one after another), seen as a 32-beam sensor would.  The protocol is ``latte.evaluation``'s: the
 non-ground point nearest each label's centre is clicked, no class given; labels with 30 points
 or more in the full scan count.  Printed per part (tuning, report) and class: mean BEV IoU full
-and half, and their ratio (target >= 0.95 for cars and pedestrians).  Figures also go to
+and half, and their ratio (target >= 0.95 for cars and pedestrians).
+
+Then the synthetic scenes of seeds 0-5 seen by a 32-, a 64- and a 128-beam sensor: one-click's
+mean (and least) BEV IoU on the objects holding 40 points or more at 32 beams, and the sure
+proposals (score >= 0.5) right at BEV IoU 0.5, per sensor.  Figures also go to
 bench/results/sensor_beams.json (as every bench's do).
 """
 
@@ -20,10 +24,14 @@ import numpy as np
 from common import figure, frames_argument, labelled_frames
 
 from latte.dataset import load_calibration, load_points
-from latte.evaluation import click_each, split_of
+from latte.evaluation import click_each, matched, split_of
 from latte.frame import prepare_frame
+from latte.geometry import bev_iou
 from latte.labels.kitti import object_to_box, read_label_file
+from latte.oneclick import NoObjectError, one_click
+from latte.proposals import propose
 from latte.sensor import every_other_ring, measure_sensor
+from latte.synthetic import LidarConfig, make_scene
 
 CLASSES = {"Car": "Car", "Van": "Car", "Pedestrian": "Pedestrian", "Cyclist": "Cyclist"}
 MIN_POINTS = 30
@@ -63,6 +71,39 @@ def main() -> None:
         figure(f"{part}/{cls}: BEV IoU kept through half the beams", round(ratio, 4), target=0.95)
         figure(f"{part}/{cls}: BEV IoU full, half, n", [round(full, 4), round(half, 4), len(a)])
     figure("sensors measured (full, half)", sensors)
+    _three_sensors()
+
+
+SENSORS = {32: LidarConfig(beams=32, azimuth_steps=1800), 64: LidarConfig(), 128: LidarConfig(beams=128)}
+
+
+def _three_sensors() -> None:
+    bev: dict[int, list[float]] = defaultdict(list)
+    right: dict[int, int] = defaultdict(int)
+    for seed in range(6):
+        counts = {o.id: int(np.count_nonzero(make_scene(seed, lidar=SENSORS[32]).point_ids == o.id))
+                  for o in make_scene(seed, lidar=SENSORS[32]).objects}
+        for beams, lidar in SENSORS.items():
+            scene = make_scene(seed, lidar=lidar)
+            index = prepare_frame(scene.points).index
+            for obj in scene.objects:
+                if not obj.is_object or counts.get(obj.id, 0) < 40:
+                    continue
+                xyz = index.object_xyz
+                click = xyz[np.argmin(np.linalg.norm(xyz - np.asarray(obj.box.center), axis=1))]
+                try:
+                    bev[beams].append(bev_iou(one_click(index, click).box, obj.box))
+                except NoObjectError:
+                    bev[beams].append(0.0)
+            sure = [p.box for p in propose(index) if p.score >= 0.5]
+            right[beams] += len(matched(sure, [o.box for o in scene.objects if o.is_object]))
+    print("synthetic seeds 0-5 seen by three sensors (objects with >= 40 points at 32 beams)")
+    print(f"  {'beams':<8}{'n':>4}{'one-click BEV':>15}{'min':>7}{'sure right':>12}")
+    for beams in SENSORS:
+        v = np.array(bev[beams])
+        print(f"  {beams:<8}{len(v):>4}{v.mean():>15.3f}{v.min():>7.2f}{right[beams]:>12}")
+        figure(f"synthetic {beams} beams: one-click BEV mean, min; sure proposals right",
+               [round(float(v.mean()), 4), round(float(v.min()), 4), right[beams]])
 
 
 if __name__ == "__main__":
