@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from latte.oneclick import OneClickConfig
 from latte.proposals.config import SURE_SCORE
 from latte.tracking.kalman import KalmanConfig
+from latte.tracking.register import RegisterConfig
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,7 @@ class TrackingConfig:
     motion_speed: float = 0.5
     motion_distance: float = 0.4
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
+    register: RegisterConfig = field(default_factory=RegisterConfig)
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
 
 

@@ -27,8 +27,9 @@ from latte.geometry import Box3D, bev_iou
 from latte.oneclick import FrameIndex
 from latte.tracking.associate import associate
 from latte.tracking.config import DEFAULT_TRACKING, TrackingConfig
-from latte.tracking.kalman import BoxTrack
+from latte.tracking.kalman import BoxTrack, align_yaw
 from latte.tracking.refit import points_in, refit
+from latte.tracking.register import register
 
 
 @dataclass
@@ -37,6 +38,7 @@ class PropagationResult:
 
     boxes: list[BoxAnnotation]
     refound: int = 0
+    registered: int = 0  # of the re-found, those followed by their own points
     predicted: int = 0
     associated: int = 0
     merged: int = 0  # predictions that met a box of another track there (the same object): no second box
@@ -78,6 +80,7 @@ def propagate(
     existing: list[BoxAnnotation],
     config: TrackingConfig = DEFAULT_TRACKING,
     world: bool = False,
+    shapes: dict[int, tuple[Box3D, np.ndarray]] | None = None,
 ) -> PropagationResult:
     """Carry tracks into the target frame.
 
@@ -85,6 +88,10 @@ def propagate(
     target frame's LiDAR frame).  ``existing``: boxes already in the target frame.  ``world``:
     the histories were moved through the frames' poses (ego motion compensated), so a track's
     velocity is its own: a moving person or cyclist heads where it goes (``motion_heading``).
+    ``shapes``: track id -> (its latest box, the (K, 3) points that box held), both in the target
+    frame's coordinates where they were: such a track is followed by registering its points
+    (:mod:`latte.tracking.register`: the box keeps its size, its place on its points and its
+    direction), and re-fitted only where they do not find their place.
     """
     predictions = {tid: (ann, build_track(history, config)) for tid, (ann, history) in tracks.items()}
     predicted = {tid: track.predict(target_time) for tid, (_, track) in predictions.items()}
@@ -116,8 +123,31 @@ def propagate(
         # car's neighbours in the row): overlapping predictions (two cars passing) share theirs.
         others = [predicted[o] for o in order if o != tid and o not in done
                   and bev_iou(predicted[o], predicted[tid]) == 0.0]
-        fitted = refit(index, predicted[tid], ann.label, config, reach, held + others)
+        small = max(ann.box.size[:2]) < config.small_object
+        shape = shapes.get(tid) if shapes is not None else None
+        registered = fitted = None
+        if shape is not None:  # follow its points from the prediction
+            registered = register(shape[1], shape[0], predicted[tid], index, held + others, turns=not small,
+                                  config=config.register)
+            if reach is not None and registered is not None and not registered.plainly_there(config.register):
+                registered = None  # without a velocity: it stands only where the object plainly is
+        if registered is None:
+            fitted = refit(index, predicted[tid], ann.label, config, reach, held + others)
+            if fitted is not None and shape is not None:  # found: its points say where its box sits
+                start = Box3D(fitted.center, predicted[tid].size, align_yaw(fitted.yaw, predicted[tid].yaw))
+                registered = register(shape[1], shape[0], start, index, held + others, turns=not small,
+                                      config=config.register)
         done.add(tid)
+        if registered is not None:
+            track.update(registered.box)
+            box = registered.box
+            if world and ann.label in config.motion_heading and not ann.verified:
+                box = Box3D(box.center, box.size, _heading_from_motion(track, history, box.yaw, config))
+            held.append(Box3D(box.center, tuple(s + 0.2 for s in box.size), box.yaw))
+            result.refound += 1
+            result.registered += 1
+            result.boxes.append(_tracked(tid, ann, box, False))
+            continue
         if fitted is not None:
             held.append(Box3D(fitted.center, tuple(s + 0.2 for s in fitted.size), fitted.yaw))
         if fitted is None and points_in(index, predicted[tid], config.hidden_margin) < config.hidden_points:
@@ -138,8 +168,11 @@ def propagate(
             # shrunk to the points seen); position and heading follow the fit.
             box, is_predicted = Box3D(corrected.center, ann.box.size, yaw), False
             result.refound += 1
-        result.boxes.append(BoxAnnotation(
-            id=f"t{tid}-{uuid.uuid4().hex[:8]}", box=box, label=ann.label, track_id=tid, source="tracked",
-            verified=False, attributes={"predicted": is_predicted},
-        ))
+        result.boxes.append(_tracked(tid, ann, box, is_predicted))
     return result
+
+
+def _tracked(tid: int, ann: BoxAnnotation, box: Box3D, predicted: bool) -> BoxAnnotation:
+    """Track ``tid``'s box in the target frame: machine-made, unverified, of the track's class."""
+    return BoxAnnotation(id=f"t{tid}-{uuid.uuid4().hex[:8]}", box=box, label=ann.label, track_id=tid,
+                         source="tracked", verified=False, attributes={"predicted": predicted})

@@ -19,6 +19,7 @@ from latte.tracking.ego import transform_box
 from latte.tracking.poses import SequencePoses, ego_poses
 from latte.tracking.propagate import PropagationResult, build_track, propagate
 from latte.tracking.refit import points_in
+from latte.tracking.register import object_points
 
 
 def propagate_frames(
@@ -72,10 +73,13 @@ def propagate_frames(
     # Tracks of the earlier frames with no box in from_frame (hidden there, or deleted): their
     # latest box, its frame and their history; newest frames first.
     earlier: dict[int, tuple[BoxAnnotation, FrameRef, list]] = {}
+    anchors: dict[int, tuple[BoxAnnotation, FrameRef]] = {}  # each track's newest verified box, its frame
     for j, ref in enumerate(refs):
         for b in store.load(seq.id, ref.frame_id).boxes:
             if b.track_id is None or (track_ids is not None and b.track_id not in track_ids):
                 continue
+            if b.verified:
+                anchors.setdefault(b.track_id, (b, ref))
             time = step * ref.index * config.frame_period
             if b.track_id in tracks:
                 if j < config.history_frames and not b.attributes.get("predicted"):
@@ -99,8 +103,11 @@ def propagate_frames(
         if not history:
             history.append((step * src.index * config.frame_period, seen_from_dst(ann.box, src)))
     existing = list(store.load(seq.id, dst.frame_id).boxes)
+    shapes = _shapes(tracks, anchors, {b.id for b in source_boxes}, src, index_of,
+                     lambda ref: np.eye(4) if poses is None else np.linalg.inv(poses[dst.index]) @ poses[ref.index],
+                     config)
     result = propagate(tracks, step * dst.index * config.frame_period, index_of(dst), existing, config,
-                       world=poses_by_index is not None)
+                       world=poses_by_index is not None, shapes=shapes)
     result.source_track_ids = given
     result.base = existing
     if propose is not None:
@@ -114,6 +121,27 @@ def propagate_frames(
         result.notes.append("no poses for these frames yet (no OXTS; odometry not computed): the ego motion "
                             "is not compensated")
     return result
+
+
+def _shapes(tracks, anchors: dict[int, tuple[BoxAnnotation, FrameRef]], source_ids: set[str], src: FrameRef,
+            index_of: Callable[[FrameRef], FrameIndex], to_dst: Callable[[FrameRef], np.ndarray],
+            config: TrackingConfig) -> dict[int, tuple]:
+    """What each track is followed by (see :func:`latte.tracking.propagate.propagate`): a box and the
+    points it holds in its frame, both moved to the target frame (``to_dst(frame)``: 4 x 4).  The
+    track's newest verified box (``anchors``) where its box in ``src`` is only tracked from it: its
+    points, registered afresh each frame, keep the annotator's placement with no drift piling up
+    frame on frame; else its box in ``src`` (``source_ids``), re-found there (not predicted)."""
+    out = {}
+    for tid, (ann, _) in tracks.items():
+        if ann.id not in source_ids or ann.attributes.get("predicted") and tid not in anchors:
+            continue
+        box, ref = ann, src
+        if not ann.verified and ann.source == "tracked" and tid in anchors:
+            box, ref = anchors[tid]
+        xyz = object_points(index_of(ref), box.box, config.register)
+        move = to_dst(ref)
+        out[tid] = (transform_box(box.box, move), xyz @ move[:3, :3].T + move[:3, 3])
+    return out
 
 
 def _add_newcomers(result: PropagationResult, proposals: list[Proposal], store: AnnotationStore,

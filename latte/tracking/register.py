@@ -1,0 +1,146 @@
+"""Following a tracked object by its own points: the points its box held in the frame before,
+registered onto the next frame's points, move its box there.
+
+A re-fit places a box anew on each frame's points, as a one-click does: where a face is hidden or
+the points are sparse, it slides and turns from frame to frame, and a box's heading read off the
+points is known only modulo 180 degrees.  Registration keeps the box where it sat on its points:
+the annotator's placement, the extent of its hidden faces, its size and the direction it faces all
+carry over, and only the object's motion is measured.  The motion is planar (x, y, heading; the
+height follows the points), found by ICP (point to point, trimmed, the correspondences' search
+radius shrinking) from the track's prediction; it stands only where most of the object's points
+find their place again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from latte.geometry import Box3D, wrap_angle
+from latte.oneclick import FrameIndex
+from latte.oneclick.boxquery import outside
+
+
+@dataclass(frozen=True)
+class RegisterConfig:
+    """The registration's search and what it must find."""
+
+    shape_margin: float = 0.1  # m: the object's points are those in its box grown by this
+    low_cut: float = 0.2  # m above the box's bottom: lower points (ground residue, kerbs) take no part
+    max_shape_points: int = 400  # the object's points, evenly thinned to at most this many
+    gate: float = 0.8  # m: the next frame's points in the prediction grown by this take part
+    start_radius: float = 0.8  # m: correspondences are looked for this far at first...
+    end_radius: float = 0.2  # ...shrinking to this
+    shrink: float = 0.7
+    iterations: int = 20
+    z_weight: float = 0.5  # heights count this much in finding correspondences (rings hit other heights)
+    max_turn: float = 0.2  # rad a frame: a larger turn is no rigid object's
+    max_climb: float = 0.3  # m a frame
+    min_shape_points: int = 10  # fewer of the object's points and it is not registered
+    inlier_radius: float = 0.2  # m: a point has found its place within this...
+    min_inliers: float = 0.5  # ...and this share of them must have
+    # A track without a velocity (seen once, or not for a while) is predicted where it was: registered from
+    # there, it stands where this share of its points found their place; else it is searched for (a re-fit
+    # over its reach) and registered from where that found it.
+    still_inliers: float = 0.8
+    beside_points: int = 2  # ...and at most this many of the frame's points (or this share of those the
+    beside_share: float = 0.03  # box holds) lie within gate of its box outside it
+
+
+@dataclass(frozen=True)
+class Registration:
+    """Where the object's box went, and how well its points found their place."""
+
+    box: Box3D
+    inliers: float  # share of the object's points that found their place
+    held: int  # the frame's points the box holds (grown by inlier_radius)
+    beside: int  # the frame's points within gate of the box but not in it: something else, or more of it
+
+    def plainly_there(self, config: RegisterConfig) -> bool:
+        """Whether the object plainly is where its box went: its points found their place, and no
+        more of the frame's points lie beside the box (an object that moved along a face of its own,
+        seen from where it was, finds its place as well: only the points it moved onto tell)."""
+        return self.inliers >= config.still_inliers and self.beside <= max(
+            config.beside_points, config.beside_share * self.held)
+
+
+def object_points(index: FrameIndex, box: Box3D, config: RegisterConfig) -> np.ndarray:
+    """The (K, 3) non-ground points of ``index`` in ``box`` (grown by ``shape_margin``), those within
+    ``low_cut`` of its bottom aside, evenly thinned to ``max_shape_points``."""
+    xyz = index.object_xyz[index.in_box(box, config.shape_margin)]
+    xyz = xyz[xyz[:, 2] >= box.center[2] - box.size[2] / 2 + config.low_cut]
+    return xyz[:: max(1, -(-len(xyz) // config.max_shape_points))]
+
+
+def _rotation(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex,
+             taken: list[Box3D] | None = None, turns: bool = True,
+             config: RegisterConfig = RegisterConfig()) -> Registration | None:
+    """Register the object's (K, 3) ``shape`` points, which its box ``last`` held (both in this
+    frame's coordinates, where they were), onto ``index``'s points near ``predicted``, starting from
+    the motion ``last`` -> ``predicted``; None where they do not find their place.  ``taken``: other
+    tracks' boxes here, whose points are not this object's.  ``turns``: False for an object whose
+    points say nothing of its heading (a walker): only its place is measured."""
+    if len(shape) < config.min_shape_points:
+        return None
+    region = Box3D(predicted.center, tuple(s + 2 * config.gate for s in predicted.size[:2]) + (
+        predicted.size[2] + 2 * config.gate,), predicted.yaw)
+    target = index.object_xyz[index.in_box(region)]
+    bottom = predicted.center[2] - predicted.size[2] / 2 + config.low_cut - config.max_climb
+    target = target[target[:, 2] >= bottom]
+    if taken:
+        target = target[outside(target, taken)]
+    if len(target) < config.min_shape_points:
+        return None
+    weight = np.array([1.0, 1.0, config.z_weight])
+    tree = cKDTree(target * weight)
+    # The motion is kept as a turn about the last box's centre, then a shift.
+    pivot = np.asarray(last.center)
+    local = shape - pivot
+    angle = wrap_angle(predicted.yaw - last.yaw) if turns else 0.0
+    shift = np.asarray(predicted.center) - pivot
+    radius = config.start_radius
+    for _ in range(config.iterations):
+        moved = np.column_stack([local[:, :2] @ _rotation(angle).T, local[:, 2]]) + pivot + shift
+        dist, j = tree.query(moved * weight, distance_upper_bound=radius)
+        ok = np.isfinite(dist)
+        if np.count_nonzero(ok) < config.min_shape_points:
+            return None
+        a, b = moved[ok], target[j[ok]]
+        ca, cb = a[:, :2].mean(axis=0), b[:, :2].mean(axis=0)
+        turn = 0.0
+        if turns:
+            h = (a[:, :2] - ca).T @ (b[:, :2] - cb)
+            turn = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+        # Turn about the matched points' centre, then move them onto theirs.
+        step = cb - _rotation(turn) @ ca
+        new_xy = _rotation(turn) @ (pivot[:2] + shift[:2]) + step
+        climb = float(np.median(b[:, 2] - a[:, 2]))
+        moved_by = float(np.hypot(*(new_xy - pivot[:2] - shift[:2])))
+        angle = wrap_angle(angle + turn)
+        shift = np.array([new_xy[0] - pivot[0], new_xy[1] - pivot[1], shift[2] + climb])
+        if moved_by < 0.005 and abs(turn) < 0.001 and abs(climb) < 0.005 and radius <= config.end_radius:
+            break
+        radius = max(config.end_radius, radius * config.shrink)
+    if abs(wrap_angle(angle)) > config.max_turn or abs(shift[2]) > config.max_climb:
+        return None
+    moved = np.column_stack([local[:, :2] @ _rotation(angle).T, local[:, 2]]) + pivot + shift
+    dist, _ = tree.query(moved * weight, distance_upper_bound=config.inlier_radius)
+    found = float(np.mean(np.isfinite(dist)))
+    if found < config.min_inliers:
+        return None
+    centre = pivot + shift
+    box = Box3D(tuple(float(v) for v in centre), last.size, wrap_angle(last.yaw + angle))
+    local_target = box.to_local(target)
+    half = np.asarray(box.size) / 2
+    held = np.all(np.abs(local_target) <= half + config.inlier_radius, axis=1)
+    near = np.all(np.abs(local_target[:, :2]) <= half[:2] + config.gate, axis=1) & (
+        np.abs(local_target[:, 2]) <= half[2])
+    return Registration(box, found, int(np.count_nonzero(held)), int(np.count_nonzero(near & ~held)))
