@@ -265,7 +265,8 @@ def main() -> None:
     truth = interpolated(reference_frames(RAW_REFERENCE / f"{SEQUENCE}.json"), refs[:21], poses)
     scopes = {r.frame_id: _in_scope(load_calibration(r)) for r in refs[:21]}
     print(f"real drive {SEQUENCE}: reference boxes hand-checked in frames 0, 10, 20, interpolated between")
-    print(f"1. as an annotator works: frame 0 proposed and corrected, then N {args.steps} times (proposing new objects)")
+    print(f"1. as an annotator works: frame 0 proposed and corrected, then N {args.steps} times "
+          "(proposing new objects)")
     tried = as_tried(dataset, seq, refs, truth, frames_of, poses, scopes, args.steps)
     print(f"  frames 1-{args.steps}: {tried.line()}   target <= 5 %, 0 deleted back, 0 duplicates")
     figure("as_tried_fix_share", round(100 * tried.fixes / max(tried.objects, 1), 1), "%", 5)
