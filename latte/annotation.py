@@ -192,3 +192,13 @@ def find_duplicate(existing: list[BoxAnnotation], box: Box3D, min_iou: float = 0
     best = max(existing, key=lambda b: bev_iou(b.box, box), default=None)
     return best if best is not None and bev_iou(best.box, box) > min_iou else None
 
+
+_USER = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 ._@+-]{0,62}[A-Za-z0-9._-]?$")
+
+
+def check_user(name: str) -> str:
+    """An annotator's name: 1-64 letters, digits, spaces and ``._@+-``, starting with a letter or digit."""
+    if not isinstance(name, str) or not _USER.match(name) or name != name.strip():
+        raise ValidationError(f"an annotator's name is 1-64 letters, digits, spaces and ._@+- "
+                              f"(starting with a letter or digit), got {name!r:.80}")
+    return name

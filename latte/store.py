@@ -3,7 +3,7 @@
 Layout under the annotations folder (never inside the data folder, so read-only
 datasets work)::
 
-    <sequence id>/<frame id>.json            {sequence, frame, revision, boxes}
+    <sequence id>/<frame id>.json            {sequence, frame, revision, boxes, dontcare, deleted}
     <sequence id>/history/<frame id>.jsonl   every saved revision, appended
     <sequence id>/tracks.json                {next}: the sequence's next unused track id
     <sequence id>/revisions.log              "<frame> <revision>" per save, appended: the saved
@@ -36,8 +36,9 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
+from latte.annotation import BoxAnnotation, ValidationError, check_user, parse_boxes, parse_regions
 from latte.atomic import atomic_write
+from latte.deleted import remember
 
 _SAFE = re.compile(r"^[A-Za-z0-9_.-]+$")
 
@@ -81,6 +82,7 @@ class FrameAnnotation:
     revision: int
     boxes: tuple[BoxAnnotation, ...]
     dontcare: tuple[tuple[float, float, float, float], ...] = ()
+    deleted: tuple[BoxAnnotation, ...] = ()  # boxes deleted from the frame, remembered (latte.deleted)
 
     def to_json(self) -> dict:
         return {
@@ -89,6 +91,7 @@ class FrameAnnotation:
             "revision": self.revision,
             "boxes": [b.to_json() for b in self.boxes],
             "dontcare": [list(r) for r in self.dontcare],
+            "deleted": [b.to_json() for b in self.deleted],
         }
 
 
@@ -96,17 +99,6 @@ def _check_id(value: str, what: str) -> str:
     if not isinstance(value, str) or not _SAFE.match(value) or value in (".", ".."):
         raise StoreError(f"{what} id {value!r} is not a safe name")
     return value
-
-
-_USER = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 ._@+-]{0,62}[A-Za-z0-9._-]?$")
-
-
-def check_user(name: str) -> str:
-    """An annotator's name: 1-64 letters, digits, spaces and ``._@+-``, starting with a letter or digit."""
-    if not isinstance(name, str) or not _USER.match(name) or name != name.strip():
-        raise ValidationError(f"an annotator's name is 1-64 letters, digits, spaces and ._@+- "
-                              f"(starting with a letter or digit), got {name!r:.80}")
-    return name
 
 
 def merge_boxes(base: list[BoxAnnotation], ours: list[BoxAnnotation],
@@ -161,12 +153,13 @@ class AnnotationStore:
                 raise ValidationError(f"it names {data.get('sequence')}/{data.get('frame')}")
             boxes = parse_boxes(data.get("boxes"))
             dontcare = parse_regions(data.get("dontcare", []))
+            deleted = parse_boxes(data.get("deleted", []))
         except (ValueError, ValidationError) as exc:
             raise CorruptAnnotationError(
                 f"annotation file {path} is corrupt ({exc}); it was left untouched: "
                 "restore it from its history file or move it away"
             ) from None
-        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes), tuple(dontcare)), data
+        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes), tuple(dontcare), tuple(deleted)), data
 
     def load(self, sequence: str, frame: str) -> FrameAnnotation:
         """Return the frame's current annotation (revision 0 and no boxes when none is saved)."""
@@ -222,7 +215,8 @@ class AnnotationStore:
         """Write the revision after ``current`` (its file's record ``previous``); the lock is held."""
         sequence, frame = current.sequence, current.frame
         regions = current.dontcare if dontcare is None else tuple(tuple(r) for r in dontcare)
-        new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes), regions)
+        new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes), regions,
+                              remember(current.boxes, current.deleted, boxes))
         record = dict(new.to_json(), saved_at=time.time(), user=user)
         history = self._history_path(sequence, frame)
         history.parent.mkdir(parents=True, exist_ok=True)  # the sequence's folder with it

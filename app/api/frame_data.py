@@ -20,6 +20,7 @@ from latte.annotation import (
 )
 from latte.calibration import NEAR_PLANE
 from latte.dataset import load_calibration
+from latte.deleted import at_deleted
 from latte.exchange import reference_boxes
 from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
@@ -27,7 +28,13 @@ from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
 from latte.placement import place_box, refused_click_offer
 from latte.proposals import propose
 from latte.provenance import DUPLICATE_IOU, PROPOSAL_OVERLAP, known_vehicles
-from latte.tracking.sequence import NothingToTrack, check_something_to_track, propagate_frames, track_through
+from latte.tracking.sequence import (
+    NothingToTrack,
+    check_something_to_track,
+    deleted_at,
+    propagate_frames,
+    track_through,
+)
 
 bp = Blueprint("frame_data", __name__, url_prefix="/api/frames/<seq>/<frame>")
 IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
@@ -189,24 +196,30 @@ def reference(seq: str, frame: str):
 @bp.post("/propose")
 @bp.post("/autolabel")  # the route's first name, kept for clients written against it
 def propose_all(seq: str, frame: str):
-    """``{boxes?}`` -> ``{boxes, camera}``: a proposed box for every object of the frame, not saved.
+    """``{boxes?}`` -> ``{boxes, camera, deleted_places}``: a proposed box for every object of the frame, not saved.
 
     Each has a ``label``, source "auto", unverified, and ``attributes.score`` in [0, 1] (how sure
     the tool is that this is that class of object) and ``attributes.proposal`` ("masks": a camera
     instance, "shape": a group of points shaped like the class).  ``boxes``: the frame's boxes as
-    the page has them; proposals overlapping one of them are left out.  ``camera``: whether masks
-    took part.
+    the page has them; proposals overlapping one of them are left out, and so are those where the
+    annotator deleted a box (in this frame, or through the poses in another frame of the recording:
+    :mod:`latte.deleted`), counted in ``deleted_places``.  ``camera``: whether masks took part.
     """
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     existing = parse_boxes(json_object().get("boxes", []) if request.get_data(cache=True) else [])
     prepared = state.frames.get(ref).frame
     fusion = frame_fusion_or_none(seq, frame)
-    boxes = []
+    sequence = state.dataset.sequence(seq)
+    deleted = deleted_at(state.store, sequence, ref.frame_id, _poses_or_start(sequence) if sequence.is_sequence
+                         else None)
+    boxes, refused = [], 0
     for p in propose(prepared.index, fusion, state.settings_of(seq).proposals):
-        if find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
+        if at_deleted(p.box, deleted) is not None:
+            refused += 1
+        elif find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
             boxes.append(_new_box(seq, p.box, p.label, "auto", {"score": round(p.score, 3), "proposal": p.source}))
-    return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None})
+    return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None, "deleted_places": refused})
 
 
 def _tracked_recording(sequence) -> None:

@@ -10,6 +10,7 @@ import numpy as np
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset, FrameRef
+from latte.deleted import at_deleted, deleted_here, recording_memory
 from latte.geometry import bev_overlap
 from latte.oneclick import FrameIndex
 from latte.proposals import Proposal
@@ -49,6 +50,9 @@ def propagate_frames(
         raise ValueError(f"{seq.id} is a set of unrelated frames, not a sequence: nothing is tracked between them")
     src, dst = seq.frame(from_frame), seq.frame(to_frame)
     source = store.load(seq.id, src.frame_id)
+    memory = recording_memory(store, seq.id)
+    deleted_in_dst = {b.track_id for b in memory.get(dst.frame_id, ()) if b.track_id is not None}
+    sequence_poses = poses
     untracked = [b for b in source.boxes if b.track_id is None]
     given = dict(zip((b.id for b in untracked), store.allocate_track_ids(seq.id, len(untracked)), strict=True))
     source_boxes = [replace(b, track_id=given[b.id]) if b.id in given else b for b in source.boxes]
@@ -96,13 +100,17 @@ def propagate_frames(
                 history.append((step * ref.index * config.frame_period, seen_from_dst(ann.box, ref)))
             there = transform_box(build_track(history, config).predict(step * src.index * config.frame_period),
                                   to_src)
-            if points_in(src_index, there, config.hidden_margin) < config.hidden_points:
+            if points_in(src_index, there, config.hidden_margin) < config.hidden_points and not any(
+                    b.track_id == tid for b in source.deleted):  # deleted there, not hidden
                 tracks[tid] = (ann, history)
     # A track whose only boxes were predictions still starts from its latest one.
     for ann, history in tracks.values():
         if not history:
             history.append((step * src.index * config.frame_period, seen_from_dst(ann.box, src)))
     existing = list(store.load(seq.id, dst.frame_id).boxes)
+    dropped = sorted(set(tracks) & deleted_in_dst)  # the annotator deleted their boxes there: they stay deleted
+    for tid in dropped:
+        del tracks[tid]
     shapes = _shapes(tracks, anchors, {b.id for b in source_boxes}, src, index_of,
                      lambda ref: np.eye(4) if poses is None else np.linalg.inv(poses[dst.index]) @ poses[ref.index],
                      config)
@@ -110,8 +118,12 @@ def propagate_frames(
                        world=poses_by_index is not None, shapes=shapes)
     result.source_track_ids = given
     result.base = existing
+    if dropped:
+        result.notes.append(f"track(s) {', '.join(map(str, dropped))} were deleted in {dst.frame_id}: "
+                            "not carried there")
     if propose is not None:
-        _add_newcomers(result, propose(dst), store, seq.id, config)
+        deleted = deleted_at(store, seq, dst.frame_id, sequence_poses)
+        _add_newcomers(result, propose(dst), store, seq.id, config, deleted)
     for box_id, track_id in given.items():
         result.notes.append(f"box {box_id} of {src.frame_id} had no track id: tracked as {track_id}")
     if gap and poses is None:
@@ -144,12 +156,39 @@ def _shapes(tracks, anchors: dict[int, tuple[BoxAnnotation, FrameRef]], source_i
     return out
 
 
+def deleted_at(store: AnnotationStore, seq, frame_id: str, poses: SequencePoses | None = None
+               ) -> list[BoxAnnotation]:
+    """The boxes deleted at ``frame_id`` of the recording ``seq``, in that frame's coordinates
+    (:func:`latte.deleted.deleted_here`): its own, and in a sequence those of its other frames moved
+    through ``poses`` (else its OXTS) where they are known."""
+    memory = recording_memory(store, seq.id)
+    if not memory:
+        return []
+    world = _world_poses(seq, sorted(set(memory) | {frame_id}), poses) if seq.is_sequence else None
+    return deleted_here(memory, frame_id, world)
+
+
+def _world_poses(seq, frame_ids: list[str], poses: SequencePoses | None) -> dict[str, np.ndarray] | None:
+    """``T_world_velo`` of ``frame_ids``: the sequence's ``poses`` where they have them all, else its OXTS;
+    None where neither knows them."""
+    if poses is not None and not poses.missing(frame_ids):
+        return {f: poses.poses[f] for f in frame_ids}
+    refs = [seq.frame(f) for f in frame_ids]
+    by_index = ego_poses(seq, refs)
+    return None if by_index is None else {r.frame_id: by_index[r.index] for r in refs}
+
+
 def _add_newcomers(result: PropagationResult, proposals: list[Proposal], store: AnnotationStore,
-                   sequence_id: str, config: TrackingConfig) -> None:
-    """Add the proposals of objects no box of ``result`` covers (best score first), each a new track."""
+                   sequence_id: str, config: TrackingConfig, deleted: list[BoxAnnotation]) -> None:
+    """Add the proposals of objects no box of ``result`` covers (best score first), each a new track;
+    none where the annotator deleted a box (``deleted``, in this frame's coordinates)."""
     fresh = []
+    refused = 0
     for p in proposals:
         if p.score < config.new_object_score or p.points < config.new_object_points:
+            continue
+        if at_deleted(p.box, deleted) is not None:
+            refused += 1
             continue
         boxes = [b.box for b in result.boxes] + fresh
         if any(bev_overlap(b, p.box) > config.new_object_overlap
@@ -163,6 +202,8 @@ def _add_newcomers(result: PropagationResult, proposals: list[Proposal], store: 
             verified=False, attributes={"new": True, "score": round(p.score, 3), "proposal": p.source}))
     if fresh:
         result.notes.append(f"{len(fresh)} new object(s) proposed where no track was")
+    if refused:
+        result.notes.append(f"{refused} proposal(s) left out: a box was deleted there")
 
 
 @dataclass

@@ -75,14 +75,17 @@ export class OneClickController {
     const { editor, status } = this;
     if (this.proposing || !editor.frame) return;
     this.proposing = true;
-    status('Proposing boxes for the whole frame…', 'info', 0);
     try {
+      // Saved first: what was deleted here is remembered by the server and not proposed again.
+      if (editor.dirty && !(await editor.save())) return;
+      status('Proposing boxes for the whole frame…', 'info', 0);
       const result = await this.api.propose(editor.seq, editor.frame, editor.boxes);
       if (result.boxes.length) {
         editor.execute(new SetBoxesCommand(editor, [...editor.boxes, ...result.boxes], 'Propose all'));
       }
       const unsure = result.boxes.filter((b) => b.attributes.score < editor.sureScore).length;
-      status(`${result.boxes.length} box(es) proposed${unsure ? `, ${unsure} unsure (dim)` : ''}`
+      const kept = result.deleted_places ? `, ${result.deleted_places} left out where boxes were deleted` : '';
+      status(`${result.boxes.length} box(es) proposed${unsure ? `, ${unsure} unsure (dim)` : ''}${kept}`
         + `${result.camera ? ', with the camera\'s masks' : ', from the points alone'}: check them (Ctrl+Z takes them back).`,
       'info', 8000);
     } catch (error) {
