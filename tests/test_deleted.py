@@ -156,3 +156,32 @@ def test_propose_keeps_off_what_the_annotator_deleted_in_the_frame(client):
     assert len(again["boxes"]) == len(boxes) - again["deleted_places"]
     client.put(f"{base}/annotation", json={"revision": saved["revision"], "boxes": boxes})  # undone
     assert client.post(f"{base}/propose", json={}).get_json()["deleted_places"] == 0
+
+
+def test_a_tracked_box_on_one_of_the_frame_s_own_boxes_merges_with_it():
+    from latte.tracking.config import DEFAULT_TRACKING
+    from latte.tracking.propagate import PropagationResult, _add
+
+    here = Box3D((10.3, -3.0, -0.9), (4.2, 1.8, 1.5), 0.0)  # where the track's box went in this frame
+    clicked = BoxAnnotation("c", CAR, "Car", track_id=7, source="oneclick")  # a one-click box there already
+    verified_track = BoxAnnotation("v", Box3D((9.0, -3.0, -0.9), (4.5, 1.9, 1.6), 0.0), "Van", track_id=3,
+                                   verified=True)
+    result = PropagationResult(boxes=[clicked])
+    _add(result, 1, {3}, 3, verified_track, Box3D(here.center, (4.5, 1.9, 1.6), 0.0), False, DEFAULT_TRACKING)
+    [merged] = result.boxes  # one box of the object: the clicked one's id, the track's id, size and class
+    assert (merged.id, merged.track_id, merged.label, merged.box.size) == ("c", 3, "Van", (4.5, 1.9, 1.6))
+    assert result.merged == 1 and "no second box" in result.notes[0]
+    # An unverified track meets it: the frame's own fit stays, with the track's id.
+    result = PropagationResult(boxes=[clicked])
+    _add(result, 1, {3}, 3, BoxAnnotation("t", here, "Car", track_id=3, source="tracked"), here, False,
+         DEFAULT_TRACKING)
+    assert [(b.id, b.track_id, b.box) for b in result.boxes] == [("c", 3, CAR)]
+    # A verified box there is the annotator's: kept to the bit, no second box.
+    mine = BoxAnnotation("m", CAR, "Car", track_id=7, verified=True)
+    result = PropagationResult(boxes=[mine])
+    _add(result, 1, {3}, 3, verified_track, here, False, DEFAULT_TRACKING)
+    assert result.boxes == [mine]
+    # Elsewhere, the track's box is added.
+    result = PropagationResult(boxes=[clicked])
+    _add(result, 1, {3}, 3, verified_track, Box3D((20.0, 4.0, -0.9), (4.5, 1.9, 1.6), 0.0), False, DEFAULT_TRACKING)
+    assert [b.track_id for b in result.boxes] == [7, 3]

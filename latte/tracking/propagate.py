@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import math
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from latte.annotation import BoxAnnotation
-from latte.geometry import Box3D, bev_iou
+from latte.geometry import Box3D, bev_iou, wrap_angle
 from latte.oneclick import FrameIndex
 from latte.tracking.associate import associate
 from latte.tracking.config import DEFAULT_TRACKING, TrackingConfig
@@ -81,6 +81,7 @@ def propagate(
     config: TrackingConfig = DEFAULT_TRACKING,
     world: bool = False,
     shapes: dict[int, tuple[Box3D, np.ndarray]] | None = None,
+    verified: dict[int, BoxAnnotation] | None = None,
 ) -> PropagationResult:
     """Carry tracks into the target frame.
 
@@ -91,7 +92,8 @@ def propagate(
     ``shapes``: track id -> (its latest box, the (K, 3) points that box held), both in the target
     frame's coordinates where they were: such a track is followed by registering its points
     (:mod:`latte.tracking.register`: the box keeps its size, its place on its points and its
-    direction), and re-fitted only where they do not find their place.
+    direction), and re-fitted only where they do not find their place.  ``verified``: track id -> the
+    verified box the track goes on from (its latest box where that is verified, by default).
     """
     predictions = {tid: (ann, build_track(history, config)) for tid, (ann, history) in tracks.items()}
     predicted = {tid: track.predict(target_time) for tid, (_, track) in predictions.items()}
@@ -99,6 +101,9 @@ def propagate(
     result = PropagationResult(boxes=matched.boxes, associated=matched.associated, merged=matched.merged,
                                notes=list(matched.notes))
     taken = matched.taken
+    if verified is None:
+        verified = {tid: ann for tid, (ann, _) in tracks.items() if ann.verified}
+    _follow_verified(result, verified, predicted)
     # Tracks with a velocity first (they know where to look), then by distance: two tracks never
     # take the same points.
     held: list[Box3D] = []
@@ -146,7 +151,7 @@ def propagate(
             held.append(Box3D(box.center, tuple(s + 0.2 for s in box.size), box.yaw))
             result.refound += 1
             result.registered += 1
-            result.boxes.append(_tracked(tid, ann, box, False))
+            _add(result, len(matched.boxes), set(tracks), tid, ann, box, False, config)
             continue
         if fitted is not None:
             held.append(Box3D(fitted.center, tuple(s + 0.2 for s in fitted.size), fitted.yaw))
@@ -168,8 +173,52 @@ def propagate(
             # shrunk to the points seen); position and heading follow the fit.
             box, is_predicted = Box3D(corrected.center, ann.box.size, yaw), False
             result.refound += 1
-        result.boxes.append(_tracked(tid, ann, box, is_predicted))
+        _add(result, len(matched.boxes), set(tracks), tid, ann, box, is_predicted, config)
     return result
+
+
+def _follow_verified(result: PropagationResult, verified: dict[int, BoxAnnotation],
+                     predicted: dict[int, Box3D]) -> None:
+    """The frame's machine-made, unverified boxes of tracks carried from a verified box take that
+    box's direction and size (tracked before the annotator turned or resized it there: they would
+    bring the old heading back in the next frames).  Their place stays."""
+    for k, b in enumerate(result.boxes):
+        ann = verified.get(b.track_id)
+        if ann is None or b.track_id not in predicted or b.verified or b.source not in ("tracked", "interpolated"):
+            continue
+        yaw = b.box.yaw
+        if abs(wrap_angle(yaw - predicted[b.track_id].yaw)) > math.pi / 2:
+            yaw = wrap_angle(yaw + math.pi)
+        if yaw == b.box.yaw and b.box.size == ann.box.size:
+            continue
+        result.boxes[k] = replace(b, box=Box3D(b.box.center, ann.box.size, yaw))
+        result.notes.append(f"box {b.id} of track {b.track_id} takes the direction and size of its verified box")
+
+
+def _add(result: PropagationResult, existing: int, carried: set[int], tid: int, ann: BoxAnnotation, box: Box3D,
+         predicted: bool, config: TrackingConfig) -> None:
+    """Add track ``tid``'s box to ``result``, or, where one of the frame's own boxes (its first
+    ``existing``, of no track carried here) lies on it, merge the two: never two boxes of one object.
+    A verified box there is the annotator's and stays as it is (the track stops there); an unverified
+    one takes the track's id, and the track's box where that was verified (the annotator's size and
+    place, moved here), else it keeps its own (fitted on these very points)."""
+    best, k = max(((bev_iou(result.boxes[k].box, box), k) for k in range(existing)
+                   if result.boxes[k].track_id not in carried), default=(0.0, -1))
+    if best < config.duplicate_iou:
+        result.boxes.append(_tracked(tid, ann, box, predicted))
+        return
+    mine = result.boxes[k]
+    result.merged += 1
+    if mine.verified:
+        result.notes.append(f"track {tid} met verified box {mine.id} in this frame: that box is kept as it is")
+        return
+    if ann.verified and not predicted:
+        result.boxes[k] = replace(mine, box=box, track_id=tid, label=ann.label, source="tracked",
+                                  attributes={"predicted": False})
+    else:
+        result.boxes[k] = replace(mine, track_id=tid)
+    result.notes.append(f"box {mine.id} is track {tid}'s object: it takes the track's id"
+                        f"{' and box' if ann.verified and not predicted else ''}, no second box")
 
 
 def _tracked(tid: int, ann: BoxAnnotation, box: Box3D, predicted: bool) -> BoxAnnotation:

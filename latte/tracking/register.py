@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from latte.geometry import Box3D, wrap_angle
+from latte.geometry import Box3D, footprints_apart, wrap_angle
 from latte.oneclick import FrameIndex
 from latte.oneclick.boxquery import outside
 
@@ -95,12 +95,13 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
     target = index.object_xyz[index.in_box(region)]
     bottom = predicted.center[2] - predicted.size[2] / 2 + config.low_cut - config.max_climb
     target = target[target[:, 2] >= bottom]
+    taken = [b for b in taken or () if not footprints_apart(b, region)]
     if taken:
         target = target[outside(target, taken)]
     if len(target) < config.min_shape_points:
         return None
     weight = np.array([1.0, 1.0, config.z_weight])
-    tree = cKDTree(target * weight)
+    tree = cKDTree(target * weight, balanced_tree=False, compact_nodes=False)  # quicker to build, as quick to ask
     # The motion is kept as a turn about the last box's centre, then a shift.
     pivot = np.asarray(last.center)
     local = shape - pivot
@@ -122,7 +123,7 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
         # Turn about the matched points' centre, then move them onto theirs.
         step = cb - _rotation(turn) @ ca
         new_xy = _rotation(turn) @ (pivot[:2] + shift[:2]) + step
-        climb = float(np.median(b[:, 2] - a[:, 2]))
+        climb = float(np.mean(b[:, 2] - a[:, 2]))
         moved_by = float(np.hypot(*(new_xy - pivot[:2] - shift[:2])))
         angle = wrap_angle(angle + turn)
         shift = np.array([new_xy[0] - pivot[0], new_xy[1] - pivot[1], shift[2] + climb])

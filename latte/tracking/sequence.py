@@ -114,8 +114,10 @@ def propagate_frames(
     shapes = _shapes(tracks, anchors, {b.id for b in source_boxes}, src, index_of,
                      lambda ref: np.eye(4) if poses is None else np.linalg.inv(poses[dst.index]) @ poses[ref.index],
                      config)
+    verified = {tid: ann if ann.verified else anchors[tid][0] for tid, (ann, _) in tracks.items()
+                if ann.verified or (ann.source == "tracked" and tid in anchors)}
     result = propagate(tracks, step * dst.index * config.frame_period, index_of(dst), existing, config,
-                       world=poses_by_index is not None, shapes=shapes)
+                       world=poses_by_index is not None, shapes=shapes, verified=verified)
     result.source_track_ids = given
     result.base = existing
     if dropped:
