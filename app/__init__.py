@@ -74,7 +74,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
     from app import access, errors, frames, jobs, state
-    from app.api import annotations, frame_data, fusion, page, sequences
+    from app.api import annotations, frame_data, fusion, page, sequences, tracks
     from app.api import jobs as job_routes
 
     cfg = app.config
@@ -102,6 +102,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     errors.init_app(app)
     access.init_app(app)
     app.register_blueprint(sequences.bp)
+    app.register_blueprint(tracks.bp)
     app.register_blueprint(frame_data.bp)
     app.register_blueprint(annotations.bp)
     app.register_blueprint(fusion.bp)

@@ -11,6 +11,7 @@ from latte.dataset import DatasetError, UnknownIdError
 from latte.exchange import ExchangeError
 from latte.oneclick import NoObjectError
 from latte.store import ConflictError, CorruptAnnotationError, UnknownRevisionError
+from latte.tracking.edits import TrackEditError
 from latte.tracking.sequence import NothingToTrack
 
 
@@ -31,6 +32,7 @@ STATUS: dict[type[Exception], tuple[int, str]] = {
     ConflictError: (409, "conflict"),
     NoObjectError: (422, "no_object"),
     NothingToTrack: (422, "nothing_to_track"),
+    TrackEditError: (422, "cannot_edit_track"),
     DatasetError: (422, "unreadable_frame"),
     CalibrationError: (422, "no_calibration"),
     CorruptAnnotationError: (500, "corrupt_annotation"),

@@ -72,6 +72,13 @@ def parse_angle(value: Any, name: str = "yaw") -> float:
     return out
 
 
+def parse_label(value: Any, name: str = "label") -> str | None:
+    """A class of the class table, or None (no class yet)."""
+    if value is not None and value not in CLASSES:
+        raise ValidationError(f"{name} {value!r:.40} is not one of {list(CLASSES)} or null")
+    return value
+
+
 def parse_track_id(value: Any, name: str = "track_id") -> int | None:
     """Validate a track id: null, or an integer from 0 to 2^53 - 1."""
     if value is not None and (isinstance(value, bool) or not isinstance(value, int)
@@ -106,9 +113,7 @@ class BoxAnnotation:
         box_id = data["id"]
         if not isinstance(box_id, str) or not _ID.match(box_id):
             raise ValidationError(f"box id must be 1-64 characters of A-Z a-z 0-9 _ . : -, got {box_id!r:.80}")
-        label = data.get("label")
-        if label is not None and label not in CLASSES:
-            raise ValidationError(f"label {label!r:.40} is not one of {list(CLASSES)} or null")
+        label = parse_label(data.get("label"))
         track_id = parse_track_id(data.get("track_id"))
         source = data.get("source", "manual")
         if source not in BOX_SOURCES:

@@ -13,7 +13,8 @@ from synthetic_data import SYN_SEQ
 
 FRAME = f"/api/frames/{SYN_SEQ}/0000000001"
 KEYS = ["revision", "boxes", "dontcare", "restore", "point", "label", "boxes", "center", "size", "yaw", "to_frame",
-        "frames", "backward", "track_ids", "track_id", "save", "box", "source", "propose_new", "id", "verified"]
+        "frames", "backward", "track_ids", "track_id", "save", "box", "source", "propose_new", "id", "verified",
+        "into", "skip", "skip_track_ids", "at_frame"]
 
 extreme = st.one_of(st.integers(min_value=-(10**30), max_value=10**30),
                     st.floats(allow_nan=False, allow_infinity=False),
@@ -52,12 +53,23 @@ BODIES = {
     "segmentation": st.fixed_dictionaries({}, optional={"source": scalars}),
     "interpolate": st.fixed_dictionaries({"track_id": st.integers(-1, 4) | scalars}, optional={"save": scalars}),
     "flip_track": st.fixed_dictionaries({"track_id": st.integers(-1, 4) | scalars, "from_frame": frames}),
+    "relabel": st.fixed_dictionaries({"track_id": st.integers(-1, 4) | scalars,
+                                      "label": st.sampled_from(["Car", "Van", None]) | scalars},
+                                     optional={"skip": frames}),
+    "merge": st.fixed_dictionaries({"track_id": st.integers(-1, 4) | scalars, "into": st.integers(-1, 4) | scalars},
+                                   optional={"skip": frames, "skip_track_ids": st.lists(st.integers(-1, 4)) | values}),
+    "split": st.fixed_dictionaries({"track_id": st.integers(-1, 4) | scalars, "at_frame": frames},
+                                   optional={"skip": frames}),
+    "restore_frames": st.fixed_dictionaries({"frames": st.dictionaries(frames, st.lists(revision, max_size=3)
+                                                                       | values, max_size=3) | values}),
 }
 ROUTES = [
     ("PUT", f"{FRAME}/annotation"), ("POST", f"{FRAME}/restore"), ("POST", f"{FRAME}/oneclick"),
     ("POST", f"{FRAME}/place"), ("POST", f"{FRAME}/propagate"), ("POST", f"{FRAME}/track_through"),
     ("POST", f"{FRAME}/label"), ("POST", f"{FRAME}/segmentation"), ("POST", f"/api/sequences/{SYN_SEQ}/interpolate"),
-    ("POST", f"/api/sequences/{SYN_SEQ}/flip_track"),
+    ("POST", f"/api/sequences/{SYN_SEQ}/flip_track"), ("POST", f"/api/sequences/{SYN_SEQ}/tracks/relabel"),
+    ("POST", f"/api/sequences/{SYN_SEQ}/tracks/merge"), ("POST", f"/api/sequences/{SYN_SEQ}/tracks/split"),
+    ("POST", f"/api/sequences/{SYN_SEQ}/restore_frames"),
 ]
 
 

@@ -7,18 +7,14 @@ import zipfile
 
 from flask import Blueprint, Response, jsonify, request
 
-from app.api.requests import json_object, request_user, require
 from app.errors import ApiError
 from app.state import get_state
-from latte.annotation import ValidationError, parse_track_id
 from latte.exchange import FORMATS, export_sequence
 from latte.labels.classes import CLASSES
 from latte.oneclick import SIZE_PRIORS
 from latte.oneclick.policy import PEOPLE, VEHICLE_CLASSES
 from latte.proposals.config import SURE_SCORE
 from latte.provenance import CLICK_REACH
-from latte.tracking.edits import flip_track_after
-from latte.tracking.interpolate import interpolate_track, save_interpolation
 
 bp = Blueprint("sequences", __name__, url_prefix="/api")
 
@@ -72,66 +68,6 @@ def review(seq: str):
     missing (between the track's first and last boxes), "." outside the track.  Saved boxes only."""
     state = get_state()
     return jsonify(state.review.overview(state.dataset.sequence(seq)))
-
-
-def _track_request(seq: str):
-    """The recording (a sequence: a frame set has no tracks, 422), the JSON body and its ``track_id``."""
-    sequence = get_state().dataset.sequence(seq)
-    if not sequence.is_sequence:
-        raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: it has no tracks")
-    data = json_object()
-    track = parse_track_id(require(data, "track_id"))
-    if track is None:
-        raise ValidationError("track_id must be an integer from 0 to 2^53 - 1, got null")
-    return sequence, data, track
-
-
-@bp.post("/sequences/<seq>/interpolate")
-def interpolate(seq: str):
-    """``{track_id, save?}`` -> ``{boxes: {frame_id: box}, keyframes, not_refitted, written}``.
-
-    Fills the frames between the track's keyframes (boxes made or verified by hand) along
-    its motion in the world frame, each re-fitted on its points keeping the size; source
-    "interpolated", unverified.  Nothing is saved unless ``save`` is true: then each box is
-    written into its frame as a new revision (``written``), never over a verified box.
-    """
-    state = get_state()
-    sequence, data, track = _track_request(seq)
-    save = data.get("save", False)
-    if not isinstance(save, bool):
-        raise ValidationError(f"save must be true or false, got {save!r:.20}")
-    poses = state.poses.ready(sequence)
-    if poses is None:
-        try:
-            answer = state.poses.get(sequence)
-        except RuntimeError as exc:
-            raise ApiError(422, "odometry_failed", str(exc)) from None
-        if isinstance(answer, tuple):
-            raise ApiError(503, "poses_computing", f"the sensor's poses are being computed ({answer[0]} of "
-                           f"{answer[1]} frames): interpolate again in a moment", retry_after=2)
-        poses = answer
-    try:
-        result = interpolate_track(state.dataset, state.store, lambda r: state.frames.get(r).frame.index, seq,
-                                   track, poses, state.settings_of(seq).tracking)
-    except ValueError as exc:
-        raise ApiError(422, "cannot_interpolate", str(exc)) from None
-    written = save_interpolation(state.store, seq, result, request_user()) if save else []
-    return jsonify({"boxes": {f: b.to_json() for f, b in result.boxes.items()}, "keyframes": result.keyframes,
-                    "not_refitted": result.not_refitted, "written": written})
-
-
-@bp.post("/sequences/<seq>/flip_track")
-def flip_track(seq: str):
-    """``{track_id, from_frame}`` -> ``{written}``: the track's unverified boxes in the frames after
-    ``from_frame`` turned 180 degrees (the page flipped its box there), each frame a new revision; a
-    verified box stays as it is."""
-    state = get_state()
-    sequence, data, track = _track_request(seq)
-    start = require(data, "from_frame")
-    if not isinstance(start, str):
-        raise ValidationError(f"from_frame must be a frame id string, got {start!r:.40}")
-    ref = state.dataset.frame(seq, start)
-    return jsonify({"written": flip_track_after(state.store, sequence, track, ref.frame_id, request_user())})
 
 
 @bp.get("/classes")

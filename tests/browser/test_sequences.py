@@ -159,8 +159,10 @@ def test_f_flips_the_selected_box_and_its_tracks_unverified_boxes_after_this_fra
     later = store.load(SEQ, "0000000001").boxes[0]
     assert abs(math.remainder(later.box.yaw - car["yaw"] - math.pi, 2 * math.pi)) < 1e-9
     assert store.load(SEQ, "0000000002").boxes[0].box.yaw == car["yaw"]  # verified: the annotator's
-    page.keyboard.press("Control+z")  # one undo step brings this frame's box back
+    page.keyboard.press("Control+z")  # one undo step brings this frame's box back, and frame 1's
     page.wait_for_function(f"Math.abs(window.latte.editor.boxes[0].yaw - {car['yaw']}) < 1e-9")
+    page.wait_for_function("document.querySelector('#status').textContent.includes('Undone')", timeout=30000)
+    assert abs(math.remainder(store.load(SEQ, "0000000001").boxes[0].box.yaw - car["yaw"], 2 * math.pi)) < 1e-9
     length = page.evaluate("window.latte.editor.boxes[0].size[0]")
     page.keyboard.press("Shift+R")
     assert abs(page.evaluate("window.latte.editor.boxes[0].size[0]") - (length - 0.05)) < 1e-9

@@ -103,13 +103,26 @@ export class Editor extends EventTarget {
   // off the way to the first render, the reference labels (a promise of their own).
   fetch(seq, frame) {
     const reference = this.api.reference(seq, frame).then((r) => r.boxes).catch(() => []);
-    const data = Promise.all([
-      this.api.points(seq, frame),
-      this.api.ground(seq, frame),
-      this.api.annotation(seq, frame),
-      this.api.calibration(seq, frame).catch(() => null),
-    ]);
+    const ahead = this.ahead && this.ahead.seq === seq && this.ahead.frame === frame ? this.ahead.sensor : null;
+    this.ahead = null;
+    // Asked for ahead and failed: asked again now, and this time a failure is reported.
+    const sensor = ahead ? ahead.then((got) => got ?? this.fetchSensor(seq, frame)) : this.fetchSensor(seq, frame);
+    const data = Promise.all([sensor, this.api.annotation(seq, frame)])
+      .then(([[points, ground, calibration], annotation]) => [points, ground, annotation, calibration]);
     return { data, reference };
+  }
+
+  // What a frame's scan gives, which no save changes: [points, ground, calibration].
+  fetchSensor(seq, frame) {
+    return Promise.all([this.api.points(seq, frame), this.api.ground(seq, frame),
+      this.api.calibration(seq, frame).catch(() => null)]);
+  }
+
+  // The next frame's points, ground and calibration, asked for while this one is looked at: N finds
+  // them here.  Its saved boxes are asked for when it opens (they may change meanwhile).
+  fetchAhead() {
+    const frame = this.neighbour(1);
+    this.ahead = frame ? { seq: this.seq, frame, sensor: this.fetchSensor(this.seq, frame).catch(() => null) } : null;
   }
 
   // The first frame, asked for before the page is built (its URL names it): its data is on the
@@ -161,6 +174,7 @@ export class Editor extends EventTarget {
     this.emit('boxesChanged');
     this.emit('selectionChanged');
     this.emit('dirtyChanged');
+    setTimeout(() => { if (this.seq === seq && this.frame === frame) this.fetchAhead(); }, 0);
     return true;
   }
 

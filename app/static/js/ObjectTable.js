@@ -1,4 +1,4 @@
-// The object table: id, track, label (editable), source, verified; a row selects its box.
+// The object table: id, track and label (editable), source, verified; a row selects its box.
 // "accept all" verifies every box of the frame in one undoable step; "unverified only" lists
 // the boxes still to check.
 
@@ -17,10 +17,12 @@ export function shortId(id) {
 }
 
 export class ObjectTable {
-  constructor(element, editor, viewer) {
+  // setTrackId(boxId, text) -> whether the typed track id was taken (TrackEditController's).
+  constructor(element, editor, viewer, setTrackId = () => false) {
     this.element = element;
     this.editor = editor;
     this.viewer = viewer;
+    this.setTrackId = setTrackId;
     this.filter = element.querySelector('.only-unverified');
     this.filter.addEventListener('change', () => {
       element.classList.toggle('only-unverified', this.filter.checked);
@@ -82,7 +84,19 @@ export class ObjectTable {
     verified.addEventListener('change', () => {
       this.editor.execute(new SetBoxCommand(this.editor, id, { verified: verified.checked }));
     });
-    for (const content of [shortId(id), '', label, '', verified]) {
+    const track = document.createElement('input');
+    track.className = 'track';
+    track.inputMode = 'numeric';
+    track.title = "the box's track id: type another to make it part of that track (empty: none)";
+    const commitTrack = () => {
+      if (!this.setTrackId(id, track.value)) track.value = this.editor.box(id)?.track_id ?? ''; // refused: the box's
+    };
+    track.addEventListener('change', commitTrack);
+    track.addEventListener('keydown', (event) => {
+      if (event.key === 'Enter') { event.preventDefault(); track.blur(); }
+      if (event.key === 'Escape') { track.value = this.editor.box(id)?.track_id ?? ''; track.blur(); }
+    });
+    for (const content of [shortId(id), track, label, '', verified]) {
       const td = document.createElement('td');
       td.append(content);
       tr.append(td);
@@ -100,8 +114,8 @@ export class ObjectTable {
 
   fill(tr, box) {
     const [, track, labelCell, source] = tr.cells;
-    track.textContent = box.track_id ?? '';
-    track.title = `track ${box.track_id ?? '(none)'}`;
+    const input = track.firstChild;
+    if (document.activeElement !== input) input.value = box.track_id ?? '';
     const label = labelCell.firstChild;
     if (label.value !== (box.label ?? '')) label.value = box.label ?? '';
     label.title = box.attributes?.proposal === 'size' ? 'proposed from the box size: check it' : '';

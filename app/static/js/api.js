@@ -109,9 +109,22 @@ export class Api {
     return this.send('POST', `/api/sequences/${encodeURIComponent(seq)}/interpolate`, { track_id: trackId, save });
   }
 
-  // {written: [frame]}: the track's unverified boxes after fromFrame turned 180 degrees (each frame saved).
+  // {written: [frame], revisions: {frame: [before, after]}}: the track's unverified boxes after fromFrame
+  // turned 180 degrees (each frame saved).
   flipTrack(seq, trackId, fromFrame) {
     return this.send('POST', `/api/sequences/${enc(seq)}/flip_track`, { track_id: trackId, from_frame: fromFrame });
+  }
+
+  // {written: {frame: [revision before, after]}, track_id}: a whole track edited ('relabel' {track_id, label},
+  // 'merge' {track_id, into}, 'split' {track_id, at_frame}), every saved frame but `skip` written.
+  editTrack(seq, op, body) {
+    return this.send('POST', `/api/sequences/${enc(seq)}/tracks/${enc(op)}`, body);
+  }
+
+  // {revisions: {frame: new revision}}: frames {frame: [revision now, revision to bring back]} restored
+  // as one (a ConflictError, nothing written, where one was saved since).
+  restoreFrames(seq, frames) {
+    return this.send('POST', `/api/sequences/${enc(seq)}/restore_frames`, { frames });
   }
 
   // {frames, unchanged, lost: {track: frame}, notes}: this frame's tracks carried through `count` frames,

@@ -8,9 +8,11 @@ import { CameraPanel } from './CameraPanel.js';
 import { ConflictBanner } from './ConflictBanner.js';
 import { OneClickController } from './controllers/OneClickController.js';
 import { ReviewController } from './controllers/ReviewController.js';
+import { TrackEditController } from './controllers/TrackEditController.js';
 import { TrackingController } from './controllers/TrackingController.js';
 import { DrawTool } from './DrawTool.js';
 import { Editor } from './Editor.js';
+import { FrameNavigator } from './controllers/FrameNavigator.js';
 import { FramePanel } from './FramePanel.js';
 import { HandleDrag } from './HandleDrag.js';
 import { HistoryDialog } from './HistoryDialog.js';
@@ -37,7 +39,8 @@ const statusLine = new StatusLine($('#status'));
 const status = (...args) => statusLine.show(...args);
 const viewer = new Viewer($('#viewer'));
 const help = new ShortcutHelp($('#help'));
-const table = new ObjectTable($('#objects'), editor, viewer);
+const trackEdits = new TrackEditController({ editor, api, status, element: $('#track-edit') });
+const table = new ObjectTable($('#objects'), editor, viewer, (id, text) => trackEdits.setTrackId(id, text));
 const reference = new ReferencePanel($('#objects'), editor, viewer);
 const camera = new CameraPanel($('#camera'), editor);
 const sideViews = new SideViews($('#sideviews'), editor, viewer);
@@ -45,7 +48,7 @@ const draw = new DrawTool(editor, viewer, $('#draw'), $('#draw-class'));
 sideViews.drawTool = draw;
 new BoxForm($('#boxform'), editor, $('.form-error')); // eslint-disable-line no-new
 new HandleDrag(viewer, editor); // eslint-disable-line no-new
-const frames = new FramePanel($('#frames'), editor, (seq, frame) => open(seq, frame));
+const frames = new FramePanel($('#frames'), editor, (seq, frame) => nav.open(seq, frame));
 const panel = new ReviewPanel($('#review'), editor, api, (frame, trackId) => review.openTrackBox(frame, trackId));
 const history = new HistoryDialog($('#history'), editor, api, status);
 new ConflictBanner($('#conflict'), editor, status); // eslint-disable-line no-new
@@ -55,31 +58,10 @@ const view = new ViewControls({ editor, viewer, api, status, colour: $('#colour'
 new PageChrome({ editor, viewer, draw, reference, status, timings }); // eslint-disable-line no-new
 const oneClick = new OneClickController({ editor, viewer, api, status, timings });
 const tracking = new TrackingController({ editor, api, status, proposeNew: $('#propose-new') });
-const review = new ReviewController({ editor, viewer, api, status, open: (seq, frame) => open(seq, frame), panel, table });
+const nav = new FrameNavigator({ editor, viewer, tracking, status, timings });
+const review = new ReviewController({ editor, viewer, api, status, open: (seq, frame) => nav.open(seq, frame),
+  panel, table });
 window.latte = { editor, viewer, sideViews, draw, review: panel, timings };
-
-async function open(seq, frame) {
-  try {
-    if (!(await editor.open(seq, frame))) return;
-    timings.frameLoaded = performance.now();
-    // The address names the frame: a reload comes back here, a link opens it.
-    window.history.replaceState(null, '', `?seq=${encodeURIComponent(seq)}&frame=${encodeURIComponent(frame)}`);
-    // The seed's behaviour: a frame with no boxes starts from the previous frame's, tracked.
-    const previous = editor.neighbour(-1);
-    if (editor.sequence.kind === 'sequence' && editor.boxes.length === 0 && editor.revision === 0 && previous
-        && editor.sequence.revisions[previous] > 0) {
-      await tracking.track();
-    }
-  } catch (error) {
-    status(`Could not open ${seq}/${frame}: ${error.message}`, 'error', 0);
-  }
-}
-
-async function go(step) {
-  const frame = editor.neighbour(step);
-  if (frame) await open(editor.seq, frame);
-  else status(step > 0 ? 'This is the last frame.' : 'This is the first frame.', 'warn');
-}
 
 async function save() {
   try {
@@ -113,8 +95,8 @@ new Keyboard({ // eslint-disable-line no-new
     flip: () => tracking.flip(),
     track: () => tracking.track(),
     interpolate: () => tracking.interpolate(),
-    next: () => go(1),
-    previous: () => go(-1),
+    next: () => nav.go(1),
+    previous: () => nav.go(-1),
     frameBox: () => editor.selected && viewer.frameBox(editor.selected),
     topView: () => viewer.topView(),
     toggleGround: () => view.toggleGround(),
@@ -132,8 +114,8 @@ const buttons = {
   '#frames .open-history': () => history.open(),
   '#track': () => tracking.track(),
   '#propose': () => oneClick.proposeAll(),
-  '#prev': () => go(-1),
-  '#next': () => go(1),
+  '#prev': () => nav.go(-1),
+  '#next': () => nav.go(1),
   '#undo': () => editor.undo(),
   '#redo': () => editor.redo(),
   '#help-button': () => help.toggle(true),
@@ -153,5 +135,5 @@ for (const [selector, run] of Object.entries(buttons)) $(selector).addEventListe
   draw.setClasses(editor.sizePriors);
   viewer.boxes.sureScore = editor.sureScore;
   frames.render();
-  await open(seq.id, frame);
+  await nav.open(seq.id, frame);
 })();

@@ -3,6 +3,7 @@
 
 import { SetBoxCommand } from '../commands/SetBoxCommand.js';
 import { SetBoxesCommand } from '../commands/SetBoxesCommand.js';
+import { TrackEditCommand } from '../commands/TrackEditCommand.js';
 import { shortId } from '../ObjectTable.js';
 
 const NOT_A_RECORDING = 'These are unrelated frames (a frame set, not a recording)';
@@ -13,6 +14,30 @@ export class TrackingController {
     Object.assign(this, { editor, api, status, proposeNew });
     proposeNew.checked = localStorage.getItem('latte.proposeNew') !== 'off';
     proposeNew.addEventListener('change', (e) => localStorage.setItem('latte.proposeNew', e.target.checked ? 'on' : 'off'));
+    editor.addEventListener('loading', (e) => this.trackAhead(e.detail));
+  }
+
+  // N into a frame nobody saved, from the saved frame shown: the page will track into it once it is
+  // open, so the server is asked now, while the frame's points load (saved first: 'loading' comes
+  // after the save).  track() takes the answer if the frame opens empty.
+  trackAhead({ seq, frame }) {
+    const { editor } = this;
+    const revisions = editor.sequence?.revisions ?? {};
+    this.early = null;
+    if (!this.inRecording || seq !== editor.seq || frame !== editor.neighbour(1) || (revisions[frame] ?? 0) > 0
+        || !(revisions[editor.frame] > 0)) return;
+    const answer = this.api.propagate(seq, editor.frame, frame, this.proposeNew.checked);
+    answer.catch(() => {}); // track() reports a failure; an answer not taken is no error
+    this.early = { seq, previous: editor.frame, frame, proposeNew: this.proposeNew.checked, answer };
+  }
+
+  propagate(previous) {
+    const { editor } = this;
+    const early = this.early;
+    this.early = null;
+    if (early && early.seq === editor.seq && early.previous === previous && early.frame === editor.frame
+        && early.proposeNew === this.proposeNew.checked) return early.answer;
+    return this.api.propagate(editor.seq, previous, editor.frame, this.proposeNew.checked);
   }
 
   get inRecording() { return this.editor.sequence?.kind === 'sequence'; }
@@ -25,7 +50,7 @@ export class TrackingController {
     if (!previous) { status('The first frame has no previous frame to track from.', 'warn'); return; }
     if (editor.dirty && !(await editor.save())) return;
     try {
-      const result = await this.api.propagate(editor.seq, previous, editor.frame, this.proposeNew.checked);
+      const result = await this.propagate(previous);
       editor.execute(new SetBoxesCommand(editor, result.boxes, 'Track from previous frame'));
       const parts = [`${result.refound} re-found`, `${result.predicted} predicted (check them)`];
       if (result.new) parts.push(`${result.new} new object(s) proposed`);
@@ -93,25 +118,36 @@ export class TrackingController {
   }
 
   // F: the selected box faces the other way (one undo step).  In a recording the tracker carried that
-  // heading on: the track's unverified boxes in the later frames are turned too (saved there at once).
+  // heading on: the track's unverified boxes in the later frames are turned too (saved there at once,
+  // and undone with this frame's box).
   async flip() {
     const { editor, status } = this;
     const box = editor.selected;
     if (!box) { status('Select a box to flip.', 'warn'); return; }
     const yaw = Math.atan2(Math.sin(box.yaw + Math.PI), Math.cos(box.yaw + Math.PI));
-    const command = new SetBoxCommand(editor, box.id, { yaw });
-    command.name = 'Flip box';
-    editor.execute(command);
+    const flipHere = () => {
+      const command = new SetBoxCommand(editor, box.id, { yaw });
+      command.name = 'Flip box';
+      editor.execute(command);
+    };
     if (!this.inRecording || box.track_id === null || box.track_id === undefined) {
+      flipHere();
       status(`${shortId(box.id)} flipped: it faces the other way.`);
       return;
     }
+    let revisions;
     try {
-      const { written } = await this.api.flipTrack(editor.seq, box.track_id, editor.frame);
-      if (written.length) await editor.loadSequences();
-      status(`${shortId(box.id)} flipped${written.length ? `, and track ${box.track_id}'s unverified boxes in ${written.length} later frame(s) (saved)` : ''}.`);
+      ({ revisions } = await this.api.flipTrack(editor.seq, box.track_id, editor.frame));
     } catch (error) {
+      flipHere();
       status(`Flipped here; the later frames were not: ${error.message}`, 'error', 8000);
+      return;
     }
+    if (!editor.box(box.id)) return; // the box went while the server answered
+    const command = new TrackEditCommand(editor, this.api, { name: `Flip track ${box.track_id}`, written: revisions,
+      change: (b) => (b.id === box.id ? { ...b, yaw } : b), report: status });
+    editor.execute(command);
+    if (command.frames) await editor.loadSequences();
+    status(`${shortId(box.id)} flipped${command.frames ? `, and track ${box.track_id}'s unverified boxes in ${command.frames} later frame(s) (saved; undo turns them back too)` : ''}.`);
   }
 }
