@@ -30,7 +30,7 @@ class RegisterConfig:
 
     shape_margin: float = 0.1  # m: the object's points are those in its box grown by this
     low_cut: float = 0.2  # m above the box's bottom: lower points (ground residue, kerbs) take no part
-    max_shape_points: int = 400  # the object's points, evenly thinned to at most this many
+    max_shape_points: int = 200  # the object's points, evenly thinned to at most this many
     gate: float = 0.8  # m: the next frame's points in the prediction grown by this take part
     start_radius: float = 0.8  # m: correspondences are looked for this far at first...
     end_radius: float = 0.2  # ...shrinking to this
@@ -80,6 +80,16 @@ def _rotation(angle: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+def _moved(local: np.ndarray, angle: float, centre: np.ndarray) -> np.ndarray:
+    """The (K, 3) ``local`` points (about the pivot) turned by ``angle`` about z, then put at ``centre``."""
+    c, s = math.cos(angle), math.sin(angle)
+    out = np.empty_like(local)
+    out[:, 0] = c * local[:, 0] - s * local[:, 1] + centre[0]
+    out[:, 1] = s * local[:, 0] + c * local[:, 1] + centre[1]
+    out[:, 2] = local[:, 2] + centre[2]
+    return out
+
+
 def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex,
              taken: list[Box3D] | None = None, turns: bool = True,
              config: RegisterConfig = RegisterConfig()) -> Registration | None:
@@ -108,14 +118,16 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
     angle = wrap_angle(predicted.yaw - last.yaw) if turns else 0.0
     shift = np.asarray(predicted.center) - pivot
     radius = config.start_radius
+    weighted = target * weight  # the tree's points, as it holds them
     for _ in range(config.iterations):
-        moved = np.column_stack([local[:, :2] @ _rotation(angle).T, local[:, 2]]) + pivot + shift
+        moved = _moved(local, angle, pivot + shift)
         dist, j = tree.query(moved * weight, distance_upper_bound=radius)
         ok = np.isfinite(dist)
         if np.count_nonzero(ok) < config.min_shape_points:
             return None
-        a, b = moved[ok], target[j[ok]]
-        ca, cb = a[:, :2].mean(axis=0), b[:, :2].mean(axis=0)
+        a, b = moved[ok], weighted[j[ok]]
+        count = len(a)
+        ca, cb = a[:, :2].sum(axis=0) / count, b[:, :2].sum(axis=0) / count
         turn = 0.0
         if turns:
             h = (a[:, :2] - ca).T @ (b[:, :2] - cb)
@@ -123,7 +135,7 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
         # Turn about the matched points' centre, then move them onto theirs.
         step = cb - _rotation(turn) @ ca
         new_xy = _rotation(turn) @ (pivot[:2] + shift[:2]) + step
-        climb = float(np.mean(b[:, 2] - a[:, 2]))
+        climb = float(b[:, 2].sum() / config.z_weight - a[:, 2].sum()) / count
         moved_by = float(np.hypot(*(new_xy - pivot[:2] - shift[:2])))
         angle = wrap_angle(angle + turn)
         shift = np.array([new_xy[0] - pivot[0], new_xy[1] - pivot[1], shift[2] + climb])
@@ -132,7 +144,7 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
         radius = max(config.end_radius, radius * config.shrink)
     if abs(wrap_angle(angle)) > config.max_turn or abs(shift[2]) > config.max_climb:
         return None
-    moved = np.column_stack([local[:, :2] @ _rotation(angle).T, local[:, 2]]) + pivot + shift
+    moved = _moved(local, angle, pivot + shift)
     dist, _ = tree.query(moved * weight, distance_upper_bound=config.inlier_radius)
     found = float(np.mean(np.isfinite(dist)))
     if found < config.min_inliers:
