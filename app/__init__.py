@@ -33,6 +33,17 @@ def _load_classifier(cfg):
     return load_classifier(path, cfg["DEVICE"])
 
 
+def _warm_in(app: Flask):
+    """The frame cache's ``warm``: a frame made ready as the routes would, in the app's context."""
+    def warm(served) -> None:
+        from app.api.frame_data import make_ready
+
+        with app.app_context():
+            make_ready(served)
+
+    return warm
+
+
 def create_app(config: dict[str, Any] | None = None) -> Flask:
     """Create the app.
 
@@ -89,7 +100,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     app.extensions["latte"] = state.LatteState(
         dataset=dataset,
         store=store,
-        frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"]), per_recording.__getitem__),
+        frames=frames.FrameCache(int(cfg["FRAME_CACHE_SIZE"]), per_recording.__getitem__, warm=_warm_in(app)),
         segmenter=ModelSlot(lambda: _load_maskrcnn(cfg)),
         classifier=ModelSlot(lambda: _load_classifier(cfg)),
         cache_dir=(cache := Path(cfg["CACHE_DIR"] or Path(cfg["ANNOTATIONS_DIR"]) / ".cache")),

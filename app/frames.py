@@ -1,8 +1,11 @@
 """An LRU cache of prepared frames (``latte.frame.Frame``) with what serving them needs:
-their wire bytes and their camera fusions."""
+their wire bytes, their camera fusions and their whole-frame proposals.  A frame whose points the
+page asked for is made ready in the background (its one-click index, its proposals): the page
+asks for the next frame's points while the annotator works on this one, so that N finds it ready."""
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections import OrderedDict
 from collections.abc import Callable
@@ -26,6 +29,20 @@ class ServedFrame:
     points_bytes: bytes
     ground_bytes: bytes
     fusion: FusionCache = field(default_factory=FusionCache)
+    _proposals: dict = field(default_factory=dict, repr=False)  # id(config) -> (fusion, config, proposals)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def proposals(self, fusion, config, compute: Callable[[], list]) -> list:
+        """The frame's whole-frame proposals with ``fusion`` (None: the points alone) and ``config``,
+        computed once by ``compute`` (they change only with the frame, its masks and the settings)."""
+        with self._lock:
+            known = self._proposals.get(id(config))
+        if known is not None and known[0] is fusion and known[1] is config:
+            return list(known[2])
+        found = compute()
+        with self._lock:
+            self._proposals[id(config)] = (fusion, config, tuple(found))
+        return list(found)
 
 
 def serve_frame(ref: FrameRef, sensors: SensorCache | None = None, settings: Settings | None = None) -> ServedFrame:
@@ -43,8 +60,12 @@ class FrameCache:
     Two requests for a frame not yet loaded wait for one load, not two.
     """
 
-    def __init__(self, capacity: int = 8, settings_of: Callable[[str], Settings] | None = None):
+    def __init__(self, capacity: int = 8, settings_of: Callable[[str], Settings] | None = None,
+                 warm: Callable[[ServedFrame], None] | None = None):
         self.capacity = max(1, capacity)
+        self.warm = warm  # what makes a frame ready (warm_later), run in the background
+        self._pending: ServedFrame | None = None
+        self._warming = False
         self._frames: OrderedDict[tuple[str, str], ServedFrame] = OrderedDict()
         self._loading: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
@@ -81,3 +102,28 @@ class FrameCache:
                 with self._lock:
                     self._loading.pop(key, None)
         return frame
+
+    def warm_later(self, frame: ServedFrame) -> None:
+        """Make ``frame`` ready in the background (``warm``), one frame at a time; of the frames
+        asked for meanwhile only the newest is, when its turn comes (the page has moved on)."""
+        if self.warm is None:
+            return
+        with self._lock:
+            self._pending = frame
+            if self._warming:
+                return
+            self._warming = True
+        threading.Thread(target=self._warm_pending, name="warm-frames", daemon=True).start()
+
+    def _warm_pending(self) -> None:
+        while True:
+            with self._lock:
+                frame, self._pending = self._pending, None
+                if frame is None:
+                    self._warming = False
+                    return
+            try:
+                self.warm(frame)
+            except Exception:  # noqa: BLE001 - a request that needs it computes it again and says why
+                logging.getLogger(__name__).exception("making %s/%s ready failed", frame.ref.sequence_id,
+                                                      frame.ref.frame_id)

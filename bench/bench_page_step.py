@@ -4,11 +4,11 @@
 
 The real KITTI raw drive served by the app on 127.0.0.1, Debian's Chromium with software WebGL.
 Each run starts a fresh server and annotations folder (the odometry poses computed once before,
-as `latte poses` does, in a cache folder they share): frame 0 holds the drive's 18 hand-checked
-reference boxes and the two nearest other proposals (20 boxes, verified), the page opens it,
-the annotator looks at it for ``--look`` seconds, then presses N: frame 1 is unsaved, so the
-page tracks frame 0's boxes into it.  Timed: N pressed -> the tracked boxes drawn on frame 1
-(target <= 300 ms, issue 33).
+as `latte poses` does, in a cache folder they share): frame 0 holds the drive's hand-checked
+reference boxes and the nearest other proposals, 20 boxes, verified; the page opens it, the
+annotator looks at it for ``--look`` seconds, makes an edit (V twice on a box), then presses N:
+frame 0 is saved, and frame 1, saved by nobody, gets frame 0's boxes tracked into it.  Timed: N
+pressed -> the tracked boxes drawn on frame 1 (target <= 300 ms, issue 33).
 """
 
 from __future__ import annotations
@@ -89,6 +89,10 @@ def main() -> None:
                 page.wait_for_function("window.latte && window.latte.timings.firstRender "
                                        "&& window.latte.editor.boxes.length === 20", timeout=60000)
                 page.wait_for_timeout(int(args.look * 1000))
+                # The annotator's last check of frame 0 (V twice on a box: the frame has an edit to save).
+                page.evaluate("window.latte.editor.select(window.latte.editor.boxes[0].id)")
+                page.keyboard.press("v")
+                page.keyboard.press("v")
                 page.keyboard.press("n")
                 page.wait_for_function("window.latte.timings.stepDrawn", timeout=60000)
                 steps.append(page.evaluate("window.latte.timings.stepDrawn"))

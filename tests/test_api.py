@@ -259,6 +259,64 @@ def test_frame_cache_keeps_the_most_recent(synthetic_root):
     assert cache.loads == 4
 
 
+def test_a_frame_is_made_ready_in_the_background_the_newest_first(synthetic_root, caplog):
+    """warm_later runs the cache's warm off the request thread, one frame at a time; of the frames
+    asked for while one is being made ready only the newest is made ready next, and a failure is
+    logged, never raised into a request."""
+    import threading
+
+    from app.frames import FrameCache
+    from latte.dataset import Dataset
+
+    seq = Dataset.discover(synthetic_root).sequence(SYN_SEQ)
+    started, release, done = threading.Event(), threading.Event(), threading.Event()
+    warmed = []
+
+    def warm(served):
+        warmed.append(served.ref.frame_id)
+        if len(warmed) == 1:
+            started.set()
+            release.wait(30)
+        if served.ref.frame_id == seq.frames[1].frame_id:
+            raise RuntimeError("no index today")
+        done.set()
+
+    cache = FrameCache(capacity=3, warm=warm)
+    frames = [cache.get(ref) for ref in seq.frames]
+    cache.warm_later(frames[0])
+    assert started.wait(30)
+    cache.warm_later(frames[1])  # overtaken by frame 2 before its turn
+    cache.warm_later(frames[2])
+    release.set()
+    assert done.wait(30)
+    assert warmed == [seq.frames[0].frame_id, seq.frames[2].frame_id]
+    cache.warm_later(frames[1])
+    for _ in range(300):  # the worker ends its turn; the failure is logged
+        if "no index today" in caplog.text:
+            break
+        threading.Event().wait(0.1)
+    assert "making" in caplog.text and "no index today" in caplog.text
+
+
+def test_proposals_are_computed_once_a_frame_masks_and_settings(synthetic_root):
+    from app.frames import serve_frame
+    from latte.dataset import Dataset
+    from latte.proposals.config import ProposalConfig
+
+    served = serve_frame(Dataset.discover(synthetic_root).sequence(SYN_SEQ).frames[0])
+    config, other, masks = ProposalConfig(), ProposalConfig(), object()
+    calls = []
+
+    def compute(tag):
+        return lambda: calls.append(tag) or [tag]
+
+    assert served.proposals(None, config, compute("points")) == ["points"]
+    assert served.proposals(None, config, compute("again")) == ["points"]  # kept
+    assert served.proposals(masks, config, compute("masks")) == ["masks"]  # the camera's masks came
+    assert served.proposals(masks, other, compute("other")) == ["other"]  # other settings
+    assert calls == ["points", "masks", "other"]
+
+
 def test_segmentation_from_the_recordings_masks(client, synthetic_root):
     r = client.post(f"{BASE}/segmentation", json={})
     assert r.status_code == 200

@@ -52,6 +52,7 @@ def points(seq: str, frame: str):
     """Little-endian float32, N x 4 ``[x, y, z, reflectance]``, LiDAR frame."""
     state = get_state()
     served = state.frames.get(state.dataset.frame(seq, frame))
+    state.frames.warm_later(served)  # the page shows it, or will next: its index and proposals made ready
     return _binary(served.points_bytes, len(served.frame.points))
 
 
@@ -208,18 +209,34 @@ def propose_all(seq: str, frame: str):
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     existing = parse_boxes(json_object().get("boxes", []) if request.get_data(cache=True) else [])
-    prepared = state.frames.get(ref).frame
     fusion = frame_fusion_or_none(seq, frame)
     sequence = state.dataset.sequence(seq)
     deleted = deleted_at(state.store, sequence, ref.frame_id, _poses_or_start(sequence) if sequence.is_sequence
                          else None)
     boxes, refused = [], 0
-    for p in propose(prepared.index, fusion, state.settings_of(seq).proposals):
+    for p in frame_proposals(seq, ref, fusion):
         if at_deleted(p.box, deleted) is not None:
             refused += 1
         elif find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
             boxes.append(_new_box(seq, p.box, p.label, "auto", {"score": round(p.score, 3), "proposal": p.source}))
     return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None, "deleted_places": refused})
+
+
+def frame_proposals(seq: str, ref, fusion) -> list:
+    """The frame's whole-frame proposals with ``fusion`` (None: the points alone), computed once a
+    frame, its masks and its recording's settings (the frame cache keeps them)."""
+    state = get_state()
+    served = state.frames.get(ref)
+    config = state.settings_of(seq).proposals
+    return served.proposals(fusion, config, lambda: propose(served.frame.index, fusion, config))
+
+
+def make_ready(served) -> None:
+    """What a frame the page shows (or will show next) needs at once, made in the background: its
+    one-click index and its proposals with the camera masks it has (Mask R-CNN is not run for it)."""
+    served.frame.index  # noqa: B018 - built and kept by the frame
+    seq, frame = served.ref.sequence_id, served.ref.frame_id
+    frame_proposals(seq, served.ref, frame_fusion_or_none(seq, frame, run_model=False))
 
 
 def _tracked_recording(sequence) -> None:
@@ -284,8 +301,7 @@ def propagate(seq: str, frame: str):
     poses = _poses_or_start(sequence)
 
     def proposals(r):
-        return propose(state.frames.get(r).frame.index, frame_fusion_or_none(seq, r.frame_id, run_model=False),
-                       settings.proposals)
+        return frame_proposals(seq, r, frame_fusion_or_none(seq, r.frame_id, run_model=False))
 
     settings = state.settings_of(seq)
     result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).frame.index,

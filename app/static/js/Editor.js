@@ -119,7 +119,8 @@ export class Editor extends EventTarget {
   }
 
   // The next frame's points, ground and calibration, asked for while this one is looked at: N finds
-  // them here.  Its saved boxes are asked for when it opens (they may change meanwhile).
+  // them here (and the server has made the frame ready meanwhile).  Its saved boxes are asked for
+  // when it opens (they may change meanwhile).
   fetchAhead() {
     const frame = this.neighbour(1);
     this.ahead = frame ? { seq: this.seq, frame, sensor: this.fetchSensor(this.seq, frame).catch(() => null) } : null;
@@ -174,7 +175,6 @@ export class Editor extends EventTarget {
     this.emit('boxesChanged');
     this.emit('selectionChanged');
     this.emit('dirtyChanged');
-    setTimeout(() => { if (this.seq === seq && this.frame === frame) this.fetchAhead(); }, 0);
     return true;
   }
 

@@ -18,6 +18,8 @@ export class FrameNavigator {
           && editor.sequence.revisions[previous] > 0) {
         await this.tracking.track();
       }
+      // Once this frame is done with (tracked into): the next one, for N.
+      if (editor.seq === seq && editor.frame === frame) editor.fetchAhead();
     } catch (error) {
       status(`Could not open ${seq}/${frame}: ${error.message}`, 'error', 0);
     }
