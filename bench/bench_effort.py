@@ -7,11 +7,16 @@ the recording's masks files, as the page's "propose all"); every later frame sta
 from the previous frame's corrected boxes tracked into it (as `N` does).  The annotator
 then spends one action on each box that is off (centre more than 0.3 m away or BEV IoU
 under 0.7 against the truth, or the wrong class), each object missing (one a-click) and
-each box extra (one delete), and the frame is saved corrected.  Objects count when they
+each box extra (one delete), and the frame is saved corrected (naming the boxes deleted, as the
+page does: the tool remembers their places).  Objects count when they
 leave at least 30 points.  The figure is object-frames per action (LATTE's own level is
 about 7; the target is 20).  For comparison the same sequences started with one a-click
 per object in frame 0 (no proposals; each click counts as an action).  Six seeds by default:
 with three (1-3, the figure up to session 7) one scene's luck moves it by a third.
+
+The last row is the street drive (latte.synthetic.make_drive: the sensor moving at 8 m/s down a
+street of building fronts and poles, parked and moving traffic, poses from KISS-ICP odometry as
+the server has them without OXTS), the first ``--street-seeds`` seeds (target 10, issue 33).
 
 Tracking proposes the objects that entered a frame (as `N` does in the page); the row "tracking
 alone" leaves that out.  Strictly, a box on an object that leaves 1-29 points is extra (and
@@ -39,7 +44,8 @@ from latte.oneclick import NoObjectError, one_click
 from latte.proposals import propose
 from latte.segmentation.precomputed import instances_path, load_instances
 from latte.store import AnnotationStore
-from latte.synthetic import make_sequence, write_raw_sequence
+from latte.synthetic import make_drive, make_sequence, write_raw_sequence
+from latte.tracking.poses import sequence_poses
 from latte.tracking.sequence import propagate_frames
 
 MIN_POINTS = 30
@@ -104,13 +110,17 @@ def _first_frame(ref, scene, start: str) -> list[BoxAnnotation]:
 
 
 def run(seed: int, n_frames: int, start: str, tmp: Path, newcomers: bool = True,
-        dontcare: bool = False) -> tuple[int, int, dict]:
-    scenes = make_sequence(seed=seed, n_frames=n_frames)
-    root = tmp / f"{start}-{seed}-{newcomers}-{dontcare}"
+        dontcare: bool = False, street: bool = False) -> tuple[int, int, dict]:
+    """``street``: the street drive (the sensor moving down a street of facades and poles, poses
+    from odometry, as the server has them without OXTS) instead of a still sensor's sequence."""
+    scenes = make_drive(seed=seed, n_frames=n_frames)[0] if street else make_sequence(seed=seed, n_frames=n_frames)
+    name = f"{start}-{seed}-{newcomers}-{dontcare}-{street}"
+    root = tmp / name
     drive = write_raw_sequence(scenes, root, date="2000_01_01", drive=seed)
     dataset = Dataset.discover(root)
     seq = dataset.sequence(drive.name)
-    store = AnnotationStore(tmp / f"ann-{start}-{seed}-{newcomers}-{dontcare}")
+    store = AnnotationStore(tmp / f"ann-{name}")
+    poses = sequence_poses(seq, tmp / f"cache-{name}") if street else None
     frames_cache = {}
 
     def index_of(ref):
@@ -125,7 +135,7 @@ def run(seed: int, n_frames: int, start: str, tmp: Path, newcomers: bool = True,
             boxes = _first_frame(ref, scenes[0], start)
         else:
             boxes = propagate_frames(dataset, store, index_of, seq.id, seq.frames[t - 1].frame_id, ref.frame_id,
-                                     propose=_proposals if newcomers else None).boxes
+                                     poses=poses, propose=_proposals if newcomers else None).boxes
         truth = _truth(scenes[t])
         actions, pairs, counts, kept = _actions(boxes, truth, _faint(scenes[t]) if dontcare else ())
         if t == 0 and start == "oneclick":
@@ -148,7 +158,9 @@ def run(seed: int, n_frames: int, start: str, tmp: Path, newcomers: bool = True,
             if boxes[i].track_id is None:
                 boxes[i], next_track = replace(boxes[i], track_id=next_track + 1000), next_track + 1
             corrected.append(boxes[i])
-        store.save(seq.id, ref.frame_id, 0, corrected)
+        # The boxes deleted (extra) are named in the save, as the page names them: remembered there.
+        extra = [b for i, b in enumerate(boxes) if i not in set(pairs.values()) and i not in kept]
+        store.save(seq.id, ref.frame_id, 0, corrected, deleted=extra)
     return total_objects, total_actions, kinds
 
 
@@ -156,6 +168,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", default="1,2,3,4,5,6")
     parser.add_argument("--frames", type=int, default=10)
+    parser.add_argument("--street-seeds", type=int, default=3, help="seeds of the street drive (the first N)")
     parser.add_argument("--verbose", action="store_true", help="the actions of every frame")
     args = parser.parse_args()
     global VERBOSE
@@ -164,22 +177,24 @@ def main() -> None:
     print(f"annotator effort, synthetic sequences (seeds {args.seeds}, {args.frames} frames each), "
           f"objects with >= {MIN_POINTS} points")
     with tempfile.TemporaryDirectory() as tmp:
-        for start, name, newcomers, dontcare in (
-                ("proposals", "proposals in frame 0, then tracking", True, False),
-                ("proposals", "  the same, KITTI's don't-care (1-29 points)", True, True),
-                ("proposals", "  the same, strict, tracking alone", False, False),
-                ("oneclick", "one a-click per object in frame 0, then tracking", True, False)):
+        for start, name, newcomers, dontcare, street in (
+                ("proposals", "proposals in frame 0, then tracking", True, False, False),
+                ("proposals", "  the same, KITTI's don't-care (1-29 points)", True, True, False),
+                ("proposals", "  the same, strict, tracking alone", False, False, False),
+                ("oneclick", "one a-click per object in frame 0, then tracking", True, False, False),
+                ("proposals", "street drive (ego moving), proposals, tracking", True, False, True),
+                ("proposals", "  the same, strict, tracking alone", False, False, True)):
             objects = actions = 0
             kinds = {"off": 0, "missing": 0, "extra": 0, "clicks": 0}
-            for seed in seeds:
-                o, a, k = run(seed, args.frames, start, Path(tmp), newcomers, dontcare)
+            for seed in seeds[: args.street_seeds] if street else seeds:
+                o, a, k = run(seed, args.frames, start, Path(tmp), newcomers, dontcare, street)
                 objects, actions = objects + o, actions + a
                 kinds = {key: kinds[key] + k.get(key, 0) for key in kinds}
             per = objects / max(actions, 1)
             print(f"  {name:<52} {objects} object-frames, {actions} actions "
                   f"({kinds['clicks']} clicks, {kinds['off']} off, {kinds['missing']} missing, "
                   f"{kinds['extra']} extra): "
-                  f"one action per {per:.1f} object-frames (target 20)")
+                  f"one action per {per:.1f} object-frames (target {10 if street else 20})")
 
 
 if __name__ == "__main__":

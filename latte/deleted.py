@@ -33,12 +33,15 @@ SIMILAR_AREA = 0.25  # where the smaller footprint is at least this share of the
 
 
 def remember(before: Iterable[BoxAnnotation], remembered: Iterable[BoxAnnotation],
-             boxes: Iterable[BoxAnnotation]) -> tuple[BoxAnnotation, ...]:
+             boxes: Iterable[BoxAnnotation], also: Iterable[BoxAnnotation] = ()) -> tuple[BoxAnnotation, ...]:
     """The frame's memory after saving ``boxes`` over the revision that held ``before`` and
-    remembered ``remembered``: the boxes gone from it added, those back at their place removed."""
+    remembered ``remembered``: the boxes gone from it added, those back at their place removed.
+    ``also``: boxes the annotator deleted that no saved revision held (machine-made boxes offered
+    and deleted before the frame was saved)."""
     boxes = list(boxes)
     kept = {b.id for b in boxes}
-    gone = [b for b in before if b.id not in kept]
+    known = {b.id for b in before}
+    gone = [b for b in before if b.id not in kept] + [b for b in also if b.id not in known]
     memory = [m for m in [*remembered, *gone] if m.id not in kept
               and not any(bev_iou(m.box, b.box) >= BACK_IOU for b in boxes)]
     return tuple(memory[-MAX_REMEMBERED:])

@@ -169,11 +169,14 @@ class AnnotationStore:
     def save(
         self, sequence: str, frame: str, revision: int, boxes: list[BoxAnnotation],
         dontcare: list[tuple[float, float, float, float]] | None = None, user: str | None = None,
+        deleted: list[BoxAnnotation] | None = None,
     ) -> FrameAnnotation:
         """Save ``boxes`` as the revision after ``revision``; raise :class:`ConflictError` if stale.
 
         ``dontcare`` replaces the frame's DontCare regions; ``None`` keeps the saved ones.
         ``user``: who saved it (:func:`check_user`), kept in the frame's history with the time.
+        ``deleted``: boxes the annotator deleted that no saved revision held, remembered with the
+        boxes this save removes (:mod:`latte.deleted`).
         """
         if user is not None:
             check_user(user)
@@ -186,7 +189,7 @@ class AnnotationStore:
             current, record = self._read_record(sequence, frame)
             if revision != current.revision:
                 raise ConflictError(sequence, frame, revision, current.revision)
-            return self._write(current, record, boxes, regions, user)
+            return self._write(current, record, boxes, regions, user, deleted or ())
 
     def update(self, sequence: str, frame: str,
                change: Callable[[FrameAnnotation], list[BoxAnnotation] | None],
@@ -211,12 +214,12 @@ class AnnotationStore:
             self.fault(name)
 
     def _write(self, current: FrameAnnotation, previous: dict | None, boxes: list[BoxAnnotation],
-               dontcare: list | None, user: str | None) -> FrameAnnotation:
+               dontcare: list | None, user: str | None, deleted=()) -> FrameAnnotation:
         """Write the revision after ``current`` (its file's record ``previous``); the lock is held."""
         sequence, frame = current.sequence, current.frame
         regions = current.dontcare if dontcare is None else tuple(tuple(r) for r in dontcare)
         new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes), regions,
-                              remember(current.boxes, current.deleted, boxes))
+                              remember(current.boxes, current.deleted, boxes, deleted))
         record = dict(new.to_json(), saved_at=time.time(), user=user)
         history = self._history_path(sequence, frame)
         history.parent.mkdir(parents=True, exist_ok=True)  # the sequence's folder with it

@@ -158,6 +158,30 @@ def test_propose_keeps_off_what_the_annotator_deleted_in_the_frame(client):
     assert client.post(f"{base}/propose", json={}).get_json()["deleted_places"] == 0
 
 
+def test_a_proposal_deleted_before_any_save_is_remembered_too(client, tmp_path):
+    """The page offers proposals unsaved; the annotator deletes the false ones and saves (N): the
+    save names them, and they are remembered as any deleted box (not proposed there again)."""
+    from synthetic_data import SYN_SEQ
+
+    base = f"/api/frames/{SYN_SEQ}/0000000001"
+    boxes = client.post(f"{base}/propose", json={}).get_json()["boxes"]
+    gone, kept = boxes[0], boxes[1:]
+    saved = client.put(f"{base}/annotation", json={"revision": 0, "boxes": kept, "deleted": [gone]}).get_json()
+    assert [b["id"] for b in saved["deleted"]] == [gone["id"]]
+    assert client.post(f"{base}/propose", json={}).get_json()["deleted_places"] >= 1
+    # A box named deleted that the save keeps is not deleted; a malformed one is a 400, nothing saved.
+    kept_too = client.put(f"{base}/annotation", json={"revision": saved["revision"], "boxes": kept,
+                                                      "deleted": [kept[0]]}).get_json()
+    assert [b["id"] for b in kept_too["deleted"]] == [gone["id"]]
+    bad = client.put(f"{base}/annotation", json={"revision": kept_too["revision"], "boxes": kept,
+                                                 "deleted": [{"id": "x"}]})
+    assert bad.status_code == 400
+    assert client.get(f"{base}/annotation").get_json()["revision"] == kept_too["revision"]
+    store = AnnotationStore(tmp_path / "s")  # the store's own word for it
+    store.save("s", "f", 0, [BoxAnnotation("car", CAR, "Car")], deleted=[BoxAnnotation("post", POST, "Misc")])
+    assert [b.id for b in store.load("s", "f").deleted] == ["post"]
+
+
 def test_a_tracked_box_on_one_of_the_frame_s_own_boxes_merges_with_it():
     from latte.tracking.config import DEFAULT_TRACKING
     from latte.tracking.propagate import PropagationResult, _add

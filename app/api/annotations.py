@@ -23,9 +23,12 @@ def get_annotation(seq: str, frame: str):
 
 @bp.put("/annotation")
 def put_annotation(seq: str, frame: str):
-    """``{revision, boxes, dontcare?}``: saves as the next revision, or 409 when ``revision`` is stale.
+    """``{revision, boxes, dontcare?, deleted?}``: saves as the next revision, or 409 when ``revision``
+    is stale.
 
-    Without ``dontcare`` the frame's saved DontCare regions are kept.
+    Without ``dontcare`` the frame's saved DontCare regions are kept.  ``deleted``: boxes the
+    annotator deleted that were never saved (proposed or tracked here, then deleted): remembered
+    as deleted with those this save removes, so that nothing is proposed at their place again.
     """
     state = get_state()
     state.dataset.frame(seq, frame)
@@ -35,7 +38,8 @@ def put_annotation(seq: str, frame: str):
         raise ApiError(400, "bad_request", f"revision must be a non-negative integer, got {revision!r:.40}")
     boxes = parse_boxes(require(data, "boxes"))
     dontcare = parse_regions(data["dontcare"]) if "dontcare" in data else None
-    saved = state.store.save(seq, frame, revision, boxes, dontcare, user=request_user())
+    deleted = parse_boxes(data["deleted"]) if "deleted" in data else None
+    saved = state.store.save(seq, frame, revision, boxes, dontcare, user=request_user(), deleted=deleted)
     return jsonify(saved.to_json())
 
 

@@ -64,3 +64,25 @@ def test_a_track_s_class_merge_and_id_are_edited_for_every_frame_in_one_step(pag
     page.wait_for_function("window.latte.editor.boxes[0].track_id === 5")
     # The refused split answered 422: the browser logs the response, nothing else went wrong.
     assert [e for e in page.errors if "status of 422" not in e] == []
+
+
+def test_a_proposal_deleted_before_the_frame_was_saved_is_remembered(page, server):
+    """Propose all, delete one proposal, N: the frame is saved without it and remembers it as deleted
+    (the server proposes nothing at its place again); Delete then undo forgets it."""
+    store = AnnotationStore(server["annotations"])
+    _open(page, server)
+    page.click("#propose")
+    page.wait_for_function("window.latte.editor.boxes.length > 3", timeout=15000)
+    first, second = page.evaluate("window.latte.editor.boxes.slice(0, 2).map((b) => b.id)")
+    page.locator("#viewer canvas").focus()
+    for box_id in (first, second):
+        page.evaluate(f"window.latte.editor.select({box_id!r})")
+        page.keyboard.press("Delete")
+    page.keyboard.press("Control+z")  # the second one back: not deleted after all
+    page.wait_for_function(f"window.latte.editor.boxes.some((b) => b.id === {second!r})")
+    page.keyboard.press("Control+s")
+    page.wait_for_function("document.querySelector('#status').textContent.includes('Saved')")
+    saved = store.load(SEQ, FRAME0)
+    assert [b.id for b in saved.deleted] == [first]
+    assert second in {b.id for b in saved.boxes} and first not in {b.id for b in saved.boxes}
+    assert page.errors == []

@@ -32,6 +32,7 @@ export class Editor extends EventTarget {
     this.boxes = [];
     this.selectedId = null;
     this.revision = 0;
+    this.deletedUnsaved = new Map(); // id -> box the annotator deleted since the last save (Delete, not undo)
     this.dirty = false;
     this.conflict = null;
     this.busy = false;
@@ -61,6 +62,13 @@ export class Editor extends EventTarget {
     this.boxes = this.boxes.filter((b) => b.id !== id);
     if (this.selectedId === id) this.select(null);
     this.markDirty();
+  }
+
+  // A box the annotator deleted (RemoveBoxCommand): the save tells the server, which remembers its
+  // place even where no saved revision held it (a proposal deleted before the frame was saved).
+  noteDeleted(box, deleted = true) {
+    if (deleted) this.deletedUnsaved.set(box.id, structuredClone(box));
+    else this.deletedUnsaved.delete(box.id);
   }
 
   replaceBox(box) {
@@ -167,6 +175,7 @@ export class Editor extends EventTarget {
     });
     this.boxes = annotation.boxes;
     this.revision = annotation.revision;
+    this.deletedUnsaved.clear();
     this.selectedId = null;
     this.dirty = false;
     this.conflict = null;
@@ -182,7 +191,10 @@ export class Editor extends EventTarget {
   async save() {
     if (!this.seq) return true;
     try {
-      const saved = await this.api.save(this.seq, this.frame, this.revision, this.boxes);
+      const kept = new Set(this.boxes.map((b) => b.id));
+      const deleted = [...this.deletedUnsaved.values()].filter((b) => !kept.has(b.id));
+      const saved = await this.api.save(this.seq, this.frame, this.revision, this.boxes, deleted);
+      this.deletedUnsaved.clear();
       this.revision = saved.revision;
       this.dirty = false;
       this.conflict = null;

@@ -96,8 +96,10 @@ export class Api {
     return this.send('POST', this.frameUrl(seq, frame, 'restore'), { revision, restore: old });
   }
 
-  save(seq, frame, revision, boxes) {
-    return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), { revision, boxes });
+  // deleted: boxes the annotator deleted that no saved revision held (remembered, not proposed again).
+  save(seq, frame, revision, boxes, deleted = []) {
+    return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), deleted.length ? { revision, boxes, deleted }
+      : { revision, boxes });
   }
 
   // {frames, tracks: [{track_id, label, cells: one of 'vmp-.' a frame}], untracked, unverified: {frame: [box ids]}, counts}

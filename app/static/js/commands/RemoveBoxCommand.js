@@ -6,9 +6,13 @@ export class RemoveBoxCommand {
     this.name = 'Delete box';
   }
 
-  execute() { this.editor.deleteBox(this.box.id); }
+  execute() {
+    this.editor.deleteBox(this.box.id);
+    this.editor.noteDeleted(this.box); // remembered by the server at the next save: not proposed there again
+  }
 
   undo() {
+    this.editor.noteDeleted(this.box, false);
     this.editor.insertBox(structuredClone(this.box), this.index);
     this.editor.select(this.box.id);
   }
