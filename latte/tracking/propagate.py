@@ -129,7 +129,8 @@ def propagate(
         others = [predicted[o] for o in order if o != tid and o not in done
                   and bev_iou(predicted[o], predicted[tid]) == 0.0]
         small = max(ann.box.size[:2]) < config.small_object
-        shape = shapes.get(tid) if shapes is not None else None
+        # A walker is no rigid object (its legs swing): it is re-fitted, never registered.
+        shape = shapes.get(tid) if shapes is not None and not small else None
         registered = fitted = None
         if shape is not None:  # follow its points from the prediction
             registered = register(shape[1], shape[0], predicted[tid], index, held + others, turns=not small,
@@ -138,7 +139,9 @@ def propagate(
                 registered = None  # without a velocity: it stands only where the object plainly is
         if registered is None:
             fitted = refit(index, predicted[tid], ann.label, config, reach, held + others)
-            if fitted is not None and shape is not None:  # found: its points say where its box sits
+            # Found: its points say where its box sits.  Not so for a track without a velocity that
+            # moved (its old points slide along a side seen flat).
+            if fitted is not None and shape is not None and reach is None:
                 start = Box3D(fitted.center, predicted[tid].size, align_yaw(fitted.yaw, predicted[tid].yaw))
                 registered = register(shape[1], shape[0], start, index, held + others, turns=not small,
                                       config=config.register)
