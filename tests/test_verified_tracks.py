@@ -17,16 +17,21 @@ from latte.tracking.sequence import track_through
 FRAMES = 11
 
 
-def test_ten_frames_tracked_from_verified_boxes_keep_what_the_annotator_said(tmp_path):
-    scenes = make_sequence(seed=2, n_frames=FRAMES)
-    written = write_raw_sequence(scenes, tmp_path / "data", date="2000_01_01", drive=4)
+def _recording(tmp_path, seed: int, frames: int, drive: int):
+    """A synthetic recording on disk: its scenes, dataset, sequence, an empty store, an index reader."""
+    scenes = make_sequence(seed=seed, n_frames=frames)
+    written = write_raw_sequence(scenes, tmp_path / "data", date="2000_01_01", drive=drive)
     dataset = Dataset.discover(tmp_path / "data")
-    seq = dataset.sequence(written.name)
-    store = AnnotationStore(tmp_path / "ann")
     cache = {}
 
     def index_of(ref):
         return cache.setdefault(ref.frame_id, read_frame(ref.velodyne).index)
+
+    return scenes, dataset, dataset.sequence(written.name), AnnotationStore(tmp_path / "ann"), index_of
+
+
+def test_ten_frames_tracked_from_verified_boxes_keep_what_the_annotator_said(tmp_path):
+    scenes, dataset, seq, store, index_of = _recording(tmp_path, seed=2, frames=FRAMES, drive=4)
 
     truth = [{o.track_id: o for o in s.objects if o.is_object} for s in scenes]
     vehicles = [t for t, o in truth[0].items() if o.label in ("Car", "Van", "Truck")
@@ -61,15 +66,7 @@ def test_ten_frames_tracked_from_verified_boxes_keep_what_the_annotator_said(tmp
 def test_a_turn_verified_after_tracking_reaches_the_frames_tracked_before(tmp_path):
     """Tracked first, then turned around and resized in frame 0 and verified: tracking again from
     there turns and resizes the track's unverified boxes in the frames it reaches, where they were."""
-    scenes = make_sequence(seed=3, n_frames=6)
-    written = write_raw_sequence(scenes, tmp_path / "data", date="2000_01_01", drive=5)
-    dataset = Dataset.discover(tmp_path / "data")
-    seq = dataset.sequence(written.name)
-    store = AnnotationStore(tmp_path / "ann")
-    cache = {}
-
-    def index_of(ref):
-        return cache.setdefault(ref.frame_id, read_frame(ref.velodyne).index)
+    scenes, dataset, seq, store, index_of = _recording(tmp_path, seed=3, frames=6, drive=5)
 
     truth = {o.track_id: o for o in scenes[0].objects if o.is_object}
     tid = next(t for t, o in truth.items() if o.label == "Car" and np.count_nonzero(scenes[0].point_ids == o.id) >= 100)
