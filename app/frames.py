@@ -35,14 +35,11 @@ class ServedFrame:
     def proposals(self, fusion, config, compute: Callable[[], list]) -> list:
         """The frame's whole-frame proposals with ``fusion`` (None: the points alone) and ``config``,
         computed once by ``compute`` (they change only with the frame, its masks and the settings)."""
-        with self._lock:
+        with self._lock:  # held while computing: one asking meanwhile (N while the frame warms) waits for these
             known = self._proposals.get(id(config))
-        if known is not None and known[0] is fusion and known[1] is config:
+            if known is None or known[0] is not fusion or known[1] is not config:
+                known = self._proposals[id(config)] = (fusion, config, tuple(compute()))
             return list(known[2])
-        found = compute()
-        with self._lock:
-            self._proposals[id(config)] = (fusion, config, tuple(found))
-        return list(found)
 
 
 def serve_frame(ref: FrameRef, sensors: SensorCache | None = None, settings: Settings | None = None) -> ServedFrame:

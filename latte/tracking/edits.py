@@ -51,9 +51,12 @@ def _holding(store: AnnotationStore, seq: Sequence, track_ids: set[int],
 
 def _write(store: AnnotationStore, seq: Sequence, frames, change: Callable[[BoxAnnotation], BoxAnnotation],
            track_ids: set[int], user: str | None, edit: TrackEdit) -> TrackEdit:
-    """Apply ``change`` to the boxes of ``track_ids`` in ``frames``, one revision a frame that changed."""
+    """Apply ``change`` to the boxes of ``track_ids`` in ``frames``, one revision a frame that changed
+    (a frame without a box of theirs is read and left as it is)."""
     for frame in frames:
         def boxes(current: FrameAnnotation):
+            if not any(b.track_id in track_ids for b in current.boxes):
+                return None
             return [change(b) if b.track_id in track_ids else b for b in current.boxes]
 
         saved = store.update(seq.id, frame, boxes, user=user)
@@ -67,8 +70,8 @@ def relabel_track(store: AnnotationStore, seq: Sequence, track_id: int, label: s
     """Give every box of ``track_id`` the class ``label`` (None: no class), in every saved frame.
     The annotator said it: a verified box takes it too."""
     label = parse_label(label)
-    frames = _holding(store, seq, {track_id}, skip)
-    return _write(store, seq, frames, lambda b: replace(b, label=label), {track_id}, user, TrackEdit(track_id=track_id))
+    return _write(store, seq, _saved_frames(store, seq, skip), lambda b: replace(b, label=label), {track_id}, user,
+                  TrackEdit(track_id=track_id))
 
 
 def merge_tracks(store: AnnotationStore, seq: Sequence, keep: int, other: int, user: str | None = None,
@@ -129,6 +132,6 @@ def flip_track_after(store: AnnotationStore, seq: Sequence, track_id: int, from_
     annotator flipped the track's box in ``from_frame``: the tracker carried the wrong way on); a
     verified box is the annotator's and stays."""
     start = seq.frame(from_frame).index
-    later = [f for f in _holding(store, seq, {track_id}, None) if seq.frame(f).index > start]
+    later = [f for f in _saved_frames(store, seq, None) if seq.frame(f).index > start]
     return _write(store, seq, later, lambda b: b if b.verified else replace(b, box=turned_around(b.box)), {track_id},
                   user, TrackEdit(track_id=track_id))

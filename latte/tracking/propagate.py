@@ -128,13 +128,10 @@ def propagate(
         # car's neighbours in the row): overlapping predictions (two cars passing) share theirs.
         others = [predicted[o] for o in order if o != tid and o not in done
                   and bev_iou(predicted[o], predicted[tid]) == 0.0]
-        small = max(ann.box.size[:2]) < config.small_object
-        # A walker is no rigid object (its legs swing): it is re-fitted, never registered.
-        shape = shapes.get(tid) if shapes is not None and not small else None
+        shape = shapes.get(tid) if shapes is not None and registers(ann.box, config) else None
         registered = fitted = None
         if shape is not None:  # follow its points from the prediction
-            registered = register(shape[1], shape[0], predicted[tid], index, held + others, turns=not small,
-                                  config=config.register)
+            registered = register(shape[1], shape[0], predicted[tid], index, held + others, config=config.register)
             if reach is not None and registered is not None and not registered.plainly_there(config.register):
                 registered = None  # without a velocity: it stands only where the object plainly is
         if registered is None:
@@ -143,8 +140,7 @@ def propagate(
             # moved (its old points slide along a side seen flat).
             if fitted is not None and shape is not None and reach is None:
                 start = Box3D(fitted.center, predicted[tid].size, align_yaw(fitted.yaw, predicted[tid].yaw))
-                registered = register(shape[1], shape[0], start, index, held + others, turns=not small,
-                                      config=config.register)
+                registered = register(shape[1], shape[0], start, index, held + others, config=config.register)
         done.add(tid)
         if registered is not None:
             track.update(registered.box)
@@ -178,6 +174,12 @@ def propagate(
             result.refound += 1
         _add(result, len(matched.boxes), set(tracks), tid, ann, box, is_predicted, config)
     return result
+
+
+def registers(box: Box3D, config: TrackingConfig) -> bool:
+    """Whether a track whose box is ``box`` is followed by registering its points: a rigid object's.
+    A walker is none (its legs swing, and it moves less than its size a frame): it is re-fitted."""
+    return max(box.size[:2]) >= config.small_object
 
 
 def _follow_verified(result: PropagationResult, verified: dict[int, BoxAnnotation],

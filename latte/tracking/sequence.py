@@ -18,7 +18,7 @@ from latte.store import AnnotationStore, merge_boxes
 from latte.tracking.config import TrackingConfig
 from latte.tracking.ego import transform_box
 from latte.tracking.poses import SequencePoses, ego_poses
-from latte.tracking.propagate import PropagationResult, build_track, propagate
+from latte.tracking.propagate import PropagationResult, build_track, propagate, registers
 from latte.tracking.refit import points_in
 from latte.tracking.register import object_points
 
@@ -147,7 +147,8 @@ def _shapes(tracks, anchors: dict[int, tuple[BoxAnnotation, FrameRef]], source_i
     frame on frame; else its box in ``src`` (``source_ids``), re-found there (not predicted)."""
     out = {}
     for tid, (ann, _) in tracks.items():
-        if ann.id not in source_ids or ann.attributes.get("predicted") and tid not in anchors:
+        if ann.id not in source_ids or ann.attributes.get("predicted") and tid not in anchors \
+                or not registers(ann.box, config):
             continue
         box, ref = ann, src
         if not ann.verified and ann.source == "tracked" and tid in anchors:
