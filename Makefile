@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml Makefile
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet $(TORCH_PACKAGES)
 	$(BIN)/pip install --quiet -e '.[dev,cluster]'
+	$(BIN)/python -c "from latte.compiled import warm_up; warm_up()"  # numba's kernels, compiled once
 	touch $(STAMP)
 
 $(NODE_STAMP): package.json package-lock.json

@@ -65,10 +65,10 @@ def _serve(data: Path, annotations: Path, host: str, port: int, models: dict, de
         print(f"  {seq.id}: {len(seq.frames)} frames ({seq.layout})")
     import threading
 
-    from latte.oneclick import warm_up
+    from latte.compiled import warm_up
 
-    # One-click's compiled kernels: compiled (first run after an install) or loaded while the page
-    # opens, not on the first click.
+    # The compiled kernels (the ground's, one-click's): compiled (first run after an install) or
+    # loaded while the page opens, not on its first frame or click.
     threading.Thread(target=warm_up, name="latte-warm-up", daemon=True).start()
     print(f"annotations are saved under {annotations.resolve()}")
     if dev:  # Flask's development server, restarted on every code change

@@ -9,10 +9,10 @@ of planes": after one plane for the whole scan, each range ring x azimuth sector
 fits its own plane, starting from the points near the global one, so sloped and
 uneven roads keep a tight threshold.  A segment whose plane is too steep, too far
 from the global plane or too sparsely supported falls back to the global plane.
-All segments iterate together: their covariances come from one weighted
-``bincount`` pass per iteration, and a batched symmetric eigen-decomposition of
-the (S, 3, 3) covariances gives the normals (for a symmetric positive
-semi-definite matrix that is the same vector the seed's SVD gives).
+All segments iterate together, and both the iteration and the per-point height are
+compiled (:mod:`latte.ground_kernels`): the normal is the eigenvector of the smallest
+eigenvalue of each segment's covariance (for a symmetric positive semi-definite matrix
+the same vector the seed's SVD gives).
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from latte import ground_kernels
 
 
 @dataclass(frozen=True)
@@ -76,42 +78,27 @@ class GroundModel:
         return self._segment(xy[:, 0], xy[:, 1])
 
     def _segment(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        r2 = x * x + y * y
-        ring = np.zeros(len(x), dtype=np.uint8)
-        for edge in self.config.ring_edges:
-            ring += (r2 > edge * edge).view(np.uint8)
-        if self.config.sectors == 1:
-            return ring
-        scale = x.dtype.type(self.config.sectors / (2 * np.pi))
-        sector = ((np.arctan2(y, x) + x.dtype.type(np.pi)) * scale).astype(np.uint8)
-        np.minimum(sector, self.config.sectors - 1, out=sector)
-        ring *= self.config.sectors
-        ring += sector
-        return ring
+        out = np.empty(len(x), dtype=np.uint8)
+        ground_kernels.segment_ids(x, y, self._edges, self.config.sectors, out)
+        return out
+
+    @property
+    def _edges(self) -> np.ndarray:
+        return np.asarray(self.config.ring_edges, dtype=np.float64)
 
     def height(self, xyz: np.ndarray) -> np.ndarray:
         """Return each (N, 3+) point's signed height (N,) above its segment's plane (dtype of xyz)."""
-        # One transposed copy makes every column contiguous: the arithmetic below runs twice as fast.
-        x, y, z = np.ascontiguousarray(xyz[:, :3].T)
-        a, b, c, d = self.coefficients.astype(xyz.dtype).T  # 1-D tables: fast np.take gathers
-        if len(a) == 1:
-            return x * a[0] + y * b[0] + z * c[0] + d[0]
-        seg = self._segment(x, y)
-        h = x * np.take(a, seg)
-        h += y * np.take(b, seg)
-        h += z * np.take(c, seg)
-        h += np.take(d, seg)
-        return h
+        dtype = xyz.dtype if xyz.dtype in (np.float32, np.float64) else np.float64
+        xyz = np.asarray(xyz, dtype=dtype)
+        out = np.empty(len(xyz), dtype=dtype)
+        ground_kernels.heights(xyz, self.coefficients.astype(dtype), self._edges, self.config.sectors, out)
+        return out
 
     def ground_z(self, xy: np.ndarray) -> np.ndarray:
         """Return the ground's z (N,) under (N, 2+) LiDAR-frame positions (float64)."""
         xy = np.asarray(xy, dtype=np.float64)
         coef = self.coefficients[self.segment_of(xy)]
         return -(coef[:, 0] * xy[:, 0] + coef[:, 1] * xy[:, 1] + coef[:, 3]) / coef[:, 2]
-
-
-# Where each entry of a 3 x 3 covariance sits among the summed products 1, x, y, z, xx, xy, xz, yy, yz, zz.
-_COV_INDEX = np.array([4, 5, 6, 5, 7, 8, 6, 8, 9])
 
 
 def fit_planes(
@@ -123,33 +110,9 @@ def fit_planes(
     (N,) bool initial sample.  Returns (S, 4) coefficients ``[n, d]`` (NaN where a
     segment never had 3 sample points) and the (S,) support count of the last sample.
     """
-    coef = np.full((n_segments, 4), np.nan)
-    support = np.zeros(n_segments)
-    x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
-    homogeneous = np.column_stack([x, y, z, np.ones(len(xyz))])
-    # Columns: 1, x, y, z, xx, xy, xz, yy, yz, zz; a one-hot (S, N) matrix sums them per segment.
-    products = np.column_stack([np.ones(len(xyz)), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
-    one_hot = (segment[None, :] == np.arange(n_segments)[:, None]).astype(np.float64)
-    for _ in range(config.max_iterations):
-        sums = (one_hot * sample) @ products
-        n = sums[:, 0]
-        ok = n >= 3
-        if not ok.any():
-            break
-        mean = sums[ok, 1:4] / n[ok, None]
-        cov = (sums[ok][:, _COV_INDEX] / n[ok, None]).reshape(-1, 3, 3) - mean[:, :, None] * mean[:, None, :]
-        _, vectors = np.linalg.eigh(cov)
-        normal = vectors[:, :, 0] * np.where(vectors[:, 2:3, 0] < 0, -1.0, 1.0)
-        new = np.full_like(coef, np.nan)
-        new[ok, :3] = normal
-        new[ok, 3] = -np.einsum("ij,ij->i", normal, mean)
-        moved = np.abs(new[ok] - coef[ok]).max() if np.isfinite(coef[ok]).all() else np.inf
-        coef, support = new, n
-        if moved <= config.tolerance:
-            break
-        h = np.einsum("ij,ij->i", homogeneous, coef[segment])
-        sample = np.abs(h) < config.fit_threshold
-    return coef, support
+    return ground_kernels.fit_planes(
+        np.ascontiguousarray(xyz, dtype=np.float64), np.asarray(segment, dtype=np.intp), int(n_segments),
+        np.asarray(sample, dtype=np.bool_), config.max_iterations, config.tolerance, config.fit_threshold)
 
 
 def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> GroundModel:

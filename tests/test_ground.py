@@ -112,3 +112,45 @@ def test_fit_uses_a_bounded_sample():
     model = fit_ground(scene.points, replace(GroundConfig(), max_fit_points=2000))
     mask = model.height(scene.points[:, :3]) < 0.15
     assert _f1(mask, scene.ground_truth) >= 0.95
+
+
+@pytest.mark.parametrize("sectors", [1, 3, 4, 8, 12])
+def test_compiled_segments_are_the_azimuth_formula_s(sectors):
+    """The compiled kernel finds each point's sector from signs and boundary directions where it
+    can: it must agree with floor((atan2 + pi) * sectors / 2 pi), axes and signed zeros included."""
+    rng = np.random.default_rng(sectors)
+    xy = rng.normal(0, 20, size=(20000, 2))
+    axes = np.array([[0.0, 3.0], [0.0, -3.0], [3.0, 0.0], [-3.0, 0.0], [-3.0, -0.0], [3.0, -0.0],
+                     [0.0, 0.0], [-0.0, 0.0], [0.0, -0.0], [-0.0, -0.0]])
+    xy = np.vstack([xy, axes])
+    config = replace(GroundConfig(), sectors=sectors)
+    model = fit_ground(make_scene(0).points, config)
+    angle = np.arctan2(xy[:, 1], xy[:, 0])
+    sector = np.minimum(((angle + np.pi) * sectors / (2 * np.pi)).astype(int), sectors - 1)
+    ring = np.searchsorted(np.square(config.ring_edges), np.square(xy).sum(axis=1), side="left")
+    expected = ring * sectors + sector
+    got = model.segment_of(xy)
+    # A point within float rounding of a sector boundary may fall either side of it.
+    near_edge = np.abs(((angle + np.pi) * sectors / (2 * np.pi) + 0.5) % 1 - 0.5) < 1e-9
+    assert np.array_equal(got[~near_edge], expected[~near_edge])
+    assert (got[-len(axes):] == expected[-len(axes):]).all()
+
+
+def test_compiled_heights_are_each_point_s_own_plane_s():
+    points = make_scene(2).points
+    model = fit_ground(points)
+    xyz = points[:, :3].astype(np.float64)
+    coef = model.coefficients[model.segment_of(xyz)]
+    expected = np.einsum("ij,ij->i", coef[:, :3], xyz) + coef[:, 3]
+    assert np.allclose(model.height(xyz), expected, atol=1e-9)
+    assert model.height(points[:, :3]).dtype == np.float32
+    assert np.allclose(model.height(points[:, :3]), expected, atol=1e-4)
+
+
+def test_warm_up_compiles_the_ground_kernels():
+    from latte import ground_kernels
+    from latte.compiled import warm_up
+
+    warm_up()  # what make install and latte serve run
+    assert ground_kernels.fit_planes.signatures and ground_kernels.heights.signatures
+    assert ground_kernels.segment_ids.signatures
