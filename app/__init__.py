@@ -8,6 +8,7 @@ from typing import Any
 from flask import Flask
 
 from latte.dataset import Dataset
+from latte.learning import PriorLearner
 from latte.review import ReviewIndex
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
@@ -85,7 +86,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
     from app import access, errors, frames, jobs, state
-    from app.api import annotations, frame_data, fusion, page, sequences, tracks
+    from app.api import annotations, classes, frame_data, fusion, page, sequences, tracks
     from app.api import jobs as job_routes
 
     cfg = app.config
@@ -108,11 +109,14 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         review=ReviewIndex(store),
         jobs=jobs.Jobs(describe_error=errors.describe),
         settings=per_recording,
+        learner=PriorLearner(store, lambda: list(dataset.sequences)),
+        defaults=base,
     )
     app.json.sort_keys = False
     errors.init_app(app)
     access.init_app(app)
     app.register_blueprint(sequences.bp)
+    app.register_blueprint(classes.bp)
     app.register_blueprint(tracks.bp)
     app.register_blueprint(frame_data.bp)
     app.register_blueprint(annotations.bp)

@@ -29,12 +29,13 @@ class ServedFrame:
     points_bytes: bytes
     ground_bytes: bytes
     fusion: FusionCache = field(default_factory=FusionCache)
-    _proposals: dict = field(default_factory=dict, repr=False)  # id(config) -> (fusion, config, proposals)
+    _proposals: dict = field(default_factory=dict, repr=False)  # id(settings) -> (fusion, settings, proposals)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def proposals(self, fusion, config, compute: Callable[[], list]) -> list:
-        """The frame's whole-frame proposals with ``fusion`` (None: the points alone) and ``config``,
-        computed once by ``compute`` (they change only with the frame, its masks and the settings)."""
+        """The frame's whole-frame proposals with ``fusion`` (None: the points alone) and ``config`` (the
+        settings object they are made with), computed once by ``compute`` (they change only with the
+        frame, its masks and the settings, the learned priors among them)."""
         with self._lock:  # held while computing: one asking meanwhile (N while the frame warms) waits for these
             known = self._proposals.get(id(config))
             if known is None or known[0] is not fusion or known[1] is not config:

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from flask import current_app
 
 from app.frames import FrameCache
 from app.jobs import Jobs
-from latte.dataset import Dataset
+from latte.dataset import Dataset, FrameRef
+from latte.learning import PriorLearner
+from latte.oneclick import FrameIndex
 from latte.review import ReviewIndex
 from latte.segmentation.sources import ModelSlot
 from latte.settings import Settings
@@ -29,9 +31,24 @@ class LatteState:
     review: ReviewIndex  # what is left to check, per sequence
     jobs: Jobs  # long work (tracking through frames) off the request threads
     settings: dict[str, Settings]  # each recording's: the settings file's, then its own latte.toml's
+    learner: PriorLearner  # the size priors learned from the boxes checked in this project
+    defaults: Settings = field(default_factory=Settings)  # the settings file's (no recording's own)
+    _applied: dict = field(default_factory=dict, repr=False)  # sequence -> (version, base, settings)
 
     def settings_of(self, sequence: str) -> Settings:
-        return self.settings[sequence]
+        """The recording's settings with the project's learned size priors in force: one object while
+        neither changes (the frames' proposals are kept per settings object)."""
+        base = self.settings[sequence]
+        version = self.learner.refresh()
+        known = self._applied.get(sequence)
+        if known is None or known[0] != version or known[1] is not base:
+            known = (version, base, base.with_priors(self.learner.priors(base.oneclick.size_priors)))
+            self._applied[sequence] = known
+        return known[2]
+
+    def index_of(self, ref: FrameRef) -> FrameIndex:
+        """The frame's one-click index (from the frame cache), fitting with the priors in force."""
+        return self.frames.get(ref).frame.index.use_priors(self.settings_of(ref.sequence_id).oneclick.size_priors)
 
 
 def get_state() -> LatteState:

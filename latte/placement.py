@@ -25,7 +25,7 @@ def place_box(
     label: str,
     size_lw: tuple[float, float] | None = None,
     yaw: float = 0.0,
-    priors: dict[str, tuple[float, float, float]] = SIZE_PRIORS,
+    priors: dict[str, tuple[float, float, float]] | None = None,
 ) -> Box3D:
     """Stand a box of class ``label`` on the ground at ``center_xy`` (LiDAR frame, metres).
 
@@ -33,8 +33,10 @@ def place_box(
     class prior's.  The height is always the prior's; the bottom is the ground's z under the
     centre: with a frame's :class:`~latte.oneclick.index.FrameIndex`, the road around it
     (``ground_under``), with a bare :class:`~latte.ground.GroundModel`, its plane.  Raises
-    ValueError for an unknown class or an implausible footprint.
+    ValueError for an unknown class or an implausible footprint.  ``priors``: the classes' sizes
+    (the index's config's where ``ground`` is a frame's index, else KITTI's).
     """
+    priors = priors if priors is not None else _priors(ground)
     if label not in priors:
         raise ValueError(f"no size prior for class {label!r}; one of {', '.join(priors)}")
     length, width, height = priors[label]
@@ -57,6 +59,10 @@ def refused_click_offer(ground: GroundModel | FrameIndex, click_xy: tuple[float,
     The class asked for or seen by the camera where it has a prior; else a Truck when the
     cluster was refused for its size (trucks and buses beside walls), else a Car.
     """
-    guess = label if label in SIZE_PRIORS else ("Truck" if oversized else "Car")
+    guess = label if label in _priors(ground) else ("Truck" if oversized else "Car")
     return guess, place_box(ground, click_xy, guess)
+
+
+def _priors(ground: GroundModel | FrameIndex) -> dict[str, tuple[float, float, float]]:
+    return ground.config.size_priors if isinstance(ground, FrameIndex) else SIZE_PRIORS
 

@@ -101,6 +101,14 @@ class Settings:
         return Settings(configs["ground"], configs["oneclick"], configs["proposals"], tracking,
                         (*self.sources, source), changed)
 
+    def with_priors(self, priors: dict[str, tuple[float, float, float]]) -> Settings:
+        """These settings with ``priors`` as the classes' size priors (a project's learned ones:
+        :mod:`latte.learning`), for one-click and tracking's re-fit alike."""
+        if priors == self.oneclick.size_priors:
+            return self
+        oneclick = replace(self.oneclick, size_priors=dict(priors))
+        return replace(self, oneclick=oneclick, tracking=replace(self.tracking, oneclick=oneclick))
+
     def for_recording(self, root: Path) -> Settings:
         """These settings with the recording's own ``latte.toml`` over them, where it has one, and its
         frame period measured from its timestamps where it has them and no file set one."""

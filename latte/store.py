@@ -126,6 +126,7 @@ class AnnotationStore:
         self._revisions: dict[str, dict[str, int]] = {}  # sequence -> {frame: revision}, as the log says
         self._log_lines: dict[str, int] = {}  # lines in each sequence's log: rewritten whole when mostly stale
         self._track_ids: dict[str, tuple[int, int]] = {}  # sequence -> (next id, end of the block on disk)
+        self.saves = 0  # revisions written by this store: readers of every frame look again when it moves
 
     def _path(self, sequence: str, frame: str) -> Path:
         return self.root / _check_id(sequence, "sequence") / f"{_check_id(frame, 'frame')}.json"
@@ -236,6 +237,7 @@ class AnnotationStore:
         self._step("history_appended")
         self._note_revision(sequence, frame, new.revision)
         self._step("logged")
+        self.saves += 1
         return new
 
     def _note_revision(self, sequence: str, frame: str, revision: int) -> None:

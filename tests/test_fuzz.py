@@ -62,6 +62,7 @@ BODIES = {
                                    optional={"skip": frames}),
     "restore_frames": st.fixed_dictionaries({"frames": st.dictionaries(frames, st.lists(revision, max_size=3)
                                                                        | values, max_size=3) | values}),
+    "prior": st.fixed_dictionaries({"reset": st.booleans() | scalars}),
 }
 ROUTES = [
     ("PUT", f"{FRAME}/annotation"), ("POST", f"{FRAME}/restore"), ("POST", f"{FRAME}/oneclick"),
@@ -69,7 +70,7 @@ ROUTES = [
     ("POST", f"{FRAME}/label"), ("POST", f"{FRAME}/segmentation"), ("POST", f"/api/sequences/{SYN_SEQ}/interpolate"),
     ("POST", f"/api/sequences/{SYN_SEQ}/flip_track"), ("POST", f"/api/sequences/{SYN_SEQ}/tracks/relabel"),
     ("POST", f"/api/sequences/{SYN_SEQ}/tracks/merge"), ("POST", f"/api/sequences/{SYN_SEQ}/tracks/split"),
-    ("POST", f"/api/sequences/{SYN_SEQ}/restore_frames"),
+    ("POST", f"/api/sequences/{SYN_SEQ}/restore_frames"), ("POST", "/api/classes/Car/prior"),
 ]
 
 

@@ -24,7 +24,7 @@ from latte.deleted import at_deleted
 from latte.exchange import reference_boxes
 from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
-from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
+from latte.oneclick import NoObjectError, one_click
 from latte.placement import place_box, refused_click_offer
 from latte.proposals import propose
 from latte.provenance import DUPLICATE_IOU, PROPOSAL_OVERLAP, known_vehicles
@@ -118,13 +118,13 @@ def oneclick(seq: str, frame: str):
     # instance's class and sizes by it.
     instance = clicked_instance_of(seq, frame, point)
     camera = instance.label if instance is not None and label is None else None
-    prepared = state.frames.get(ref).frame
+    index = state.index_of(ref)
     try:
-        result = one_click(prepared.index, point, label=label, hint=camera,
+        result = one_click(index, point, label=label, hint=camera,
                            keep=instance.keep if instance is not None else None,
                            neighbours=known_vehicles(existing, point))
     except NoObjectError as exc:
-        guess, placed = refused_click_offer(prepared.index, point[:2], label or camera, exc.oversized)
+        guess, placed = refused_click_offer(index, point[:2], label or camera, exc.oversized)
         box = _new_box(seq, placed, guess, "manual")
         raise ApiError(422, "no_object", str(exc), place=box.to_json()) from None
     label, source, attributes = click_box_label(label, camera, result.shape_class)
@@ -173,12 +173,14 @@ def place(seq: str, frame: str):
     data = json_object()
     center = _numbers(require(data, "center"), 2, "center")
     label = require(data, "label")
-    if label not in SIZE_PRIORS:
-        raise ValidationError(f"label {label!r:.40} is not one of {list(SIZE_PRIORS)}")
+    index = state.index_of(ref)
+    priors = index.config.size_priors
+    if label not in priors:
+        raise ValidationError(f"label {label!r:.40} is not one of {list(priors)}")
     size = _numbers(data["size"], 2, "size") if data.get("size") is not None else None
     [yaw] = _numbers([data.get("yaw", 0.0)], 1, "yaw")
     try:
-        placed = place_box(state.frames.get(ref).frame.index, center, label, size, yaw)
+        placed = place_box(index, center, label, size, yaw, priors)
     except ValueError as exc:
         raise ValidationError(str(exc)) from None
     return jsonify({"box": _new_box(seq, placed, label, "manual").to_json()})
@@ -227,8 +229,9 @@ def frame_proposals(seq: str, ref, fusion) -> list:
     frame, its masks and its recording's settings (the frame cache keeps them)."""
     state = get_state()
     served = state.frames.get(ref)
-    config = state.settings_of(seq).proposals
-    return served.proposals(fusion, config, lambda: propose(served.frame.index, fusion, config))
+    settings = state.settings_of(seq)  # one object while the settings and the learned priors stand
+    index = state.index_of(ref)
+    return served.proposals(fusion, settings, lambda: propose(index, fusion, settings.proposals))
 
 
 def make_ready(served) -> None:
@@ -261,7 +264,7 @@ def _poses_or_start(sequence, state=None):
 
 def _frame_index_reader(state):
     """``ref -> FrameIndex`` through the app's frame cache (usable off the request thread too)."""
-    return lambda ref: state.frames.get(ref).frame.index
+    return state.index_of
 
 
 MAX_PROPAGATE_BOXES = 500  # boxes one propagate request carries (2,000 took 11.4 s here)
@@ -304,7 +307,7 @@ def propagate(seq: str, frame: str):
         return frame_proposals(seq, r, frame_fusion_or_none(seq, r.frame_id, run_model=False))
 
     settings = state.settings_of(seq)
-    result = propagate_frames(state.dataset, state.store, lambda r: state.frames.get(r).frame.index,
+    result = propagate_frames(state.dataset, state.store, state.index_of,
                               seq, ref.frame_id, target.frame_id, config=settings.tracking, poses=poses,
                               propose=proposals if propose_new else None)
     return jsonify({

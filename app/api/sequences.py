@@ -10,11 +10,6 @@ from flask import Blueprint, Response, jsonify, request
 from app.errors import ApiError
 from app.state import get_state
 from latte.exchange import FORMATS, export_sequence
-from latte.labels.classes import CLASSES
-from latte.oneclick import SIZE_PRIORS
-from latte.oneclick.policy import PEOPLE, VEHICLE_CLASSES
-from latte.proposals.config import SURE_SCORE
-from latte.provenance import CLICK_REACH
 
 bp = Blueprint("sequences", __name__, url_prefix="/api")
 
@@ -68,17 +63,6 @@ def review(seq: str):
     missing (between the track's first and last boxes), "." outside the track.  Saved boxes only."""
     state = get_state()
     return jsonify(state.review.overview(state.dataset.sequence(seq)))
-
-
-@bp.get("/classes")
-def classes():
-    """``{classes, size_priors, vehicles, people, sure_score, click_reach}``: the label classes, the size
-    prior (l, w, h) of those that have one, which are vehicles and which people, the score from which a
-    proposal is sure (the page dims those below it), and how far from a click (m) the boxes one-click
-    looks at lie (the page sends those only)."""
-    return jsonify({"classes": list(CLASSES), "size_priors": {k: list(v) for k, v in SIZE_PRIORS.items()},
-                    "vehicles": list(VEHICLE_CLASSES), "people": list(PEOPLE), "sure_score": SURE_SCORE,
-                    "click_reach": CLICK_REACH})
 
 
 @bp.get("/sequences/<seq>/export")

@@ -52,7 +52,7 @@ def interpolate(seq: str):
                            f"{answer[1]} frames): interpolate again in a moment", retry_after=2)
         poses = answer
     try:
-        result = interpolate_track(state.dataset, state.store, lambda r: state.frames.get(r).frame.index, seq,
+        result = interpolate_track(state.dataset, state.store, state.index_of, seq,
                                    track, poses, state.settings_of(seq).tracking)
     except ValueError as exc:
         raise ApiError(422, "cannot_interpolate", str(exc)) from None

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -79,6 +79,13 @@ class FrameIndex:
         # Position of each frame point in the object arrays (-1 for ground points).
         self.object_position = np.full(len(points), -1, dtype=np.int64)
         self.object_position[self.object_indices] = np.arange(len(self.object_indices))
+
+    def use_priors(self, priors: dict[str, tuple[float, float, float]]) -> FrameIndex:
+        """Make ``priors`` the classes' size priors of what is fitted on this index from now on (a
+        project's learned priors move as its annotator works: :mod:`latte.learning`); the index."""
+        if self.config.size_priors != priors:
+            self.config = replace(self.config, size_priors=dict(priors))
+        return self
 
     @cached_property
     def _ground_tree(self) -> tuple[cKDTree, np.ndarray]:

@@ -54,8 +54,12 @@ export class Api {
 
   sequences() { return this.json('/api/sequences'); }
 
-  // {classes, size_priors: {class: [l, w, h]}}: the one class table of the tool.
+  // {classes, size_priors: {class: [l, w, h]}, priors: {class: {size, source, learned, ...}}}: the one
+  // class table of the tool, with the size priors in force (learned in this project or the defaults).
   classes() { return this.json('/api/classes'); }
+
+  // reset: the class back to its default size prior (true) or to what this project learned (false).
+  setPrior(label, reset) { return this.send('POST', `/api/classes/${encodeURIComponent(label)}/prior`, { reset }); }
 
   // N x 4 float32 [x, y, z, reflectance], straight from the response bytes.
   async points(seq, frame) {

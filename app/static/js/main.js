@@ -5,6 +5,7 @@ import { Annotator } from './Annotator.js';
 import { Api } from './api.js';
 import { BoxForm } from './BoxForm.js';
 import { CameraPanel } from './CameraPanel.js';
+import { ClassSizesDialog } from './ClassSizesDialog.js';
 import { ConflictBanner } from './ConflictBanner.js';
 import { OneClickController } from './controllers/OneClickController.js';
 import { ReviewController } from './controllers/ReviewController.js';
@@ -51,6 +52,7 @@ new HandleDrag(viewer, editor); // eslint-disable-line no-new
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => nav.open(seq, frame));
 const panel = new ReviewPanel($('#review'), editor, api, (frame, trackId) => review.openTrackBox(frame, trackId));
 const history = new HistoryDialog($('#history'), editor, api, status);
+const sizes = new ClassSizesDialog($('#sizes'), editor, api, status);
 new ConflictBanner($('#conflict'), editor, status); // eslint-disable-line no-new
 const annotator = new Annotator($('#annotator'), $('#ask-name'), editor, api, status);
 const view = new ViewControls({ editor, viewer, api, status, colour: $('#colour'), ground: $('#show-ground'),
@@ -75,6 +77,7 @@ async function save() {
 const escape = () => {
   help.toggle(false);
   history.close();
+  sizes.close();
   if (panel.isOpen) panel.close();
   else if (draw.active) draw.toggle(false);
   else editor.select(null);
@@ -82,7 +85,7 @@ const escape = () => {
 new Keyboard({ // eslint-disable-line no-new
   editor,
   save,
-  dialogOpen: () => panel.isOpen || history.isOpen || annotator.asking,
+  dialogOpen: () => panel.isOpen || history.isOpen || sizes.isOpen || annotator.asking,
   arm: () => { oneClick.armed = true; },
   actions: {
     help: () => help.toggle(),
@@ -112,6 +115,7 @@ const buttons = {
   '#frames .track-through': () => tracking.trackThrough(10),
   '#frames .open-review': () => review.openOverview(),
   '#frames .open-history': () => history.open(),
+  '#objects .open-sizes': () => sizes.open(),
   '#track': () => tracking.track(),
   '#propose': () => oneClick.proposeAll(),
   '#prev': () => nav.go(-1),
