@@ -137,3 +137,22 @@ def test_the_app_learns_from_saves_and_the_page_can_reset_a_class(client):
     assert client.post("/api/classes/Car/prior", json={"reset": "yes"}).status_code == 400
     assert client.post("/api/classes/Boat/prior", json={"reset": True}).status_code == 404
     assert client.post("/api/classes/Car/prior", json={"reset": False}).get_json()["source"] == "learned"
+
+
+def test_latte_learn_prints_what_was_learned_and_from_what(tmp_path, capsys):
+    from latte.cli import main
+
+    store = AnnotationStore(tmp_path)
+    for f in range(MIN_OBJECTS):
+        store.save("drive", f"{f:03d}", 0, [_car(f, track=f), _car(10 + f, (9.0, 3.0, 3.0), verified=False)])
+    store.save("drive", "005", 0, [BoxAnnotation("p", Box3D((5.0, 2.0, -1.0), (0.6, 0.6, 1.7), 0.0), "Pedestrian",
+                                                 verified=True)])
+    assert main(["learn", "--annotations", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "1 sequence(s) with saved frames" in out
+    car = next(line for line in out.splitlines() if line.strip().startswith("Car "))
+    assert "4.70 x 1.90 x 1.50" in car and "learned from 5 objects (5 boxes)" in car
+    pedestrian = next(line for line in out.splitlines() if line.strip().startswith("Pedestrian "))
+    assert "default (1 of 5 objects)" in pedestrian and "0.80 x 0.60 x 1.73" in pedestrian
+    assert main(["learn", "--annotations", str(tmp_path / "nowhere")]) == 2
+    assert "no annotations folder" in capsys.readouterr().err

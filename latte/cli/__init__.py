@@ -3,6 +3,7 @@
 Run as ``latte`` (``app.cli``, which adds ``serve`` and ``demo``); ``main`` here takes the
 library's commands only, so that nothing in ``latte`` imports the web app.  One module per
 concept: :mod:`~latte.cli.args` (the parser), :mod:`~latte.cli.labels` (export, import, history),
+:mod:`~latte.cli.learn` (learn),
 :mod:`~latte.cli.prelabel` (prelabel, weights) and :mod:`~latte.cli.sequences` (poses, track).
 """
 
@@ -13,6 +14,7 @@ import sys
 
 from latte.cli.args import add_model_args, build_parser, config_arg, int_arg, path_arg
 from latte.cli.labels import cmd_export, cmd_history, cmd_import, cmd_settings, make_demo_data
+from latte.cli.learn import cmd_learn
 from latte.cli.prelabel import cmd_prelabel, cmd_weights
 from latte.cli.sequences import cmd_poses, cmd_track
 
@@ -46,6 +48,8 @@ def run(args: argparse.Namespace) -> int:
             return cmd_track(args)
         if args.command == "settings":
             return cmd_settings(args)
+        if args.command == "learn":
+            return cmd_learn(args)
         return cmd_import(args.data, args.annotations, args.format, args.sequence, args.labels, args.force)
     except (DatasetError, UnknownIdError, ExchangeError, SettingsError, StoreError, ValueError, OSError) as exc:
         print(f"latte {args.command}: {exc}", file=sys.stderr)

@@ -152,6 +152,17 @@ def build_parser() -> argparse.ArgumentParser:
     track.add_argument("--track", type=int, action="append", help="a track id to carry (repeatable; default: all)")
     config_arg(track)
 
+    learn = sub.add_parser("learn", help="print what the tool learned from the boxes checked in a project",
+                           description="Learn from every saved frame of an annotations folder and print, per "
+                                       "class, the size prior in force and where it comes from: once 5 objects "
+                                       "of a class are checked (verified, drawn by hand or imported; a track "
+                                       "counts once), their median size, with its spread. The server learns "
+                                       "the same as boxes are saved; the page's Objects: sizes sets a class "
+                                       "back to its default.")
+    learn.add_argument("--annotations", type=path_arg, default="annotations",
+                       help="the project's annotations folder (default: ./annotations)")
+    config_arg(learn)
+
     settings = sub.add_parser("settings", help="print the public settings in force, and where each came from",
                               description="Print every public setting (latte.settings: about two dozen, in "
                                           "groups) as TOML, as the defaults, a --config file and a recording's "

@@ -11,8 +11,11 @@ from latte.synthetic.lidar import render_scene
 from latte.synthetic.scene import DEFAULT_LIDAR, GroundShape, LidarConfig, Scene, SceneObject, on_ground
 
 
-def random_objects(rng: np.random.Generator, ground: GroundShape, n_objects: int = 8) -> list[SceneObject]:
-    """Place vehicles, pedestrians and cyclists in free space, plus walls and poles."""
+def random_objects(rng: np.random.Generator, ground: GroundShape, n_objects: int = 8,
+                   sizes: dict[str, tuple[float, float, float]] | None = None) -> list[SceneObject]:
+    """Place vehicles, pedestrians and cyclists in free space, plus walls and poles.  ``sizes``: the
+    classes' sizes (l, w, h) where they are not :data:`~latte.synthetic.scene.SIZES`' (a city whose
+    cars are not KITTI's)."""
     objects: list[SceneObject] = []
     labels = ["Car", "Car", "Car", "Van", "Truck", "Pedestrian", "Pedestrian", "Cyclist"]
     footprints: list[Box3D] = []
@@ -28,7 +31,7 @@ def random_objects(rng: np.random.Generator, ground: GroundShape, n_objects: int
         az = rng.uniform(-0.6, 0.6) if rng.random() < 0.75 else rng.uniform(-np.pi, np.pi)
         x, y = r * math.cos(az), r * math.sin(az)
         yaw = rng.uniform(-np.pi, np.pi)
-        box = on_ground(ground, label, x, y, yaw)
+        box = on_ground(ground, label, x, y, yaw, size=(sizes or {}).get(label))
         grown = Box3D(box.center, (box.size[0] + 1.5, box.size[1] + 1.5, box.size[2]), box.yaw)
         if any(_overlap(grown, f) for f in footprints) or bev_iou(box, wall) > 0 or math.hypot(x, y) < 4:
             continue
@@ -49,8 +52,9 @@ def _overlap(a: Box3D, b: Box3D) -> bool:
     return bev_iou(a, b) > 0 or np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) < 1.0
 
 
-def make_scene(seed: int = 0, n_objects: int = 8, lidar: LidarConfig = DEFAULT_LIDAR) -> Scene:
-    """Return one random scene (deterministic for a seed)."""
+def make_scene(seed: int = 0, n_objects: int = 8, lidar: LidarConfig = DEFAULT_LIDAR,
+               sizes: dict[str, tuple[float, float, float]] | None = None) -> Scene:
+    """Return one random scene (deterministic for a seed); ``sizes``: see :func:`random_objects`."""
     rng = np.random.default_rng(seed)
     ground = GroundShape(slope=(float(rng.uniform(-0.015, 0.015)), float(rng.uniform(-0.01, 0.01))))
-    return render_scene(random_objects(rng, ground, n_objects), rng, lidar, ground)
+    return render_scene(random_objects(rng, ground, n_objects, sizes), rng, lidar, ground)

@@ -1,0 +1,175 @@
+"""What the size priors learned from an annotator's checked boxes give on frames they were not learned on.
+
+    python bench/bench_learning.py [--verbose]
+
+Protocol (issue 35).  The labels of the "learn" frames are saved as an annotator's checked boxes
+(verified; a track counts once: ``latte.learning``), and the priors are learned from them as the
+app learns them.  On the other frames every labelled Car, Van, Truck, Pedestrian or Cyclist with
+30 points or more (40 for the synthetic scenes) is one-clicked at the non-ground point nearest its
+centre, no class given (``latte.evaluation``'s protocol), once with the default priors (KITTI's)
+and once with the learned ones, on the same index.  Printed per data set and class: the objects
+learned from and the learned size, the objects measured, one-click's mean BEV IoU and its mean
+size error (the mean of |dl|, |dw|, |dh| in metres over the boxes fitted), default -> learned.
+
+Data sets, learn -> measure:
+  KITTI object frames: the tuning part -> the report part, and the report part -> the tuning part
+  Argoverse: sweep 0 -> sweeps 1 and 2 (another sensor; its own label sizes)
+  raw drive: hand-checked reference frame 0 -> frames 10 and 20 (its sedans are 4.6-4.7 m long)
+  synthetic: scenes whose objects are not KITTI-sized (cars 4.8 x 1.95 x 1.45 m, pedestrians
+    0.5 x 0.5 x 1.65 m), 20 verified objects of a class -> other scenes (issue 35's target: the
+    size error of that class halves)
+
+Figures also go to bench/results/bench_learning.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import defaultdict
+
+import numpy as np
+from common import KITTI_DATA, figure
+
+from latte.annotation import BoxAnnotation
+from latte.dataset import Dataset, load_calibration, load_points
+from latte.evaluation import RAW_REFERENCE, reference_frames, split_of
+from latte.frame import prepare_frame
+from latte.geometry import bev_iou
+from latte.labels.classes import class_of
+from latte.labels.kitti import object_to_box, read_label_file
+from latte.learning import learn_priors, measurements
+from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
+from latte.synthetic import make_scene
+
+CLASSES = ("Car", "Van", "Truck", "Pedestrian", "Cyclist")
+SYNTHETIC_SIZES = {"Car": (4.8, 1.95, 1.45), "Pedestrian": (0.5, 0.5, 1.65)}
+VERBOSE = False
+
+
+def kitti_like(seq_id: str) -> dict[str, list]:
+    """``{frame id: (points, [(class, box)], part)}`` of a labelled recording under the data folder."""
+    dataset = Dataset.discover(KITTI_DATA)
+    if seq_id not in dataset.sequences:
+        return {}
+    out = {}
+    for ref in dataset.sequence(seq_id).frames:
+        calib = load_calibration(ref)
+        labels = [(class_of(o.type), object_to_box(o, calib)) for o in read_label_file(ref.label) if not o.is_dontcare]
+        out[ref.frame_id] = (load_points(ref.velodyne), [(c, b) for c, b in labels if c is not None],
+                             split_of(seq_id, ref.frame_id))
+    return out
+
+
+def raw_reference() -> dict[str, list]:
+    seq_id = "2011_09_26_drive_unknown_sync"
+    dataset = Dataset.discover(KITTI_DATA)
+    if seq_id not in dataset.sequences:
+        return {}
+    seq = dataset.sequence(seq_id)
+    return {f: (load_points(seq.frame(f).velodyne), refs, "tuning")
+            for f, refs in reference_frames(RAW_REFERENCE / f"{seq_id}.json").items()}
+
+
+def learned_from(frames: list[tuple[np.ndarray, list]]) -> dict:
+    """The priors learned from these frames' labels saved as verified boxes, each its own object (the
+    learn parts here hold one frame of a recording, or unrelated frames)."""
+    found = []
+    for k, (_, labels, *_) in enumerate(frames):
+        boxes = [BoxAnnotation(f"{k}-{i}", box, label, verified=True) for i, (label, box) in enumerate(labels)]
+        found += measurements("project", boxes)
+    return learn_priors(found)
+
+
+def measure(frames: list, learned: dict, min_points: int, rows: dict, name: str) -> None:
+    """One-click every counted label of ``frames`` with the default and the learned priors."""
+    priors = {**SIZE_PRIORS, **{k: v.size for k, v in learned.items()}}
+    for points, labels, *_ in frames:
+        index = prepare_frame(points).index
+        xyz = index.object_xyz
+        for label, box in labels:
+            if label not in CLASSES or np.count_nonzero(box.contains(points)) < min_points or not len(xyz):
+                continue
+            click = xyz[np.argmin(np.linalg.norm(xyz - np.asarray(box.center), axis=1))]
+            got = []
+            for use in (SIZE_PRIORS, priors):
+                index.use_priors(use)
+                try:
+                    fitted = one_click(index, click).box
+                except NoObjectError:
+                    got.append((0.0, None))
+                    continue
+                got.append((bev_iou(fitted, box), float(np.mean(np.abs(np.subtract(fitted.size, box.size))))))
+            index.use_priors(SIZE_PRIORS)
+            rows[(name, label)].append(got)
+            if VERBOSE:
+                print(f"  {name:<28} {label:<10} bev {got[0][0]:.2f} -> {got[1][0]:.2f}")
+
+
+def synthetic(rows: dict, learned_rows: dict) -> None:
+    name = "synthetic (not KITTI-sized)"
+    learn, seed = [], 0
+    while seed < 60 and min(sum(1 for _, labels in learn for c, _ in labels if c == k) for k in SYNTHETIC_SIZES) < 20:
+        scene = make_scene(seed, sizes=SYNTHETIC_SIZES)
+        learn.append((scene.points, [(o.label, o.box) for o in scene.objects if o.is_object]))
+        seed += 1
+    # 20 objects of each class, as an annotator verifies them
+    kept, frames = defaultdict(int), []
+    for points, labels in learn:
+        mine = []
+        for c, b in labels:
+            if kept[c] < 20:
+                kept[c] += 1
+                mine.append((c, b))
+        frames.append((points, mine))
+    learned = learned_from(frames)
+    learned_rows[name] = learned
+    evaluate = [(s.points, [(o.label, o.box) for o in s.objects if o.is_object])
+                for s in (make_scene(100 + k, sizes=SYNTHETIC_SIZES) for k in range(16))]
+    measure(evaluate, learned, 40, rows, name)
+
+
+def main() -> None:
+    global VERBOSE
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--verbose", action="store_true", help="print every box")
+    VERBOSE = parser.parse_args().verbose
+    rows: dict[tuple[str, str], list] = defaultdict(list)
+    learned_rows: dict[str, dict] = {}
+    kitti = kitti_like("object-training")
+    if kitti:
+        for source, target in (("tuning", "report"), ("report", "tuning")):
+            name = f"KITTI {source} -> {target}"
+            learned_rows[name] = learned = learned_from([v for v in kitti.values() if v[2] == source])
+            measure([v for v in kitti.values() if v[2] == target], learned, 30, rows, name)
+    argo = kitti_like("argoverse-training")
+    if argo:
+        first = sorted(argo)[0]
+        name = "Argoverse sweep 0 -> 1, 2"
+        learned_rows[name] = learned = learned_from([argo[first]])
+        measure([v for k, v in argo.items() if k != first], learned, 30, rows, name)
+    raw = raw_reference()
+    if raw:
+        first = sorted(raw)[0]
+        name = f"raw drive {first} -> others"
+        learned_rows[name] = learned = learned_from([raw[first]])
+        measure([v for k, v in raw.items() if k != first], learned, 30, rows, name)
+    synthetic(rows, learned_rows)
+
+    print("size priors learned from checked boxes, one-click default -> learned (no class given)")
+    print(f"  {'data':<31}{'class':<11}{'learned from':>13}  {'learned size':<18}{'n':>4}"
+          f"{'BEV IoU':>16}{'size error m':>16}")
+    for (name, label), got in sorted(rows.items()):
+        prior = learned_rows.get(name, {}).get(label)
+        a = np.array([[g[0][0], g[1][0]] for g in got])
+        err = np.array([[g[0][1], g[1][1]] for g in got if g[0][1] is not None and g[1][1] is not None])
+        size = "x".join(f"{v:.2f}" for v in prior.size) if prior else "(default)"
+        e0, e1 = (err.mean(axis=0) if len(err) else (float("nan"), float("nan")))
+        print(f"  {name:<31}{label:<11}{prior.objects if prior else 0:>13}  {size:<18}{len(a):>4}"
+              f"{a[:, 0].mean():>8.3f} ->{a[:, 1].mean():>6.3f}{e0:>8.3f} ->{e1:>6.3f}")
+        figure(f"{name} / {label}: BEV IoU default, learned; size error default, learned; n; learned from",
+               [round(float(a[:, 0].mean()), 4), round(float(a[:, 1].mean()), 4), round(float(e0), 4),
+                round(float(e1), 4), len(a), prior.objects if prior else 0])
+
+
+if __name__ == "__main__":
+    main()
