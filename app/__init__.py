@@ -9,6 +9,7 @@ from flask import Flask
 
 from latte.dataset import Dataset
 from latte.learning import PriorLearner
+from latte.learning.proposals import ProposalLearner
 from latte.review import ReviewIndex
 from latte.segmentation.base import DEFAULT_MIN_SCORE
 from latte.segmentation.sources import ModelSlot
@@ -110,6 +111,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         jobs=jobs.Jobs(describe_error=errors.describe),
         settings=per_recording,
         learner=PriorLearner(store, lambda: list(dataset.sequences)),
+        proposal_learner=ProposalLearner(store, lambda: list(dataset.sequences)),
         defaults=base,
     )
     app.json.sort_keys = False

@@ -11,6 +11,7 @@ from app.frames import FrameCache
 from app.jobs import Jobs
 from latte.dataset import Dataset, FrameRef
 from latte.learning import PriorLearner
+from latte.learning.proposals import ProposalLearner
 from latte.oneclick import FrameIndex
 from latte.review import ReviewIndex
 from latte.segmentation.sources import ModelSlot
@@ -32,6 +33,7 @@ class LatteState:
     jobs: Jobs  # long work (tracking through frames) off the request threads
     settings: dict[str, Settings]  # each recording's: the settings file's, then its own latte.toml's
     learner: PriorLearner  # the size priors learned from the boxes checked in this project
+    proposal_learner: ProposalLearner  # which proposals this project's annotator keeps and deletes
     defaults: Settings = field(default_factory=Settings)  # the settings file's (no recording's own)
     _applied: dict = field(default_factory=dict, repr=False)  # sequence -> (version, base, settings)
 

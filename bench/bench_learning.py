@@ -19,16 +19,29 @@ Data sets, learn -> measure:
     0.5 x 0.5 x 1.65 m), 20 verified objects of a class -> other scenes (issue 35's target: the
     size error of that class halves)
 
+Then the proposals (issue 35's other half), on the same KITTI and Argoverse parts: on the learn
+frames an annotator proposes all, keeps the sure and unsure proposals that are right for a label
+(``effort_real``'s test: class group, BEV IoU, heading) and deletes those on nothing labelled in
+the labels' scope; the project learns its priors and which proposals it keeps
+(``latte.learning.proposals``) from that work.  On the other frames ``effort_real``'s objects per
+action are counted without and with what was learned (the learned priors and the rescored
+proposals), with the examples' counts (target: with >= 1.5x without).
+
 Figures also go to bench/results/bench_learning.json.
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 from collections import defaultdict
+from dataclasses import replace
 
 import numpy as np
 from common import KITTI_DATA, figure
+from effort_real import _on_something, _right
+from effort_real import frames as effort_frames
+from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset, load_calibration, load_points
@@ -38,7 +51,11 @@ from latte.geometry import bev_iou
 from latte.labels.classes import class_of
 from latte.labels.kitti import object_to_box, read_label_file
 from latte.learning import learn_priors, measurements
+from latte.learning.features import proposal_features
+from latte.learning.proposals import ProposalLearner
 from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
+from latte.proposals import propose
+from latte.store import AnnotationStore
 from latte.synthetic import make_scene
 
 CLASSES = ("Car", "Van", "Truck", "Pedestrian", "Cyclist")
@@ -154,6 +171,7 @@ def main() -> None:
         learned_rows[name] = learned = learned_from([raw[first]])
         measure([v for k, v in raw.items() if k != first], learned, 30, rows, name)
     synthetic(rows, learned_rows)
+    effort_rows = proposals_learned()
 
     print("size priors learned from checked boxes, one-click default -> learned (no class given)")
     print(f"  {'data':<31}{'class':<11}{'learned from':>13}  {'learned size':<18}{'n':>4}"
@@ -169,6 +187,85 @@ def main() -> None:
         figure(f"{name} / {label}: BEV IoU default, learned; size error default, learned; n; learned from",
                [round(float(a[:, 0].mean()), 4), round(float(a[:, 1].mean()), 4), round(float(e0), 4),
                 round(float(e1), 4), len(a), prior.objects if prior else 0])
+
+    print("objects per action on the frames not learned from, without -> with what was learned")
+    print(f"  {'data':<31}{'objects':>8}{'without':>9}{'with':>7}{'ratio':>7}  kept / deleted  learned weight")
+    for name, (objects, without, with_, counts, weight) in effort_rows.items():
+        a, b = objects / max(without, 1), objects / max(with_, 1)
+        print(f"  {name:<31}{objects:>8}{a:>9.2f}{b:>7.2f}{b / a:>7.2f}  {counts[0]:>4} / {counts[1]:<7}  {weight:.2f}")
+        figure(f"{name}: objects per action without, with; ratio; examples kept, deleted; weight",
+               [round(a, 3), round(b, 3), round(b / a, 3), *counts, round(weight, 3)], target=1.5)
+
+
+def effort(proposals, labels, in_scope) -> tuple[int, int]:
+    """(objects counted, actions) of a frame's proposals, as ``effort_real`` counts them."""
+    sure = [p for p in proposals if p.score >= 0.5 and in_scope(p.box)[0]]
+    counted = [lab for lab in labels if lab.counts and in_scope(lab.box)[0]]
+    pairs = []
+    if sure and counted:
+        gain = np.array([[bev_iou(p.box, lab.box) if _right(p, lab) else 0.0 for lab in counted] for p in sure])
+        pairs = [(i, j) for i, j in zip(*linear_sum_assignment(-gain), strict=True) if gain[i, j] > 0]
+    used = {i for i, _ in pairs}
+    false = sum(1 for i, p in enumerate(sure) if i not in used and not _on_something(p.box, labels)
+                and not in_scope(p.box)[1])
+    return len(counted), len(counted) - len(pairs) + false
+
+
+def _annotate(learner, store, k: int, index, proposals, labels, in_scope) -> None:
+    """An annotator's work on a frame proposed all: the right proposals kept, those on nothing deleted."""
+    offered = [(BoxAnnotation(f"{k}-{i}", p.box, p.label, source="auto"),
+                proposal_features(index, p.box, p.label, p.score, p.source)) for i, p in enumerate(proposals)]
+    learner.remember("project", f"{k:06d}", offered)
+    kept, deleted = [], []
+    for (box, _), p in zip(offered, proposals, strict=True):
+        inside, dontcare = in_scope(p.box)
+        if any(_right(p, lab) for lab in labels if lab.group):
+            kept.append(BoxAnnotation(box.id, box.box, box.label, source="auto", verified=True))
+        elif inside and not dontcare and not _on_something(p.box, labels):
+            deleted.append(box)
+    store.save("project", f"{k:06d}", 0, kept, deleted=deleted)
+
+
+def proposals_learned() -> dict:
+    """``{data: (objects, actions without, actions with, (kept, deleted examples), the learned weight)}``."""
+    by_part = defaultdict(list)
+    for item in effort_frames(None):
+        by_part[(item[0], item[1])].append(item)
+    plans = [("KITTI", "tuning", "report"), ("KITTI", "report", "tuning")]
+    argo = sorted(by_part.get(("Argoverse", "tuning"), []) + by_part.get(("Argoverse", "report"), []),
+                  key=lambda item: item[2])
+    out = {}
+    for data, source, target in plans:
+        if by_part.get((data, source)) and by_part.get((data, target)):
+            out[f"{data} {source} -> {target}"] = _learn_then_measure(by_part[(data, source)], by_part[(data, target)])
+    if len(argo) > 1:
+        out["Argoverse sweep 0 -> 1, 2"] = _learn_then_measure(argo[:1], argo[1:])
+    return out
+
+
+def _learn_then_measure(learn: list, measure_on: list) -> tuple:
+    with tempfile.TemporaryDirectory() as folder:
+        store = AnnotationStore(folder)
+        learner = ProposalLearner(store, lambda: ["project"], background=False)
+        boxes = [BoxAnnotation(f"{k}-{i}", lab.box, class_of(lab.kind), verified=True)
+                 for k, (*_, labels, _) in enumerate(learn) for i, lab in enumerate(labels) if class_of(lab.kind)]
+        learned = learn_priors(measurements("project", boxes))
+        priors = {**SIZE_PRIORS, **{k: v.size for k, v in learned.items()}}
+        for k, (_, _, _, points, labels, in_scope) in enumerate(learn):
+            index = prepare_frame(points).index
+            _annotate(learner, store, k, index, propose(index), labels, in_scope)
+        learner.refresh()
+        objects = without = with_ = 0
+        for _, _, _, points, labels, in_scope in measure_on:
+            index = prepare_frame(points).index
+            n, a = effort(propose(index), labels, in_scope)
+            index.use_priors(priors)
+            found = propose(index)
+            features = np.array([proposal_features(index, p.box, p.label, p.score, p.source) for p in found])
+            scores, _ = learner.rescore(features, np.array([p.score for p in found]))
+            _, b = effort([replace(p, score=float(s)) for p, s in zip(found, scores, strict=True)], labels, in_scope)
+            objects, without, with_ = objects + n, without + a, with_ + b
+        return objects, without, with_, learner.counts, learner.weight
 
 
 if __name__ == "__main__":

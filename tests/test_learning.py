@@ -154,5 +154,6 @@ def test_latte_learn_prints_what_was_learned_and_from_what(tmp_path, capsys):
     assert "4.70 x 1.90 x 1.50" in car and "learned from 5 objects (5 boxes)" in car
     pedestrian = next(line for line in out.splitlines() if line.strip().startswith("Pedestrian "))
     assert "default (1 of 5 objects)" in pedestrian and "0.80 x 0.60 x 1.73" in pedestrian
+    assert "proposals: 0 kept and 0 deleted" in out and "the rules' scores stand" in out
     assert main(["learn", "--annotations", str(tmp_path / "nowhere")]) == 2
     assert "no annotations folder" in capsys.readouterr().err

@@ -9,6 +9,7 @@ from flask import Blueprint, Response, jsonify, request, send_file
 from app.api.fusion import clicked_instance_of, frame_fusion_or_none
 from app.api.requests import int32_base64, json_object, request_user, require
 from app.errors import ApiError
+from app.proposing import frame_proposals
 from app.state import get_state
 from latte.annotation import (
     BoxAnnotation,
@@ -26,7 +27,6 @@ from latte.fusion.camera import click_box_label
 from latte.labels.classes import CLASSES
 from latte.oneclick import NoObjectError, one_click
 from latte.placement import place_box, refused_click_offer
-from latte.proposals import propose
 from latte.provenance import DUPLICATE_IOU, PROPOSAL_OVERLAP, known_vehicles
 from latte.tracking.sequence import (
     NothingToTrack,
@@ -215,23 +215,18 @@ def propose_all(seq: str, frame: str):
     sequence = state.dataset.sequence(seq)
     deleted = deleted_at(state.store, sequence, ref.frame_id, _poses_or_start(sequence) if sequence.is_sequence
                          else None)
-    boxes, refused = [], 0
-    for p in frame_proposals(seq, ref, fusion):
+    boxes, offered, refused = [], [], 0
+    for p, features, learned in frame_proposals(state, seq, ref, fusion):
         if at_deleted(p.box, deleted) is not None:
             refused += 1
         elif find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
-            boxes.append(_new_box(seq, p.box, p.label, "auto", {"score": round(p.score, 3), "proposal": p.source}))
+            attributes = {"score": round(p.score, 3), "proposal": p.source}
+            if learned:  # the score is partly what the project learned: the rules' own beside it
+                attributes.update(learned=round(learned, 2), rule_score=round(float(features[0]), 3))
+            boxes.append(_new_box(seq, p.box, p.label, "auto", attributes))
+            offered.append((boxes[-1], features))
+    state.proposal_learner.remember(seq, ref.frame_id, offered)  # the next save says which were kept
     return jsonify({"boxes": [b.to_json() for b in boxes], "camera": fusion is not None, "deleted_places": refused})
-
-
-def frame_proposals(seq: str, ref, fusion) -> list:
-    """The frame's whole-frame proposals with ``fusion`` (None: the points alone), computed once a
-    frame, its masks and its recording's settings (the frame cache keeps them)."""
-    state = get_state()
-    served = state.frames.get(ref)
-    settings = state.settings_of(seq)  # one object while the settings and the learned priors stand
-    index = state.index_of(ref)
-    return served.proposals(fusion, settings, lambda: propose(index, fusion, settings.proposals))
 
 
 def make_ready(served) -> None:
@@ -239,7 +234,7 @@ def make_ready(served) -> None:
     one-click index and its proposals with the camera masks it has (Mask R-CNN is not run for it)."""
     served.frame.index  # noqa: B018 - built and kept by the frame
     seq, frame = served.ref.sequence_id, served.ref.frame_id
-    frame_proposals(seq, served.ref, frame_fusion_or_none(seq, frame, run_model=False))
+    frame_proposals(get_state(), seq, served.ref, frame_fusion_or_none(seq, frame, run_model=False))
 
 
 def _tracked_recording(sequence) -> None:
@@ -304,7 +299,7 @@ def propagate(seq: str, frame: str):
     poses = _poses_or_start(sequence)
 
     def proposals(r):
-        return frame_proposals(seq, r, frame_fusion_or_none(seq, r.frame_id, run_model=False))
+        return [p for p, _, _ in frame_proposals(state, seq, r, frame_fusion_or_none(seq, r.frame_id, run_model=False))]
 
     settings = state.settings_of(seq)
     result = propagate_frames(state.dataset, state.store, state.index_of,

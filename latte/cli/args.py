@@ -158,7 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
                                        "of a class are checked (verified, drawn by hand or imported; a track "
                                        "counts once), their median size, with its spread. The server learns "
                                        "the same as boxes are saved; the page's Objects: sizes sets a class "
-                                       "back to its default.")
+                                       "back to its default. Then the proposals: how many the annotator kept "
+                                       "and deleted, and how well the model retrained on them tells the two "
+                                       "apart (5-fold cross-validation).")
     learn.add_argument("--annotations", type=path_arg, default="annotations",
                        help="the project's annotations folder (default: ./annotations)")
     config_arg(learn)

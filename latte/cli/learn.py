@@ -15,7 +15,8 @@ def saved_sequences(root: Path) -> list[str]:
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
-    """Learn the size priors from every saved frame of the project and print them with their sources."""
+    """Learn from every saved frame of the project: print the size priors with their sources, and what the
+    proposals learned (the annotator's verdicts, the model's cross-validated accuracy)."""
     from latte.learning import PriorLearner
     from latte.oneclick import SIZE_PRIORS
     from latte.settings import load_settings
@@ -43,4 +44,28 @@ def cmd_learn(args: argparse.Namespace) -> int:
         spread = (" x ".join(f"{v:.2f}" for v in learned["size"]) + " ± "
                   + " x ".join(f"{v:.2f}" for v in learned["spread"])) if learned else ""
         print(f"  {label:<15}{size:<26}{source:<34}{spread}")
+    _print_proposals(root, sequences)
     return 0
+
+
+def _print_proposals(root: Path, sequences: list[str]) -> None:
+    """What the proposals learned: the annotator's verdicts and the model's cross-validated accuracy."""
+    from latte.learning.proposals import ProposalLearner, cross_validated
+    from latte.proposals.config import SURE_SCORE
+    from latte.store import AnnotationStore
+
+    learner = ProposalLearner(AnnotationStore(root), lambda: sequences, background=False)
+    learner.refresh()
+    kept, deleted = learner.counts
+    print(f"proposals: {kept} kept and {deleted} deleted by the annotator (of those the tool remembers offering)")
+    if not (kept and deleted):
+        print("  the rules' scores stand: nothing is learned until proposals were both kept and deleted")
+        return
+    x, y = learner.examples()
+    accuracy = cross_validated(x, y)
+    if accuracy is None:
+        print("  too few of each to cross-validate a model: the rules' scores stand")
+        return
+    rules = float(((x[:, 0] >= SURE_SCORE) == y).mean())
+    print(f"  a model tells kept from deleted {accuracy:.1%} right by 5-fold cross-validation, the rules' score "
+          f"{rules:.1%}: it has weight {learner.weight:.2f} in the proposals' scores")

@@ -119,8 +119,11 @@ export class ObjectTable {
     const label = labelCell.firstChild;
     if (label.value !== (box.label ?? '')) label.value = box.label ?? '';
     label.title = box.attributes?.proposal === 'size' ? 'proposed from the box size: check it' : '';
-    source.textContent = box.source;
-    source.title = SOURCE_TITLES[box.source] ?? box.source;
+    const learned = box.attributes?.learned;
+    source.textContent = learned ? `${box.source} · learned` : box.source;
+    source.title = (SOURCE_TITLES[box.source] ?? box.source) + (learned
+      ? `; scored ${box.attributes.score} with what this project's saves taught (${Math.round(learned * 100)} %; `
+        + `the rules alone: ${box.attributes.rule_score})` : '');
     tr.cells[4].firstChild.checked = box.verified;
     tr.classList.toggle('unverified', box.source === 'tracked' && !box.verified);
     tr.classList.toggle('is-verified', box.verified);
