@@ -4,7 +4,7 @@ The rules score a proposal by its size against the class prior, its solidity and
 around it; what they cannot know is what this project's false boxes look like (its shop
 windows, fences and cranes).  The features here describe any proposed box on its frame's index,
 whichever part of the tool proposed it, from the points alone: where it is (range, height of
-its bottom above the road), how big it is against its class's prior, how many points it holds
+its bottom above the ground plane), how big it is against its class's prior, how many points it holds
 for its range and how they fill it (the share of its footprint's cells holding points, how high
 they reach, how spread over its height they are), what crowds it (the points in a band around
 it, per point of its own) and the rules' own verdict (score, class, source).
@@ -39,15 +39,16 @@ def proposal_features(index: FrameIndex, box: Box3D, label: str, score: float, s
     n = len(local)
     around = len(near) - n
     r = float(math.hypot(box.center[0], box.center[1]))
-    ground = index.ground_under(np.asarray(box.center[:2]))
+    ground = float(index.ground_model.ground_z(np.asarray([box.center[:2]]))[0])  # the plane: cheap, and enough
     if n:
         shape = np.maximum(np.ceil(2 * half[:2] / CELL).astype(np.int64), 1)
         cell = np.minimum(((local[:, :2] + half[:2]) / CELL).astype(np.int64), shape - 1)
         fill = np.count_nonzero(np.bincount(cell[:, 0] * shape[1] + cell[:, 1], minlength=int(shape.prod()))) \
             / float(shape.prod())
-        rise = local[:, 2] + half[2] + (box.bottom_z - ground)  # above the road
-        top_share = float(np.mean(rise >= 0.5 * box.size[2]))
-        z_spread = float(np.std(rise) / max(box.size[2], 0.1))
+        rise = local[:, 2] + half[2] + (box.bottom_z - ground)  # above the ground
+        top_share = np.count_nonzero(rise >= 0.5 * box.size[2]) / n
+        mean = float(rise.sum()) / n
+        z_spread = math.sqrt(max(float(rise @ rise) / n - mean * mean, 0.0)) / max(box.size[2], 0.1)
     else:
         fill = top_share = z_spread = 0.0
     classes = [1.0 if label == c else 0.0 for c in CLASSES]
