@@ -22,6 +22,8 @@ from latte.dataset import Dataset, DatasetError, load_calibration, load_image
 from latte.frame import SensorCache
 from latte.fusion.camera import NoImageError, frame_image
 from latte.fusion.frame_fusion import FrameFusion
+from latte.learning.features import proposal_features
+from latte.learning.proposals import ProposalLearner
 from latte.proposals import propose
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
@@ -145,6 +147,7 @@ def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str,
     result = ProposeResult()
     bar = tqdm(sequence.frames, desc=f"{sequence_id} boxes", unit="frame", disable=not progress)
     sensors = SensorCache()  # the recording's sensor, measured once
+    learner = ProposalLearner(store, lambda: [sequence.id])  # what the annotator then keeps teaches it
     for ref in bar:
         if store.load(sequence.id, ref.frame_id).revision > 0:
             result.saved_before.append(ref.frame_id)
@@ -155,9 +158,11 @@ def propose_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str,
             result.failed.append((ref.frame_id, str(exc)))
             continue
         fusion = masks_fusion(frame, ref, sequence.root)
-        if not record_proposals(result, store, sequence, ref.frame_id, frame_proposals(frame, fusion, settings),
-                                fusion is not None):
+        boxes = frame_proposals(frame, fusion, settings)
+        if not record_proposals(result, store, sequence, ref.frame_id, boxes, fusion is not None):
             continue
+        learner.remember(sequence.id, ref.frame_id, [(b, proposal_features(
+            frame.index, b.box, b.label, b.attributes["score"], b.attributes["proposal"])) for b in boxes], saved=True)
         bar.set_postfix(boxes=result.boxes)
         if on_frame is not None:
             on_frame(ref.frame_id)

@@ -143,3 +143,31 @@ def test_latte_learn_says_what_the_proposals_learned(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "proposals: 10 kept and 10 deleted by the annotator" in out
     assert "100.0% right by 5-fold cross-validation, the rules' score 50.0%: it has weight 1.00" in out
+
+
+def test_boxes_the_tool_saved_itself_teach_only_once_the_annotator_looked():
+    proposed = [dict(_remembered(_box(i), _features(i, False)), saved=True) for i in range(4)]
+    saved = FrameAnnotation("s", "f", 2, (_box(0), _box(1, verified=True), _box(2, dx=0.1)), deleted=(_box(3),))
+    assert [(f[CROWD], y) for f, y in verdicts(proposed, saved)] == [(0.01, 1), (0.03, 0)]
+
+
+def test_the_objects_tracking_proposes_and_prelabel_saves_are_remembered(client, app, synthetic_root, tmp_path):
+    from latte.dataset import Dataset
+    from latte.prelabel import propose_sequence
+
+    base = f"/api/frames/{SYN_SEQ}/{FRAME}"
+    assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": []}).status_code == 200
+    r = client.post(f"{base}/propagate", json={"to_frame": "0000000001", "propose_new": True}).get_json()
+    new = [b["id"] for b in r["boxes"] if b["attributes"].get("new")]
+    assert new  # nothing was carried: every object entered
+    learner = app.extensions["latte"].proposal_learner
+    assert {p["id"] for p in learner._remembered(SYN_SEQ, "0000000001")} == set(new)
+
+    store = AnnotationStore(tmp_path / "prelabelled")
+    result = propose_sequence(Dataset.discover(synthetic_root), store, SYN_SEQ, progress=False)
+    assert result.boxes > 0
+    memory = ProposalLearner(store, lambda: [SYN_SEQ], background=False)
+    remembered = [p for f in result.written for p in memory._remembered(SYN_SEQ, f)]
+    assert len(remembered) == result.boxes and all(p["saved"] for p in remembered)
+    memory.refresh()
+    assert memory.counts == (0, 0)  # saved by the tool, untouched: no verdict yet

@@ -298,13 +298,19 @@ def propagate(seq: str, frame: str):
                        f"at most {MAX_PROPAGATE_BOXES} into the next frame: track_through runs more as a job")
     poses = _poses_or_start(sequence)
 
+    features = {}  # box -> its features: the objects that entered are remembered as offered
+
     def proposals(r):
-        return [p for p, _, _ in frame_proposals(state, seq, r, frame_fusion_or_none(seq, r.frame_id, run_model=False))]
+        found = frame_proposals(state, seq, r, frame_fusion_or_none(seq, r.frame_id, run_model=False))
+        features.update((p.box, f) for p, f, _ in found)
+        return [p for p, _, _ in found]
 
     settings = state.settings_of(seq)
     result = propagate_frames(state.dataset, state.store, state.index_of,
                               seq, ref.frame_id, target.frame_id, config=settings.tracking, poses=poses,
                               propose=proposals if propose_new else None)
+    state.proposal_learner.remember(seq, target.frame_id, [(b, features[b.box]) for b in result.boxes
+                                                           if b.attributes.get("new") and b.box in features])
     return jsonify({
         "boxes": [b.to_json() for b in result.boxes],
         "refound": result.refound,

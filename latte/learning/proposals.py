@@ -47,6 +47,8 @@ def verdicts(proposed: list[dict], annotation: FrameAnnotation) -> list[tuple[li
     out = []
     for p in proposed:
         box = saved.get(p["id"])
+        if box is not None and p.get("saved") and not box.verified:
+            continue  # saved by the tool itself (latte prelabel --boxes): only verifying it is a verdict
         if box is not None:
             shift = max(float(np.max(np.abs(np.subtract(box.box.center, p["center"])))),
                         float(np.max(np.abs(np.subtract(box.box.size, p["size"])))))
@@ -111,13 +113,17 @@ class ProposalLearner:
                 self._memory[key] = []
         return self._memory[key]
 
-    def remember(self, sequence: str, frame: str, offered: list[tuple[BoxAnnotation, np.ndarray]]) -> None:
-        """Remember the boxes just offered for a frame, with their features (the newest kept first)."""
+    def remember(self, sequence: str, frame: str, offered: list[tuple[BoxAnnotation, np.ndarray]],
+                 saved: bool = False) -> None:
+        """Remember the boxes just offered for a frame, with their features (the newest kept first).
+        ``saved``: the tool saved them itself (``latte prelabel --boxes``): a box of theirs the annotator
+        left as it is says nothing, only verifying or deleting it does."""
         if not offered:
             return
         with self._lock:
             fresh = [{"id": b.id, "label": b.label, "center": list(b.box.center), "size": list(b.box.size),
-                      "features": [round(float(v), 5) for v in f]} for b, f in offered]
+                      "features": [round(float(v), 5) for v in f], **({"saved": True} if saved else {})}
+                     for b, f in offered]
             ids = {p["id"] for p in fresh}
             kept = (fresh + [p for p in self._remembered(sequence, frame) if p["id"] not in ids])[:MAX_REMEMBERED]
             self._memory[(sequence, frame)] = kept
