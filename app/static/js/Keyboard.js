@@ -17,7 +17,7 @@ const rotate = (delta) => (b) => ({ yaw: Math.atan2(Math.sin(b.yaw + delta), Mat
 
 export class Keyboard {
   // dialogOpen(): whether a dialog is on top; arm(): `a` went down (one-click's); save(): Ctrl+S;
-  // actions: the page's actions by the keymap's names.
+  // actions: the page's actions by the keymap's names (copy and paste: Ctrl+C and Ctrl+V).
   constructor({ editor, dialogOpen, arm, save, actions }) {
     Object.assign(this, { editor, dialogOpen, arm, save, actions });
     window.addEventListener('keydown', (event) => this.down(event));
@@ -67,6 +67,8 @@ export class Keyboard {
     if (key === 'a' || key === 'A') { this.arm(); return; }
     if (ctrl && key.toLowerCase() === 'z') { event.preventDefault(); this.editor.undoOrRedo(event.shiftKey); return; }
     if (ctrl && key.toLowerCase() === 's') { event.preventDefault(); this.save(); return; }
+    const clip = ctrl && !event.shiftKey && !event.altKey && { c: 'copy', v: 'paste' }[key.toLowerCase()];
+    if (clip && window.getSelection()?.isCollapsed !== false) { event.preventDefault(); this.actions[clip](); return; }
     if (ctrl) return;
     const name = KEY_ACTIONS.get(key) ?? KEY_ACTIONS.get(key.length === 1 ? key.toLowerCase() : key);
     const action = this.actions[name] ?? this.edits(event)[name];

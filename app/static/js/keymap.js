@@ -20,6 +20,7 @@ export const SHORTCUTS = [
   { label: 'Delete', help: 'delete the selected box', keys: { Delete: 'remove', Backspace: 'remove' } },
   { label: 'Ctrl+Z / Ctrl+Shift+Z', help: 'undo / redo (in the numeric fields too)', keys: {} },
   { label: 'Ctrl+S', help: 'save this frame', keys: {} },
+  { label: 'Ctrl+C / Ctrl+V', help: 'copy the selected box (none selected: every box of the frame) / paste into the frame shown, one undo step (unverified; a parked car keeps its track)', keys: {} },
   { label: 'N / B (or PageDown / PageUp)', help: 'next / previous frame (saves first; an empty frame is tracked from the previous one)', keys: { n: 'next', b: 'previous', PageDown: 'next', PageUp: 'previous' } },
   { label: 'P', help: 'track the previous frame\'s boxes into this one', keys: { p: 'track' } },
   { label: 'I', help: 'interpolate the selected box\'s track: fill the frames between its keyframes (saved, unverified)', keys: { i: 'interpolate' } },

@@ -5,6 +5,7 @@ import { Annotator } from './Annotator.js';
 import { Api } from './api.js';
 import { BoxForm } from './BoxForm.js';
 import { CameraPanel } from './CameraPanel.js';
+import { ClipboardController } from './controllers/ClipboardController.js';
 import { ClassSizesDialog } from './ClassSizesDialog.js';
 import { ConflictBanner } from './ConflictBanner.js';
 import { OneClickController } from './controllers/OneClickController.js';
@@ -60,6 +61,7 @@ const view = new ViewControls({ editor, viewer, api, status, colour: $('#colour'
 new PageChrome({ editor, viewer, draw, reference, status, timings }); // eslint-disable-line no-new
 const oneClick = new OneClickController({ editor, viewer, api, status, timings });
 const tracking = new TrackingController({ editor, api, status, proposeNew: $('#propose-new') });
+const clipboard = new ClipboardController({ editor, status });
 const nav = new FrameNavigator({ editor, viewer, tracking, status, timings });
 const review = new ReviewController({ editor, viewer, api, status, open: (seq, frame) => nav.open(seq, frame),
   panel, table });
@@ -104,6 +106,8 @@ new Keyboard({ // eslint-disable-line no-new
     topView: () => viewer.topView(),
     toggleGround: () => view.toggleGround(),
     toggleColour: () => view.toggleColour(),
+    copy: () => clipboard.copy(),
+    paste: () => clipboard.paste(),
   },
 });
 
