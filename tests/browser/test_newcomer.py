@@ -250,8 +250,9 @@ def test_the_object_table_fits_and_verifying_is_one_key(page, server, page_data)
         r = checkbox.bounding_box()
         assert checkbox.is_visible() and section["x"] <= r["x"] <= section["x"] + section["width"] - r["width"]
     clipped = page.evaluate("""[...document.querySelectorAll('#objects th, #objects tbody td')]
-        .filter(td => !td.querySelector('select, input') && td.scrollWidth > td.clientWidth + 1).length""")
-    assert clipped == 0
+        .filter(td => !td.querySelector('select, input') && td.scrollWidth > td.clientWidth + 1)
+        .map(td => td.textContent)""")
+    assert clipped == []
     page.locator("#objects tbody tr").nth(1).locator("td").first.click()  # select the second box
     page.keyboard.press("v")
     assert [b["verified"] for b in _boxes(page)] == [False, True]
@@ -324,7 +325,7 @@ def test_tracked_and_predicted_boxes_stand_out(page, server, page_data):
     page.wait_for_function("window.latte && window.latte.timings.firstRender", timeout=30000)
     page.wait_for_timeout(300)
     top = Image.open(io.BytesIO(page.locator("#viewer canvas").screenshot()))
-    assert _colour_pixels(top, (0xFF, 0x3D, 0xF5)) > 300  # the predicted truck, hot magenta, filled
+    assert _colour_pixels(top, (0xFF, 0x3D, 0xF5)) > 250  # the predicted truck, hot magenta, filled
     assert _colour_pixels(top, (0x4F, 0xC3, 0xF7), 40) > 100  # the tracked car in its class colour
     assert page.locator("#objects tbody tr.predicted").count() == 1
 

@@ -1,9 +1,12 @@
-// The object table: id, track and label (editable), source, verified; a row selects its box.
-// "accept all" verifies every box of the frame in one undoable step; "unverified only" lists
-// the boxes still to check.
+// The object table: id, track and label (editable), source, range, score, verified; a row selects its
+// box.  "accept all" verifies every box of the frame in one undoable step; "unverified only" lists
+// the boxes still to check; sorting, the range filter and a selection of several rows are the
+// triage's (ObjectTriage.js).
 
+import { RemoveBoxCommand } from './commands/RemoveBoxCommand.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
+import { ObjectTriage, range, score } from './ObjectTriage.js';
 
 const SOURCE_TITLES = {
   oneclick: 'one-click', fusion: 'one-click, class from the camera', tracked: 'tracked from another frame',
@@ -28,6 +31,8 @@ export class ObjectTable {
       element.classList.toggle('only-unverified', this.filter.checked);
       this.render();
     });
+    this.triage = new ObjectTriage(element, editor, () => this.render());
+    editor.addEventListener('sequencesChanged', () => this.triage.setClasses(editor.classes));
     editor.addEventListener('boxesChanged', () => this.render());
     editor.addEventListener('selectionChanged', () => this.highlight());
   }
@@ -42,6 +47,13 @@ export class ObjectTable {
     return changed;
   }
 
+  // Delete: the rows selected in the table, else the box selected (one step).
+  remove() {
+    const { editor } = this;
+    if (this.triage.removeMarked()) return;
+    if (editor.selected) editor.execute(new RemoveBoxCommand(editor, editor.selectedId));
+  }
+
   // V: the selected box verified or not (one step).
   toggleVerified() {
     const box = this.editor.selected;
@@ -53,17 +65,21 @@ export class ObjectTable {
   render() {
     const body = this.element.querySelector('tbody');
     this.rows ??= new Map();
-    const ids = this.editor.boxes.map((b) => b.id);
-    for (const [id, tr] of this.rows) if (!ids.includes(id)) { tr.remove(); this.rows.delete(id); }
-    this.editor.boxes.forEach((box, k) => {
+    const ids = new Set(this.editor.boxes.map((b) => b.id));
+    for (const [id, tr] of this.rows) if (!ids.has(id)) { tr.remove(); this.rows.delete(id); }
+    this.triage.order(this.editor.boxes).forEach((box, k) => {
       let tr = this.rows.get(box.id);
       if (!tr) { tr = this.row(box.id); this.rows.set(box.id, tr); }
       this.fill(tr, box);
+      tr.hidden = !this.triage.shown(box);
       if (body.children[k] !== tr) body.insertBefore(tr, body.children[k] ?? null);
     });
     const n = this.editor.boxes.length;
     const open = this.editor.boxes.filter((b) => !b.verified).length;
-    this.element.querySelector('.count').textContent = this.filter.checked ? `${open} of ${n} unverified` : `${n} objects`;
+    const shown = this.editor.boxes.filter((b) => this.triage.shown(b)).length;
+    this.element.querySelector('.count').textContent = (this.filter.checked ? `${open} of ${n} unverified` : `${n} objects`)
+      + (shown < n ? `, ${shown} in range` : '');
+    this.triage.update();
     this.highlight();
   }
 
@@ -96,7 +112,7 @@ export class ObjectTable {
       if (event.key === 'Enter') { event.preventDefault(); track.blur(); }
       if (event.key === 'Escape') { track.value = this.editor.box(id)?.track_id ?? ''; track.blur(); }
     });
-    for (const content of [shortId(id), track, label, '', verified]) {
+    for (const content of [shortId(id), track, label, '', '', '', verified]) {
       const td = document.createElement('td');
       td.append(content);
       tr.append(td);
@@ -104,6 +120,9 @@ export class ObjectTable {
     tr.cells[0].title = id;
     tr.addEventListener('click', (event) => {
       if (event.target.closest('select, input')) return;
+      const listed = [...tr.parentElement.children].filter((row) => !row.hidden && row.offsetParent !== null)
+        .map((row) => row.dataset.boxId);
+      if (this.triage.click(id, event, listed)) return;
       const box = this.editor.box(id);
       if (!box) return;
       this.editor.select(id);
@@ -113,7 +132,7 @@ export class ObjectTable {
   }
 
   fill(tr, box) {
-    const [, track, labelCell, source] = tr.cells;
+    const [, track, labelCell, source, distance, scoreCell] = tr.cells;
     const input = track.firstChild;
     if (document.activeElement !== input) input.value = box.track_id ?? '';
     const label = labelCell.firstChild;
@@ -124,7 +143,13 @@ export class ObjectTable {
     source.title = (SOURCE_TITLES[box.source] ?? box.source) + (learned
       ? `; scored ${box.attributes.score} with what this project's saves taught (${Math.round(learned * 100)} %; `
         + `the rules alone: ${box.attributes.rule_score})` : '');
-    tr.cells[4].firstChild.checked = box.verified;
+    distance.textContent = range(box).toFixed(1);
+    const s = score(box);
+    scoreCell.textContent = s === null ? '' : s.toFixed(2).replace(/^0\./, '.'); // .80: it fits the column
+    const unsure = box.source === 'auto' && s !== null && s < this.editor.sureScore;
+    scoreCell.title = unsure ? 'unsure: scored below the sure score (dim in the view); check or delete it' : '';
+    tr.classList.toggle('unsure', unsure);
+    tr.cells[6].firstChild.checked = box.verified;
     tr.classList.toggle('unverified', box.source === 'tracked' && !box.verified);
     tr.classList.toggle('is-verified', box.verified);
     tr.classList.toggle('predicted', Boolean(box.attributes?.predicted));
@@ -134,6 +159,7 @@ export class ObjectTable {
   highlight() {
     for (const tr of this.element.querySelectorAll('tbody tr')) {
       tr.classList.toggle('selected', tr.dataset.boxId === this.editor.selectedId);
+      tr.classList.toggle('marked', this.triage.marked.has(tr.dataset.boxId));
     }
   }
 }

@@ -5,6 +5,7 @@
 export const SHORTCUTS = [
   { label: 'a + click', help: 'one-click box on the object under the cursor', keys: {} },
   { label: 'click a box', help: 'select it (a second a-click on a boxed object selects its box too)', keys: {} },
+  { label: 'Ctrl / Shift + click rows', help: 'select several boxes in the object table (one more / a run of them) to delete, relabel or verify at once; its headers sort, its range fields filter', keys: {} },
   { label: 'drag a handle', help: 'resize a face (red: length, green: width, blue: height), rotate (yellow), move (white)', keys: {} },
   { label: 'D', help: 'draw a box by hand: drag a rectangle on the ground (3D view or the top side view); a click places the class\'s usual size', keys: { d: 'draw' } },
   { label: 'O', help: 'propose a box for every object of the frame (one undo step; dim boxes are the unsure ones)', keys: { o: 'propose' } },
@@ -17,7 +18,7 @@ export const SHORTCUTS = [
   { label: 'R / Shift+R', help: 'longer / shorter (0.05 m)', keys: { r: 'longer', R: 'shorter' } },
   { label: 'T / G', help: 'wider / narrower', keys: { t: 'wider', g: 'narrower' } },
   { label: 'Y / H', help: 'taller / lower', keys: { y: 'taller', h: 'lower' } },
-  { label: 'Delete', help: 'delete the selected box', keys: { Delete: 'remove', Backspace: 'remove' } },
+  { label: 'Delete', help: 'delete the selected box (the rows selected in the object table, where there are)', keys: { Delete: 'remove', Backspace: 'remove' } },
   { label: 'Ctrl+Z / Ctrl+Shift+Z', help: 'undo / redo (in the numeric fields too)', keys: {} },
   { label: 'Ctrl+S', help: 'save this frame', keys: {} },
   { label: 'Ctrl+C / Ctrl+V', help: 'copy the selected box (none selected: every box of the frame) / paste into the frame shown, one undo step (unverified; a parked car keeps its track)', keys: {} },

@@ -107,6 +107,7 @@ new Keyboard({ // eslint-disable-line no-new
     toggleGround: () => view.toggleGround(),
     toggleColour: () => view.toggleColour(),
     copy: () => clipboard.copy(),
+    remove: () => table.remove(),
     paste: () => clipboard.paste(),
   },
 });
