@@ -189,9 +189,10 @@ def test_propagate_route_tracks_saved_boxes(client, synthetic_root):
     assert r.status_code == 200, r.get_json()
     body = r.get_json()
     saved = client.get(f"{BASE}/annotation").get_json()
-    assert saved["revision"] == 1  # the question wrote nothing: the boxes' new track ids are in the answer
-    given = body["source_track_ids"]
-    assert set(given) == {b["id"] for b in boxes} and sorted(given.values()) == list(range(len(boxes)))
+    assert saved["revision"] == 1  # the question wrote nothing
+    # Saved without track ids in a sequence, each box got a track of its own at the save.
+    given = {b["id"]: b["track_id"] for b in saved["boxes"]}
+    assert sorted(given.values()) == list(range(len(boxes))) and body["source_track_ids"] == {}
     assert sorted(b["track_id"] for b in body["boxes"]) == sorted(given.values())
     assert all(b["source"] == "tracked" and not b["verified"] for b in body["boxes"])
     assert body["refound"] + body["predicted"] + len(body["hidden"]) == len(boxes) and body["new"] == 0
@@ -471,3 +472,23 @@ def test_what_a_box_s_provenance_lets_the_tool_take_from_it():
     known = known_vehicles(boxes, (100.0, 0.0, 0.0))
     assert [b.center[0] for b in known] == [10.0, 30.0]
     assert [b.center[0] for b in known_vehicles(boxes, (10.0, 0.0, -0.9))] == [30.0]  # the clicked one is out
+
+
+def test_a_new_box_gets_its_track_when_it_is_first_saved_and_offers_spend_none(client, app, tmp_path):
+    """Boxes offered (a click, proposals, a place) carry no track id: nobody kept them yet.  Saved in a
+    sequence, each new box without one gets a track of its own; a saved box whose track the annotator
+    cleared keeps none; a stale save spends no id."""
+    store = app.extensions["latte"].store
+    base = f"/api/frames/{SYN_SEQ}/0000000002"
+    offered = client.post(f"{base}/propose").get_json()["boxes"]
+    assert offered and all(b["track_id"] is None for b in offered)
+    counter = store.allocate_track_ids(SYN_SEQ)[0]  # where the counter stands (this spends one)
+    saved = client.put(f"{base}/annotation", json={"revision": 0, "boxes": offered[:2]}).get_json()
+    tracks = [b["track_id"] for b in saved["boxes"]]
+    assert tracks == [counter + 1, counter + 2]
+    cleared = [dict(saved["boxes"][0], track_id=None), saved["boxes"][1]]
+    again = client.put(f"{base}/annotation", json={"revision": 1, "boxes": cleared}).get_json()
+    assert [b["track_id"] for b in again["boxes"]] == [None, counter + 2]
+    stale = client.put(f"{base}/annotation", json={"revision": 1, "boxes": offered[2:3]})
+    assert stale.status_code == 409
+    assert store.allocate_track_ids(SYN_SEQ)[0] == counter + 3  # the stale save spent nothing

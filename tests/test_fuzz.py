@@ -81,12 +81,10 @@ def _body(path):
 
 
 def _disk(folder) -> str:
-    """A digest of the annotations folder: frames, histories, revision logs.  Left out: the model caches
-    and the track id counter, which reserves a block of ids for boxes offered unsaved (a refused click's
-    "place a box here" has one; issue 34 moves spending them to the save)."""
+    """A digest of the annotations folder: frames, histories, revision logs, the track id counter (a box
+    offered unsaved spends no id: a track starts when its box is saved).  Left out: the model caches."""
     digest = hashlib.sha256()
-    for path in sorted(p for p in folder.rglob("*") if p.is_file() and ".cache" not in p.parts
-                       and p.name != "tracks.json"):
+    for path in sorted(p for p in folder.rglob("*") if p.is_file() and ".cache" not in p.parts):
         digest.update(str(path.relative_to(folder)).encode() + path.read_bytes())
     return digest.hexdigest()
 

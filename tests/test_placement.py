@@ -151,14 +151,17 @@ def test_reference_labels_are_the_recordings_own(client, kitti_object, tmp_path)
     assert client.get(f"{BASE}/reference").get_json() == {"boxes": []}  # raw drives have no label_2
 
 
-def test_new_boxes_of_a_sequence_have_track_ids_of_their_own(client, synthetic_root, tmp_path, kitti_object):
+def test_new_boxes_of_a_sequence_get_track_ids_of_their_own_when_saved(client, synthetic_root, tmp_path,
+                                                                       kitti_object):
     points, objects, ids = _frame(synthetic_root)
     ground = np.frombuffer(client.get(f"{BASE}/ground").data, dtype=np.uint8).astype(bool)
     cars = sorted((o for o in objects if o["label"] == "Car"), key=lambda o: -np.count_nonzero(ids == o["id"]))
     made = [client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, c)}).get_json()["box"]
             for c in cars[:2]]
     made.append(client.post(f"{BASE}/place", json={"center": [9.0, 5.0], "label": "Van"}).get_json()["box"])
-    tracks = [b["track_id"] for b in made]
+    assert [b["track_id"] for b in made] == [None] * 3  # offered: nobody kept them yet
+    saved = client.put(f"{BASE}/annotation", json={"revision": 0, "boxes": made}).get_json()["boxes"]
+    tracks = [b["track_id"] for b in saved]
     assert None not in tracks and len(set(tracks)) == 3
     from app import create_app
 
@@ -185,7 +188,7 @@ def test_propose_proposes_every_object_and_saves_nothing(client, synthetic_root)
     assert body["camera"] is True  # the synthetic recording ships masks: they propose first
     boxes = body["boxes"]
     assert all(b["source"] == "auto" and not b["verified"] and 0 <= b["attributes"]["score"] <= 1 for b in boxes)
-    assert all(b["track_id"] is not None for b in boxes) and len({b["track_id"] for b in boxes}) == len(boxes)
+    assert all(b["track_id"] is None for b in boxes)  # offered, not kept yet: no track id spent on them
     truth = [o for o in objects if o["label"] in SIZE_PRIORS and np.count_nonzero(ids == o["id"]) >= 30]
     fitted = [Box3D(b["center"], b["size"], b["yaw"]) for b in boxes]
     pairs = _matches(fitted, [Box3D(o["center"], o["size"], o["yaw"]) for o in truth])

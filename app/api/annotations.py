@@ -4,6 +4,8 @@ the name once and keeps it); the history says who saved each revision and when."
 
 from __future__ import annotations
 
+import dataclasses
+
 from flask import Blueprint, jsonify
 
 from app.api.requests import json_object, request_user, require
@@ -39,8 +41,27 @@ def put_annotation(seq: str, frame: str):
     boxes = parse_boxes(require(data, "boxes"))
     dontcare = parse_regions(data["dontcare"]) if "dontcare" in data else None
     deleted = parse_boxes(data["deleted"]) if "deleted" in data else None
+    if state.dataset.sequence(seq).is_sequence:
+        boxes = _tracks_for_new_boxes(state.store, seq, frame, revision, boxes)
     saved = state.store.save(seq, frame, revision, boxes, dontcare, user=request_user(), deleted=deleted)
     return jsonify(saved.to_json())
+
+
+def _tracks_for_new_boxes(store, seq: str, frame: str, revision: int, boxes: list) -> list:
+    """``boxes`` with a track id of its own for each box saved here for the first time without one (made
+    by a click, proposed, drawn or pasted: its track starts when it is kept).  A saved box whose track
+    id the annotator cleared keeps none; a stale save (a 409 to come) spends no id."""
+    current = store.load(seq, frame)
+    if current.revision != revision:
+        return boxes
+    known = {b.id for b in current.boxes}
+    new = [k for k, b in enumerate(boxes) if b.track_id is None and b.id not in known]
+    if not new:
+        return boxes
+    boxes = list(boxes)
+    for k, track in zip(new, store.allocate_track_ids(seq, len(new)), strict=True):
+        boxes[k] = dataclasses.replace(boxes[k], track_id=track)
+    return boxes
 
 
 def _revision(data: dict, key: str) -> int:

@@ -101,7 +101,8 @@ def oneclick(seq: str, frame: str):
     (``attributes.proposal`` "size", unverified).  ``boxes``: the frame's boxes as the page
     has them; a new box overlapping one of them (BEV IoU > 0.5) answers ``duplicate_of``
     its id and no box, and their vehicles tell a sparse cluster the way the traffic runs
-    (:func:`latte.provenance.known_vehicles`).  In a sequence a new box has a track id of its own already.  422
+    (:func:`latte.provenance.known_vehicles`).  A new box has no track id yet: in a sequence it gets one
+    when it is first saved (no id is spent on boxes nobody keeps).  422
     when no object is there, with ``place``: a box of a plausible class standing on the
     ground at the click, for the page to offer.
     """
@@ -146,11 +147,9 @@ def oneclick(seq: str, frame: str):
 
 
 def _new_box(seq: str, box, label: str | None, source: str, attributes: dict | None = None) -> BoxAnnotation:
-    """A box made now: a fresh id and, in a sequence, a track id of its own from the store's counter
-    (so that tracking it later writes nothing).  Unsaved."""
-    state = get_state()
-    track = state.store.allocate_track_ids(seq)[0] if state.dataset.sequence(seq).is_sequence else None
-    return BoxAnnotation(id=uuid.uuid4().hex[:12], box=box, label=label, track_id=track, source=source,
+    """A box made now, unsaved: a fresh id, and no track id yet (in a sequence it gets its track when
+    it is first saved: ids are not spent on boxes nobody keeps)."""
+    return BoxAnnotation(id=uuid.uuid4().hex[:12], box=box, label=label, track_id=None, source=source,
                          attributes=attributes or {})
 
 

@@ -160,7 +160,8 @@ def test_tracking_into_a_frame_proposes_the_objects_that_entered(page, server, p
     page.wait_for_function("window.latte.editor.boxes.length > 1")
     boxes = _boxes(page)
     [tracked] = [b for b in boxes if b["source"] == "tracked"]
-    assert tracked["track_id"] == box["track_id"]
+    assert box["track_id"] is None  # one-clicked, unsaved: no track yet; N saved it, and it got one
+    assert tracked["track_id"] == AnnotationStore(server["annotations"]).load(SEQ, FRAME0).boxes[0].track_id
     new = [b for b in boxes if b["attributes"].get("new")]
     assert len(new) == len(boxes) - 1 and all(b["source"] == "auto" and not b["verified"] for b in new)
     assert len({b["track_id"] for b in boxes}) == len(boxes)  # each a track of its own

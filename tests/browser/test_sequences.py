@@ -42,13 +42,15 @@ def test_track_ten_on_saves_the_frames_it_reaches(page, server, page_data):
     _, point = _best_car(page_data)
     _one_click(page, point)
     page.wait_for_function("window.latte.editor.boxes.length === 1")
-    track = page.evaluate("window.latte.editor.boxes[0].track_id")
+    assert page.evaluate("window.latte.editor.boxes[0].track_id") is None  # offered: its track starts when saved
     page.click("#frames .track-through")
     page.wait_for_function("document.querySelector('#status').textContent.includes('Tracked through')",
                            timeout=120000)
     assert "2 frame(s)" in page.inner_text("#status")
     store = AnnotationStore(server["annotations"])
     assert store.load(SEQ, FRAME0).revision == 1  # saved before tracking
+    track = store.load(SEQ, FRAME0).boxes[0].track_id
+    assert track is not None and page.evaluate("window.latte.editor.boxes[0].track_id") == track  # the page has it
     for frame in ("0000000001", "0000000002"):
         boxes = store.load(SEQ, frame).boxes
         assert [(b.track_id, b.source, b.verified) for b in boxes] == [(track, "tracked", False)], frame

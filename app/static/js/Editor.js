@@ -194,6 +194,7 @@ export class Editor extends EventTarget {
       const kept = new Set(this.boxes.map((b) => b.id));
       const deleted = [...this.deletedUnsaved.values()].filter((b) => !kept.has(b.id));
       const saved = await this.api.save(this.seq, this.frame, this.revision, this.boxes, deleted);
+      this.takeTracks(saved.boxes);
       this.deletedUnsaved.clear();
       this.revision = saved.revision;
       this.dirty = false;
@@ -209,6 +210,20 @@ export class Editor extends EventTarget {
       this.emit('conflict', { error });
       return false;
     }
+  }
+
+  // The track ids the server gave the new boxes it saved (a box's track starts when it is kept).
+  takeTracks(savedBoxes = []) {
+    const given = new Map(savedBoxes.map((b) => [b.id, b.track_id]));
+    let changed = false;
+    for (const box of this.boxes) {
+      const track = given.get(box.id);
+      if ((box.track_id ?? null) === null && track !== undefined && track !== null) {
+        box.track_id = track;
+        changed = true;
+      }
+    }
+    if (changed) this.emit('boxesChanged');
   }
 
   // After a conflict: save these edits over the newer revision, on the user's say.
