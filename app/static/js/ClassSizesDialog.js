@@ -1,23 +1,17 @@
 // Each class's size prior: learned from the boxes checked in this project (once enough objects of
 // the class are), or the default; the annotator can set a class back to its default and return.
 
+import { Dialog } from './Dialog.js';
+
 const metres = (size) => size.map((v) => v.toFixed(2)).join(' × ');
 
-export class ClassSizesDialog {
-  // dialog: #sizes; status(text, kind, ms): the status line.
+// dialog: #sizes.
+export class ClassSizesDialog extends Dialog {
   constructor(dialog, editor, api, status) {
-    this.dialog = dialog;
-    this.editor = editor;
-    this.api = api;
-    this.status = status;
-    dialog.querySelector('.close').addEventListener('click', () => this.close());
+    super(dialog, editor, api, status);
     // Every save can teach a class its size: an open table follows.
     editor.addEventListener('saved', () => { if (this.isOpen) this.open(); });
   }
-
-  get isOpen() { return !this.dialog.hidden; }
-
-  close() { this.dialog.hidden = true; }
 
   async open() {
     let classes;

@@ -1,19 +1,9 @@
 // The frame's revisions: who saved each and when; any old one can be restored as a new revision.
 
-export class HistoryDialog {
-  // dialog: #history; status(text, kind, ms): the status line.
-  constructor(dialog, editor, api, status) {
-    this.dialog = dialog;
-    this.editor = editor;
-    this.api = api;
-    this.status = status;
-    dialog.querySelector('.close').addEventListener('click', () => this.close());
-  }
+import { Dialog } from './Dialog.js';
 
-  get isOpen() { return !this.dialog.hidden; }
-
-  close() { this.dialog.hidden = true; }
-
+// dialog: #history.
+export class HistoryDialog extends Dialog {
   async open() {
     const { editor } = this;
     if (editor.dirty && !(await editor.save())) return;
