@@ -80,3 +80,33 @@ def test_rows_sort_filter_and_a_selection_is_deleted_relabelled_and_verified_at_
     assert [b.id for b in saved.boxes] == ["d"]
     assert sorted(b.id for b in saved.deleted) == ["a", "b", "c", "e"]  # remembered: not proposed there again
     assert page.errors == []
+
+
+def test_a_rectangle_in_the_top_view_selects_the_boxes_inside(page, server):
+    store = server["app"].extensions["latte"].store
+    boxes = [BoxAnnotation(k, Box3D((r, 0.5 * r, -0.9), (4.0, 1.7, 1.5), 0.0), "Car", track_id=i, source="auto",
+                           attributes={"score": SCORES[k], "proposal": "shape"})
+             for i, (k, r) in enumerate(RANGES.items())]
+    store.save(SEQ, FRAME0, 0, boxes)
+    _open(page, server)
+    page.locator("#viewer canvas").focus()
+    page.keyboard.press("Home")  # from straight above the sensor
+    page.wait_for_timeout(200)
+    at = {b.id: page.evaluate("p => window.latte.viewer.projectToScreen(p)", list(b.box.center)) for b in boxes}
+    inside = ("b", "c")
+    left, right = min(at[k]["x"] for k in inside) - 12, max(at[k]["x"] for k in inside) + 12
+    top, bottom = min(at[k]["y"] for k in inside) - 12, max(at[k]["y"] for k in inside) + 12
+    assert all(not (left <= at[k]["x"] <= right and top <= at[k]["y"] <= bottom) for k in at if k not in inside)
+    page.keyboard.down("Alt")
+    page.mouse.move(left, top)
+    page.mouse.down()
+    page.mouse.move((left + right) / 2, (top + bottom) / 2)
+    page.mouse.move(right, bottom)
+    page.mouse.up()
+    page.keyboard.up("Alt")
+    assert page.inner_text("#objects .marked-row .n") == "2 selected"
+    marked = page.evaluate("[...document.querySelectorAll('#objects tbody tr.marked')].map((r) => r.dataset.boxId)")
+    assert sorted(marked) == ["b", "c"]
+    page.click("#objects .marked-verify")
+    page.wait_for_function("window.latte.editor.boxes.filter((b) => b.verified).length === 2")
+    assert page.errors == []

@@ -7,6 +7,7 @@ import { RemoveBoxCommand } from './commands/RemoveBoxCommand.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 import { SetBoxesCommand } from './commands/SetBoxesCommand.js';
 import { ObjectTriage, range, score } from './ObjectTriage.js';
+import { SelectRect } from './SelectRect.js';
 
 const SOURCE_TITLES = {
   oneclick: 'one-click', fusion: 'one-click, class from the camera', tracked: 'tracked from another frame',
@@ -32,6 +33,7 @@ export class ObjectTable {
       this.render();
     });
     this.triage = new ObjectTriage(element, editor, () => this.render());
+    new SelectRect(viewer, editor, (ids) => this.triage.markOnly(ids)); // eslint-disable-line no-new
     editor.addEventListener('sequencesChanged', () => this.triage.setClasses(editor.classes));
     editor.addEventListener('boxesChanged', () => this.render());
     editor.addEventListener('selectionChanged', () => this.highlight());

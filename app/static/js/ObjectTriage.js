@@ -103,6 +103,12 @@ export class ObjectTriage {
     return true;
   }
 
+  // The boxes a rectangle in the view holds become the selection.
+  markOnly(ids) {
+    this.marked = new Set(ids);
+    this.onChange();
+  }
+
   markAll() {
     for (const tr of this.element.querySelectorAll('tbody tr')) if (!tr.hidden) this.marked.add(tr.dataset.boxId);
     this.onChange();

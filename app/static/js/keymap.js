@@ -6,6 +6,7 @@ export const SHORTCUTS = [
   { label: 'a + click', help: 'one-click box on the object under the cursor', keys: {} },
   { label: 'click a box', help: 'select it (a second a-click on a boxed object selects its box too)', keys: {} },
   { label: 'Ctrl / Shift + click rows', help: 'select several boxes in the object table (one more / a run of them) to delete, relabel or verify at once; its headers sort, its range fields filter', keys: {} },
+  { label: 'Alt + drag', help: 'a rectangle in the view (Home: from above) selects the boxes inside it, as the table\'s selection', keys: {} },
   { label: 'drag a handle', help: 'resize a face (red: length, green: width, blue: height), rotate (yellow), move (white)', keys: {} },
   { label: 'D', help: 'draw a box by hand: drag a rectangle on the ground (3D view or the top side view); a click places the class\'s usual size', keys: { d: 'draw' } },
   { label: 'O', help: 'propose a box for every object of the frame (one undo step; dim boxes are the unsure ones)', keys: { o: 'propose' } },
