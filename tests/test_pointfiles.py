@@ -216,7 +216,9 @@ def test_the_server_serves_a_folder_of_scans_without_a_camera(tmp_path):
     click = mine[np.argmin(np.linalg.norm(mine - np.asarray(car.box.center), axis=1))]
     body = client.post(f"/api/frames/{seq['id']}/000000/oneclick", json={"point": click.tolist()}).get_json()
     fitted = Box3D(body["box"]["center"], body["box"]["size"], body["box"]["yaw"])
-    assert bev_iou(fitted, car.box) > 0.7 and body["box"]["track_id"] is not None
+    assert bev_iou(fitted, car.box) > 0.7 and body["box"]["track_id"] is None  # offered: no track spent yet
+    saved = client.put(f"/api/frames/{seq['id']}/000000/annotation", json={"revision": 0, "boxes": [body["box"]]})
+    assert saved.get_json()["boxes"][0]["track_id"] is not None  # a sequence: kept, it starts a track
 
 
 def test_sustechpoints_types_and_named_object_ids_become_classes_and_tracks(tmp_path):
