@@ -1,8 +1,7 @@
 // The page's keys: the shortcut table (keymap.js) says which key runs which action; the box edits
-// (move, turn, resize, remove) are here, the page's own actions are given.  A field being typed
+// (move, turn, resize) are here, the page's own actions (Delete's among them: the object table's) are given.  A field being typed
 // into keeps its keys; a dialog on top takes only Escape.
 
-import { RemoveBoxCommand } from './commands/RemoveBoxCommand.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 import { KEY_ACTIONS } from './keymap.js';
 
@@ -32,9 +31,7 @@ export class Keyboard {
   edits(event) {
     const step = event.shiftKey ? 0.5 : 0.1;
     const turn = ((event.shiftKey ? 5 : 1) * Math.PI) / 180;
-    const { editor } = this;
     return {
-      remove: () => editor.selected && editor.execute(new RemoveBoxCommand(editor, editor.selectedId)),
       moveAhead: () => this.nudge(move(step, 0), 'move'),
       moveBack: () => this.nudge(move(-step, 0), 'move'),
       moveLeft: () => this.nudge(move(0, step), 'move'),

@@ -1,21 +1,16 @@
-export class RemoveBoxCommand {
+// Delete one box (Delete on the selected box): RemoveBoxesCommand's, with the box selected again on undo.
+import { RemoveBoxesCommand } from './RemoveBoxesCommand.js';
+
+export class RemoveBoxCommand extends RemoveBoxesCommand {
   constructor(editor, id) {
-    this.editor = editor;
-    this.box = structuredClone(editor.box(id));
-    this.index = editor.boxes.findIndex((b) => b.id === id);
+    super(editor, [id]);
     this.name = 'Delete box';
   }
 
-  execute() {
-    this.editor.deleteBox(this.box.id);
-    this.editor.noteDeleted(this.box); // remembered by the server at the next save: not proposed there again
-  }
-
   undo() {
-    this.editor.noteDeleted(this.box, false);
-    this.editor.insertBox(structuredClone(this.box), this.index);
-    this.editor.select(this.box.id);
+    super.undo();
+    this.editor.select(this.removed[0].box.id);
   }
 
-  toJSON() { return { type: 'RemoveBoxCommand', box: this.box }; }
+  toJSON() { return { type: 'RemoveBoxCommand', box: this.removed[0].box }; }
 }
