@@ -29,17 +29,18 @@ class ServedFrame:
     points_bytes: bytes
     ground_bytes: bytes
     fusion: FusionCache = field(default_factory=FusionCache)
-    _proposals: dict = field(default_factory=dict, repr=False)  # id(settings) -> (fusion, settings, proposals)
+    _proposals: dict = field(default_factory=dict, repr=False)  # id(fusion) -> (fusion, settings, proposals)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def proposals(self, fusion, config, compute: Callable[[], list]) -> list:
         """The frame's whole-frame proposals with ``fusion`` (None: the points alone) and ``config`` (the
         settings object they are made with), computed once by ``compute`` (they change only with the
-        frame, its masks and the settings, the learned priors among them)."""
+        frame, its masks and the settings, the learned priors among them).  One set is kept per fusion: made
+        with older settings, it is made again."""
         with self._lock:  # held while computing: one asking meanwhile (N while the frame warms) waits for these
-            known = self._proposals.get(id(config))
+            known = self._proposals.get(id(fusion))
             if known is None or known[0] is not fusion or known[1] is not config:
-                known = self._proposals[id(config)] = (fusion, config, tuple(compute()))
+                known = self._proposals[id(fusion)] = (fusion, config, tuple(compute()))
             return list(known[2])
 
 

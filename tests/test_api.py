@@ -315,6 +315,8 @@ def test_proposals_are_computed_once_a_frame_masks_and_settings(synthetic_root):
     assert served.proposals(None, config, compute("again")) == ["points"]  # kept
     assert served.proposals(masks, config, compute("masks")) == ["masks"]  # the camera's masks came
     assert served.proposals(masks, other, compute("other")) == ["other"]  # other settings
+    assert served.proposals(None, config, compute("again")) == ["points"]  # the points' own are still kept
+    assert len(served._proposals) == 2  # one set per fusion: those of the settings before are let go
     assert calls == ["points", "masks", "other"]
 
 

@@ -230,8 +230,8 @@ def propose_all(seq: str, frame: str):
 
 def make_ready(served) -> None:
     """What a frame the page shows (or will show next) needs at once, made in the background: its
-    one-click index and its proposals with the camera masks it has (Mask R-CNN is not run for it)."""
-    served.frame.index  # noqa: B018 - built and kept by the frame
+    one-click index and its proposals with the camera masks it has (Mask R-CNN is not run for it): the
+    proposals are made on the index, which the frame keeps."""
     seq, frame = served.ref.sequence_id, served.ref.frame_id
     frame_proposals(get_state(), seq, served.ref, frame_fusion_or_none(seq, frame, run_model=False))
 
@@ -254,11 +254,6 @@ def _poses_or_start(sequence, state=None):
         except RuntimeError:
             pass
     return poses
-
-
-def _frame_index_reader(state):
-    """``ref -> FrameIndex`` through the app's frame cache (usable off the request thread too)."""
-    return state.index_of
 
 
 MAX_PROPAGATE_BOXES = 500  # boxes one propagate request carries (2,000 took 11.4 s here)
@@ -358,11 +353,10 @@ def track_through_route(seq: str, frame: str):
     except NothingToTrack as exc:
         raise ApiError(422, "nothing_to_track", str(exc)) from None
     user = request_user()
-    index_of = _frame_index_reader(state)
 
     def work(progress, cancelled):
         poses = _poses_or_start(sequence, state)
-        result = track_through(state.dataset, state.store, index_of, seq, ref.frame_id, count,
+        result = track_through(state.dataset, state.store, state.index_of, seq, ref.frame_id, count,
                                -1 if backward else 1, set(ids) if ids is not None else None, poses,
                                progress=progress, user=user, cancelled=cancelled,
                                config=state.settings_of(seq).tracking)

@@ -50,11 +50,6 @@ class LearnedPrior:
     def to_json(self) -> dict:
         return {"size": list(self.size), "spread": list(self.spread), "objects": self.objects, "boxes": self.boxes}
 
-    @classmethod
-    def from_json(cls, data: dict) -> LearnedPrior:
-        return cls(tuple(float(v) for v in data["size"]), tuple(float(v) for v in data["spread"]),
-                   int(data["objects"]), int(data["boxes"]))
-
 
 Measurement = tuple[str, str, "int | None", tuple[float, float, float]]  # (sequence, label, track id, size)
 
