@@ -50,8 +50,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
 def _print_proposals(root: Path, sequences: list[str]) -> None:
     """What the proposals learned: the annotator's verdicts and the model's cross-validated accuracy."""
-    from latte.learning.proposals import ProposalLearner, cross_validated
-    from latte.proposals.config import SURE_SCORE
+    from latte.learning.proposals import ProposalLearner
     from latte.store import AnnotationStore
 
     learner = ProposalLearner(AnnotationStore(root), lambda: sequences, background=False)
@@ -61,11 +60,9 @@ def _print_proposals(root: Path, sequences: list[str]) -> None:
     if not (kept and deleted):
         print("  the rules' scores stand: nothing is learned until proposals were both kept and deleted")
         return
-    x, y = learner.examples()
-    accuracy = cross_validated(x, y)
+    accuracy, rules = learner.accuracies  # measured as the model was trained
     if accuracy is None:
         print("  too few of each to cross-validate a model: the rules' scores stand")
         return
-    rules = float(((x[:, 0] >= SURE_SCORE) == y).mean())
     print(f"  a model tells kept from deleted {accuracy:.1%} right by 5-fold cross-validation, the rules' score "
           f"{rules:.1%}: it has weight {learner.weight:.2f} in the proposals' scores")

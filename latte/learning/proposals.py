@@ -77,9 +77,10 @@ class ProposalLearner:
         self._seen_saves = -1
         self._training = False
         self._stale = False
-        # (model: (scaler mean, scale, coefficients, intercept) or None, (positives, negatives), weight),
-        # swapped whole when retrained: a reader sees one training or the next
-        self._trained: tuple = (None, (0, 0), 0.0)
+        # (model: (scaler mean, scale, coefficients, intercept) or None, (positives, negatives), weight,
+        # the model's cross-validated accuracy or None, the rules' accuracy), swapped whole when retrained:
+        # a reader sees one training or the next
+        self._trained: tuple = (None, (0, 0), 0.0, None, 1.0)
         self.version = 0
 
     @property
@@ -95,6 +96,11 @@ class ProposalLearner:
     def weight(self) -> float:
         """How much the learned score counts (0-1): the share of the rules' mistakes it mends."""
         return self._trained[2]
+
+    @property
+    def accuracies(self) -> tuple[float | None, float]:
+        """(the model's accuracy cross-validated on the verdicts, None with too few; the rules' accuracy)."""
+        return self._trained[3], self._trained[4]
 
     # -- memory of what was proposed
 
@@ -195,15 +201,16 @@ class ProposalLearner:
     def _train(self, x: np.ndarray, y: np.ndarray) -> None:
         counts = (int(np.sum(y == 1)), int(np.sum(y == 0)))
         if min(counts) >= MIN_EXAMPLES:
-            self._trained = (fit(x, y), counts, trust(x, y))
+            accuracy, rules = cross_validated(x, y), rules_accuracy(x, y)
+            self._trained = (fit(x, y), counts, mended(accuracy, rules), accuracy, rules)
         else:
-            self._trained = (None, counts, 0.0)
+            self._trained = (None, counts, 0.0, None, rules_accuracy(x, y))
         self.version += 1
 
     def rescore(self, features: np.ndarray, rule: np.ndarray) -> tuple[np.ndarray, float]:
         """The (K,) scores of proposals with these (K, F) features and (K,) rules' scores, and the weight
         (0-1) what was learned has in them (0: the rules' scores as they are)."""
-        model, _, weight = self._trained
+        model, _, weight, _, _ = self._trained
         rule = np.asarray(rule, dtype=np.float64)
         if model is None or weight == 0.0 or not len(rule):
             return rule, 0.0
@@ -241,14 +248,22 @@ def cross_validated(x: np.ndarray, y: np.ndarray, folds: int = 5) -> float | Non
     return right / len(y)
 
 
-def trust(x: np.ndarray, y: np.ndarray) -> float:
-    """The share (0-1) of the rules' mistakes on the verdicts ``y`` that the model, cross-validated on
-    them, mends: the rules' score (feature 0) read at the sure score against the model's probability
-    read at 0.5.  0 where the model does no better, or the rules make no mistake."""
-    model = cross_validated(x, y)
-    rules = float(np.mean((x[:, 0] >= SURE_SCORE) == y)) if len(y) else 1.0
+def rules_accuracy(x: np.ndarray, y: np.ndarray) -> float:
+    """How often the rules' score (feature 0), read at the sure score, agrees with the verdicts ``y``."""
+    return float(np.mean((x[:, 0] >= SURE_SCORE) == y)) if len(y) else 1.0
+
+
+def mended(model: float | None, rules: float) -> float:
+    """The share (0-1) of the rules' mistakes that a model of cross-validated accuracy ``model`` mends, the
+    rules being right ``rules`` of the time: 0 where the model does no better, or the rules make no mistake."""
     if model is None or rules >= 1.0:
         return 0.0
     return float(np.clip((model - rules) / (1.0 - rules), 0.0, 1.0))
+
+
+def trust(x: np.ndarray, y: np.ndarray) -> float:
+    """The weight a model of the verdicts ``y`` earns: the share of the rules' mistakes on them it mends,
+    cross-validated (the model's probability read at 0.5, the rules' score at the sure score)."""
+    return mended(cross_validated(x, y), rules_accuracy(x, y))
 
 
