@@ -38,18 +38,14 @@ from collections import defaultdict
 from dataclasses import replace
 
 import numpy as np
-from common import KITTI_DATA, figure
-from effort_real import _on_something, _right
+from common import figure
+from effort_real import _right, costs, paired
 from effort_real import frames as effort_frames
-from scipy.optimize import linear_sum_assignment
 
 from latte.annotation import BoxAnnotation
-from latte.dataset import Dataset, load_calibration, load_points
-from latte.evaluation import RAW_REFERENCE, reference_frames, split_of
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou
 from latte.labels.classes import class_of
-from latte.labels.kitti import object_to_box, read_label_file
 from latte.learning import learn_priors, measurements
 from latte.learning.features import proposal_features
 from latte.learning.proposals import ProposalLearner
@@ -63,35 +59,27 @@ SYNTHETIC_SIZES = {"Car": (4.8, 1.95, 1.45), "Pedestrian": (0.5, 0.5, 1.65)}
 VERBOSE = False
 
 
-def kitti_like(seq_id: str) -> dict[str, list]:
-    """``{frame id: (points, [(class, box)], part)}`` of a labelled recording under the data folder."""
-    dataset = Dataset.discover(KITTI_DATA)
-    if seq_id not in dataset.sequences:
-        return {}
-    out = {}
-    for ref in dataset.sequence(seq_id).frames:
-        calib = load_calibration(ref)
-        labels = [(class_of(o.type), object_to_box(o, calib)) for o in read_label_file(ref.label) if not o.is_dontcare]
-        out[ref.frame_id] = (load_points(ref.velodyne), [(c, b) for c, b in labels if c is not None],
-                             split_of(seq_id, ref.frame_id))
-    return out
+_INDICES: dict[int, object] = {}
 
 
-def raw_reference() -> dict[str, list]:
-    seq_id = "2011_09_26_drive_unknown_sync"
-    dataset = Dataset.discover(KITTI_DATA)
-    if seq_id not in dataset.sequences:
-        return {}
-    seq = dataset.sequence(seq_id)
-    return {f: (load_points(seq.frame(f).velodyne), refs, "tuning")
-            for f, refs in reference_frames(RAW_REFERENCE / f"{seq_id}.json").items()}
+def index_of(points: np.ndarray):
+    """The frame's one-click index, built once for both parts of the bench (the default priors in force)."""
+    if id(points) not in _INDICES:
+        _INDICES[id(points)] = (points, prepare_frame(points).index)  # the points held: their id stays theirs
+    return _INDICES[id(points)][1].use_priors(SIZE_PRIORS)
+
+
+def classed(item) -> tuple[np.ndarray, list]:
+    """An ``effort_real`` frame as ``(points, [(class, box)])``: its labels of a class (DontCare left out there)."""
+    _, _, _, points, labels, _ = item
+    return points, [(class_of(lab.kind), lab.box) for lab in labels if class_of(lab.kind)]
 
 
 def learned_from(frames: list[tuple[np.ndarray, list]]) -> dict:
     """The priors learned from these frames' labels saved as verified boxes, each its own object (the
     learn parts here hold one frame of a recording, or unrelated frames)."""
     found = []
-    for k, (_, labels, *_) in enumerate(frames):
+    for k, (_, labels) in enumerate(frames):
         boxes = [BoxAnnotation(f"{k}-{i}", box, label, verified=True) for i, (label, box) in enumerate(labels)]
         found += measurements("project", boxes)
     return learn_priors(found)
@@ -100,8 +88,8 @@ def learned_from(frames: list[tuple[np.ndarray, list]]) -> dict:
 def measure(frames: list, learned: dict, min_points: int, rows: dict, name: str) -> None:
     """One-click every counted label of ``frames`` with the default and the learned priors."""
     priors = {**SIZE_PRIORS, **{k: v.size for k, v in learned.items()}}
-    for points, labels, *_ in frames:
-        index = prepare_frame(points).index
+    for points, labels in frames:
+        index = index_of(points)
         xyz = index.object_xyz
         for label, box in labels:
             if label not in CLASSES or np.count_nonzero(box.contains(points)) < min_points or not len(xyz):
@@ -152,26 +140,13 @@ def main() -> None:
     VERBOSE = parser.parse_args().verbose
     rows: dict[tuple[str, str], list] = defaultdict(list)
     learned_rows: dict[str, dict] = {}
-    kitti = kitti_like("object-training")
-    if kitti:
-        for source, target in (("tuning", "report"), ("report", "tuning")):
-            name = f"KITTI {source} -> {target}"
-            learned_rows[name] = learned = learned_from([v for v in kitti.values() if v[2] == source])
-            measure([v for v in kitti.values() if v[2] == target], learned, 30, rows, name)
-    argo = kitti_like("argoverse-training")
-    if argo:
-        first = sorted(argo)[0]
-        name = "Argoverse sweep 0 -> 1, 2"
-        learned_rows[name] = learned = learned_from([argo[first]])
-        measure([v for k, v in argo.items() if k != first], learned, 30, rows, name)
-    raw = raw_reference()
-    if raw:
-        first = sorted(raw)[0]
-        name = f"raw drive {first} -> others"
-        learned_rows[name] = learned = learned_from([raw[first]])
-        measure([v for k, v in raw.items() if k != first], learned, 30, rows, name)
+    plans = learn_plans(list(effort_frames(None)))  # every real frame, read once for both parts
+    for name, (learn, measured, _) in plans.items():
+        learned_rows[name] = learned = learned_from([classed(item) for item in learn])
+        measure([classed(item) for item in measured], learned, 30, rows, name)
     synthetic(rows, learned_rows)
-    effort_rows = proposals_learned()
+    effort_rows = {name: _learn_then_measure(learn, measured, learned_rows[name])
+                   for name, (learn, measured, proposals) in plans.items() if proposals}
 
     print("size priors learned from checked boxes, one-click default -> learned (no class given)")
     print(f"  {'data':<31}{'class':<11}{'learned from':>13}  {'learned size':<18}{'n':>4}"
@@ -201,13 +176,9 @@ def effort(proposals, labels, in_scope) -> tuple[int, int]:
     """(objects counted, actions) of a frame's proposals, as ``effort_real`` counts them."""
     sure = [p for p in proposals if p.score >= 0.5 and in_scope(p.box)[0]]
     counted = [lab for lab in labels if lab.counts and in_scope(lab.box)[0]]
-    pairs = []
-    if sure and counted:
-        gain = np.array([[bev_iou(p.box, lab.box) if _right(p, lab) else 0.0 for lab in counted] for p in sure])
-        pairs = [(i, j) for i, j in zip(*linear_sum_assignment(-gain), strict=True) if gain[i, j] > 0]
+    pairs = paired(sure, counted)
     used = {i for i, _ in pairs}
-    false = sum(1 for i, p in enumerate(sure) if i not in used and not _on_something(p.box, labels)
-                and not in_scope(p.box)[1])
+    false = sum(1 for i, p in enumerate(sure) if i not in used and costs(p, labels, in_scope))
     return len(counted), len(counted) - len(pairs) + false
 
 
@@ -218,46 +189,49 @@ def _annotate(learner, store, k: int, index, proposals, labels, in_scope) -> Non
     learner.remember("project", f"{k:06d}", offered)
     kept, deleted = [], []
     for (box, _), p in zip(offered, proposals, strict=True):
-        inside, dontcare = in_scope(p.box)
+        inside = in_scope(p.box)[0]
         if any(_right(p, lab) for lab in labels if lab.group):
             kept.append(BoxAnnotation(box.id, box.box, box.label, source="auto", verified=True))
-        elif inside and not dontcare and not _on_something(p.box, labels):
+        elif inside and costs(p, labels, in_scope):
             deleted.append(box)
     store.save("project", f"{k:06d}", 0, kept, deleted=deleted)
 
 
-def proposals_learned() -> dict:
-    """``{data: (objects, actions without, actions with, (kept, deleted examples), the learned weight)}``."""
+def learn_plans(frames: list) -> dict[str, tuple[list, list, bool]]:
+    """``{name: (frames learned from, frames measured, whether the proposals are measured too)}`` of the
+    ``effort_real`` frames: KITTI's parts both ways, Argoverse's first sweep for the other two, the raw
+    drive's first reference frame for its others (its size priors only)."""
     by_part = defaultdict(list)
-    for item in effort_frames(None):
+    for item in frames:
         by_part[(item[0], item[1])].append(item)
-    plans = [("KITTI", "tuning", "report"), ("KITTI", "report", "tuning")]
+    plans = {}
+    for source, target in (("tuning", "report"), ("report", "tuning")):
+        if by_part.get(("KITTI", source)) and by_part.get(("KITTI", target)):
+            plans[f"KITTI {source} -> {target}"] = (by_part[("KITTI", source)], by_part[("KITTI", target)], True)
     argo = sorted(by_part.get(("Argoverse", "tuning"), []) + by_part.get(("Argoverse", "report"), []),
                   key=lambda item: item[2])
-    out = {}
-    for data, source, target in plans:
-        if by_part.get((data, source)) and by_part.get((data, target)):
-            out[f"{data} {source} -> {target}"] = _learn_then_measure(by_part[(data, source)], by_part[(data, target)])
     if len(argo) > 1:
-        out["Argoverse sweep 0 -> 1, 2"] = _learn_then_measure(argo[:1], argo[1:])
-    return out
+        plans["Argoverse sweep 0 -> 1, 2"] = (argo[:1], argo[1:], True)
+    raw = sorted(by_part.get(("raw reference", "tuning"), []), key=lambda item: item[2])
+    if len(raw) > 1:
+        plans[f"raw drive {raw[0][2]} -> others"] = (raw[:1], raw[1:], False)
+    return plans
 
 
-def _learn_then_measure(learn: list, measure_on: list) -> tuple:
+def _learn_then_measure(learn: list, measure_on: list, learned: dict) -> tuple:
+    """``(objects, actions without, actions with, (kept, deleted examples), the learned weight)``: the
+    annotator's work on ``learn`` (its priors ``learned``), then objects per action on ``measure_on``."""
     with tempfile.TemporaryDirectory() as folder:
         store = AnnotationStore(folder)
         learner = ProposalLearner(store, lambda: ["project"], background=False)
-        boxes = [BoxAnnotation(f"{k}-{i}", lab.box, class_of(lab.kind), verified=True)
-                 for k, (*_, labels, _) in enumerate(learn) for i, lab in enumerate(labels) if class_of(lab.kind)]
-        learned = learn_priors(measurements("project", boxes))
         priors = {**SIZE_PRIORS, **{k: v.size for k, v in learned.items()}}
         for k, (_, _, _, points, labels, in_scope) in enumerate(learn):
-            index = prepare_frame(points).index
+            index = index_of(points)
             _annotate(learner, store, k, index, propose(index), labels, in_scope)
         learner.refresh()
         objects = without = with_ = 0
         for _, _, _, points, labels, in_scope in measure_on:
-            index = prepare_frame(points).index
+            index = index_of(points)
             n, a = effort(propose(index), labels, in_scope)
             index.use_priors(priors)
             found = propose(index)

@@ -120,6 +120,20 @@ def _right(proposal, label: Label) -> bool:
     return label.group != "vehicle" or facing_error(proposal.box.yaw, label.box.yaw) <= 30
 
 
+def paired(sure: list, counted: list[Label]) -> list[tuple[int, int]]:
+    """One to one, ``(i, j)``: the sure proposals right for the counted labels, the best overlaps paired."""
+    if not (sure and counted):
+        return []
+    gain = np.array([[bev_iou(p.box, lab.box) if _right(p, lab) else 0.0 for lab in counted] for p in sure])
+    return [(i, j) for i, j in zip(*linear_sum_assignment(-gain), strict=True) if gain[i, j] > 0]
+
+
+def costs(proposal, labels: list[Label], in_scope) -> bool:
+    """Whether a sure proposal paired with no label costs an action: it is on nothing labelled and in no
+    DontCare region (on a label it is a miss counted there, or a free one)."""
+    return not _on_something(proposal.box, labels) and not in_scope(proposal.box)[1]
+
+
 def _on_something(box: Box3D, labels: list[Label]) -> bool:
     return any(bev_iou(box, lab.box) > 0.1 or lab.box.contains(np.array([[*box.center, 0.0]]))[0]
                for lab in labels)
@@ -139,10 +153,7 @@ def measure(limit=None) -> dict:
         s["frames"] += 1
         s["objects"] += len(counted)
         # one to one: the right sure proposals for the counted labels
-        pairs = []
-        if sure and counted:
-            gain = np.array([[bev_iou(p.box, lab.box) if _right(p, lab) else 0.0 for lab in counted] for p in sure])
-            pairs = [(i, j) for i, j in zip(*linear_sum_assignment(-gain), strict=True) if gain[i, j] > 0]
+        pairs = paired(sure, counted)
         used = {i for i, _ in pairs}
         found = {j for _, j in pairs}
         for j, lab in enumerate(counted):
@@ -156,7 +167,7 @@ def measure(limit=None) -> dict:
         for i, p in enumerate(sure):
             if i in used:
                 continue
-            if _on_something(p.box, labels) or in_scope(p.box)[1]:
+            if not costs(p, labels, in_scope):
                 continue  # on a label (a miss counted above, or a free one) or a DontCare region
             s["actions"] += 1
             s["false sure"] += 1
