@@ -72,7 +72,10 @@ def read_rigid_transform(path: Path) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Calibration:
-    """Frozen KITTI calibration: ``P2`` (3, 4), ``R0_rect`` (3, 3), ``T_cam_velo`` (4, 4)."""
+    """Frozen KITTI calibration: ``P2`` (3, 4), ``R0_rect`` (3, 3), ``T_cam_velo`` (4, 4).
+
+    ``P2`` is the projection of the camera in use: KITTI's ``P2`` for its left colour camera,
+    ``P3`` for the right one, ``[K | 0]`` for a SUSTechPOINTS camera."""
 
     P2: np.ndarray
     R0_rect: np.ndarray
@@ -88,24 +91,27 @@ class Calibration:
             object.__setattr__(self, name, array)
 
     @classmethod
-    def from_object_file(cls, path: Path) -> Calibration:
-        """Load the object benchmark format (``P2``, ``R0_rect``, ``Tr_velo_to_cam``)."""
+    def from_object_file(cls, path: Path, camera: int = 2) -> Calibration:
+        """Load the object benchmark format (``P2``, ``R0_rect``, ``Tr_velo_to_cam``); ``camera`` 3 takes
+        ``P3`` (the right colour camera) as the projection."""
         values = read_calib_file(path)
         return cls(
-            P2=_matrix(values, "P2", (3, 4), path),
+            P2=_matrix(values, f"P{camera}", (3, 4), path),
             R0_rect=_matrix(values, "R0_rect", (3, 3), path),
             T_cam_velo=_homogeneous(_matrix(values, "Tr_velo_to_cam", (3, 4), path)),
         )
 
     @classmethod
-    def from_raw_files(cls, cam_to_cam: Path, velo_to_cam: Path) -> Calibration:
-        """Load the raw format (``P_rect_02``, ``R_rect_00``; ``R``, ``T``)."""
+    def from_raw_files(cls, cam_to_cam: Path, velo_to_cam: Path, camera: int = 2) -> Calibration:
+        """Load the raw format (``P_rect_02``, ``R_rect_00``; ``R``, ``T``); ``camera`` 3 takes
+        ``P_rect_03`` and ``S_rect_03`` (the right colour camera)."""
         cam = read_calib_file(cam_to_cam)
         size = None
-        if "S_rect_02" in cam and cam["S_rect_02"].size == 2:
-            size = (int(round(cam["S_rect_02"][0])), int(round(cam["S_rect_02"][1])))
+        key = f"S_rect_{camera:02d}"
+        if key in cam and cam[key].size == 2:
+            size = (int(round(cam[key][0])), int(round(cam[key][1])))
         return cls(
-            P2=_matrix(cam, "P_rect_02", (3, 4), cam_to_cam),
+            P2=_matrix(cam, f"P_rect_{camera:02d}", (3, 4), cam_to_cam),
             R0_rect=_matrix(cam, "R_rect_00", (3, 3), cam_to_cam),
             T_cam_velo=read_rigid_transform(velo_to_cam),
             image_size=size,

@@ -3,19 +3,23 @@
 Five layouts are recognised anywhere under the data folder:
 
 * ``kitti_object``: a folder (``training/``, ``testing/``) with ``velodyne/*.bin``
-  and per-frame ``calib/*.txt``, ``image_2/*.png``, optional ``label_2/*.txt``.
+  and per-frame ``calib/*.txt``, ``image_2/*.png`` (and ``image_3/`` where present),
+  optional ``label_2/*.txt``.
 * ``kitti_raw``: a ``<drive>_sync`` folder with ``velodyne_points/data/*.bin``,
-  ``image_02/data/*.png``, optional ``oxts/data/*.txt``, and the date folder's
+  ``image_02/data/*.png`` (and ``image_03/data/`` where present), optional ``oxts/data/*.txt``, and the date folder's
   ``calib_cam_to_cam.txt`` + ``calib_velo_to_cam.txt`` beside it.  The synthetic
   demo data is written in this layout.
 * ``latte``: the seed tool's ``<drive>/bin_data/*.bin`` + ``<drive>/image/*.png``,
   with raw-format calibration files in ``<drive>/calib/`` or a ``calib/`` folder
   next to the drive.
 * ``sustechpoints``: a SUSTechPOINTS scene, ``<scene>/lidar/<frame>.pcd``, with
-  ``camera/<camera>/<frame>.jpg`` and ``calib/camera/<camera>.json`` (the first camera
-  by name that has both) and ``label/<frame>.json``.
+  ``camera/<camera>/<frame>.jpg`` and ``calib/camera/<camera>.json`` (every camera that
+  has both; ``front`` first, else the first by name) and ``label/<frame>.json``.
 * ``point_files``: a folder of ``.pcd`` / ``.ply`` scans (no camera), a sequence in
   file-name order.
+
+A frame's cameras (:attr:`FrameRef.cameras`) are all listed; its ``image`` and ``calib`` are
+the first one's, the camera every fusion uses unless told another (:meth:`FrameRef.camera`).
 
 Ids: a sequence id is a readable slug of its folder names, unique within the
 data folder; a frame id is the file stem (``000123``).  Request values are only
@@ -26,7 +30,7 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -53,6 +57,19 @@ class UnknownIdError(KeyError):
 
 
 @dataclass(frozen=True)
+class CameraRef:
+    """One camera of a frame: its ``name`` (the layout's folder name, ``image_2``, ``front``), its
+    image, and its calibration (files and format as :class:`FrameRef`'s; ``number``: the camera's
+    number in KITTI's calibration files, 2 for ``P2`` / ``P_rect_02``)."""
+
+    name: str
+    image: Path | None
+    calib: tuple[Path, ...]
+    calib_format: str
+    number: int = 2
+
+
+@dataclass(frozen=True)
 class FrameRef:
     """Where one frame's files are; ``None`` where the recording has no such file."""
 
@@ -65,6 +82,26 @@ class FrameRef:
     calib_format: str  # "object" (one file), "raw" (cam_to_cam, velo_to_cam), "sustech" (camera JSON) or "none"
     label: Path | None = None
     oxts: Path | None = None
+    cameras: tuple[CameraRef, ...] = ()
+    camera_number: int = 2  # of the camera ``image`` and ``calib`` are (see CameraRef.number)
+    camera_name: str | None = None  # set by camera(): None is the first camera
+
+    @property
+    def camera_names(self) -> list[str]:
+        return [c.name for c in self.cameras]
+
+    def camera(self, name: str | None) -> FrameRef:
+        """This frame seen by camera ``name`` (None or the first camera's name: this frame): the same
+        scan with that camera's image and calibration.  Raises :class:`UnknownIdError` for a name the
+        frame has no camera of (request values are looked up here, never joined into paths)."""
+        if name is None or (self.cameras and name == self.cameras[0].name and self.camera_name is None):
+            return self
+        for cam in self.cameras:
+            if cam.name == name:
+                return replace(self, image=cam.image, calib=cam.calib, calib_format=cam.calib_format,
+                               camera_number=cam.number, camera_name=cam.name)
+        raise UnknownIdError(f"frame {self.sequence_id}/{self.frame_id} has no camera {name!r:.40} "
+                             f"(it has {self.camera_names})")
 
 
 @dataclass(frozen=True)
@@ -147,10 +184,10 @@ def load_calibration(ref: FrameRef) -> Calibration:
     if not ref.calib:
         raise CalibrationError(f"frame {ref.sequence_id}/{ref.frame_id} has no calibration file")
     if ref.calib_format == "object":
-        return Calibration.from_object_file(ref.calib[0])
+        return Calibration.from_object_file(ref.calib[0], ref.camera_number)
     if ref.calib_format == "sustech":
         return Calibration.from_sustech_file(ref.calib[0])
-    return Calibration.from_raw_files(*ref.calib)
+    return Calibration.from_raw_files(*ref.calib, camera=ref.camera_number)
 
 
 def _stems(folder: Path, suffixes: tuple[str, ...]) -> dict[str, Path]:
@@ -168,56 +205,69 @@ def _raw_calib(folder: Path) -> tuple[Path, ...]:
     return paths if all(p.is_file() for p in paths) else ()
 
 
+def _with_cameras(stem: str, cameras: list[tuple[CameraRef, dict[str, Path]]], **fields) -> dict:
+    """A frame's fields with its cameras (those with an image of it), the first one's image and calibration."""
+    mine = tuple(CameraRef(cam.name, images[stem], cam.calib, cam.calib_format, cam.number)
+                 for cam, images in cameras if stem in images)
+    first = mine[0] if mine else None
+    calib = first.calib if first else (cameras[0][0].calib if cameras else ())
+    return dict(fields, image=first.image if first else None, calib=calib, cameras=mine,
+                camera_number=first.number if first else 2)
+
+
 def _object_sequence(folder: Path) -> list[dict]:
-    images = _stems(folder / "image_2", IMAGE_SUFFIXES)
     calibs = _stems(folder / "calib", (".txt",))
     labels = _stems(folder / "label_2", (".txt",))
-    return [
-        dict(frame_id=stem, velodyne=path, image=images.get(stem),
-             calib=(calibs[stem],) if stem in calibs else (), calib_format="object",
-             label=labels.get(stem))
-        for stem, path in _stems(folder / "velodyne", (".bin",)).items()
-    ]
+    images = {n: _stems(folder / f"image_{n}", IMAGE_SUFFIXES) for n in (2, 3)}
+    frames = []
+    for stem, path in _stems(folder / "velodyne", (".bin",)).items():
+        calib = (calibs[stem],) if stem in calibs else ()
+        cameras = [(CameraRef(f"image_{n}", None, calib, "object", n), images[n]) for n in (2, 3) if images[n]]
+        frame = _with_cameras(stem, cameras, frame_id=stem, velodyne=path, calib_format="object",
+                              label=labels.get(stem))
+        frame["calib"] = calib  # the calibration is the frame's, with or without an image
+        frames.append(frame)
+    return frames
 
 
 def _raw_sequence(folder: Path) -> list[dict]:
-    images = _stems(folder / "image_02" / "data", IMAGE_SUFFIXES)
     oxts = _stems(folder / "oxts" / "data", (".txt",))
     calib = _raw_calib(folder.parent)
-    return [
-        dict(frame_id=stem, velodyne=path, image=images.get(stem), calib=calib,
-             calib_format="raw", oxts=oxts.get(stem))
-        for stem, path in _stems(folder / "velodyne_points" / "data", (".bin",)).items()
-    ]
+    cameras = [(CameraRef(f"image_0{n}", None, calib, "raw", n), images) for n in (2, 3)
+               if (images := _stems(folder / f"image_0{n}" / "data", IMAGE_SUFFIXES))]
+    return [_with_cameras(stem, cameras, frame_id=stem, velodyne=path, calib_format="raw", oxts=oxts.get(stem))
+            | {"calib": calib}
+            for stem, path in _stems(folder / "velodyne_points" / "data", (".bin",)).items()]
 
 
 def _latte_sequence(folder: Path) -> list[dict]:
-    images = _stems(folder / "image", IMAGE_SUFFIXES)
     calib = _raw_calib(folder / "calib") or _raw_calib(folder.parent / "calib") or _raw_calib(folder)
-    return [
-        dict(frame_id=stem, velodyne=path, image=images.get(stem), calib=calib, calib_format="raw")
-        for stem, path in _stems(folder / "bin_data", (".bin",)).items()
-    ]
+    images = _stems(folder / "image", IMAGE_SUFFIXES)
+    cameras = [(CameraRef("image", None, calib, "raw", 2), images)] if images else []
+    return [_with_cameras(stem, cameras, frame_id=stem, velodyne=path, calib_format="raw") | {"calib": calib}
+            for stem, path in _stems(folder / "bin_data", (".bin",)).items()]
 
 
-def _sustech_camera(folder: Path) -> tuple[str, Path] | None:
-    """The scene's first camera (by name) that has both images and a calibration file."""
-    for camera in sorted(p for p in (folder / "camera").glob("*") if p.is_dir()):
+def _sustech_cameras(folder: Path) -> list[tuple[str, Path]]:
+    """The scene's cameras that have both images and a calibration file: ``front`` first, then by name."""
+    found = []
+    for camera in sorted((p for p in (folder / "camera").glob("*") if p.is_dir()),
+                         key=lambda p: (p.name != "front", p.name)):
+        if not _SAFE_ID.match(camera.name):
+            continue
         for calib in (folder / "calib" / "camera" / f"{camera.name}.json", folder / "calib" / f"{camera.name}.json"):
             if calib.is_file():
-                return camera.name, calib
-    return None
+                found.append((camera.name, calib))
+                break
+    return found
 
 
 def _sustech_sequence(folder: Path) -> list[dict]:
-    camera = _sustech_camera(folder)
-    images = _stems(folder / "camera" / camera[0], IMAGE_SUFFIXES) if camera else {}
+    cameras = [(CameraRef(name, None, (calib,), "sustech"), _stems(folder / "camera" / name, IMAGE_SUFFIXES))
+               for name, calib in _sustech_cameras(folder)]
     labels = _stems(folder / "label", (".json",))
-    return [
-        dict(frame_id=stem, velodyne=path, image=images.get(stem), calib=(camera[1],) if camera else (),
-             calib_format="sustech", label=labels.get(stem))
-        for stem, path in _stems(folder / "lidar", POINT_FILE_SUFFIXES + (".bin",)).items()
-    ]
+    return [_with_cameras(stem, cameras, frame_id=stem, velodyne=path, calib_format="sustech", label=labels.get(stem))
+            for stem, path in _stems(folder / "lidar", POINT_FILE_SUFFIXES + (".bin",)).items()]
 
 
 def _point_file_sequence(folder: Path) -> list[dict]:

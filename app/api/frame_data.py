@@ -7,7 +7,7 @@ import uuid
 from flask import Blueprint, Response, jsonify, request, send_file
 
 from app.api.fusion import clicked_instance_of, frame_fusion_or_none
-from app.api.requests import int32_base64, json_object, request_user, require
+from app.api.requests import camera_of, int32_base64, json_object, request_user, require
 from app.errors import ApiError
 from app.proposing import frame_proposals
 from app.state import get_state
@@ -19,7 +19,7 @@ from latte.annotation import (
     parse_point,
     parse_track_id,
 )
-from latte.calibration import NEAR_PLANE
+from latte.calibration import NEAR_PLANE, CalibrationError
 from latte.dataset import load_calibration
 from latte.deleted import at_deleted
 from latte.exchange import reference_boxes
@@ -66,7 +66,8 @@ def ground(seq: str, frame: str):
 
 @bp.get("/image")
 def image(seq: str, frame: str):
-    ref = get_state().dataset.frame(seq, frame)
+    """The frame's camera image; ``?camera=NAME`` one of its cameras (the first without)."""
+    ref = camera_of(get_state().dataset.frame(seq, frame), request.args.get("camera"))
     if ref.image is None:
         raise ApiError(404, "not_found", f"frame {seq}/{frame} has no camera image")
     if not ref.image.is_file():
@@ -74,19 +75,31 @@ def image(seq: str, frame: str):
     return send_file(ref.image, mimetype=IMAGE_TYPES.get(ref.image.suffix.lower(), "application/octet-stream"))
 
 
-@bp.get("/calibration")
-def calibration(seq: str, frame: str):
-    """The frame's ``P2`` (3x4), ``R0_rect`` (3x3), ``T_cam_velo`` (4x4) and image size, for drawing boxes."""
-    ref = get_state().dataset.frame(seq, frame)
-    calib = load_calibration(ref)
-    return jsonify({
+def _calibration_json(calib) -> dict:
+    return {
         "P2": calib.P2.tolist(),
         "R0_rect": calib.R0_rect.tolist(),
         "T_cam_velo": calib.T_cam_velo.tolist(),
         "T_rect_velo": calib.T_rect_velo.tolist(),
         "image_size": list(calib.image_size) if calib.image_size else None,
         "near": NEAR_PLANE,  # the one near-plane rule: points nearer the camera get no pixel
-    })
+    }
+
+
+@bp.get("/calibration")
+def calibration(seq: str, frame: str):
+    """The first camera's ``P2`` (3x4), ``R0_rect`` (3x3), ``T_cam_velo`` (4x4) and image size, for
+    drawing boxes, and ``cameras``: each of the frame's cameras, ``{name, calibration}`` (calibration
+    null, with ``error``, where that camera's cannot be read)."""
+    ref = get_state().dataset.frame(seq, frame)
+    answer = _calibration_json(load_calibration(ref))
+    answer["cameras"] = []
+    for name in ref.camera_names:
+        try:
+            answer["cameras"].append({"name": name, "calibration": _calibration_json(load_calibration(ref.camera(name)))})
+        except CalibrationError as exc:
+            answer["cameras"].append({"name": name, "calibration": None, "error": str(exc)})
+    return jsonify(answer)
 
 
 

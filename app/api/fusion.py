@@ -16,7 +16,7 @@ import numpy as np
 from flask import Blueprint, Response, jsonify, request, url_for
 from PIL import Image
 
-from app.api.requests import int32_base64, json_object, require
+from app.api.requests import camera_of, int32_base64, json_object, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation
@@ -36,11 +36,13 @@ def _source(value) -> str:
     return value
 
 
-def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True) -> tuple:
-    """The served frame and its fusion (``latte.fusion.frame_fusion.FrameFusion``); raises SegmentationUnavailable."""
+def _fusion(seq: str, frame: str, source: str = "auto", run_model: bool = True, camera: str | None = None) -> tuple:
+    """The served frame and its fusion (``latte.fusion.frame_fusion.FrameFusion``) through ``camera`` (the
+    first without); raises SegmentationUnavailable."""
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     served = state.frames.get(ref)
+    ref = camera_of(ref, camera)
     try:
         fusion = served.fusion.get(served.frame, ref, state.dataset.sequence(seq).root, source, state.segmenter,
                                    state.cache_dir / "segmentation" / ref.sequence_id, run_model)  # the index's id
@@ -74,11 +76,14 @@ def clicked_instance_of(seq: str, frame: str, point) -> ClickedInstance | None:
 
 @bp.post("/segmentation")
 def segmentation(seq: str, frame: str):
-    """``{source?}`` -> ``{source, instances, point_instances, masked_image_url}``; ``point_instances``:
-    each point's instance index (-1 none), base64 of little-endian int32 (N)."""
-    source = _source(json_object().get("source") if request.get_data(cache=True) else None)
+    """``{source?, camera?}`` -> ``{source, instances, point_instances, masked_image_url}``; ``point_instances``:
+    each point's instance index (-1 none), base64 of little-endian int32 (N).  ``camera``: one of the
+    frame's cameras (the first without; masks files are the first camera's, the others have Mask R-CNN)."""
+    data = json_object() if request.get_data(cache=True) else {}
+    source = _source(data.get("source"))
+    camera = data.get("camera")
     try:
-        _, fusion = _fusion(seq, frame, source)
+        _, fusion = _fusion(seq, frame, source, camera=camera)
     except SegmentationUnavailable as exc:
         raise _unavailable(exc) from None
     return jsonify({
@@ -86,14 +91,15 @@ def segmentation(seq: str, frame: str):
         "instances": [{"class_name": i.class_name, "score": i.score, "label": keyword_label(i.class_name),
                        "box": list(i.box)} for i in fusion.instances],
         "point_instances": int32_base64(fusion.ids),
-        "masked_image_url": url_for("fusion.segmentation_image", seq=seq, frame=frame, source=source),
+        "masked_image_url": url_for("fusion.segmentation_image", seq=seq, frame=frame, source=source,
+                                    **({"camera": camera} if camera else {})),
     })
 
 
 @bp.get("/segmentation.png")
 def segmentation_image(seq: str, frame: str):
     try:
-        _, fusion = _fusion(seq, frame, _source(request.args.get("source")))
+        _, fusion = _fusion(seq, frame, _source(request.args.get("source")), camera=request.args.get("camera"))
     except SegmentationUnavailable as exc:
         raise _unavailable(exc) from None
     buffer = io.BytesIO()
@@ -109,7 +115,8 @@ def _jpeg_data_url(pixels: np.ndarray) -> str:
 
 @bp.post("/label")
 def label(seq: str, frame: str):
-    """``{box, source?}`` -> ``{label, score, source, in_fov, crop_url, ...}``; label null when nothing matched.
+    """``{box, source?, camera?}`` -> ``{label, score, source, in_fov, crop_url, ...}``; label null when nothing
+    matched; ``camera`` as for /segmentation.
 
     The masks vote first (``source`` "masks" or "maskrcnn"); when they give no label the
     crop classifier answers (``source`` "classifier", with its top classes).  503 only
@@ -119,12 +126,13 @@ def label(seq: str, frame: str):
     data = json_object()
     box = BoxAnnotation.from_json(require(data, "box")).box
     source = _source(data.get("source"))
-    ref = state.dataset.frame(seq, frame)
+    camera = data.get("camera")
+    ref = camera_of(state.dataset.frame(seq, frame), camera)
     why = None
     try:
-        served, fusion = _fusion(seq, frame, source)
+        served, fusion = _fusion(seq, frame, source, camera=camera)
     except SegmentationUnavailable as exc:
-        served, fusion, why = state.frames.get(ref), None, str(exc)
+        served, fusion, why = state.frames.get(state.dataset.frame(seq, frame)), None, str(exc)
     try:
         said = camera_label(served.frame, ref, box, fusion, state.classifier, why)
     except CameraLabelUnavailable as exc:

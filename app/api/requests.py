@@ -66,3 +66,11 @@ def require(data: dict[str, Any], key: str) -> Any:
 def int32_base64(values: np.ndarray) -> str:
     """Per-point ids as base64 of little-endian int32 (N): 4 bytes a point instead of a JSON list."""
     return base64.b64encode(np.ascontiguousarray(values, dtype="<i4").tobytes()).decode()
+
+
+def camera_of(ref, value):
+    """The frame ``ref`` seen by the camera a request names (``camera``: one of the frame's camera
+    names; absent or null: its first camera); 400 for a value that is no name, 404 for an unknown one."""
+    if value is not None and not isinstance(value, str):
+        raise ApiError(400, "bad_request", f"camera must be a camera's name, got {type(value).__name__}")
+    return ref.camera(value or None)

@@ -33,42 +33,58 @@ class CameraLabelUnavailable(RuntimeError):
 
 
 def frame_image(ref: FrameRef) -> np.ndarray:
-    """The frame's camera image (H, W, 3) uint8 RGB; raises NoImageError."""
+    """The frame's camera image (H, W, 3) uint8 RGB (its camera's, :meth:`FrameRef.camera`); raises NoImageError."""
     if ref.image is None or not ref.image.is_file():
-        raise NoImageError(f"frame {ref.sequence_id}/{ref.frame_id} has no camera image")
+        which = f" from camera {ref.camera_name}" if ref.camera_name else ""
+        raise NoImageError(f"frame {ref.sequence_id}/{ref.frame_id} has no camera image{which}")
     return load_image(ref.image)
+
+
+def camera_source(ref: FrameRef, sequence_root: Path, source: str) -> str:
+    """The mask source a fusion of ``ref``'s camera uses: a masks file (``instances/<frame>.json``)
+    is the first camera's, so another camera (``ref.camera_name`` set) has Mask R-CNN only."""
+    if ref.camera_name is None:
+        return resolved_source(sequence_root, ref.frame_id, source)
+    if source == "masks":
+        raise SegmentationUnavailable(f"a masks file (instances/{ref.frame_id}.json) is the first camera's; "
+                                      f"camera {ref.camera_name} has Mask R-CNN's masks only")
+    return "maskrcnn"
 
 
 @dataclass(eq=False)
 class FusionCache:
-    """One frame's fusions, one per resolved source ("masks", "maskrcnn"), each computed once.
+    """One frame's fusions, one per camera and resolved source ("masks", "maskrcnn"), each computed once.
 
     A second request for a fusion being computed waits for the first's result.
     """
 
-    fusions: dict[str, FrameFusion] = field(default_factory=dict)
+    fusions: dict[tuple[str | None, str], FrameFusion] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
     def get(self, frame: Frame, ref: FrameRef, sequence_root: Path, source: str, segmenter: ModelSlot | None,
             cache_dir: Path | None, run_model: bool = True) -> FrameFusion:
-        """The frame's fusion by ``source`` ("auto", "masks", "maskrcnn").
+        """The frame's fusion by ``source`` ("auto", "masks", "maskrcnn") through ``ref``'s camera
+        (:meth:`FrameRef.camera`).
 
         ``run_model`` False: never start Mask R-CNN (a click must stay fast); only a masks
         file or a fusion already computed answers.  Raises SegmentationUnavailable,
         NoImageError or CalibrationError.
         """
-        key = resolved_source(sequence_root, ref.frame_id, source)
+        key = (ref.camera_name, camera_source(ref, sequence_root, source))
         fusion = self.fusions.get(key)
         if fusion is not None:
             return fusion
-        if key == "maskrcnn" and not run_model:
+        if key[1] == "maskrcnn" and not run_model:
             raise SegmentationUnavailable("Mask R-CNN has not segmented this frame yet")
         with self.lock:
             fusion = self.fusions.get(key)
             if fusion is None:
                 calib = load_calibration(ref)
                 image = frame_image(ref)
-                result = segment_frame(sequence_root, ref.frame_id, image, source, segmenter, cache_dir)
+                if ref.camera_name is not None and cache_dir is not None:
+                    cache_dir = cache_dir / "cameras" / ref.camera_name  # a name the index holds, checked safe
+                asked = source if ref.camera_name is None else key[1]  # "auto" says why neither source answers
+                result = segment_frame(sequence_root, ref.frame_id, image, asked, segmenter, cache_dir)
                 fusion = FrameFusion.compute(frame.points, frame.ground, image, calib, result.instances,
                                              result.source)
                 self.fusions[key] = fusion

@@ -72,7 +72,12 @@ export class Api {
     return new Uint8Array(await response.arrayBuffer());
   }
 
-  imageUrl(seq, frame) { return this.frameUrl(seq, frame, 'image'); }
+  // camera: one of the frame's camera names (null: its first).
+  imageUrl(seq, frame, camera = null) {
+    const url = this.frameUrl(seq, frame, 'image');
+    return camera ? `${url}?camera=${encodeURIComponent(camera)}` : url;
+  }
+
   calibration(seq, frame) { return this.json(this.frameUrl(seq, frame, 'calibration')); }
   annotation(seq, frame) { return this.json(this.frameUrl(seq, frame, 'annotation')); }
 
@@ -161,13 +166,14 @@ export class Api {
 
   // source: 'auto' (the frame's masks file, else Mask R-CNN), 'masks' or 'maskrcnn' (the same names the answers use).
   // {source, instances, point_instances (Int32Array: one id per point, -1 for none), masked_image_url}
-  async segmentation(seq, frame, source = 'auto') {
-    const result = await this.send('POST', this.frameUrl(seq, frame, 'segmentation'), { source });
+  // camera: one of the frame's camera names (null: its first).
+  async segmentation(seq, frame, source = 'auto', camera = null) {
+    const result = await this.send('POST', this.frameUrl(seq, frame, 'segmentation'), { source, ...(camera ? { camera } : {}) });
     return { ...result, point_instances: decodeInt32(result.point_instances) };
   }
 
   // {label, score, source ('masks', 'maskrcnn' or 'classifier'), in_fov, crop_url, classifier_top?, unavailable?}
-  label(seq, frame, box, source = 'auto') {
-    return this.send('POST', this.frameUrl(seq, frame, 'label'), { box, source });
+  label(seq, frame, box, source = 'auto', camera = null) {
+    return this.send('POST', this.frameUrl(seq, frame, 'label'), { box, source, ...(camera ? { camera } : {}) });
   }
 }

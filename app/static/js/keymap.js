@@ -28,9 +28,10 @@ export const SHORTCUTS = [
   { label: 'I', help: 'interpolate the selected box\'s track: fill the frames between its keyframes (saved, unverified)', keys: { i: 'interpolate' } },
   { label: 'Z', help: 'look at the selected box from the sensor\'s side', keys: { z: 'frameBox' } },
   { label: 'Home', help: 'the view from straight above the sensor (the wheel zooms from 1 m to 600 m)', keys: { Home: 'topView' } },
+  { label: 'K', help: 'show the camera image large over the 3D view, or back in its panel (Escape too); a click on a box in the image selects it', keys: { k: 'enlargeCamera' } },
   { label: 'X', help: 'show or hide the ground points', keys: { x: 'toggleGround' } },
   { label: 'C', help: 'colour by height or reflectance (the colour menu has fusion instances too)', keys: { c: 'toggleColour' } },
-  { label: 'Escape', help: 'stop drawing, clear the selection, close this help', keys: { Escape: 'escape' } },
+  { label: 'Escape', help: 'stop drawing, shrink the camera image, clear the selection, close this help', keys: { Escape: 'escape' } },
   { label: '?', help: 'this help', keys: { '?': 'help' } },
 ];
 

@@ -65,7 +65,7 @@ const clipboard = new ClipboardController({ editor, status });
 const nav = new FrameNavigator({ editor, viewer, tracking, status, timings });
 const review = new ReviewController({ editor, viewer, api, status, open: (seq, frame) => nav.open(seq, frame),
   panel, table });
-window.latte = { editor, viewer, sideViews, draw, review: panel, timings };
+window.latte = { editor, viewer, sideViews, draw, camera, review: panel, timings };
 
 async function save() {
   try {
@@ -81,6 +81,7 @@ const escape = () => {
   history.close();
   sizes.close();
   if (panel.isOpen) panel.close();
+  else if (camera.enlarged) camera.enlarge(false);
   else if (draw.active) draw.toggle(false);
   else editor.select(null);
 };
@@ -105,6 +106,7 @@ new Keyboard({ // eslint-disable-line no-new
     frameBox: () => editor.selected && viewer.frameBox(editor.selected),
     topView: () => viewer.topView(),
     toggleGround: () => view.toggleGround(),
+    enlargeCamera: () => camera.enlarge(),
     toggleColour: () => view.toggleColour(),
     copy: () => clipboard.copy(),
     remove: () => table.remove(),
