@@ -16,6 +16,7 @@ import numpy as np
 from latte.dataset import FrameRef
 from latte.frame import Frame, SensorCache
 from latte.fusion.camera import FusionCache
+from latte.occlusion import RayImage
 from latte.settings import Settings
 
 
@@ -31,6 +32,13 @@ class ServedFrame:
     fusion: FusionCache = field(default_factory=FusionCache)
     _proposals: dict = field(default_factory=dict, repr=False)  # id(fusion) -> (fusion, settings, proposals)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    _rays: list = field(default_factory=list, repr=False)
+
+    def rays(self) -> RayImage:
+        """The scan's returns by direction (:class:`latte.occlusion.RayImage`), made once."""
+        if not self._rays:
+            self._rays.append(RayImage(self.frame.points, self.frame.ground))
+        return self._rays[0]
 
     def proposals(self, fusion, config, compute: Callable[[], list]) -> list:
         """The frame's whole-frame proposals with ``fusion`` (None: the points alone) and ``config`` (the

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from latte.geometry import Box3D, bev_iou
+from latte.labels.attributes import check_attributes
 from latte.labels.classes import CLASSES
 
 BOX_SOURCES = ("oneclick", "tracked", "fusion", "manual", "imported", "auto", "interpolated")  # who made a box
@@ -130,6 +131,9 @@ class BoxAnnotation:
             raise ValidationError(f"attributes must be plain finite JSON: {exc}") from None
         if len(encoded) > MAX_ATTRIBUTES_BYTES:
             raise ValidationError(f"attributes take {len(encoded)} bytes; at most {MAX_ATTRIBUTES_BYTES}")
+        wrong = check_attributes(attributes)
+        if wrong:
+            raise ValidationError(wrong)
         box = Box3D(center=parse_point(data["center"], "center"), size=parse_size(data["size"]),
                     yaw=parse_angle(data["yaw"]))
         return cls(id=box_id, box=box, label=label, track_id=track_id, source=source,

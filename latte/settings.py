@@ -10,7 +10,8 @@ each with the config field it sets:
     [proposals]  max_range, min_score, max_height
     [tracking]   history_frames, revive_frames, max_refit_shift, associate_distance, new_object_points,
                  max_speed (a table: class = m/s)
-    [classes]    size_priors (a table: class = [length, width, height] in metres)
+    [classes]    size_priors (a table: class = [length, width, height] in metres),
+                 attributes (a table: class = [names of the free flags its boxes can carry])
 
 The frame period is measured where a recording has timestamps (KITTI raw's
 ``velodyne_points/timestamps.txt``) and no settings file sets it; else it is 0.1 s (10 Hz).
@@ -27,6 +28,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from latte.ground import GroundConfig
+from latte.labels.attributes import MAX_FLAG_CHARS, MAX_FLAGS, LabelConfig
 from latte.oneclick import OneClickConfig
 from latte.proposals import ProposalConfig
 from latte.sensor import frame_period
@@ -43,7 +45,7 @@ PUBLIC: dict[str, dict[str, tuple[str, str]]] = {
     "proposals": {k: ("proposals", k) for k in ("max_range", "min_score", "max_height")},
     "tracking": {k: ("tracking", k) for k in ("history_frames", "revive_frames", "max_refit_shift",
                                                "associate_distance", "new_object_points", "max_speed")},
-    "classes": {"size_priors": ("oneclick", "size_priors")},
+    "classes": {"size_priors": ("oneclick", "size_priors"), "attributes": ("labels", "attributes")},
 }
 CHOICES = {"traffic_side": ("right", "left")}
 
@@ -62,6 +64,7 @@ class Settings:
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     sources: tuple[str, ...] = ()
     changed: dict[str, str] = field(default_factory=dict)  # "group.key" -> the file that set it
+    labels: LabelConfig = field(default_factory=LabelConfig)
 
     def with_file(self, path: Path) -> Settings:
         """These settings with a TOML file's over them; SettingsError naming what is wrong."""
@@ -77,7 +80,7 @@ class Settings:
     def with_values(self, doc: dict, source: str) -> Settings:
         """These settings with ``{group: {key: value}}`` over them (``source`` names where from)."""
         configs = {"ground": self.ground, "oneclick": self.oneclick, "proposals": self.proposals,
-                   "tracking": self.tracking}
+                   "tracking": self.tracking, "labels": self.labels}
         changed = dict(self.changed)
         for group, values in doc.items():
             if group not in PUBLIC:
@@ -99,7 +102,7 @@ class Settings:
         # Tracking's re-fit is a one-click fit: it sees the one-click settings too
         tracking = replace(configs["tracking"], oneclick=configs["oneclick"])
         return Settings(configs["ground"], configs["oneclick"], configs["proposals"], tracking,
-                        (*self.sources, source), changed)
+                        (*self.sources, source), changed, configs["labels"])
 
     def with_priors(self, priors: dict[str, tuple[float, float, float]]) -> Settings:
         """These settings with ``priors`` as the classes' size priors (a project's learned ones:
@@ -124,7 +127,7 @@ class Settings:
     def public(self) -> dict[str, dict]:
         """``{group: {key: value}}``: every public setting as it stands (lists for tuples)."""
         configs = {"ground": self.ground, "oneclick": self.oneclick, "proposals": self.proposals,
-                   "tracking": self.tracking}
+                   "tracking": self.tracking, "labels": self.labels}
         out = {}
         for group, keys in PUBLIC.items():
             out[group] = {}
@@ -168,6 +171,8 @@ def _checked(value, current, what: str, source: str):
         if not isinstance(value, dict):
             raise SettingsError(f"{source}: {what} must be a table (class = value), got {value!r:.40}")
         merged = dict(current)
+        if any(isinstance(v, tuple) and v and isinstance(v[0], str) for v in current.values()):
+            return _names_table(value, merged, what, source)
         for cls, v in value.items():
             sample = next(iter(current.values()))
             if isinstance(sample, tuple):
@@ -181,6 +186,17 @@ def _checked(value, current, what: str, source: str):
                 merged[cls] = float(_number(v, f"{what}.{cls}", source))
         return merged
     raise SettingsError(f"{source}: {what} cannot be set from a file")  # pragma: no cover - PUBLIC names none
+
+
+def _names_table(value: dict, merged: dict, what: str, source: str) -> dict:
+    """A table of class = [names] (the classes' attribute flags) over ``merged``."""
+    for cls, v in value.items():
+        if not isinstance(v, list) or len(v) > MAX_FLAGS or not all(
+                isinstance(n, str) and 0 < len(n) <= MAX_FLAG_CHARS and "," not in n for n in v):
+            raise SettingsError(f"{source}: {what}.{cls} must be a list of at most {MAX_FLAGS} names "
+                                f"(1-{MAX_FLAG_CHARS} characters, no commas), got {v!r:.60}")
+        merged[cls] = tuple(dict.fromkeys(v))
+    return merged
 
 
 def load_settings(path: Path | None = None) -> Settings:

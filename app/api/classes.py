@@ -8,6 +8,7 @@ from app.api.requests import json_object, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import ValidationError
+from latte.labels.attributes import OCCLUSION_LEVELS
 from latte.labels.classes import CLASSES
 from latte.oneclick.policy import PEOPLE, VEHICLE_CLASSES
 from latte.proposals.config import SURE_SCORE
@@ -23,8 +24,9 @@ def classes():
     ``{size, source: "learned"|"default", default, learned: {size, spread, objects, boxes}|null, objects,
     min_objects, reset}``; learned from the boxes checked in this project once ``min_objects`` objects of
     the class are), which classes are vehicles and which people, the score from which a proposal is sure
-    (the page dims those below it), and how far from a click (m) the boxes one-click looks at lie (the
-    page sends those only)."""
+    (the page dims those below it), how far from a click (m) the boxes one-click looks at lie (the
+    page sends those only), each class's free ``attributes`` (flag names, the class configuration's)
+    and the ``occlusion_levels`` (KITTI's: 0-3 with their names)."""
     state = get_state()
     state.learner.refresh()
     defaults = state.defaults.oneclick.size_priors
@@ -32,7 +34,9 @@ def classes():
     return jsonify({"classes": list(CLASSES), "size_priors": in_force,
                     "priors": state.learner.table(defaults),
                     "vehicles": list(VEHICLE_CLASSES), "people": list(PEOPLE), "sure_score": SURE_SCORE,
-                    "click_reach": CLICK_REACH})
+                    "click_reach": CLICK_REACH,
+                    "attributes": {k: list(v) for k, v in state.defaults.labels.attributes.items()},
+                    "occlusion_levels": {str(k): v for k, v in OCCLUSION_LEVELS.items()}})
 
 
 @bp.post("/classes/<label>/prior")

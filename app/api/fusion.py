@@ -21,9 +21,12 @@ from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import BoxAnnotation
 from latte.calibration import CalibrationError
+from latte.dataset import load_calibration
+from latte.exchange.common import image_size
 from latte.fusion.camera import CameraLabelUnavailable, ClickedInstance, NoImageError, camera_label, clicked_instance
 from latte.fusion.render import masked_image
 from latte.labels.classes import keyword_label
+from latte.labels.kitti import project_box_2d
 from latte.segmentation.sources import MASK_SOURCES, SegmentationUnavailable
 
 bp = Blueprint("fusion", __name__, url_prefix="/api/frames/<seq>/<frame>")
@@ -150,3 +153,25 @@ def label(seq: str, frame: str):
     if said.unavailable:
         answer["unavailable"] = said.unavailable
     return jsonify(answer)
+
+
+@bp.post("/visibility")
+def visibility(seq: str, frame: str):
+    """``{box}`` -> ``{occluded, occluded_share, rays, truncated}``: what the export writes for the box where
+    the annotator set nothing: its occlusion level from the scan's rays (0-3, KITTI's; the hidden share of
+    the ``rays`` measured, null where unknown) and its truncation by the first camera (0-1; null where
+    the frame has no calibration or the box is out of the camera's view)."""
+    state = get_state()
+    box = BoxAnnotation.from_json(require(json_object(), "box")).box
+    ref = state.dataset.frame(seq, frame)
+    served = state.frames.get(ref)
+    seen = served.rays().occlusion(box)
+    truncated = None
+    try:
+        calib = load_calibration(ref)
+        projected = project_box_2d(box, calib, image_size(ref, calib))
+        truncated = None if projected is None else round(float(projected[1]), 4)
+    except CalibrationError:
+        pass
+    return jsonify({"occluded": seen.level, "occluded_share": None if seen.share is None else round(seen.share, 4),
+                    "rays": seen.measured, "truncated": truncated})

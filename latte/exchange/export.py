@@ -48,6 +48,26 @@ def _saved_frames(store: AnnotationStore, seq: Sequence):
             yield ref, ann
 
 
+def _occlusion_of(ref):
+    """A frame's occlusion levels from its scan's rays, box by box; the scan read once, when first asked."""
+    rays = []
+
+    def occlusion(box) -> int:
+        if not rays:
+            from latte.dataset import DatasetError
+            from latte.frame import read_frame
+            from latte.occlusion import RayImage
+
+            try:
+                frame = read_frame(ref.velodyne)
+                rays.append(RayImage(frame.points, frame.ground))
+            except DatasetError:
+                rays.append(None)  # an unreadable scan: KITTI's "unknown" (3) for its boxes
+        return rays[0].occlusion(box).level if rays[0] is not None else 3
+
+    return occlusion
+
+
 def _text(lines: list[str]) -> bytes:
     return ("\n".join(lines) + "\n" if lines else "").encode()
 
@@ -82,10 +102,11 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
     for ref, ann in saved:
         calib = load_calibration(ref)
         size = image_size(ref, calib)
+        occlusion = _occlusion_of(ref)
         objects: list[tuple[int, KittiObject]] = []  # (track id, object with truncation as tracking writes it)
         for box in ann.boxes:
             try:
-                obj = to_kitti_object(box, calib, size)
+                obj = to_kitti_object(box, calib, size, occlusion)
             except NotWritten as exc:
                 result.notes.append(f"{seq.id}/{ref.frame_id}: {exc}")
                 continue

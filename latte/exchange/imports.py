@@ -109,7 +109,7 @@ def _sustech_boxes(frame_id: str, objects: list[dict], tracked: bool,
         kept = {"obj_type": obj["obj_type"], "obj_id": obj["obj_id"], "roll": obj["roll"], "pitch": obj["pitch"],
                 "label": label, "track_id": track}
         boxes.append(BoxAnnotation(id=f"{frame_id}-{k}", box=obj["box"], label=label, track_id=track,
-                                   source="imported", attributes={"sustech": kept}))
+                                   source="imported", attributes={"sustech": kept, **obj.get("attributes", {})}))
     return boxes
 
 

@@ -4,12 +4,15 @@ is unchanged, the 2D box and truncation projected otherwise; what cannot be writ
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from latte.annotation import BoxAnnotation
 from latte.calibration import Calibration
 from latte.exchange.common import geometry_of
+from latte.geometry import Box3D
+from latte.labels.attributes import set_occluded, set_truncated
 from latte.labels.kitti import (
     KittiObject,
     box_to_object,
@@ -72,8 +75,14 @@ def human_fields(box: BoxAnnotation) -> dict | None:
     return kitti
 
 
-def to_kitti_object(box: BoxAnnotation, calib: Calibration, image_size: tuple[int, int]) -> KittiObject:
-    """Convert a saved box to a KITTI object; raise :class:`NotWritten` saying why it cannot be written."""
+def to_kitti_object(box: BoxAnnotation, calib: Calibration, image_size: tuple[int, int],
+                    occlusion: Callable[[Box3D], int] | None = None) -> KittiObject:
+    """Convert a saved box to a KITTI object; raise :class:`NotWritten` saying why it cannot be written.
+
+    Truncation and occlusion: the annotator's (``attributes.truncated``, ``attributes.occluded``),
+    else an imported label's while the box is unchanged (its occlusion while the box is kept at all),
+    else computed: truncation by projection, occlusion by ``occlusion(box)`` (the scan's rays; 0
+    without it)."""
     if box.label is None:
         raise NotWritten(f"box {box.id} has no label: not written (label it, then export again)")
     human = human_fields(box)
@@ -85,7 +94,14 @@ def to_kitti_object(box: BoxAnnotation, calib: Calibration, image_size: tuple[in
                          "KITTI object labels cover the image")
     else:
         bbox, truncated = projected
-    occluded = int(kitti_fields(box).get("occluded", 0))  # a human's call, kept
+    if set_truncated(box.attributes) is not None:
+        truncated = set_truncated(box.attributes)
+    occluded = set_occluded(box.attributes)
+    if occluded is None:
+        occluded = kitti_fields(box).get("occluded")  # an imported label's: a human's call, kept
+    if occluded is None:
+        occluded = occlusion(box.box) if occlusion is not None else 0
+    occluded = int(occluded)
     obj = box_to_object(box.box, calib, box.label, bbox=bbox, truncated=truncated, occluded=occluded)
     if human is not None and "alpha" in human:
         # The label's own alpha was computed before its values were rounded to 2 decimals.

@@ -6,7 +6,9 @@ point cloud's own frame.
 SUSTechPOINTS' KITTI converter reads it), ``rotation`` the Euler angles (z the heading).
 The tool's boxes turn about z only: an imported box keeps its roll, pitch and type in
 ``attributes["sustech"]``, and an export writes them back, so a scene moved over and back
-keeps what the tool does not edit.
+keeps what the tool does not edit.  ``obj_attr``, SUSTechPOINTS' free attribute text, holds the
+box's flags (comma-separated); the occlusion and truncation an annotator set go beside it as
+``occluded`` and ``truncated``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,14 @@ from pathlib import Path
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D
 from latte.jsonfile import read_json
+from latte.labels.attributes import (
+    check_attributes,
+    flags_of,
+    flags_text,
+    parse_flags_text,
+    set_occluded,
+    set_truncated,
+)
 
 # SUSTechPOINTS' own object types the seed's keyword table has no word for (its others, Car,
 # Pedestrian, Van, Bus, Truck, PoliceCar, BicycleRider and so on, are read through that table
@@ -83,8 +93,21 @@ def read_label(path: Path) -> list[dict]:
         except ValueError as exc:
             raise SustechError(f"{path}: object {k}: {exc}") from None
         objects.append({"obj_type": obj_type, "obj_id": str(obj_id), "box": Box3D(position, scale, yaw),
-                        "roll": roll, "pitch": pitch})
+                        "roll": roll, "pitch": pitch, "attributes": _attributes_of(obj)})
     return objects
+
+
+def _attributes_of(obj: dict) -> dict:
+    """An object's ``obj_attr`` as the box's flags, and the ``occluded`` / ``truncated`` this tool writes
+    beside it, where they are valid (anything else of another tool's is left out, never refused)."""
+    out: dict = {}
+    flags = parse_flags_text(obj.get("obj_attr"))
+    if flags:
+        out["flags"] = flags
+    for key in ("occluded", "truncated"):
+        if key in obj and check_attributes({key: obj[key]}) is None:
+            out[key] = obj[key]
+    return out
 
 
 def _obj_id(box: BoxAnnotation, kept: dict) -> str:
@@ -103,10 +126,16 @@ def to_object(box: BoxAnnotation) -> dict:
     roll = kept.get("roll", 0.0) if isinstance(kept.get("roll"), int | float) else 0.0
     pitch = kept.get("pitch", 0.0) if isinstance(kept.get("pitch"), int | float) else 0.0
     b = box.box
-    return {
+    out = {
         "obj_type": obj_type,
         "obj_id": _obj_id(box, kept),
         "psr": {"position": dict(zip("xyz", map(float, b.center), strict=True)),
                 "rotation": {"x": float(roll), "y": float(pitch), "z": float(b.yaw)},
                 "scale": dict(zip("xyz", map(float, b.size), strict=True))},
     }
+    if flags_of(box.attributes):
+        out["obj_attr"] = flags_text(box.attributes)  # SUSTechPOINTS' own free attribute field
+    for key, value in (("occluded", set_occluded(box.attributes)), ("truncated", set_truncated(box.attributes))):
+        if value is not None:
+            out[key] = value  # the annotator's; other readers of the format pass over keys they do not know
+    return out
