@@ -104,6 +104,8 @@ export class Editor extends EventTarget {
     this.sizePriors = classes.size_priors;
     this.sureScore = classes.sure_score; // a proposal scored lower is unsure (shown dim)
     this.clickReach = classes.click_reach; // m: the boxes a click can concern lie this near it
+    this.classAttributes = classes.attributes ?? {}; // class -> the free flags its boxes can carry
+    this.occlusionLevels = classes.occlusion_levels ?? {}; // '0'..'3' -> KITTI's names
     this.emit('sequencesChanged');
   }
 

@@ -79,6 +79,9 @@ export class Api {
   }
 
   calibration(seq, frame) { return this.json(this.frameUrl(seq, frame, 'calibration')); }
+
+  // {occluded (0-3), occluded_share, rays, truncated}: what the export computes where the annotator sets nothing.
+  visibility(seq, frame, box) { return this.send('POST', this.frameUrl(seq, frame, 'visibility'), { box }); }
   annotation(seq, frame) { return this.json(this.frameUrl(seq, frame, 'annotation')); }
 
   // boxes: the frame's boxes near the click as the page has them (a click on one of them answers

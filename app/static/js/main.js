@@ -2,6 +2,7 @@
 // wires the buttons and the editor's events to them.  No logic of its own beyond that.
 
 import { Annotator } from './Annotator.js';
+import { AttributesForm } from './AttributesForm.js';
 import { Api } from './api.js';
 import { BoxForm } from './BoxForm.js';
 import { CameraPanel } from './CameraPanel.js';
@@ -49,6 +50,7 @@ const sideViews = new SideViews($('#sideviews'), editor, viewer);
 const draw = new DrawTool(editor, viewer, $('#draw'), $('#draw-class'));
 sideViews.drawTool = draw;
 new BoxForm($('#boxform'), editor, $('.form-error')); // eslint-disable-line no-new
+new AttributesForm($('#box-attributes'), editor, api); // eslint-disable-line no-new
 new HandleDrag(viewer, editor); // eslint-disable-line no-new
 const frames = new FramePanel($('#frames'), editor, (seq, frame) => nav.open(seq, frame));
 const panel = new ReviewPanel($('#review'), editor, api, (frame, trackId) => review.openTrackBox(frame, trackId));
