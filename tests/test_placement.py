@@ -78,11 +78,13 @@ def test_a_refused_click_offers_a_box_to_place(client, synthetic_root):
     r = client.post(f"{BASE}/oneclick", json={"point": [0.0, 0.0, 40.0]})
     body = r.get_json()
     assert r.status_code == 422 and body["place"]["label"] == "Car" and body["place"]["center"][:2] == [0.0, 0.0]
+    assert body["place_reason"] == "camera"  # the masks file holds an instance there
     wall = next(o for o in objects if o["label"] == "Wall" and o["size"][0] > 25)
     r = client.post(f"{BASE}/oneclick", json={"point": _point_of(points, ids, ground, wall)})
     body = r.get_json()
     assert r.status_code == 422 and "spans more than" in body["detail"]
     assert body["place"]["label"] == "Truck" and body["place"]["size"] == list(SIZE_PRIORS["Truck"])
+    assert body["place_reason"] == "oversized"  # the page words it as the case the refusal is wrong
 
 
 def test_an_oversized_cluster_is_flagged(synthetic_root):

@@ -140,7 +140,10 @@ def oneclick(seq: str, frame: str):
     except NoObjectError as exc:
         guess, placed = refused_click_offer(index, point[:2], label or camera, exc.oversized)
         box = _new_box(seq, placed, guess, "manual")
-        raise ApiError(422, "no_object", str(exc), place=box.to_json()) from None
+        # Why that class: asked for, seen by the camera, or a guess; "oversized": the refusal said wall or
+        # building, and a truck against a wall is what such a cluster hides when it is an object at all.
+        why = "asked" if label else "camera" if camera else "oversized" if exc.oversized else "guess"
+        raise ApiError(422, "no_object", str(exc), place=box.to_json(), place_reason=why) from None
     label, source, attributes = click_box_label(label, camera, result.shape_class)
     duplicate = find_duplicate(existing, result.box, DUPLICATE_IOU)
     box = None if duplicate else _new_box(seq, result.box, label, source, attributes)

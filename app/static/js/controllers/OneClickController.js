@@ -62,8 +62,11 @@ export class OneClickController {
     } catch (error) {
       const place = error instanceof ApiError && error.status === 422 ? error.body.place : null;
       if (place) {
+        // After "a wall or a building" the offer is for the case it is wrong: a truck against a wall.
+        const offer = error.body.place_reason === 'oversized' ? `a truck against it? place a ${place.label} box`
+          : `place a ${place.label} box here`;
         status(`No object there: ${error.message}.`, 'warn', 15000, {
-          label: `place a ${place.label} box here`,
+          label: offer,
           run: () => { editor.execute(new AddBoxCommand(editor, place)); status(`${place.label} box placed: adjust it to the object.`); },
         });
       } else if (error instanceof ApiError && error.status === 422) status(`No object there: ${error.message}`, 'warn');
