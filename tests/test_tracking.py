@@ -579,3 +579,19 @@ def test_track_through_never_changes_a_verified_box(tmp_path):
     after = {b.id: b.to_json() for b in store.load(seq.id, seq.frames[5].frame_id).boxes}
     assert all(after[b["id"]] == b for b in before)
     assert len(after) == len({b["track_id"] for b in after.values()})  # and no second box of a track
+
+
+def test_a_track_hidden_until_given_up_is_reported_lost_where_its_last_box_is(tmp_path):
+    """The review grid shows a track end at its last box: track_through names that frame, not the
+    frame where it stopped looking (object 1 leaves no points from frame 3 on)."""
+    from latte.tracking.sequence import track_through
+
+    scenes = make_sequence(seed=2, n_frames=9, hidden={k: {1} for k in range(3, 9)})
+    dataset, store, seq, index_of = _recording(tmp_path, scenes, drive=8)
+    _saved_truth(store, seq, scenes, 0)
+    result = track_through(dataset, store, index_of, seq.id, seq.frames[0].frame_id, 8)
+    assert result.lost
+    for track, frame in result.lost.items():
+        holding = [ref.frame_id for ref in seq.frames
+                   if any(b.track_id == track for b in store.load(seq.id, ref.frame_id).boxes)]
+        assert frame == holding[-1], (track, frame, holding)

@@ -212,7 +212,9 @@ def _add_newcomers(result: PropagationResult, proposals: list[Proposal], store: 
 @dataclass
 class ThroughResult:
     """What tracking through frames wrote: the frames saved (in order), where each lost track was
-    lost (track id -> the frame whose box is only its prediction), and notes."""
+    lost (track id -> its last frame with a box: the frame whose box is only its prediction, or for
+    a track hidden until it was given up, the frame of its last box, where the review grid shows it
+    end), and notes."""
 
     frames: list[str] = field(default_factory=list)
     lost: dict[int, str] = field(default_factory=dict)
@@ -283,6 +285,7 @@ def track_through(
     out = ThroughResult()
     alive = set(track_ids) if track_ids is not None else None
     unseen: dict[int, int] = {}  # frames in a row a track has been hidden
+    last_box: dict[int, str] = {}  # track id -> the newest frame holding a box of it
     config = config or TrackingConfig()
     history = config.history_frames
     for k in range(count):
@@ -302,11 +305,14 @@ def track_through(
             alive = {b.track_id for b in store.load(seq.id, current.frame_id).boxes if b.track_id is not None}
         lost = {b.track_id for b in result.boxes if b.attributes.get("predicted") and b.track_id in alive}
         for tid in alive:  # hidden (no points where predicted): looked for again while its last box is in reach
+            last_box.setdefault(tid, current.frame_id)
             unseen[tid] = unseen.get(tid, 0) + 1 if tid in result.hidden else 0
+            if tid not in result.hidden:
+                last_box[tid] = target.frame_id
             if unseen[tid] >= history - 1:
                 lost.add(tid)
         for tid in lost:
-            out.lost[tid] = target.frame_id
+            out.lost[tid] = last_box.get(tid, target.frame_id)
         alive -= lost
         if save_propagated(store, seq.id, target.frame_id, result, user):
             out.frames.append(target.frame_id)

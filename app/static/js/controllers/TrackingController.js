@@ -75,7 +75,7 @@ export class TrackingController {
         'info', 0, { label: 'cancel', run: () => api.cancelJob(job) });
       const result = await api.trackThrough(editor.seq, editor.frame, count, false, progress);
       await editor.loadSequences(); // the frame list shows the frames now saved
-      const lost = Object.entries(result.lost).map(([track, frame]) => `${track} at ${frame}`);
+      const lost = Object.entries(result.lost).map(([track, frame]) => `${track} (last box in ${frame})`);
       status(`${result.cancelled ? 'Cancelled: t' : 'T'}racked through ${result.frames.length} frame(s)`
         + `${lost.length ? `; lost: track ${lost.join(', ')}` : ''}`
         + `${result.notes.length ? ` (${result.notes.join('; ')})` : ''}. The boxes are unverified: check them.`,
