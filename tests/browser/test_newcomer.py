@@ -195,7 +195,7 @@ def test_a_refused_click_offers_to_place_a_box(page, server, page_data):
     offer = page.locator("#status button.action")
     offer.wait_for(state="visible", timeout=10000)
     assert "spans more than" in page.locator("#status").inner_text()
-    assert offer.inner_text() == "place a Truck box here"
+    assert offer.inner_text() == "a truck against it? place a Truck box"  # the refusal said wall or building
     offer.click()
     [box] = _boxes(page)
     assert box["label"] == "Truck" and box["size"] == list(SIZE_PRIORS["Truck"])
