@@ -145,7 +145,7 @@ export class ObjectTable {
     source.title = (SOURCE_TITLES[box.source] ?? box.source) + (learned
       ? `; scored ${box.attributes.score} with what this project's saves taught (${Math.round(learned * 100)} %; `
         + `the rules alone: ${box.attributes.rule_score})` : '');
-    distance.textContent = range(box).toFixed(1);
+    distance.textContent = range(box).toFixed(range(box) < 100 ? 1 : 0); // 104 m, not 104.2: it fits the column
     const s = score(box);
     scoreCell.textContent = s === null ? '' : s.toFixed(2).replace(/^0\./, '.'); // .80: it fits the column
     const unsure = box.source === 'auto' && s !== null && s < this.editor.sureScore;
