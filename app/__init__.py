@@ -87,7 +87,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
     from app import access, errors, frames, jobs, state
-    from app.api import annotations, classes, frame_data, fusion, page, sequences, tracks
+    from app.api import annotations, classes, frame_data, fusion, page, point_labels, sequences, tracks
     from app.api import jobs as job_routes
 
     cfg = app.config
@@ -123,6 +123,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     app.register_blueprint(frame_data.bp)
     app.register_blueprint(annotations.bp)
     app.register_blueprint(fusion.bp)
+    app.register_blueprint(point_labels.bp)
     app.register_blueprint(page.bp)
     app.register_blueprint(job_routes.bp)
     return app

@@ -8,6 +8,7 @@ from werkzeug.exceptions import HTTPException
 from latte.annotation import ValidationError
 from latte.calibration import CalibrationError
 from latte.dataset import DatasetError, UnknownIdError
+from latte.point_labels import PointLabelError
 from latte.exchange import ExchangeError
 from latte.oneclick import NoObjectError
 from latte.store import ConflictError, CorruptAnnotationError, UnknownRevisionError
@@ -27,6 +28,7 @@ class ApiError(Exception):
 STATUS: dict[type[Exception], tuple[int, str]] = {
     ValidationError: (400, "bad_request"),
     ExchangeError: (400, "bad_request"),
+    PointLabelError: (400, "bad_request"),
     UnknownIdError: (404, "not_found"),
     UnknownRevisionError: (404, "not_found"),
     ConflictError: (409, "conflict"),

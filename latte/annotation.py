@@ -211,3 +211,15 @@ def check_user(name: str) -> str:
         raise ValidationError(f"an annotator's name is 1-64 letters, digits, spaces and ._@+- "
                               f"(starting with a letter or digit), got {name!r:.80}")
     return name
+
+
+def merge_boxes(base: list[BoxAnnotation], ours: list[BoxAnnotation],
+                theirs: list[BoxAnnotation]) -> list[BoxAnnotation]:
+    """Three-way merge by box id of a frame's boxes: ``ours`` was made from ``base``, ``theirs`` was
+    saved from ``base`` meanwhile.  A box they added or changed is theirs, a box they deleted stays
+    deleted; every other box is ours (what we added, changed or deleted)."""
+    before = {b.id: b for b in base}
+    changed = [b for b in theirs if before.get(b.id) != b]
+    gone = set(before) - {b.id for b in theirs}
+    taken = {b.id for b in changed} | gone
+    return [b for b in ours if b.id not in taken] + changed

@@ -5,6 +5,8 @@ datasets work)::
 
     <sequence id>/<frame id>.json            {sequence, frame, revision, boxes, dontcare, deleted}
     <sequence id>/history/<frame id>.jsonl   every saved revision, appended
+    <sequence id>/labels/<frame id>/<r>.npz  the points labelled by hand at revision r (compressed;
+                                             a later revision that keeps them names r)
     <sequence id>/tracks.json                {next}: the sequence's next unused track id
     <sequence id>/revisions.log              "<frame> <revision>" per save, appended: the saved
                                              revisions without reading every frame file
@@ -36,11 +38,15 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from latte.annotation import BoxAnnotation, ValidationError, check_user, parse_boxes, parse_regions
+from latte.annotation import BoxAnnotation, ValidationError, check_user, merge_boxes, parse_boxes, parse_regions
 from latte.atomic import atomic_write
 from latte.deleted import remember
+from latte.history_log import last_revision, records_by_revision
+from latte.point_labels import PaintedLabels, read_painted, write_painted
 
 _SAFE = re.compile(r"^[A-Za-z0-9_.-]+$")
+__all__ = ["AnnotationStore", "ConflictError", "CorruptAnnotationError", "FrameAnnotation", "StoreError",
+           "UnknownRevisionError", "merge_boxes"]
 
 
 class StoreError(RuntimeError):
@@ -83,6 +89,7 @@ class FrameAnnotation:
     boxes: tuple[BoxAnnotation, ...]
     dontcare: tuple[tuple[float, float, float, float], ...] = ()
     deleted: tuple[BoxAnnotation, ...] = ()  # boxes deleted from the frame, remembered (latte.deleted)
+    painted: int = 0  # the revision whose labels file holds this one's hand-painted point labels (0: none)
 
     def to_json(self) -> dict:
         return {
@@ -92,6 +99,7 @@ class FrameAnnotation:
             "boxes": [b.to_json() for b in self.boxes],
             "dontcare": [list(r) for r in self.dontcare],
             "deleted": [b.to_json() for b in self.deleted],
+            "painted": self.painted,
         }
 
 
@@ -99,18 +107,6 @@ def _check_id(value: str, what: str) -> str:
     if not isinstance(value, str) or not _SAFE.match(value) or value in (".", ".."):
         raise StoreError(f"{what} id {value!r} is not a safe name")
     return value
-
-
-def merge_boxes(base: list[BoxAnnotation], ours: list[BoxAnnotation],
-                theirs: list[BoxAnnotation]) -> list[BoxAnnotation]:
-    """Three-way merge by box id of a frame's boxes: ``ours`` was made from ``base``, ``theirs`` was
-    saved from ``base`` meanwhile.  A box they added or changed is theirs, a box they deleted stays
-    deleted; every other box is ours (what we added, changed or deleted)."""
-    before = {b.id: b for b in base}
-    changed = [b for b in theirs if before.get(b.id) != b]
-    gone = set(before) - {b.id for b in theirs}
-    taken = {b.id for b in changed} | gone
-    return [b for b in ours if b.id not in taken] + changed
 
 
 class AnnotationStore:
@@ -155,12 +151,16 @@ class AnnotationStore:
             boxes = parse_boxes(data.get("boxes"))
             dontcare = parse_regions(data.get("dontcare", []))
             deleted = parse_boxes(data.get("deleted", []))
+            painted = data.get("painted", 0)
+            if isinstance(painted, bool) or not isinstance(painted, int) or not 0 <= painted <= data["revision"]:
+                raise ValidationError(f"'painted' must be a revision up to this one, got {painted!r:.40}")
         except (ValueError, ValidationError) as exc:
             raise CorruptAnnotationError(
                 f"annotation file {path} is corrupt ({exc}); it was left untouched: "
                 "restore it from its history file or move it away"
             ) from None
-        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes), tuple(dontcare), tuple(deleted)), data
+        return FrameAnnotation(sequence, frame, data["revision"], tuple(boxes), tuple(dontcare), tuple(deleted),
+                               painted), data
 
     def load(self, sequence: str, frame: str) -> FrameAnnotation:
         """Return the frame's current annotation (revision 0 and no boxes when none is saved)."""
@@ -170,9 +170,12 @@ class AnnotationStore:
     def save(
         self, sequence: str, frame: str, revision: int, boxes: list[BoxAnnotation],
         dontcare: list[tuple[float, float, float, float]] | None = None, user: str | None = None,
-        deleted: list[BoxAnnotation] | None = None,
+        deleted: list[BoxAnnotation] | None = None, painted: PaintedLabels | None = None,
     ) -> FrameAnnotation:
         """Save ``boxes`` as the revision after ``revision``; raise :class:`ConflictError` if stale.
+
+        ``painted``: the frame's hand-painted point labels (:mod:`latte.point_labels`), replacing the
+        saved ones; ``None`` keeps them (the caller checks them against the scan's point count).
 
         ``dontcare`` replaces the frame's DontCare regions; ``None`` keeps the saved ones.
         ``user``: who saved it (:func:`check_user`), kept in the frame's history with the time.
@@ -190,7 +193,19 @@ class AnnotationStore:
             current, record = self._read_record(sequence, frame)
             if revision != current.revision:
                 raise ConflictError(sequence, frame, revision, current.revision)
-            return self._write(current, record, boxes, regions, user, deleted or ())
+            return self._write(current, record, boxes, regions, user, deleted or (), painted)
+
+    def painted(self, annotation: FrameAnnotation) -> PaintedLabels:
+        """The hand-painted point labels of a loaded revision (none painted: empty)."""
+        if not annotation.painted:
+            return PaintedLabels.empty()
+        try:
+            return read_painted(self._painted_path(annotation.sequence, annotation.frame, annotation.painted))
+        except ValueError as exc:
+            raise CorruptAnnotationError(str(exc)) from None
+
+    def _painted_path(self, sequence: str, frame: str, revision: int) -> Path:
+        return self.root / sequence / "labels" / frame / f"{revision}.npz"
 
     def update(self, sequence: str, frame: str,
                change: Callable[[FrameAnnotation], list[BoxAnnotation] | None],
@@ -215,19 +230,27 @@ class AnnotationStore:
             self.fault(name)
 
     def _write(self, current: FrameAnnotation, previous: dict | None, boxes: list[BoxAnnotation],
-               dontcare: list | None, user: str | None, deleted=()) -> FrameAnnotation:
+               dontcare: list | None, user: str | None, deleted=(), painted: PaintedLabels | None = None
+               ) -> FrameAnnotation:
         """Write the revision after ``current`` (its file's record ``previous``); the lock is held."""
         sequence, frame = current.sequence, current.frame
         regions = current.dontcare if dontcare is None else tuple(tuple(r) for r in dontcare)
+        labelled = current.painted
+        if painted is not None:  # written before the frame file names it: a crash leaves only an unused file
+            labelled = current.revision + 1 if len(painted) else 0
+            if labelled:
+                path = self._painted_path(sequence, frame, labelled)
+                path.parent.mkdir(parents=True, exist_ok=True)
+                write_painted(path, painted)
         new = FrameAnnotation(sequence, frame, current.revision + 1, tuple(boxes), regions,
-                              remember(current.boxes, current.deleted, boxes, deleted))
+                              remember(current.boxes, current.deleted, boxes, deleted), labelled)
         record = dict(new.to_json(), saved_at=time.time(), user=user)
         history = self._history_path(sequence, frame)
         history.parent.mkdir(parents=True, exist_ok=True)  # the sequence's folder with it
         atomic_write(self._path(sequence, frame), json.dumps(record, indent=1, allow_nan=False).encode())
         self._step("frame_written")
         with open(history, "a+b") as log:
-            last = _last_revision(log)
+            last = last_revision(log)
             lines = [record]
             if previous is not None and last < current.revision:  # a crash left its line out: the frame has it
                 lines.insert(0, previous)
@@ -350,14 +373,17 @@ class AnnotationStore:
         return out
 
     def restore(self, sequence: str, frame: str, revision: int, old: int, user: str | None = None) -> FrameAnnotation:
-        """Save revision ``old``'s boxes and regions as the revision after ``revision`` (history is
+        """Save revision ``old``'s boxes, regions and painted labels as the revision after ``revision`` (history is
         never rewritten: the restored state is a new revision); ConflictError if ``revision`` is stale,
         KeyError when ``old`` was never saved."""
         record = next((r for r in self.history(sequence, frame) if r.get("revision") == old), None)
         if record is None:
             raise UnknownRevisionError(f"{sequence}/{frame} has no revision {old}")
+        painted = record.get("painted", 0)
+        labels = self.painted(FrameAnnotation(sequence, frame, old, (), painted=painted)) if isinstance(
+            painted, int) and not isinstance(painted, bool) and 0 < painted <= old else PaintedLabels.empty()
         return self.save(sequence, frame, revision, parse_boxes(record.get("boxes")),
-                         parse_regions(record.get("dontcare", [])), user=user)
+                         parse_regions(record.get("dontcare", [])), user=user, painted=labels)
 
     def history(self, sequence: str, frame: str) -> list[dict]:
         """Return every saved revision of a frame, oldest first, one record each: the revisions the
@@ -371,38 +397,7 @@ class AnnotationStore:
                 raw = path.read_bytes()
             except FileNotFoundError:
                 raw = b""
-        by_revision: dict[int, dict] = {}
-        for line in raw.split(b"\n"):
-            try:
-                item = json.loads(line)
-            except ValueError:  # a torn or damaged line: the rest of the history still serves
-                continue
-            revision = item.get("revision") if isinstance(item, dict) else None
-            if isinstance(revision, int) and not isinstance(revision, bool) and 0 < revision <= current.revision:
-                by_revision[revision] = item
+        by_revision = records_by_revision(raw, current.revision)
         if record is not None and current.revision not in by_revision:
             by_revision[current.revision] = record
         return [by_revision[r] for r in sorted(by_revision)]
-
-
-def _last_revision(log) -> int:
-    """The revision of the last whole line of a history file open for ``a+b`` (0 when it has none);
-    a torn last line (a crash mid-append) is cut off first, so the next line starts on its own."""
-    pos = log.seek(0, os.SEEK_END)
-    tail = b""
-    while pos > 0 and tail.count(b"\n") < 2:
-        step = min(1 << 16, pos)
-        pos -= step
-        log.seek(pos)
-        tail = log.read(step) + tail
-    if tail and not tail.endswith(b"\n"):
-        cut = tail.rfind(b"\n") + 1
-        log.truncate(pos + cut)
-        tail = tail[:cut]
-    log.seek(0, os.SEEK_END)
-    for line in reversed(tail.splitlines()):
-        try:
-            return int(json.loads(line)["revision"])
-        except (ValueError, KeyError, TypeError):
-            continue
-    return 0

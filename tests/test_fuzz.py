@@ -38,7 +38,10 @@ revision = st.integers(min_value=0, max_value=6) | scalars
 frames = st.sampled_from(["0000000000", "0000000002", "0000000001", "nope"]) | scalars
 BODIES = {
     "annotation": st.fixed_dictionaries({"revision": revision, "boxes": st.lists(box, max_size=3)},
-                                        optional={"dontcare": values}),
+                                        optional={"dontcare": values, "painted": values | st.fixed_dictionaries(
+                                            {"indices": st.sampled_from(["AAAAAA==", "", "!"]) | scalars,
+                                             "semantic": st.sampled_from(["CgA=", ""]) | scalars,
+                                             "instance": st.sampled_from(["AAA=", ""]) | scalars})}),
     "restore": st.fixed_dictionaries({"revision": revision, "restore": revision}),
     "oneclick": st.fixed_dictionaries({"point": vector}, optional={"boxes": st.lists(box, max_size=2),
                                                                    "label": scalars}),
@@ -63,6 +66,7 @@ BODIES = {
     "restore_frames": st.fixed_dictionaries({"frames": st.dictionaries(frames, st.lists(revision, max_size=3)
                                                                        | values, max_size=3) | values}),
     "prior": st.fixed_dictionaries({"reset": st.booleans() | scalars}),
+    "point_labels": st.fixed_dictionaries({}, optional={"boxes": st.lists(box, max_size=2) | values}),
 }
 ROUTES = [
     ("PUT", f"{FRAME}/annotation"), ("POST", f"{FRAME}/restore"), ("POST", f"{FRAME}/oneclick"),
@@ -71,6 +75,7 @@ ROUTES = [
     ("POST", f"/api/sequences/{SYN_SEQ}/flip_track"), ("POST", f"/api/sequences/{SYN_SEQ}/tracks/relabel"),
     ("POST", f"/api/sequences/{SYN_SEQ}/tracks/merge"), ("POST", f"/api/sequences/{SYN_SEQ}/tracks/split"),
     ("POST", f"/api/sequences/{SYN_SEQ}/restore_frames"), ("POST", "/api/classes/Car/prior"),
+    ("POST", f"{FRAME}/point_labels"),
 ]
 
 

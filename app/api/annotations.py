@@ -12,6 +12,7 @@ from app.api.requests import json_object, request_user, require
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import parse_boxes, parse_regions
+from latte.point_labels import PaintedLabels
 
 bp = Blueprint("annotations", __name__, url_prefix="/api/frames/<seq>/<frame>")
 
@@ -25,8 +26,12 @@ def get_annotation(seq: str, frame: str):
 
 @bp.put("/annotation")
 def put_annotation(seq: str, frame: str):
-    """``{revision, boxes, dontcare?, deleted?}``: saves as the next revision, or 409 when ``revision``
-    is stale.
+    """``{revision, boxes, dontcare?, deleted?, painted?}``: saves as the next revision, or 409 when
+    ``revision`` is stale.
+
+    ``painted``: the frame's hand-painted point labels, ``{indices, semantic, instance}`` (base64 of
+    little-endian int32 / uint16 / uint16, :class:`latte.point_labels.PaintedLabels`), replacing the
+    saved ones; without it they are kept.  400 where an index lies beyond the scan or an id is unknown.
 
     Without ``dontcare`` the frame's saved DontCare regions are kept.  ``deleted``: boxes the
     annotator deleted that were never saved (proposed or tracked here, then deleted): remembered
@@ -41,9 +46,14 @@ def put_annotation(seq: str, frame: str):
     boxes = parse_boxes(require(data, "boxes"))
     dontcare = parse_regions(data["dontcare"]) if "dontcare" in data else None
     deleted = parse_boxes(data["deleted"]) if "deleted" in data else None
+    painted = None
+    if "painted" in data:
+        painted = PaintedLabels.from_wire(data["painted"])
+        painted.check_points(len(state.frames.get(state.dataset.frame(seq, frame)).frame.points))
     if state.dataset.sequence(seq).is_sequence:
         boxes = _tracks_for_new_boxes(state.store, seq, frame, revision, boxes)
-    saved = state.store.save(seq, frame, revision, boxes, dontcare, user=request_user(), deleted=deleted)
+    saved = state.store.save(seq, frame, revision, boxes, dontcare, user=request_user(), deleted=deleted,
+                             painted=painted)
     return jsonify(saved.to_json())
 
 

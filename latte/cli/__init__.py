@@ -37,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         if args.command == "export":
-            return cmd_export(args.data, args.annotations, args.format, args.out, args.sequence, args.verified_only)
+            return cmd_export(args.data, args.annotations, args.format, args.out, args.sequence, args.verified_only,
+                              args.with_scans)
         if args.command == "prelabel":
             return cmd_prelabel(args)
         if args.command == "poses":

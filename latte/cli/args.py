@@ -62,9 +62,10 @@ def build_parser() -> argparse.ArgumentParser:
     from latte.labels.formats import FORMATS as formats
     export = sub.add_parser("export", help="write saved annotations as label files",
                             description="Write the saved annotations of each sequence under OUT/<sequence>/: "
-                                        "kitti (label_2/<frame>.txt), kitti_tracking (label_02/<sequence>.txt) "
-                                        "or json (the tool's own, lossless). Boxes without a label are reported, "
-                                        "not written.")
+                                        "kitti (label_2/<frame>.txt), kitti_tracking (label_02/<sequence>.txt), "
+                                        "json (the tool's own, lossless), sustechpoints (label/<frame>.json) or "
+                                        "semantickitti (labels/<frame>.label, point-wise: OUT as SemanticKITTI's "
+                                        "sequences/ folder). Boxes without a label are reported, not written.")
     export.add_argument("--data", type=path_arg, required=True, help="the recordings")
     export.add_argument("--annotations", type=path_arg, default="annotations", help="saved annotations")
     export.add_argument("--format", choices=formats, default="kitti")
@@ -73,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--verified-only", action="store_true",
                         help="write only checked boxes: verified, drawn by hand or imported (tracked, proposed, "
                              "interpolated and one-clicked boxes nobody verified are left out and counted)")
+    export.add_argument("--with-scans", action="store_true",
+                        help="semantickitti: copy each frame's scan beside its labels as velodyne/<frame>.bin")
 
     imp = sub.add_parser("import", help="start a sequence's annotations from existing labels",
                          description="Import KITTI label_2 files, a KITTI tracking label_02 file or a json export "
@@ -83,7 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--sequence", required=True, help="the sequence id to import into")
     imp.add_argument("--format", choices=formats, default="kitti")
     imp.add_argument("--labels", type=path_arg,
-                     help="label_2 folder, label_02 file or json file (default for kitti: the recording's label_2)")
+                     help="label_2 folder, label_02 file, json file, SUSTechPOINTS label folder or folder of "
+                          "SemanticKITTI .label files (default for kitti: the recording's label_2; for "
+                          "semantickitti: its labels/)")
     imp.add_argument("--force", action="store_true", help="import over frames that have saved work")
 
     pre = sub.add_parser("prelabel", help="run Mask R-CNN over sequences, writing instances/<frame>.json",

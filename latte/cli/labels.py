@@ -21,7 +21,7 @@ def make_demo_data(folder: Path, frames: int = 10, seed: int = 1) -> Path:
 
 
 def cmd_export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[str] | None,
-            verified_only: bool = False) -> int:
+            verified_only: bool = False, with_scans: bool = False) -> int:
     from latte.atomic import atomic_write
     from latte.dataset import Dataset
     from latte.exchange import export_sequence
@@ -32,7 +32,16 @@ def cmd_export(data: Path, annotations: Path, fmt: str, out: Path, sequences: li
     wanted = sequences or list(dataset.sequences)
     written = 0
     for seq_id in wanted:
-        result = export_sequence(dataset, store, seq_id, fmt, verified_only)
+        bar = None
+        if fmt == "semantickitti":  # a frame's scan is read for it: long recordings take a while
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(dataset.sequence(seq_id).frames), desc=seq_id, unit="frame", leave=False)
+        result = export_sequence(dataset, store, seq_id, fmt, verified_only, with_scans,
+                                 progress=(lambda done, total: (setattr(bar, "total", total), bar.update(1)))
+                                 if bar else None)
+        if bar is not None:
+            bar.close()
         for name, payload in result.files.items():
             path = out / seq_id / name
             path.parent.mkdir(parents=True, exist_ok=True)

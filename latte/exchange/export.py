@@ -73,9 +73,11 @@ def _text(lines: list[str]) -> bytes:
 
 
 def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, fmt: str,
-                    verified_only: bool = False) -> ExportResult:
+                    verified_only: bool = False, with_scans: bool = False, progress=None) -> ExportResult:
     """Export a sequence's saved frames in ``fmt``; frames never saved are left out.  Boxes no person
-    made or verified (:func:`checked`) are counted in ``unchecked``; ``verified_only`` leaves them out."""
+    made or verified (:func:`checked`) are counted in ``unchecked``; ``verified_only`` leaves them out.
+    ``semantickitti``: the point labels (:mod:`latte.exchange.semantic`), with the scans where
+    ``with_scans``; ``progress(done, total)`` is told after each frame."""
     check_format(fmt)
     seq = dataset.sequence(sequence_id)
     saved = list(_saved_frames(store, seq))
@@ -88,6 +90,11 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
                                  "dontcare": [list(r) for r in ann.dontcare]} for ref, ann in saved}
         doc = {"format": JSON_FORMAT, "version": 1, "sequence": seq.id, "frames": frames}
         result.files[f"{seq.id}.json"] = json.dumps(doc, indent=1, allow_nan=False).encode()
+        return result
+    if fmt == "semantickitti":
+        from latte.exchange.semantic import export_labels
+
+        export_labels(store, seq, saved, with_scans, result.files, progress)
         return result
     if fmt == "sustechpoints":  # in the point cloud's own frame: no camera needed
         from latte.labels.sustech import to_object

@@ -151,7 +151,8 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
     ``source``: for ``kitti`` a ``label_2`` folder (default: the recording's own
     ``label_2``), for ``kitti_tracking`` a ``label_02/<sequence>.txt`` file, for
     ``json`` an exported file, for ``sustechpoints`` a ``label`` folder (default: the
-    scene's own).  Frames with saved work are skipped unless ``force``.
+    scene's own), for ``semantickitti`` a folder of ``<frame>.label`` files (default: the
+    recording's own ``labels/``).  Frames with saved work are skipped unless ``force``.
     """
     check_format(fmt)
     seq = dataset.sequence(sequence_id)
@@ -168,6 +169,14 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
         return result
     if fmt == "sustechpoints":
         _import_sustech(store, seq, Path(source) if source is not None else None, force, result)
+        return result
+    if fmt == "semantickitti":
+        from latte.exchange.semantic import import_labels
+
+        import_labels(store, seq, Path(source) if source is not None else seq.root / "labels", force, result)
+        if not result.imported and not result.notes:
+            raise ExchangeError(f"no SemanticKITTI .label files for the frames of {seq.id} in "
+                                f"{source or seq.root / 'labels'}")
         return result
     if source is None:
         raise ExchangeError(f"importing {fmt} needs the file to read")

@@ -1,0 +1,41 @@
+"""Point-wise labels: ``POST /api/frames/<seq>/<frame>/point_labels`` answers a frame's labels as the
+page shows them, the first pass from the boxes it has with the saved painted points; the painted
+points are saved with the boxes (``PUT .../annotation`` ``painted``).  ``GET /api/point_labels`` is the
+label set."""
+
+from __future__ import annotations
+
+from flask import Blueprint, jsonify
+
+from app.api.requests import json_object
+from app.state import get_state
+from latte.annotation import parse_boxes
+from latte.point_labels import CLASS_LABELS, LABEL_SET, PAINT_LABELS, first_pass
+
+bp = Blueprint("point_labels", __name__, url_prefix="/api")
+
+
+@bp.get("/point_labels")
+def label_set():
+    """``{labels: [{id, name, colour}], paint: [ids the page paints with], classes: {box class: id}}``."""
+    return jsonify({"labels": [{"id": k, "name": n, "colour": list(c)} for k, (n, c) in LABEL_SET.items()],
+                    "paint": list(PAINT_LABELS), "classes": CLASS_LABELS})
+
+
+@bp.post("/frames/<seq>/<frame>/point_labels")
+def frame_labels(seq: str, frame: str):
+    """``{boxes?}`` -> ``{first_pass: {semantic, instance}, painted: {indices, semantic, instance}, revision}``:
+    the labels the points get from ``boxes`` (the page's; the saved ones without) and the ground, base64
+    of little-endian uint16 (N each), and the saved hand-painted points (those win over the first pass)."""
+    import base64
+
+    state = get_state()
+    ref = state.dataset.frame(seq, frame)
+    data = json_object()
+    saved = state.store.load(seq, frame)
+    boxes = parse_boxes(data["boxes"]) if "boxes" in data else list(saved.boxes)
+    served = state.frames.get(ref)
+    semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes)
+    wire = {k: base64.b64encode(v.astype("<u2").tobytes()).decode() for k, v in (("semantic", semantic),
+                                                                               ("instance", instance))}
+    return jsonify({"first_pass": wire, "painted": state.store.painted(saved).to_wire(), "revision": saved.revision})

@@ -1,0 +1,72 @@
+"""SemanticKITTI's point labels out and in: ``labels/<frame>.label`` (one little-endian uint32 per
+point in the ``.bin``'s order, the semantic id in the low 16 bits, the instance id in the high 16),
+and with ``with_scans`` the scans beside them as ``velodyne/<frame>.bin``, the layout of one of its
+``sequences/<seq>/`` folders.
+
+A frame's labels on export are its first pass (from its saved boxes and its ground) with its painted
+points over it (:mod:`latte.point_labels`).  On import a file's labels become the frame's painted
+points where they differ from that first pass, so that export gives the file back bit for bit.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from latte.dataset import Sequence
+from latte.exchange.common import ExchangeError
+from latte.point_labels import LABEL_SET, PaintedLabels, PointLabelError, from_label_file, labels_of, to_label_file
+from latte.settings import Settings
+from latte.store import AnnotationStore
+
+
+def _scan(seq: Sequence, ref):
+    """The frame's points and ground as the server reads them (the recording's own settings)."""
+    from latte.frame import read_frame
+
+    settings = Settings().for_recording(seq.root)
+    return read_frame(ref.velodyne, settings.ground, settings.oneclick)
+
+
+def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool, files: dict, progress=None) -> None:
+    """Add each saved frame's ``labels/<frame>.label`` (and ``velodyne/<frame>.bin``) to ``files``."""
+    for k, (ref, ann) in enumerate(saved):
+        frame = _scan(seq, ref)
+        semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann))
+        files[f"labels/{ref.frame_id}.label"] = to_label_file(semantic, instance)
+        if with_scans:
+            files[f"velodyne/{ref.frame_id}.bin"] = frame.points[:, :4].astype("<f4").tobytes()
+        if progress is not None:
+            progress(k + 1, len(saved))
+
+
+def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bool, result) -> None:
+    """Read ``folder/<frame>.label`` for each frame that has one into its painted labels; a frame with
+    painted labels is kept unless ``force``; a file of the wrong length is refused with the counts."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ExchangeError(f"{folder} is no folder of SemanticKITTI .label files")
+    for ref in seq.frames:
+        path = folder / f"{ref.frame_id}.label"
+        if not path.is_file():
+            continue
+        frame = _scan(seq, ref)
+        try:
+            semantic, instance = from_label_file(path.read_bytes(), len(frame.points), str(path))
+        except PointLabelError as exc:
+            result.notes.append(f"{ref.frame_id}: {exc}: skipped")
+            continue
+        unknown = sorted(set(semantic.tolist()) - set(LABEL_SET))
+        if unknown:
+            result.notes.append(f"{ref.frame_id}: {path} has semantic ids {unknown[:5]} SemanticKITTI does not "
+                                "define: skipped")
+            continue
+        current = store.load(seq.id, ref.frame_id)
+        if len(store.painted(current)) and not force:
+            result.notes.append(f"{ref.frame_id}: has painted point labels already: skipped (--force replaces them)")
+            continue
+        base_semantic, base_instance = labels_of(frame.points, frame.ground, current.boxes, None)
+        differ = (semantic != base_semantic) | (instance != base_instance)
+        idx = differ.nonzero()[0]
+        painted = PaintedLabels(idx, semantic[idx], instance[idx])
+        store.save(seq.id, ref.frame_id, current.revision, list(current.boxes), painted=painted)
+        result.imported.append(ref.frame_id)

@@ -1,0 +1,204 @@
+"""Point-wise labels: a semantic class and an instance id for every point of a scan.
+
+The label set is SemanticKITTI's by default (``LABEL_SET``: id, name, colour).  What a frame's
+points are labelled with is made of two parts:
+
+* the **first pass**, computed, never stored: the points inside a box take its class (mapped to
+  the label set, :data:`CLASS_LABELS`) and its track id + 1 as the instance; ground points take
+  ``road``; the rest stay ``unlabeled`` (0).  It follows the boxes as they change.
+* the **painted** points, the annotator's (:class:`PaintedLabels`): stored with the frame's
+  revision, and winning over the first pass wherever they are.
+
+SemanticKITTI's ``.label`` file holds one little-endian uint32 per point, in the ``.bin``'s point
+order: the semantic id in the low 16 bits, the instance id in the high 16 (:func:`to_label_file`,
+:func:`from_label_file`).
+"""
+
+from __future__ import annotations
+
+import base64
+from dataclasses import dataclass
+
+import numpy as np
+
+from latte.annotation import BoxAnnotation
+
+# SemanticKITTI's labels (its semantic-kitti.yaml), with its colours (RGB).  PAINT_LABELS: the 19 it
+# evaluates, and unlabeled, the ones the page paints with; the others read and write as they are.
+LABEL_SET: dict[int, tuple[str, tuple[int, int, int]]] = {
+    0: ("unlabeled", (0, 0, 0)), 1: ("outlier", (255, 0, 0)), 13: ("bus", (100, 80, 250)),
+    16: ("on-rails", (0, 0, 255)), 52: ("other-structure", (255, 150, 0)), 60: ("lane-marking", (150, 255, 170)),
+    99: ("other-object", (50, 255, 255)), 252: ("moving-car", (100, 150, 245)), 253: ("moving-bicyclist", (0, 0, 255)),
+    254: ("moving-person", (255, 40, 200)), 255: ("moving-motorcyclist", (255, 30, 30)),
+    256: ("moving-on-rails", (0, 0, 255)), 257: ("moving-bus", (100, 80, 250)), 258: ("moving-truck", (80, 30, 180)),
+    259: ("moving-other-vehicle", (0, 0, 255)),
+    10: ("car", (100, 150, 245)), 11: ("bicycle", (100, 230, 245)), 15: ("motorcycle", (30, 60, 150)),
+    18: ("truck", (80, 30, 180)), 20: ("other-vehicle", (0, 0, 255)), 30: ("person", (255, 30, 30)),
+    31: ("bicyclist", (255, 40, 200)), 32: ("motorcyclist", (150, 30, 90)), 40: ("road", (255, 0, 255)),
+    44: ("parking", (255, 150, 255)), 48: ("sidewalk", (75, 0, 75)), 49: ("other-ground", (175, 0, 75)),
+    50: ("building", (255, 200, 0)), 51: ("fence", (255, 120, 50)), 70: ("vegetation", (0, 175, 0)),
+    71: ("trunk", (135, 60, 0)), 72: ("terrain", (150, 240, 80)), 80: ("pole", (255, 240, 150)),
+    81: ("traffic-sign", (255, 0, 0)),
+}
+PAINT_LABELS = (0, 10, 11, 15, 18, 20, 30, 31, 32, 40, 44, 48, 49, 50, 51, 70, 71, 72, 80, 81)
+UNLABELED, ROAD = 0, 40
+# The box classes as the label set has them (SemanticKITTI counts vans as cars, trams as other vehicles).
+CLASS_LABELS = {"Car": 10, "Van": 10, "Truck": 18, "Tram": 20, "Pedestrian": 30, "Person_sitting": 30,
+                "Cyclist": 31, "Misc": 0}
+MAX_ID = 0xFFFF
+
+
+class PointLabelError(ValueError):
+    """Point labels that cannot be used; the message says why (counts, ids)."""
+
+
+@dataclass(frozen=True, eq=False)
+class PaintedLabels:
+    """The points an annotator labelled by hand: their ``indices`` (K, int64, sorted, unique) into the
+    scan and each one's ``semantic`` and ``instance`` id (K, uint16)."""
+
+    indices: np.ndarray
+    semantic: np.ndarray
+    instance: np.ndarray
+
+    def __post_init__(self):
+        idx = np.asarray(self.indices, dtype=np.int64).ravel()
+        sem = np.asarray(self.semantic).ravel()
+        ins = np.asarray(self.instance).ravel()
+        if not (len(idx) == len(sem) == len(ins)):
+            raise PointLabelError(f"painted labels: {len(idx)} indices, {len(sem)} semantic and {len(ins)} "
+                                  "instance ids: one of each a point")
+        if len(idx) and (idx.min() < 0 or np.any(np.diff(idx) <= 0)):
+            raise PointLabelError("painted labels: the point indices must be sorted, unique and not negative")
+        for name, values in (("semantic", sem), ("instance", ins)):
+            if len(values) and (values.min() < 0 or values.max() > MAX_ID):
+                raise PointLabelError(f"painted labels: {name} ids must be 0..{MAX_ID}")
+        unknown = sorted(set(np.unique(sem).tolist()) - set(LABEL_SET))
+        if unknown:
+            raise PointLabelError(f"painted labels: semantic ids {unknown[:5]} are not in the label set")
+        for name, values in (("indices", idx), ("semantic", sem.astype(np.uint16)), ("instance", ins.astype(np.uint16))):
+            values.setflags(write=False)
+            object.__setattr__(self, name, values)
+
+    @classmethod
+    def empty(cls) -> PaintedLabels:
+        return cls(np.zeros(0, np.int64), np.zeros(0, np.uint16), np.zeros(0, np.uint16))
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def check_points(self, count: int) -> None:
+        """Raise PointLabelError when an index lies beyond a scan of ``count`` points."""
+        if len(self.indices) and self.indices[-1] >= count:
+            raise PointLabelError(f"painted labels name point {int(self.indices[-1])}, but the scan has {count} points")
+
+    def same_as(self, other: PaintedLabels) -> bool:
+        return all(np.array_equal(getattr(self, k), getattr(other, k)) for k in ("indices", "semantic", "instance"))
+
+    def to_wire(self) -> dict:
+        return {"indices": _b64(self.indices.astype("<i4")), "semantic": _b64(self.semantic.astype("<u2")),
+                "instance": _b64(self.instance.astype("<u2"))}
+
+    @classmethod
+    def from_wire(cls, data) -> PaintedLabels:
+        """``{indices: base64 int32, semantic: base64 uint16, instance: base64 uint16}`` (little-endian)."""
+        if not isinstance(data, dict) or set(data) != {"indices", "semantic", "instance"}:
+            raise PointLabelError("painted must be {indices, semantic, instance}, each base64 of little-endian "
+                                  "int32 / uint16 / uint16")
+        try:
+            arrays = [np.frombuffer(base64.b64decode(data[k], validate=True), dtype=t)
+                      for k, t in (("indices", "<i4"), ("semantic", "<u2"), ("instance", "<u2"))]
+        except (TypeError, ValueError) as exc:
+            raise PointLabelError(f"painted labels: not base64 of whole little-endian numbers ({exc})") from None
+        return cls(*arrays)
+
+
+def _b64(values: np.ndarray) -> str:
+    return base64.b64encode(np.ascontiguousarray(values).tobytes()).decode()
+
+
+def box_instances(boxes: list[BoxAnnotation] | tuple[BoxAnnotation, ...]) -> list[int]:
+    """Each box's instance id: its track id + 1 (0 is SemanticKITTI's "no instance"; within 16 bits), else
+    one no track of the frame has."""
+    def of_track(track: int) -> int:
+        return (track + 1) & MAX_ID or MAX_ID
+
+    taken = {of_track(b.track_id) for b in boxes if b.track_id is not None}
+    out, spare = [], 1
+    for box in boxes:
+        if box.track_id is not None:
+            out.append(of_track(box.track_id))
+            continue
+        while spare in taken:
+            spare += 1
+        taken.add(spare)
+        out.append(spare)
+    return out
+
+
+def first_pass(points: np.ndarray, ground: np.ndarray, boxes) -> tuple[np.ndarray, np.ndarray]:
+    """The labels the frame gets for free: (semantic, instance), each (N,) uint16.  Ground points are
+    road; a point inside a labelled box takes the box's class and instance (the smaller box where two
+    hold it: a rider's box inside a bus's); the rest are unlabeled."""
+    xyz = np.asarray(points, dtype=np.float64)[:, :3]
+    semantic = np.where(np.asarray(ground, dtype=bool), ROAD, UNLABELED).astype(np.uint16)
+    instance = np.zeros(len(xyz), np.uint16)
+    order = sorted(range(len(boxes)), key=lambda k: -float(np.prod(boxes[k].box.size)))  # big first, small wins
+    ids = box_instances(boxes)
+    for k in order:
+        box = boxes[k]
+        label = CLASS_LABELS.get(box.label or "", UNLABELED)
+        if label == UNLABELED:
+            continue
+        inside = box.box.contains(xyz)
+        semantic[inside] = label
+        instance[inside] = ids[k]
+    return semantic, instance
+
+
+def labels_of(points: np.ndarray, ground: np.ndarray, boxes, painted: PaintedLabels | None) -> tuple[np.ndarray, np.ndarray]:
+    """The frame's labels: the first pass, with the painted points over it."""
+    semantic, instance = first_pass(points, ground, boxes)
+    if painted is not None and len(painted):
+        painted.check_points(len(semantic))
+        semantic[painted.indices] = painted.semantic
+        instance[painted.indices] = painted.instance
+    return semantic, instance
+
+
+def to_label_file(semantic: np.ndarray, instance: np.ndarray) -> bytes:
+    """SemanticKITTI's ``.label`` bytes: uint32 little-endian, semantic low 16 bits, instance high 16."""
+    packed = (np.asarray(instance, dtype=np.uint32) << 16) | np.asarray(semantic, dtype=np.uint32)
+    return packed.astype("<u4").tobytes()
+
+
+def from_label_file(data: bytes, count: int, where: str = "the label file") -> tuple[np.ndarray, np.ndarray]:
+    """A ``.label`` file's (semantic, instance) for a scan of ``count`` points; PointLabelError with the
+    counts where they differ."""
+    if len(data) % 4:
+        raise PointLabelError(f"{where}: {len(data)} bytes is not a whole number of uint32 labels")
+    if len(data) // 4 != count:
+        raise PointLabelError(f"{where} holds {len(data) // 4} labels, but the scan has {count} points")
+    packed = np.frombuffer(data, dtype="<u4")
+    return (packed & MAX_ID).astype(np.uint16), (packed >> 16).astype(np.uint16)
+
+
+def write_painted(path, painted: PaintedLabels) -> None:
+    """Write painted labels to ``path`` (compressed npz), atomically."""
+    import io
+
+    from latte.atomic import atomic_write
+
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, indices=painted.indices.astype("<i4"), semantic=painted.semantic,
+                        instance=painted.instance)
+    atomic_write(path, buffer.getvalue())
+
+
+def read_painted(path) -> PaintedLabels:
+    """Painted labels from an npz :func:`write_painted` wrote; PointLabelError naming the file otherwise."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return PaintedLabels(data["indices"], data["semantic"], data["instance"])
+    except (OSError, KeyError, ValueError) as exc:
+        raise PointLabelError(f"painted labels file {path} cannot be read: {exc}") from None
