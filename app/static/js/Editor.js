@@ -7,7 +7,7 @@ import { History } from './History.js';
 // Every event the editor sends, declared once: sending or listening for another name is a mistake
 // that fails at once (a listener for a misspelt event would never run).
 export const EDITOR_EVENTS = new Set(['sequencesChanged', 'loading', 'referenceLoaded', 'frameLoaded', 'boxesChanged',
-  'selectionChanged', 'dirtyChanged', 'saved', 'conflict', 'historyChanged']);
+  'selectionChanged', 'dirtyChanged', 'saved', 'conflict', 'historyChanged', 'pointLabelsChanged']);
 
 function declared(type) {
   if (!EDITOR_EVENTS.has(type)) throw new Error(`the editor has no event "${type}" (its events: ${[...EDITOR_EVENTS].join(', ')})`);
@@ -33,6 +33,8 @@ export class Editor extends EventTarget {
     this.selectedId = null;
     this.revision = 0;
     this.deletedUnsaved = new Map(); // id -> box the annotator deleted since the last save (Delete, not undo)
+    this.painted = null; // Map point index -> [semantic, instance]: the points labelled by hand (null: not read yet)
+    this.paintedChanged = false; // painted since the last save: the save sends them
     this.dirty = false;
     this.conflict = null;
     this.busy = false;
@@ -75,6 +77,19 @@ export class Editor extends EventTarget {
     const i = this.boxes.findIndex((b) => b.id === box.id);
     if (i >= 0) this.boxes[i] = box;
     this.markDirty();
+  }
+
+  // Paint points (PaintCommand): index -> [semantic, instance], or null to give it back to the first pass.
+  setPainted(changes) {
+    if (!this.painted) this.painted = new Map();
+    for (const [index, value] of changes) {
+      if (value === null) this.painted.delete(index); else this.painted.set(index, value);
+    }
+    this.paintedChanged = true;
+    const was = this.dirty;
+    this.dirty = true;
+    this.emit('pointLabelsChanged', { indices: [...changes.keys()] });
+    if (!was) this.emit('dirtyChanged');
   }
 
   replaceAll(boxes) {
@@ -178,6 +193,8 @@ export class Editor extends EventTarget {
     this.boxes = annotation.boxes;
     this.revision = annotation.revision;
     this.deletedUnsaved.clear();
+    this.painted = null;
+    this.paintedChanged = false;
     this.selectedId = null;
     this.dirty = false;
     this.conflict = null;
@@ -195,9 +212,11 @@ export class Editor extends EventTarget {
     try {
       const kept = new Set(this.boxes.map((b) => b.id));
       const deleted = [...this.deletedUnsaved.values()].filter((b) => !kept.has(b.id));
-      const saved = await this.api.save(this.seq, this.frame, this.revision, this.boxes, deleted);
+      const painted = this.paintedChanged ? this.painted : null;
+      const saved = await this.api.save(this.seq, this.frame, this.revision, this.boxes, deleted, painted);
       this.takeTracks(saved.boxes);
       this.deletedUnsaved.clear();
+      this.paintedChanged = false;
       this.revision = saved.revision;
       this.dirty = false;
       this.conflict = null;

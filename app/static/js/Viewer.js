@@ -43,6 +43,8 @@ export class Viewer extends EventTarget {
     this.preview.frustumCulled = false;
     this.scene.add(this.preview);
     this.drawing = false; // the draw tool is on: a left drag draws a footprint on the ground
+    this.painting = false; // the point labels' brush is on: a left drag paints (paintstart, paintmove, paintend)
+    this.labelColours = null; // Float32Array N x 3: each point's label colour, for the 'labels' colour mode
     this.scene.add(new THREE.GridHelper(100, 20, 0x333333, 0x222222).rotateX(Math.PI / 2));
     this.colourMode = 'height';
     this.showGround = true;
@@ -132,6 +134,8 @@ export class Viewer extends EventTarget {
       if (this.colourMode === 'reflectance') {
         const r = p[4 * k + 3];
         colours[i] = colours[i + 1] = colours[i + 2] = 0.25 + 0.75 * r;
+      } else if (this.colourMode === 'labels' && this.labelColours) {
+        colours[i] = this.labelColours[i]; colours[i + 1] = this.labelColours[i + 1]; colours[i + 2] = this.labelColours[i + 2];
       } else if (this.colourMode === 'instance' && this.instances) {
         const id = this.instances[k];
         if (id < 0) {
@@ -223,6 +227,25 @@ export class Viewer extends EventTarget {
     return { x: rect.left + ((v.x + 1) / 2) * rect.width, y: rect.top + ((1 - v.y) / 2) * rect.height };
   }
 
+  // Every point on the screen now: {x, y} in client pixels and w, its depth from the camera (<= 0: behind).
+  screenPoints() {
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    const m = new THREE.Matrix4().multiplyMatrices(this.camera.projectionMatrix, this.camera.matrixWorldInverse).elements;
+    const p = this.points;
+    const n = this.count;
+    const x = new Float32Array(n);
+    const y = new Float32Array(n);
+    const w = new Float32Array(n);
+    for (let k = 0; k < n; k += 1) {
+      const px = p[4 * k]; const py = p[4 * k + 1]; const pz = p[4 * k + 2];
+      const d = m[3] * px + m[7] * py + m[11] * pz + m[15];
+      w[k] = d;
+      x[k] = rect.left + ((m[0] * px + m[4] * py + m[8] * pz + m[12]) / d + 1) * 0.5 * rect.width;
+      y[k] = rect.top + (1 - (m[1] * px + m[5] * py + m[9] * pz + m[13]) / d) * 0.5 * rect.height;
+    }
+    return { x, y, w };
+  }
+
   // The point under the cursor: nearest on screen within a few pixels, nearest the camera first.
   pickPoint(clientX, clientY) {
     if (!this.points) return null;
@@ -256,9 +279,22 @@ export class Viewer extends EventTarget {
     return raycaster;
   }
 
+  paintEvent(type, event) {
+    this.dispatchEvent(new CustomEvent(type, { detail: { clientX: event.clientX, clientY: event.clientY,
+      through: event.shiftKey, fill: event.altKey } }));
+  }
+
   onPointerDown(event) {
     if (event.button !== 0) return;
     this.downAt = { x: event.clientX, y: event.clientY };
+    if (this.painting) {
+      this.paintingDrag = true;
+      this.controls.enabled = false;
+      this.renderer.domElement.setPointerCapture(event.pointerId);
+      this.paintEvent('paintstart', event);
+      event.stopPropagation();
+      return;
+    }
     if (this.drawing) {
       const at = this.groundPoint(event);
       if (!at) return;
@@ -280,6 +316,7 @@ export class Viewer extends EventTarget {
   }
 
   onPointerMove(event) {
+    if (this.paintingDrag) { this.paintEvent('paintmove', event); return; }
     if (this.drawingDrag) {
       const at = this.groundPoint(event);
       if (at) this.dispatchEvent(new CustomEvent('drawmove', { detail: { at } }));
@@ -290,6 +327,12 @@ export class Viewer extends EventTarget {
   }
 
   onPointerUp(event) {
+    if (this.paintingDrag) {
+      this.paintingDrag = false;
+      this.controls.enabled = true;
+      this.paintEvent('paintend', event);
+      return;
+    }
     if (this.drawingDrag) {
       this.drawingDrag = false;
       this.controls.enabled = true;

@@ -19,10 +19,29 @@ export class ConflictError extends ApiError {
 
 const enc = encodeURIComponent;
 
+function bytesOf(base64) {
+  return Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
+}
+
+function base64Of(typed) {
+  const bytes = new Uint8Array(typed.buffer, typed.byteOffset, typed.byteLength);
+  let text = '';
+  for (let i = 0; i < bytes.length; i += 0x8000) text += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+  return btoa(text);
+}
+
+// Painted points (Map index -> [semantic, instance]) as the server takes them: sorted indices, base64
+// of little-endian int32 / uint16 / uint16 (the page runs on little-endian machines, as every browser does).
+export function encodePainted(painted) {
+  const indices = Int32Array.from([...painted.keys()].sort((a, b) => a - b));
+  const semantic = Uint16Array.from(indices, (i) => painted.get(i)[0]);
+  const instance = Uint16Array.from(indices, (i) => painted.get(i)[1]);
+  return { indices: base64Of(indices), semantic: base64Of(semantic), instance: base64Of(instance) };
+}
+
 // Per-point ids sent as base64 of little-endian int32 (N) -> Int32Array.
 export function decodeInt32(base64) {
-  const bytes = Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
-  return new Int32Array(bytes.buffer);
+  return new Int32Array(bytesOf(base64).buffer);
 }
 
 export class Api {
@@ -86,8 +105,12 @@ export class Api {
 
   // boxes: the frame's boxes near the click as the page has them (a click on one of them answers
   // duplicate_of).  {box, point_count, shape_class, label, duplicate_of}
-  oneclick(seq, frame, point, boxes = [], label = null) {
-    return this.send('POST', this.frameUrl(seq, frame, 'oneclick'), { point, boxes, label });
+  // indices: the answer names the cluster's points too (point_indices, decoded to an Int32Array).
+  async oneclick(seq, frame, point, boxes = [], label = null, indices = false) {
+    const answer = await this.send('POST', this.frameUrl(seq, frame, 'oneclick'), indices ? { point, boxes, label, indices }
+      : { point, boxes, label });
+    if (answer.point_indices) answer.point_indices = decodeInt32(answer.point_indices);
+    return answer;
   }
 
   // {boxes (source 'auto', attributes.score / .proposal), camera}: proposals for the whole frame, unsaved;
@@ -108,10 +131,29 @@ export class Api {
     return this.send('POST', this.frameUrl(seq, frame, 'restore'), { revision, restore: old });
   }
 
-  // deleted: boxes the annotator deleted that no saved revision held (remembered, not proposed again).
-  save(seq, frame, revision, boxes, deleted = []) {
-    return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), deleted.length ? { revision, boxes, deleted }
-      : { revision, boxes });
+  // deleted: boxes the annotator deleted that no saved revision held (remembered, not proposed again);
+  // painted: Map point index -> [semantic, instance], the points labelled by hand (null: keep the saved).
+  save(seq, frame, revision, boxes, deleted = [], painted = null) {
+    const body = { revision, boxes };
+    if (deleted.length) body.deleted = deleted;
+    if (painted) body.painted = encodePainted(painted);
+    return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), body);
+  }
+
+  // {labels: [{id, name, colour}], paint: [ids], classes: {box class: id}}: the point label set.
+  pointLabelSet() { return this.json('/api/point_labels'); }
+
+  // {firstPass: {semantic, instance} (Uint16Array N), painted: Map}: the labels `boxes` give the points,
+  // and the saved hand-painted ones.
+  async pointLabels(seq, frame, boxes) {
+    const answer = await this.send('POST', this.frameUrl(seq, frame, 'point_labels'), { boxes });
+    const u16 = (b64) => new Uint16Array(bytesOf(b64).buffer);
+    const indices = new Int32Array(bytesOf(answer.painted.indices).buffer);
+    const semantic = u16(answer.painted.semantic);
+    const instance = u16(answer.painted.instance);
+    const painted = new Map();
+    indices.forEach((index, k) => painted.set(index, [semantic[k], instance[k]]));
+    return { firstPass: { semantic: u16(answer.first_pass.semantic), instance: u16(answer.first_pass.instance) }, painted };
   }
 
   // {frames, tracks: [{track_id, label, cells: one of 'vmp-.' a frame}], untracked, unverified: {frame: [box ids]}, counts}

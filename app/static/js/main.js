@@ -10,6 +10,7 @@ import { ClipboardController } from './controllers/ClipboardController.js';
 import { ClassSizesDialog } from './ClassSizesDialog.js';
 import { ConflictBanner } from './ConflictBanner.js';
 import { OneClickController } from './controllers/OneClickController.js';
+import { PointLabelController } from './controllers/PointLabelController.js';
 import { ReviewController } from './controllers/ReviewController.js';
 import { TrackEditController } from './controllers/TrackEditController.js';
 import { TrackingController } from './controllers/TrackingController.js';
@@ -64,10 +65,11 @@ new PageChrome({ editor, viewer, draw, reference, status, timings }); // eslint-
 const oneClick = new OneClickController({ editor, viewer, api, status, timings });
 const tracking = new TrackingController({ editor, api, status, proposeNew: $('#propose-new') });
 const clipboard = new ClipboardController({ editor, status });
+const labels = new PointLabelController({ editor, viewer, api, status, element: $('#point-labels') });
 const nav = new FrameNavigator({ editor, viewer, tracking, status, timings });
 const review = new ReviewController({ editor, viewer, api, status, open: (seq, frame) => nav.open(seq, frame),
   panel, table });
-window.latte = { editor, viewer, sideViews, draw, camera, review: panel, timings };
+window.latte = { editor, viewer, sideViews, draw, camera, labels, review: panel, timings };
 
 async function save() {
   try {
@@ -84,6 +86,7 @@ const escape = () => {
   sizes.close();
   if (panel.isOpen) panel.close();
   else if (camera.enlarged) camera.enlarge(false);
+  else if (labels.active) labels.toggle(false);
   else if (draw.active) draw.toggle(false);
   else editor.select(null);
 };
@@ -109,6 +112,7 @@ new Keyboard({ // eslint-disable-line no-new
     topView: () => viewer.topView(),
     toggleGround: () => view.toggleGround(),
     enlargeCamera: () => camera.enlarge(),
+    paintLabels: () => labels.toggle(),
     toggleColour: () => view.toggleColour(),
     copy: () => clipboard.copy(),
     remove: () => table.remove(),

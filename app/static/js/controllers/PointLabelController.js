@@ -1,0 +1,173 @@
+// Point-wise labels in the 3D view.  `L` (or "paint") turns the brush on: the points are coloured by
+// their label (the first pass from the boxes and the ground, with the painted points over it), a left
+// drag paints the class picked under the brush (the front surface only; Shift: through it), Alt+click
+// fills one-click's cluster under the pointer, "erase" gives points back to the first pass.  Each
+// stroke is one undo step; the painted points save with the frame.
+
+import { ApiError } from '../api.js';
+import { PaintCommand } from '../commands/PaintCommand.js';
+
+const DEPTH_SLACK = 0.6; // m behind the nearest point under the brush that is still its surface
+const ERASE = 'erase';
+const THINGS_BELOW = 40; // SemanticKITTI's ids under 40 are things (cars, people...): a filled cluster is one instance
+
+export class PointLabelController {
+  constructor({ editor, viewer, api, status, element }) {
+    Object.assign(this, { editor, viewer, api, status, element });
+    this.button = element.querySelector('button.paint');
+    this.picker = element.querySelector('select.paint-class');
+    this.brush = element.querySelector('input.brush');
+    this.summary = element.querySelector('.summary');
+    this.labels = null; // id -> {name, colour: [r, g, b] 0-1}
+    this.firstPass = null;
+    this.stroke = null;
+    this.button.addEventListener('click', () => this.toggle());
+    viewer.addEventListener('paintstart', (e) => this.start(e.detail));
+    viewer.addEventListener('paintmove', (e) => this.dab(e.detail));
+    viewer.addEventListener('paintend', () => this.end());
+    editor.addEventListener('frameLoaded', () => { this.firstPass = null; if (this.active) this.refresh(); });
+    editor.addEventListener('boxesChanged', () => { if (this.active) this.refreshSoon(); });
+    editor.addEventListener('pointLabelsChanged', () => { if (this.firstPass) this.recolour(); });
+  }
+
+  get active() { return this.viewer.painting; }
+
+  async labelSet() {
+    if (this.labels) return;
+    const set = await this.api.pointLabelSet();
+    this.labels = new Map(set.labels.map((l) => [l.id, { name: l.name, colour: l.colour.map((c) => c / 255) }]));
+    this.picker.replaceChildren(...set.paint.filter((id) => id !== 0).map((id) => new Option(`${id} ${this.labels.get(id).name}`, String(id))),
+      new Option('erase (back to the boxes\' labels)', ERASE));
+  }
+
+  async toggle(on = !this.active) {
+    if (on) {
+      try {
+        await this.labelSet();
+        await this.refresh();
+      } catch (error) {
+        this.status(`Point labels unavailable: ${error.message}`, 'error');
+        return;
+      }
+      this.before = this.viewer.colourMode;
+      this.viewer.painting = true;
+      this.viewer.setColourMode('labels');
+      this.status('Painting point labels: drag to paint, Shift+drag through, Alt+click fills a cluster; L stops.');
+    } else {
+      this.viewer.painting = false;
+      if (this.viewer.colourMode === 'labels') this.viewer.setColourMode(this.before ?? 'height');
+    }
+    this.button.setAttribute('aria-pressed', String(this.active));
+    this.element.classList.toggle('painting', this.active);
+  }
+
+  async refresh() {
+    const { editor } = this;
+    const seq = editor.seq;
+    const frame = editor.frame;
+    const answer = await this.api.pointLabels(seq, frame, editor.boxes);
+    if (editor.seq !== seq || editor.frame !== frame) return;
+    this.firstPass = answer.firstPass;
+    if (editor.painted === null) editor.painted = answer.painted; // the saved ones: nothing changed yet
+    this.recolour();
+  }
+
+  refreshSoon() {
+    clearTimeout(this.timer);
+    this.timer = setTimeout(() => this.refresh().catch(() => {}), 250);
+  }
+
+  label(k) {
+    const painted = this.editor.painted?.get(k);
+    return painted ? painted[0] : this.firstPass.semantic[k];
+  }
+
+  recolour() {
+    const n = this.viewer.count;
+    if (!this.firstPass || this.firstPass.semantic.length !== n) return;
+    const colours = this.viewer.labelColours?.length === 3 * n ? this.viewer.labelColours : new Float32Array(3 * n);
+    const counts = new Map();
+    for (let k = 0; k < n; k += 1) {
+      const id = this.label(k);
+      const c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
+      colours[3 * k] = c[0]; colours[3 * k + 1] = c[1]; colours[3 * k + 2] = c[2];
+      counts.set(id, (counts.get(id) ?? 0) + 1);
+    }
+    this.viewer.labelColours = colours;
+    if (this.viewer.colourMode === 'labels') this.viewer.recolour();
+    const painted = this.editor.painted?.size ?? 0;
+    this.summary.textContent = `${painted.toLocaleString('en')} painted · ${(counts.get(0) ?? 0).toLocaleString('en')} unlabelled`;
+  }
+
+  value(instance = 0) {
+    return this.picker.value === ERASE ? null : [Number(this.picker.value), instance];
+  }
+
+  start(detail) {
+    if (!this.firstPass) return;
+    if (detail.fill) { this.fill(detail); return; }
+    this.stroke = { changes: new Map(), screen: this.viewer.screenPoints() };
+    this.dab(detail);
+  }
+
+  // The points under the brush: within its radius on screen, and (unless through) no deeper than the
+  // nearest of them by DEPTH_SLACK: the surface in front, not the road behind a car.
+  dab({ clientX, clientY, through }) {
+    const stroke = this.stroke;
+    if (!stroke) return;
+    const { x, y, w } = stroke.screen;
+    const r = Number(this.brush.value);
+    const hidden = !this.viewer.showGround && this.viewer.ground;
+    const under = [];
+    let nearest = Infinity;
+    for (let k = 0; k < w.length; k += 1) {
+      if (w[k] <= 0 || (hidden && hidden[k])) continue;
+      const dx = x[k] - clientX;
+      const dy = y[k] - clientY;
+      if (dx * dx + dy * dy > r * r) continue;
+      under.push(k);
+      if (w[k] < nearest) nearest = w[k];
+    }
+    const value = this.value();
+    const now = new Map();
+    for (const k of under) {
+      if (!through && w[k] > nearest + DEPTH_SLACK) continue;
+      const before = stroke.changes.has(k) ? stroke.changes.get(k)[0] : (this.editor.painted?.get(k) ?? null);
+      stroke.changes.set(k, [before, value]);
+      now.set(k, value);
+    }
+    if (now.size) this.editor.setPainted(now);
+  }
+
+  end() {
+    const stroke = this.stroke;
+    this.stroke = null;
+    if (stroke && stroke.changes.size) this.editor.execute(new PaintCommand(this.editor, stroke.changes));
+  }
+
+  // Alt+click: the cluster one-click finds under the pointer, every point of it, as one instance of a thing.
+  async fill({ clientX, clientY }) {
+    const picked = this.viewer.pickPoint(clientX, clientY);
+    if (!picked) { this.status('Fill: no point under the pointer.', 'warn'); return; }
+    let answer;
+    try {
+      answer = await this.api.oneclick(this.editor.seq, this.editor.frame, picked.point, [], null, true);
+    } catch (error) {
+      const why = error instanceof ApiError && error.status === 422 ? `no cluster there (${error.message})` : error.message;
+      this.status(`Fill: ${why}.`, 'warn');
+      return;
+    }
+    let instance = 0;
+    if (this.picker.value !== ERASE && Number(this.picker.value) < THINGS_BELOW) {
+      let most = 0;
+      for (const id of this.firstPass.instance) if (id > most) most = id;
+      for (const [, id] of this.editor.painted?.values() ?? []) if (id > most) most = id;
+      instance = most + 1;
+    }
+    const value = this.value(instance);
+    const changes = new Map();
+    for (const k of answer.point_indices) changes.set(k, [this.editor.painted?.get(k) ?? null, value]);
+    this.editor.execute(new PaintCommand(this.editor, changes));
+    this.status(`Filled ${changes.size} points of the cluster${value ? ` as ${this.labels.get(value[0]).name}` : ' (erased)'}.`);
+  }
+}
