@@ -11,7 +11,7 @@ BENCHES = ("bench_speed.py", "ground_quality.py", "oneclick_quality.py", "bench_
            "bench_page.py", "bench_long_drive.py", "bench_proposals.py", "bench_raw_reference.py", "bench_effort.py",
            "bench_poses.py", "bench_ego_tracking.py", "bench_server.py", "bench_ray.py", "effort_real.py",
            "sensor_beams.py", "ground_vs_patchwork.py", "bench_learning.py", "bench_learning_speed.py",
-           "occlusion_real.py", "page_start.py")
+           "occlusion_real.py", "page_start.py", "point_labels.py")
 for name in BENCHES:
     common.start(Path(name).stem)
     print(f"\n== {name} ==")

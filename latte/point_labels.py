@@ -145,12 +145,17 @@ def first_pass(points: np.ndarray, ground: np.ndarray, boxes) -> tuple[np.ndarra
     instance = np.zeros(len(xyz), np.uint16)
     order = sorted(range(len(boxes)), key=lambda k: -float(np.prod(boxes[k].box.size)))  # big first, small wins
     ids = box_instances(boxes)
+    by_x = np.argsort(xyz[:, 0], kind="stable")  # a box looks only at the points within its reach along x
+    xs = xyz[by_x, 0]
     for k in order:
         box = boxes[k]
         label = CLASS_LABELS.get(box.label or "", UNLABELED)
         if label == UNLABELED:
             continue
-        inside = box.box.contains(xyz)
+        reach = float(np.hypot(box.box.size[0], box.box.size[1])) / 2
+        lo, hi = np.searchsorted(xs, [box.box.center[0] - reach, box.box.center[0] + reach])
+        near = by_x[lo:hi]
+        inside = near[box.box.contains(xyz[near])]
         semantic[inside] = label
         instance[inside] = ids[k]
     return semantic, instance
