@@ -71,8 +71,30 @@ def test_paint_fill_undo_save_reload_and_export(page, server, page_data):
     page.wait_for_function("document.querySelector('#status').textContent.includes('Filled')")
     poles = [k for k, v in _painted(page) if v[0] == 80]
     assert len(poles) > 10 and np.mean(ids[poles] == pole["id"]) > 0.9
+    # A lasso (Ctrl+drag) around the cyclist: every point inside it, one step.
+    cyclist = max((o for o in objects if o["label"] == "Cyclist"), key=lambda o: np.count_nonzero(ids == o["id"]))
+    page.evaluate("b => window.latte.viewer.frameBox(b)", {"center": cyclist["center"], "size": [3, 3, 2], "yaw": 0})
+    page.wait_for_timeout(150)
+    seen = np.array([_screen(page, q) for q in points[ids == cyclist["id"], :3]])
+    (x0, y0), (x1, y1) = seen.min(axis=0) - 6, seen.max(axis=0) + 6
+    page.select_option("#point-labels select.paint-class", "70")  # vegetation, to tell it from the rest
+    before = len(_painted(page))
+    page.keyboard.down("Control")
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for x, y in ((x1, y0), (x1, y1), (x0, y1), (x0, y0 + 1)):
+        page.mouse.move(x, y, steps=4)
+    page.mouse.up()
+    page.keyboard.up("Control")
+    lassoed = [k for k, v in _painted(page) if v[0] == 70]
+    assert np.count_nonzero(ids[lassoed] == cyclist["id"]) >= 0.9 * np.count_nonzero(ids == cyclist["id"])
+    page.keyboard.press("Control+z")
+    assert len(_painted(page)) == before  # one step
+    page.select_option("#point-labels select.label-colour", "instance")
+    page.check("#point-labels input.dim-labelled")
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "paint_labels.png"))
+    page.uncheck("#point-labels input.dim-labelled")
     page.keyboard.press("Control+s")
     page.wait_for_function("!window.latte.editor.dirty")
     expected = dict((k, v) for k, v in _painted(page))

@@ -281,7 +281,7 @@ export class Viewer extends EventTarget {
 
   paintEvent(type, event) {
     this.dispatchEvent(new CustomEvent(type, { detail: { clientX: event.clientX, clientY: event.clientY,
-      through: event.shiftKey, fill: event.altKey } }));
+      through: event.shiftKey, fill: event.altKey, lasso: event.ctrlKey || event.metaKey } }));
   }
 
   onPointerDown(event) {

@@ -29,7 +29,7 @@ export const SHORTCUTS = [
   { label: 'Z', help: 'look at the selected box from the sensor\'s side', keys: { z: 'frameBox' } },
   { label: 'Home', help: 'the view from straight above the sensor (the wheel zooms from 1 m to 600 m)', keys: { Home: 'topView' } },
   { label: 'K', help: 'show the camera image large over the 3D view, or back in its panel (Escape too); a click on a box in the image selects it', keys: { k: 'enlargeCamera' } },
-  { label: 'L', help: 'paint point labels: colour the points by class, drag paints the class picked (the front surface; Shift+drag through), Alt+click fills a cluster; each stroke one undo step', keys: { l: 'paintLabels' } },
+  { label: 'L', help: 'paint point labels: colour the points by class, drag paints the class picked (the front surface; Shift+drag through), Ctrl+drag a lasso paints all inside it, Alt+click fills a cluster; each stroke one undo step', keys: { l: 'paintLabels' } },
   { label: 'X', help: 'show or hide the ground points', keys: { x: 'toggleGround' } },
   { label: 'C', help: 'colour by height or reflectance (the colour menu has fusion instances too)', keys: { c: 'toggleColour' } },
   { label: 'Escape', help: 'stop drawing, shrink the camera image, clear the selection, close this help', keys: { Escape: 'escape' } },

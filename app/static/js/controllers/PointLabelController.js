@@ -1,8 +1,9 @@
 // Point-wise labels in the 3D view.  `L` (or "paint") turns the brush on: the points are coloured by
-// their label (the first pass from the boxes and the ground, with the painted points over it), a left
-// drag paints the class picked under the brush (the front surface only; Shift: through it), Alt+click
-// fills one-click's cluster under the pointer, "erase" gives points back to the first pass.  Each
-// stroke is one undo step; the painted points save with the frame.
+// their label (the first pass from the boxes and the ground, with the painted points over it; or by
+// instance), a left drag paints the class picked under the brush (the front surface only; Shift:
+// through it), Ctrl+drag draws a lasso that paints every point inside it, Alt+click fills one-click's
+// cluster under the pointer, "erase" gives points back to the first pass, "dim labelled" shows what is
+// left.  Each stroke is one undo step; the painted points save with the frame.
 
 import { ApiError } from '../api.js';
 import { PaintCommand } from '../commands/PaintCommand.js';
@@ -11,6 +12,25 @@ const DEPTH_SLACK = 0.6; // m behind the nearest point under the brush that is s
 const ERASE = 'erase';
 const THINGS_BELOW = 40; // SemanticKITTI's ids under 40 are things (cars, people...): a filled cluster is one instance
 
+// A distinct colour per instance (golden-angle hues), RGB 0-1.
+function hue(id) {
+  const h = ((id * 137.508) % 360) / 60;
+  const x = 1 - Math.abs((h % 2) - 1);
+  const [r, g, b] = [[1, x, 0], [x, 1, 0], [0, 1, x], [0, x, 1], [x, 0, 1], [1, 0, x]][Math.floor(h) % 6];
+  return [0.25 + 0.7 * r, 0.25 + 0.7 * g, 0.25 + 0.7 * b];
+}
+
+// Whether (x, y) lies inside the polygon [[x, y], ...] (even-odd rule).
+function inside(polygon, x, y) {
+  let yes = false;
+  for (let i = 0, j = polygon.length - 1; i < polygon.length; j = i, i += 1) {
+    const [xi, yi] = polygon[i];
+    const [xj, yj] = polygon[j];
+    if ((yi > y) !== (yj > y) && x < ((xj - xi) * (y - yi)) / (yj - yi) + xi) yes = !yes;
+  }
+  return yes;
+}
+
 export class PointLabelController {
   constructor({ editor, viewer, api, status, element }) {
     Object.assign(this, { editor, viewer, api, status, element });
@@ -18,6 +38,10 @@ export class PointLabelController {
     this.picker = element.querySelector('select.paint-class');
     this.brush = element.querySelector('input.brush');
     this.summary = element.querySelector('.summary');
+    this.colourBy = element.querySelector('select.label-colour');
+    this.dim = element.querySelector('input.dim-labelled');
+    this.lassoLine = viewer.container.querySelector('svg.lasso polyline');
+    for (const control of [this.colourBy, this.dim]) control.addEventListener('change', () => this.recolour());
     this.labels = null; // id -> {name, colour: [r, g, b] 0-1}
     this.firstPass = null;
     this.stroke = null;
@@ -52,7 +76,7 @@ export class PointLabelController {
       this.before = this.viewer.colourMode;
       this.viewer.painting = true;
       this.viewer.setColourMode('labels');
-      this.status('Painting point labels: drag to paint, Shift+drag through, Alt+click fills a cluster; L stops.');
+      this.status('Painting point labels: drag to paint, Shift+drag through, Ctrl+drag a lasso, Alt+click fills a cluster; L stops.');
     } else {
       this.viewer.painting = false;
       if (this.viewer.colourMode === 'labels') this.viewer.setColourMode(this.before ?? 'height');
@@ -87,10 +111,17 @@ export class PointLabelController {
     if (!this.firstPass || this.firstPass.semantic.length !== n) return;
     const colours = this.viewer.labelColours?.length === 3 * n ? this.viewer.labelColours : new Float32Array(3 * n);
     const counts = new Map();
+    const byInstance = this.colourBy.value === 'instance';
+    const dim = this.dim.checked;
     for (let k = 0; k < n; k += 1) {
       const id = this.label(k);
-      const c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
-      colours[3 * k] = c[0]; colours[3 * k + 1] = c[1]; colours[3 * k + 2] = c[2];
+      let c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
+      if (byInstance) {
+        const instance = this.editor.painted?.get(k)?.[1] ?? this.firstPass.instance[k];
+        c = instance === 0 ? [0.35, 0.35, 0.35] : hue(instance);
+      }
+      const f = dim && id !== 0 ? 0.15 : 1; // dimmed: the points still unlabelled stand out
+      colours[3 * k] = c[0] * f; colours[3 * k + 1] = c[1] * f; colours[3 * k + 2] = c[2] * f;
       counts.set(id, (counts.get(id) ?? 0) + 1);
     }
     this.viewer.labelColours = colours;
@@ -106,8 +137,29 @@ export class PointLabelController {
   start(detail) {
     if (!this.firstPass) return;
     if (detail.fill) { this.fill(detail); return; }
-    this.stroke = { changes: new Map(), screen: this.viewer.screenPoints() };
+    this.stroke = { changes: new Map(), screen: this.viewer.screenPoints(), lasso: detail.lasso ? [] : null };
     this.dab(detail);
+  }
+
+  // The lasso so far, drawn over the view (client pixels, relative to the view).
+  drawLasso(points) {
+    const rect = this.viewer.container.getBoundingClientRect();
+    this.lassoLine.setAttribute('points', points.map(([x, y]) => `${x - rect.left},${y - rect.top}`).join(' '));
+  }
+
+  // Every point inside the lasso (through: a lasso is drawn around what it takes).
+  closeLasso(polygon) {
+    this.drawLasso([]);
+    const stroke = this.stroke;
+    if (polygon.length < 3) return;
+    const { x, y, w } = stroke.screen;
+    const hidden = !this.viewer.showGround && this.viewer.ground;
+    const value = this.value();
+    for (let k = 0; k < w.length; k += 1) {
+      if (w[k] <= 0 || (hidden && hidden[k]) || !inside(polygon, x[k], y[k])) continue;
+      stroke.changes.set(k, [this.editor.painted?.get(k) ?? null, value]);
+    }
+    if (stroke.changes.size) this.editor.setPainted(new Map([...stroke.changes].map(([k, [, after]]) => [k, after])));
   }
 
   // The points under the brush: within its radius on screen, and (unless through) no deeper than the
@@ -115,6 +167,7 @@ export class PointLabelController {
   dab({ clientX, clientY, through }) {
     const stroke = this.stroke;
     if (!stroke) return;
+    if (stroke.lasso) { stroke.lasso.push([clientX, clientY]); this.drawLasso(stroke.lasso); return; }
     const { x, y, w } = stroke.screen;
     const r = Number(this.brush.value);
     const hidden = !this.viewer.showGround && this.viewer.ground;
@@ -141,6 +194,7 @@ export class PointLabelController {
 
   end() {
     const stroke = this.stroke;
+    if (stroke?.lasso) this.closeLasso(stroke.lasso);
     this.stroke = null;
     if (stroke && stroke.changes.size) this.editor.execute(new PaintCommand(this.editor, stroke.changes));
   }
