@@ -8,9 +8,9 @@ from werkzeug.exceptions import HTTPException
 from latte.annotation import ValidationError
 from latte.calibration import CalibrationError
 from latte.dataset import DatasetError, UnknownIdError
-from latte.point_labels import PointLabelError
 from latte.exchange import ExchangeError
 from latte.oneclick import NoObjectError
+from latte.point_labels import PointLabelError
 from latte.store import ConflictError, CorruptAnnotationError, UnknownRevisionError
 from latte.tracking.edits import TrackEditError
 from latte.tracking.sequence import NothingToTrack

@@ -68,7 +68,8 @@ def main() -> None:
                     url = f"http://127.0.0.1:{port}/"
                     _wait(url + "api/sequences")
                     starts.append((time.monotonic() - began) * 1000)
-                    context = browser.new_context(viewport={"width": 1600, "height": 900}, bypass_csp=True)  # to read timings
+                    # bypass_csp: the bench reads the page's timings through an evaluation
+                    context = browser.new_context(viewport={"width": 1600, "height": 900}, bypass_csp=True)
                     context.add_init_script("localStorage.setItem('latte.userAsked', '1')")
                     page = context.new_page()
                     page.goto(url)

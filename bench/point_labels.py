@@ -104,7 +104,8 @@ def _painting(tmp: str, strokes: int) -> None:
         page.wait_for_function("window.latte.viewer.painting && window.latte.viewer.labelColours", timeout=30000)
         page.evaluate("""() => { window.paintTimes = []; const v = window.latte.viewer;
             v.addEventListener('paintmove', () => { const t = performance.now();
-              requestAnimationFrame(() => requestAnimationFrame(() => window.paintTimes.push(performance.now() - t))); }); }""")
+              requestAnimationFrame(() => requestAnimationFrame(
+                () => window.paintTimes.push(performance.now() - t))); }); }""")
         box = page.locator("#viewer canvas").bounding_box()
         for s in range(strokes):
             y = box["y"] + box["height"] * (0.35 + 0.1 * s)

@@ -4,8 +4,10 @@ The label set is SemanticKITTI's by default (``LABEL_SET``: id, name, colour).  
 points are labelled with is made of two parts:
 
 * the **first pass**, computed, never stored: the points inside a box take its class (mapped to
-  the label set, :data:`CLASS_LABELS`) and its track id + 1 as the instance; ground points take
-  ``road``; the rest stay ``unlabeled`` (0).  It follows the boxes as they change.
+  the label set, :data:`CLASS_LABELS`) and its track id + 1 as the instance; where the frame has
+  camera masks (:class:`MaskLabels`), the points a mask holds outside every box take the mask's
+  class, one instance a mask; ground points take ``road``; the rest stay ``unlabeled`` (0).  It
+  follows the boxes as they change.
 * the **painted** points, the annotator's (:class:`PaintedLabels`): stored with the frame's
   revision, and winning over the first pass wherever they are.
 
@@ -76,7 +78,8 @@ class PaintedLabels:
         unknown = sorted(set(np.unique(sem).tolist()) - set(LABEL_SET))
         if unknown:
             raise PointLabelError(f"painted labels: semantic ids {unknown[:5]} are not in the label set")
-        for name, values in (("indices", idx), ("semantic", sem.astype(np.uint16)), ("instance", ins.astype(np.uint16))):
+        for name, values in (("indices", idx), ("semantic", sem.astype(np.uint16)),
+                             ("instance", ins.astype(np.uint16))):
             values.setflags(write=False)
             object.__setattr__(self, name, values)
 
@@ -136,13 +139,34 @@ def box_instances(boxes: list[BoxAnnotation] | tuple[BoxAnnotation, ...]) -> lis
     return out
 
 
-def first_pass(points: np.ndarray, ground: np.ndarray, boxes) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(frozen=True, eq=False)
+class MaskLabels:
+    """What the camera's masks say of a frame's points: ``ids`` (N,) the mask each point lies in (-1
+    none; the fusion's, ground never in one) and ``classes`` each mask's box class (None: no keyword
+    matched its detector word)."""
+
+    ids: np.ndarray
+    classes: tuple[str | None, ...]
+
+
+def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
     """The labels the frame gets for free: (semantic, instance), each (N,) uint16.  Ground points are
-    road; a point inside a labelled box takes the box's class and instance (the smaller box where two
-    hold it: a rider's box inside a bus's); the rest are unlabeled."""
+    road; a point of a camera mask takes the mask's class and an instance of its own; a point inside a
+    labelled box takes the box's class and instance over that (the smaller box where two hold it: a
+    rider's box inside a bus's); the rest are unlabeled."""
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
     semantic = np.where(np.asarray(ground, dtype=bool), ROAD, UNLABELED).astype(np.uint16)
     instance = np.zeros(len(xyz), np.uint16)
+    if masks is not None:
+        taken = max(box_instances(boxes), default=0)
+        for k, cls in enumerate(masks.classes):
+            label = CLASS_LABELS.get(cls or "", UNLABELED)
+            if label == UNLABELED:
+                continue
+            held = masks.ids == k
+            semantic[held] = label
+            instance[held] = min(MAX_ID, taken + 1 + k)
     order = sorted(range(len(boxes)), key=lambda k: -float(np.prod(boxes[k].box.size)))  # big first, small wins
     ids = box_instances(boxes)
     by_x = np.argsort(xyz[:, 0], kind="stable")  # a box looks only at the points within its reach along x
@@ -161,9 +185,10 @@ def first_pass(points: np.ndarray, ground: np.ndarray, boxes) -> tuple[np.ndarra
     return semantic, instance
 
 
-def labels_of(points: np.ndarray, ground: np.ndarray, boxes, painted: PaintedLabels | None) -> tuple[np.ndarray, np.ndarray]:
+def labels_of(points: np.ndarray, ground: np.ndarray, boxes, painted: PaintedLabels | None,
+              masks: MaskLabels | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The frame's labels: the first pass, with the painted points over it."""
-    semantic, instance = first_pass(points, ground, boxes)
+    semantic, instance = first_pass(points, ground, boxes, masks)
     if painted is not None and len(painted):
         painted.check_points(len(semantic))
         semantic[painted.indices] = painted.semantic

@@ -24,7 +24,10 @@ from latte.store import AnnotationStore
 CAR = Box3D((20.0, 0.0, -0.9), (4.0, 1.8, 1.6), 0.0)
 
 
-def _scan(*walls, step=math.radians(0.1)):
+STEP = math.radians(0.1)
+
+
+def _scan(*walls, step=STEP):
     """Points where rays from the origin (every ``step`` in azimuth and elevation) first meet the walls
     (x = distance, y from..to, z from..to) and the box CAR's near face."""
     az, el = np.meshgrid(np.arange(-0.3, 0.3, step), np.arange(-0.15, 0.1, step))
@@ -139,11 +142,11 @@ def test_the_visibility_route_says_what_the_export_would_compute(client, synthet
     from synthetic_data import SYN_SEQ
 
     frame = "0000000000"
-    body = client.post(f"/api/frames/{SYN_SEQ}/{frame}/visibility",
-                       json={"box": {"id": "b", "center": [12.0, 0.0, -0.9], "size": [4, 1.8, 1.5], "yaw": 0}}).get_json()
+    ahead = {"id": "b", "center": [12.0, 0.0, -0.9], "size": [4, 1.8, 1.5], "yaw": 0}
+    body = client.post(f"/api/frames/{SYN_SEQ}/{frame}/visibility", json={"box": ahead}).get_json()
     assert body["occluded"] in (0, 1, 2, 3) and body["truncated"] == pytest.approx(0.0)
-    beside = client.post(f"/api/frames/{SYN_SEQ}/{frame}/visibility",
-                         json={"box": {"id": "b", "center": [3.0, 4.0, -0.9], "size": [4, 1.8, 1.5], "yaw": 0}}).get_json()
+    aside = {"id": "b", "center": [3.0, 4.0, -0.9], "size": [4, 1.8, 1.5], "yaw": 0}
+    beside = client.post(f"/api/frames/{SYN_SEQ}/{frame}/visibility", json={"box": aside}).get_json()
     assert beside["truncated"] is not None and beside["truncated"] > 0.3  # half of it beside the image
     classes = client.get("/api/classes").get_json()
     assert "parked" in classes["attributes"]["Car"] and classes["occlusion_levels"]["2"] == "largely occluded"

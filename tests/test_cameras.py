@@ -69,7 +69,8 @@ def test_every_camera_of_a_frame_is_listed_with_its_own_calibration(data, scene)
 def test_a_raw_drive_with_image_03_reads_p_rect_03(tmp_path):
     drive = write_raw_sequence([make_scene(seed=2)], tmp_path / "d")
     (drive / "image_03" / "data").mkdir(parents=True)
-    (drive / "image_03" / "data" / "0000000000.png").write_bytes((drive / "image_02" / "data" / "0000000000.png").read_bytes())
+    left = drive / "image_02" / "data" / "0000000000.png"
+    (drive / "image_03" / "data" / "0000000000.png").write_bytes(left.read_bytes())
     cam = drive.parent / "calib_cam_to_cam.txt"
     p3 = "7.215377e+02 0 6.095593e+02 -3.395242e+02 0 7.215377e+02 1.728540e+02 2.199936e+00 0 0 1 2.729905e-03"
     cam.write_text(cam.read_text() + f"S_rect_03: 1.242000e+03 3.750000e+02\nP_rect_03: {p3}\n")

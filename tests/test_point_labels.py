@@ -107,7 +107,8 @@ def test_the_routes_serve_the_labels_and_save_the_painted_points(client, synthet
     body = client.post(f"{base}/point_labels", json={"boxes": boxes}).get_json()
     semantic = np.frombuffer(base64.b64decode(body["first_pass"]["semantic"]), "<u2")
     assert len(semantic) == n and set(np.unique(semantic)) >= {0, 10, ROAD}
-    painted = {"indices": _b64([3, 5, 8], "<i4"), "semantic": _b64([70, 70, 80], "<u2"), "instance": _b64([0, 0, 0], "<u2")}
+    painted = {"indices": _b64([3, 5, 8], "<i4"), "semantic": _b64([70, 70, 80], "<u2"),
+               "instance": _b64([0, 0, 0], "<u2")}
     r = client.put(f"{base}/annotation", json={"revision": 0, "boxes": boxes, "painted": painted})
     assert r.status_code == 200 and r.get_json()["painted"] == 1
     body = client.post(f"{base}/point_labels", json={}).get_json()
@@ -150,3 +151,23 @@ def test_semantickitti_labels_round_trip_bit_for_bit_on_real_frames(kitti_data, 
     assert again[f"labels/{seq.frames[2].frame_id}.label"] == files[f"labels/{seq.frames[2].frame_id}.label"]
     second = import_sequence(dataset, store, seq.id, "semantickitti", folder)  # painted already: kept
     assert second.imported == [] and any("--force" in n for n in second.notes)
+
+
+def test_camera_masks_label_the_points_they_hold_outside_every_box(client, synthetic_root, tmp_path):
+    """The masks file is the first pass's third source: a car in the camera's view, with no box, is car."""
+    base = f"/api/frames/{SYN_SEQ}/{FRAME}"
+    drive = synthetic_root / "2000_01_01" / SYN_SEQ
+    ids = np.load(drive / "truth" / f"{FRAME}_point_ids.npy")
+    body = client.post(f"{base}/point_labels", json={"boxes": []}).get_json()
+    semantic = np.frombuffer(base64.b64decode(body["first_pass"]["semantic"]), "<u2")
+    instance = np.frombuffer(base64.b64decode(body["first_pass"]["instance"]), "<u2")
+    cars = [o for o in _truth(synthetic_root) if o["label"] == "Car"]
+    shares = [np.mean(semantic[ids == o["id"]] == 10) for o in cars if np.count_nonzero(ids == o["id"]) > 100]
+    assert max(shares) > 0.7  # the camera's car, its points labelled car without a box
+    held = semantic == 10
+    assert np.all(instance[held] > 0)
+    dataset = Dataset.discover(synthetic_root)
+    store = AnnotationStore(tmp_path / "a")
+    store.save(SYN_SEQ, FRAME, 0, [])
+    exported = export_sequence(dataset, store, SYN_SEQ, "semantickitti").files[f"labels/{FRAME}.label"]
+    assert np.array_equal(np.frombuffer(exported, "<u4") & 0xFFFF, semantic)  # the export says the same

@@ -96,7 +96,8 @@ def calibration(seq: str, frame: str):
     answer["cameras"] = []
     for name in ref.camera_names:
         try:
-            answer["cameras"].append({"name": name, "calibration": _calibration_json(load_calibration(ref.camera(name)))})
+            calib = load_calibration(ref.camera(name))
+            answer["cameras"].append({"name": name, "calibration": _calibration_json(calib)})
         except CalibrationError as exc:
             answer["cameras"].append({"name": name, "calibration": None, "error": str(exc)})
     return jsonify(answer)

@@ -7,10 +7,12 @@ from __future__ import annotations
 
 from flask import Blueprint, jsonify
 
+from app.api.fusion import frame_fusion_or_none
 from app.api.requests import json_object
 from app.state import get_state
 from latte.annotation import parse_boxes
-from latte.point_labels import CLASS_LABELS, LABEL_SET, PAINT_LABELS, first_pass
+from latte.labels.classes import keyword_label
+from latte.point_labels import CLASS_LABELS, LABEL_SET, PAINT_LABELS, MaskLabels, first_pass
 
 bp = Blueprint("point_labels", __name__, url_prefix="/api")
 
@@ -25,7 +27,8 @@ def label_set():
 @bp.post("/frames/<seq>/<frame>/point_labels")
 def frame_labels(seq: str, frame: str):
     """``{boxes?}`` -> ``{first_pass: {semantic, instance}, painted: {indices, semantic, instance}, revision}``:
-    the labels the points get from ``boxes`` (the page's; the saved ones without) and the ground, base64
+    the labels the points get from ``boxes`` (the page's; the saved ones without), the frame's masks file
+    (the camera's masks on its points, where it has one) and the ground, base64
     of little-endian uint16 (N each), and the saved hand-painted points (those win over the first pass)."""
     import base64
 
@@ -35,7 +38,11 @@ def frame_labels(seq: str, frame: str):
     saved = state.store.load(seq, frame)
     boxes = parse_boxes(data["boxes"]) if "boxes" in data else list(saved.boxes)
     served = state.frames.get(ref)
-    semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes)
+    fusion = frame_fusion_or_none(seq, frame, run_model=False)  # the masks file's, or masks already computed
+    masks = None
+    if fusion is not None and fusion.source == "masks":  # the export reads the masks file too: one answer
+        masks = MaskLabels(fusion.ids, tuple(keyword_label(i.class_name) for i in fusion.instances))
+    semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks)
     wire = {k: base64.b64encode(v.astype("<u2").tobytes()).decode() for k, v in (("semantic", semantic),
                                                                                ("instance", instance))}
     return jsonify({"first_pass": wire, "painted": state.store.painted(saved).to_wire(), "revision": saved.revision})

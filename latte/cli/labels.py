@@ -20,6 +20,15 @@ def make_demo_data(folder: Path, frames: int = 10, seed: int = 1) -> Path:
     return folder
 
 
+def _progress(bar):
+    """A progress callback ``(done, total)`` moving ``bar`` one frame on."""
+    def step(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(1)
+
+    return step
+
+
 def cmd_export(data: Path, annotations: Path, fmt: str, out: Path, sequences: list[str] | None,
             verified_only: bool = False, with_scans: bool = False) -> int:
     from latte.atomic import atomic_write
@@ -38,8 +47,7 @@ def cmd_export(data: Path, annotations: Path, fmt: str, out: Path, sequences: li
 
             bar = tqdm(total=len(dataset.sequence(seq_id).frames), desc=seq_id, unit="frame", leave=False)
         result = export_sequence(dataset, store, seq_id, fmt, verified_only, with_scans,
-                                 progress=(lambda done, total: (setattr(bar, "total", total), bar.update(1)))
-                                 if bar else None)
+                                 progress=_progress(bar) if bar else None)
         if bar is not None:
             bar.close()
         for name, payload in result.files.items():

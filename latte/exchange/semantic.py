@@ -3,9 +3,10 @@ point in the ``.bin``'s order, the semantic id in the low 16 bits, the instance 
 and with ``with_scans`` the scans beside them as ``velodyne/<frame>.bin``, the layout of one of its
 ``sequences/<seq>/`` folders.
 
-A frame's labels on export are its first pass (from its saved boxes and its ground) with its painted
-points over it (:mod:`latte.point_labels`).  On import a file's labels become the frame's painted
-points where they differ from that first pass, so that export gives the file back bit for bit.
+A frame's labels on export are its first pass (from its saved boxes, its camera masks file where it has
+one, and its ground) with its painted points over it (:mod:`latte.point_labels`).  On import a file's
+labels become the frame's painted points where they differ from that first pass, so that export gives
+the file back bit for bit.
 """
 
 from __future__ import annotations
@@ -14,7 +15,15 @@ from pathlib import Path
 
 from latte.dataset import Sequence
 from latte.exchange.common import ExchangeError
-from latte.point_labels import LABEL_SET, PaintedLabels, PointLabelError, from_label_file, labels_of, to_label_file
+from latte.point_labels import (
+    LABEL_SET,
+    MaskLabels,
+    PaintedLabels,
+    PointLabelError,
+    from_label_file,
+    labels_of,
+    to_label_file,
+)
 from latte.settings import Settings
 from latte.store import AnnotationStore
 
@@ -27,11 +36,33 @@ def _scan(seq: Sequence, ref):
     return read_frame(ref.velodyne, settings.ground, settings.oneclick)
 
 
+def masks_of(seq: Sequence, ref, frame) -> MaskLabels | None:
+    """The frame's camera masks on its points, from its masks file (``instances/<frame>.json``); None
+    without one, or without an image or calibration to put it on the points."""
+    from latte.calibration import CalibrationError
+    from latte.dataset import load_calibration, load_image
+    from latte.fusion.frame_fusion import FrameFusion
+    from latte.labels.classes import keyword_label
+    from latte.segmentation.sources import SegmentationUnavailable, segment_frame
+
+    if ref.image is None:
+        return None
+    try:
+        image = load_image(ref.image)
+        calib = load_calibration(ref)
+        found = segment_frame(seq.root, ref.frame_id, image, "masks")
+    except (OSError, CalibrationError, SegmentationUnavailable):
+        return None
+    fusion = FrameFusion.compute(frame.points, frame.ground, image, calib, found.instances, found.source)
+    return MaskLabels(fusion.ids, tuple(keyword_label(i.class_name) for i in found.instances))
+
+
 def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool, files: dict, progress=None) -> None:
     """Add each saved frame's ``labels/<frame>.label`` (and ``velodyne/<frame>.bin``) to ``files``."""
     for k, (ref, ann) in enumerate(saved):
         frame = _scan(seq, ref)
-        semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann))
+        semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann),
+                                       masks_of(seq, ref, frame))
         files[f"labels/{ref.frame_id}.label"] = to_label_file(semantic, instance)
         if with_scans:
             files[f"velodyne/{ref.frame_id}.bin"] = frame.points[:, :4].astype("<f4").tobytes()
@@ -64,7 +95,8 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
         if len(store.painted(current)) and not force:
             result.notes.append(f"{ref.frame_id}: has painted point labels already: skipped (--force replaces them)")
             continue
-        base_semantic, base_instance = labels_of(frame.points, frame.ground, current.boxes, None)
+        base_semantic, base_instance = labels_of(frame.points, frame.ground, current.boxes, None,
+                                                 masks_of(seq, ref, frame))
         differ = (semantic != base_semantic) | (instance != base_instance)
         idx = differ.nonzero()[0]
         painted = PaintedLabels(idx, semantic[idx], instance[idx])

@@ -41,7 +41,8 @@ def check_attributes(attributes: dict) -> str | None:
     """What is wrong with a box's ``occluded``, ``truncated`` and ``flags`` attributes, or None."""
     occluded = attributes.get("occluded")
     if occluded is not None and (isinstance(occluded, bool) or occluded not in OCCLUSION_LEVELS):
-        return f"attributes.occluded must be 0, 1, 2 or 3 ({', '.join(OCCLUSION_LEVELS.values())}), got {occluded!r:.40}"
+        names = ", ".join(OCCLUSION_LEVELS.values())
+        return f"attributes.occluded must be 0, 1, 2 or 3 ({names}), got {occluded!r:.40}"
     truncated = attributes.get("truncated")
     if truncated is not None and (isinstance(truncated, bool) or not isinstance(truncated, int | float)
                                   or not math.isfinite(truncated) or not 0.0 <= truncated <= 1.0):

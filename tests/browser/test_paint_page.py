@@ -9,10 +9,11 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-from pagehelpers import FRAME0, SEQ, _best_car, _one_click, _open, _truth
+from pagehelpers import FRAME0, SEQ, _best_car, _open, _truth
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset
+from latte.exchange.semantic import masks_of
 from latte.frame import read_frame
 from latte.geometry import Box3D
 from latte.point_labels import first_pass
@@ -41,7 +42,8 @@ def test_paint_fill_undo_save_reload_and_export(page, server, page_data):
     page.wait_for_function("document.querySelector('#point-labels .summary').textContent.includes('painted')")
     wall = max((o for o in objects if o["label"] == "Wall"), key=lambda o: np.count_nonzero(ids == o["id"]))
     mine = points[ids == wall["id"], :3]
-    page.evaluate("b => window.latte.viewer.frameBox(b)", {"center": wall["center"], "size": wall["size"], "yaw": wall["yaw"]})
+    page.evaluate("b => window.latte.viewer.frameBox(b)",
+                  {"center": wall["center"], "size": wall["size"], "yaw": wall["yaw"]})
     page.wait_for_timeout(150)
     page.select_option("#point-labels select.paint-class", "50")  # building
     a, b = mine[np.argmin(mine[:, 1])], mine[np.argmax(mine[:, 1])]
@@ -110,7 +112,9 @@ def test_paint_fill_undo_save_reload_and_export(page, server, page_data):
     semantic, instance = labels & 0xFFFF, labels >> 16
     dataset = Dataset.discover(page_data)
     frame = read_frame(dataset.frame(SEQ, FRAME0).velodyne)
-    base_sem, base_ins = first_pass(frame.points, frame.ground, store.load(SEQ, FRAME0).boxes)
+    seq = dataset.sequence(SEQ)
+    masks = masks_of(seq, seq.frame(FRAME0), frame)  # the demo's masks file: the first pass's third source
+    base_sem, base_ins = first_pass(frame.points, frame.ground, store.load(SEQ, FRAME0).boxes, masks)
     for k, (sem, ins) in expected.items():
         assert semantic[k] == sem and instance[k] == ins
     others = np.ones(len(labels), bool)
