@@ -171,3 +171,28 @@ def test_camera_masks_label_the_points_they_hold_outside_every_box(client, synth
     store.save(SYN_SEQ, FRAME, 0, [])
     exported = export_sequence(dataset, store, SYN_SEQ, "semantickitti").files[f"labels/{FRAME}.label"]
     assert np.array_equal(np.frombuffer(exported, "<u4") & 0xFFFF, semantic)  # the export says the same
+
+
+def test_a_semantickitti_export_writes_as_it_goes_and_resumes(synthetic_root, tmp_path, capsys):
+    from app.cli import main as cli_main
+
+    store = AnnotationStore(tmp_path / "a")
+    frames = ["0000000000", "0000000001"]
+    for frame in frames:
+        store.save(SYN_SEQ, frame, 0, [])
+    args = ["export", "--data", str(synthetic_root), "--annotations", str(tmp_path / "a"), "--format",
+            "semantickitti", "--out", str(tmp_path / "out"), "--with-scans"]
+    assert cli_main(args) == 0
+    labels = {f: tmp_path / "out" / SYN_SEQ / "labels" / f"{f}.label" for f in frames}
+    assert all(p.is_file() for p in labels.values())
+    assert (tmp_path / "out" / SYN_SEQ / "velodyne" / f"{frames[0]}.bin").is_file()
+    stamps = {f: p.stat().st_mtime_ns for f, p in labels.items()}
+    capsys.readouterr()
+    assert cli_main(args) == 0  # nothing changed: nothing written again
+    assert "2 frame(s) skipped" in capsys.readouterr().out
+    assert {f: p.stat().st_mtime_ns for f, p in labels.items()} == stamps
+    store.save(SYN_SEQ, frames[1], 1, [BoxAnnotation("x", Box3D((8, 0, -1), (4, 2, 1.5), 0.0), "Car")])
+    assert cli_main(args) == 0  # the frame saved since is written again, the other one left as it was
+    assert "1 frame(s) skipped" in capsys.readouterr().out
+    assert labels[frames[0]].stat().st_mtime_ns == stamps[frames[0]]
+    assert labels[frames[1]].stat().st_mtime_ns != stamps[frames[1]]

@@ -41,20 +41,27 @@ def cmd_export(data: Path, annotations: Path, fmt: str, out: Path, sequences: li
     wanted = sequences or list(dataset.sequences)
     written = 0
     for seq_id in wanted:
-        bar = None
-        if fmt == "semantickitti":  # a frame's scan is read for it: long recordings take a while
+        if fmt == "semantickitti":  # a frame's scan is read for it: written as it goes, resumable
             from tqdm import tqdm
 
+            from latte.exchange.resume import ResumableFiles
+
+            sink = ResumableFiles(out / seq_id, fmt, with_scans)
             bar = tqdm(total=len(dataset.sequence(seq_id).frames), desc=seq_id, unit="frame", leave=False)
-        result = export_sequence(dataset, store, seq_id, fmt, verified_only, with_scans,
-                                 progress=_progress(bar) if bar else None)
-        if bar is not None:
+            result = export_sequence(dataset, store, seq_id, fmt, verified_only, with_scans,
+                                     progress=_progress(bar), files=sink, skip=sink.done)
             bar.close()
-        for name, payload in result.files.items():
-            path = out / seq_id / name
-            path.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write(path, payload)
-            written += 1
+            written += sink.written
+            if sink.skipped:
+                print(f"  {sink.skipped} frame(s) skipped: written before at the same revision (the export resumes; "
+                      f"remove {sink.manifest.name} to write them again)")
+        else:
+            result = export_sequence(dataset, store, seq_id, fmt, verified_only, with_scans)
+            for name, payload in result.files.items():
+                path = out / seq_id / name
+                path.parent.mkdir(parents=True, exist_ok=True)
+                atomic_write(path, payload)
+                written += 1
         for note in result.notes:
             print(f"  not written: {note}")
         for remark in result.remarks:

@@ -25,7 +25,7 @@ class ExportResult:
     """The files of an export (relative path -> bytes), what was left out and why (``notes``), and
     what was written with a change worth saying (``remarks``: a track id given to a box without one)."""
 
-    files: dict[str, bytes] = field(default_factory=dict)
+    files: dict[str, bytes] = field(default_factory=dict)  # or the caller's mapping (export_sequence's files)
     notes: list[str] = field(default_factory=list)
     remarks: list[str] = field(default_factory=list)
     unchecked: int = 0  # boxes no person made or verified: written, or (verified_only) left out
@@ -73,15 +73,20 @@ def _text(lines: list[str]) -> bytes:
 
 
 def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, fmt: str,
-                    verified_only: bool = False, with_scans: bool = False, progress=None) -> ExportResult:
+                    verified_only: bool = False, with_scans: bool = False, progress=None, files=None,
+                    skip=None) -> ExportResult:
     """Export a sequence's saved frames in ``fmt``; frames never saved are left out.  Boxes no person
     made or verified (:func:`checked`) are counted in ``unchecked``; ``verified_only`` leaves them out.
     ``semantickitti``: the point labels (:mod:`latte.exchange.semantic`), with the scans where
-    ``with_scans``; ``progress(done, total)`` is told after each frame."""
+    ``with_scans``; ``progress(done, total)`` is told after each frame.  ``files``: where the files go
+    (a mapping: the CLI's writes each to disk as it comes; default a dict in the result);
+    ``skip(frame, revision)``: semantickitti leaves out the frames it answers True for (written before)."""
     check_format(fmt)
     seq = dataset.sequence(sequence_id)
     saved = list(_saved_frames(store, seq))
     result = ExportResult(verified_only=verified_only)
+    if files is not None:
+        result.files = files
     result.unchecked = sum(1 for _, ann in saved for b in ann.boxes if not checked(b))
     if verified_only:
         saved = [(ref, replace(ann, boxes=tuple(b for b in ann.boxes if checked(b)))) for ref, ann in saved]
@@ -94,7 +99,7 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
     if fmt == "semantickitti":
         from latte.exchange.semantic import export_labels
 
-        export_labels(store, seq, saved, with_scans, result.files, progress)
+        export_labels(store, seq, saved, with_scans, result.files, progress, skip)
         return result
     if fmt == "sustechpoints":  # in the point cloud's own frame: no camera needed
         from latte.labels.sustech import to_object

@@ -57,15 +57,21 @@ def masks_of(seq: Sequence, ref, frame) -> MaskLabels | None:
     return MaskLabels(fusion.ids, tuple(keyword_label(i.class_name) for i in found.instances))
 
 
-def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool, files: dict, progress=None) -> None:
-    """Add each saved frame's ``labels/<frame>.label`` (and ``velodyne/<frame>.bin``) to ``files``."""
+def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool, files, progress=None,
+                  skip=None) -> None:
+    """Add each saved frame's ``labels/<frame>.label`` (and ``velodyne/<frame>.bin``) to ``files``, the
+    label file last; a frame ``skip(frame, revision)`` answers True for is left out (written before)."""
     for k, (ref, ann) in enumerate(saved):
+        if skip is not None and skip(ref.frame_id, ann.revision):
+            if progress is not None:
+                progress(k + 1, len(saved))
+            continue
         frame = _scan(seq, ref)
         semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann),
                                        masks_of(seq, ref, frame))
-        files[f"labels/{ref.frame_id}.label"] = to_label_file(semantic, instance)
         if with_scans:
             files[f"velodyne/{ref.frame_id}.bin"] = frame.points[:, :4].astype("<f4").tobytes()
+        files[f"labels/{ref.frame_id}.label"] = to_label_file(semantic, instance)
         if progress is not None:
             progress(k + 1, len(saved))
 
