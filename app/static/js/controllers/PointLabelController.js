@@ -80,6 +80,7 @@ export class PointLabelController {
     } else {
       this.viewer.painting = false;
       if (this.viewer.colourMode === 'labels') this.viewer.setColourMode(this.before ?? 'height');
+      this.status('Point labels: the brush is off (L paints again; drag orbits the view).');
     }
     this.button.setAttribute('aria-pressed', String(this.active));
     this.element.classList.toggle('painting', this.active);
