@@ -122,6 +122,30 @@ export class Viewer extends EventTarget {
 
   setShowGround(show) { this.showGround = show; this.recolour(); }
 
+  // The points `indices` only, from labelColours (a brush stroke changes a few hundred points of 120k):
+  // those colours, and only the part of the buffer they lie in, go to the GPU.
+  recolourPoints(indices) {
+    if (!this.cloud || this.colourMode !== 'labels' || !this.labelColours) { this.recolour(); return; }
+    const attribute = this.cloud.geometry.attributes.color;
+    const colours = attribute.array;
+    const g = this.ground;
+    let lo = Infinity;
+    let hi = -1;
+    for (const k of indices) {
+      const i = 3 * k;
+      const f = g && g[k] ? 0.3 : 1;
+      colours[i] = this.labelColours[i] * f; colours[i + 1] = this.labelColours[i + 1] * f;
+      colours[i + 2] = this.labelColours[i + 2] * f;
+      if (k < lo) lo = k;
+      if (k > hi) hi = k;
+    }
+    if (hi < 0) return;
+    attribute.clearUpdateRanges();
+    attribute.addUpdateRange(3 * lo, 3 * (hi - lo + 1));
+    attribute.needsUpdate = true;
+    this.requestRender();
+  }
+
   recolour() {
     if (!this.cloud) return;
     const colours = this.cloud.geometry.attributes.color.array;

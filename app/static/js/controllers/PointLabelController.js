@@ -51,7 +51,7 @@ export class PointLabelController {
     viewer.addEventListener('paintend', () => this.end());
     editor.addEventListener('frameLoaded', () => { this.firstPass = null; if (this.active) this.refresh(); });
     editor.addEventListener('boxesChanged', () => { if (this.active) this.refreshSoon(); });
-    editor.addEventListener('pointLabelsChanged', () => { if (this.firstPass) this.recolour(); });
+    editor.addEventListener('pointLabelsChanged', (e) => { if (this.firstPass) this.recolourSome(e.detail.indices); });
   }
 
   get active() { return this.viewer.painting; }
@@ -128,7 +128,29 @@ export class PointLabelController {
     this.viewer.labelColours = colours;
     if (this.viewer.colourMode === 'labels') this.viewer.recolour();
     const painted = this.editor.painted?.size ?? 0;
-    this.summary.textContent = `${painted.toLocaleString('en')} painted · ${(counts.get(0) ?? 0).toLocaleString('en')} unlabelled`;
+    this.unlabelled = counts.get(0) ?? 0;
+    this.summary.textContent = `${painted.toLocaleString('en')} painted · ${this.unlabelled.toLocaleString('en')} unlabelled`;
+  }
+
+  // The points a stroke changed only (the whole cloud when the colours are not made yet).
+  recolourSome(indices) {
+    const colours = this.viewer.labelColours;
+    if (!indices || !colours || colours.length !== 3 * this.viewer.count) { this.recolour(); return; }
+    const byInstance = this.colourBy.value === 'instance';
+    const dim = this.dim.checked;
+    for (const k of indices) {
+      const id = this.label(k);
+      let c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
+      if (byInstance) {
+        const instance = this.editor.painted?.get(k)?.[1] ?? this.firstPass.instance[k];
+        c = instance === 0 ? [0.35, 0.35, 0.35] : hue(instance);
+      }
+      const f = dim && id !== 0 ? 0.15 : 1;
+      colours[3 * k] = c[0] * f; colours[3 * k + 1] = c[1] * f; colours[3 * k + 2] = c[2] * f;
+    }
+    this.viewer.recolourPoints(indices);
+    this.summary.textContent = `${(this.editor.painted?.size ?? 0).toLocaleString('en')} painted`
+      + (this.unlabelled === undefined ? '' : ` · ${this.unlabelled.toLocaleString('en')} unlabelled before this stroke`);
   }
 
   value(instance = 0) {
@@ -198,6 +220,7 @@ export class PointLabelController {
     if (stroke?.lasso) this.closeLasso(stroke.lasso);
     this.stroke = null;
     if (stroke && stroke.changes.size) this.editor.execute(new PaintCommand(this.editor, stroke.changes));
+    this.recolour(); // the counts again, once a stroke
   }
 
   // Alt+click: the cluster one-click finds under the pointer, every point of it, as one instance of a thing.
