@@ -50,8 +50,27 @@ CLASS_LABELS = {"Car": 10, "Van": 10, "Truck": 18, "Tram": 20, "Pedestrian": 30,
 MAX_ID = 0xFFFF
 
 
+@dataclass(frozen=True, eq=False)
+class LabelSet:
+    """A point label set: ``labels`` id -> (name, RGB colour), the ids the page ``paint``s with, each box
+    class's id (``classes``; 0: none) and the ground's (``ground``).  :data:`SEMANTIC_KITTI` by default;
+    the class configuration may give another (:class:`latte.labels.config.LabelConfig`)."""
+
+    labels: dict[int, tuple[str, tuple[int, int, int]]]
+    paint: tuple[int, ...]
+    classes: dict[str, int]
+    ground: int
+
+    def to_json(self) -> dict:
+        return {"labels": [{"id": k, "name": n, "colour": list(c)} for k, (n, c) in sorted(self.labels.items())],
+                "paint": list(self.paint), "classes": dict(self.classes), "ground": self.ground}
+
+
 class PointLabelError(ValueError):
     """Point labels that cannot be used; the message says why (counts, ids)."""
+
+
+SEMANTIC_KITTI = LabelSet(LABEL_SET, PAINT_LABELS, CLASS_LABELS, ROAD)
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +81,7 @@ class PaintedLabels:
     indices: np.ndarray
     semantic: np.ndarray
     instance: np.ndarray
+    known: frozenset | None = None  # the label set's ids the semantic ids must be among (None: not checked)
 
     def __post_init__(self):
         idx = np.asarray(self.indices, dtype=np.int64).ravel()
@@ -75,7 +95,7 @@ class PaintedLabels:
         for name, values in (("semantic", sem), ("instance", ins)):
             if len(values) and (values.min() < 0 or values.max() > MAX_ID):
                 raise PointLabelError(f"painted labels: {name} ids must be 0..{MAX_ID}")
-        unknown = sorted(set(np.unique(sem).tolist()) - set(LABEL_SET))
+        unknown = sorted(set(np.unique(sem).tolist()) - set(self.known)) if self.known is not None else []
         if unknown:
             raise PointLabelError(f"painted labels: semantic ids {unknown[:5]} are not in the label set")
         for name, values in (("indices", idx), ("semantic", sem.astype(np.uint16)),
@@ -103,8 +123,9 @@ class PaintedLabels:
                 "instance": _b64(self.instance.astype("<u2"))}
 
     @classmethod
-    def from_wire(cls, data) -> PaintedLabels:
-        """``{indices: base64 int32, semantic: base64 uint16, instance: base64 uint16}`` (little-endian)."""
+    def from_wire(cls, data, labels: LabelSet | None = None) -> PaintedLabels:
+        """``{indices: base64 int32, semantic: base64 uint16, instance: base64 uint16}`` (little-endian), the
+        semantic ids among ``labels``' (SemanticKITTI's by default)."""
         if not isinstance(data, dict) or set(data) != {"indices", "semantic", "instance"}:
             raise PointLabelError("painted must be {indices, semantic, instance}, each base64 of little-endian "
                                   "int32 / uint16 / uint16")
@@ -113,7 +134,7 @@ class PaintedLabels:
                       for k, t in (("indices", "<i4"), ("semantic", "<u2"), ("instance", "<u2"))]
         except (TypeError, ValueError) as exc:
             raise PointLabelError(f"painted labels: not base64 of whole little-endian numbers ({exc})") from None
-        return cls(*arrays)
+        return cls(*arrays, known=frozenset((labels or SEMANTIC_KITTI).labels))
 
 
 def _b64(values: np.ndarray) -> str:
@@ -149,19 +170,21 @@ class MaskLabels:
     classes: tuple[str | None, ...]
 
 
-def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels | None = None
-               ) -> tuple[np.ndarray, np.ndarray]:
+def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels | None = None,
+               labels: LabelSet | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The labels the frame gets for free: (semantic, instance), each (N,) uint16.  Ground points are
     road; a point of a camera mask takes the mask's class and an instance of its own; a point inside a
     labelled box takes the box's class and instance over that (the smaller box where two hold it: a
-    rider's box inside a bus's); the rest are unlabeled."""
+    rider's box inside a bus's); the rest are unlabeled.  ``labels``: the set whose ids these are
+    (SemanticKITTI's by default)."""
+    labels = labels or SEMANTIC_KITTI
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
-    semantic = np.where(np.asarray(ground, dtype=bool), ROAD, UNLABELED).astype(np.uint16)
+    semantic = np.where(np.asarray(ground, dtype=bool), labels.ground, UNLABELED).astype(np.uint16)
     instance = np.zeros(len(xyz), np.uint16)
     if masks is not None:
         taken = max(box_instances(boxes), default=0)
         for k, cls in enumerate(masks.classes):
-            label = CLASS_LABELS.get(cls or "", UNLABELED)
+            label = labels.classes.get(cls or "", UNLABELED)
             if label == UNLABELED:
                 continue
             held = masks.ids == k
@@ -173,7 +196,7 @@ def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels 
     xs = xyz[by_x, 0]
     for k in order:
         box = boxes[k]
-        label = CLASS_LABELS.get(box.label or "", UNLABELED)
+        label = labels.classes.get(box.label or "", UNLABELED)
         if label == UNLABELED:
             continue
         reach = float(np.hypot(box.box.size[0], box.box.size[1])) / 2
@@ -186,9 +209,9 @@ def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels 
 
 
 def labels_of(points: np.ndarray, ground: np.ndarray, boxes, painted: PaintedLabels | None,
-              masks: MaskLabels | None = None) -> tuple[np.ndarray, np.ndarray]:
+              masks: MaskLabels | None = None, labels: LabelSet | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The frame's labels: the first pass, with the painted points over it."""
-    semantic, instance = first_pass(points, ground, boxes, masks)
+    semantic, instance = first_pass(points, ground, boxes, masks, labels)
     if painted is not None and len(painted):
         painted.check_points(len(semantic))
         semantic[painted.indices] = painted.semantic

@@ -28,7 +28,8 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from latte.ground import GroundConfig
-from latte.labels.attributes import MAX_FLAG_CHARS, MAX_FLAGS, LabelConfig
+from latte.labels.attributes import MAX_FLAG_CHARS, MAX_FLAGS
+from latte.labels.config import LabelConfig
 from latte.oneclick import OneClickConfig
 from latte.proposals import ProposalConfig
 from latte.sensor import frame_period
@@ -45,7 +46,9 @@ PUBLIC: dict[str, dict[str, tuple[str, str]]] = {
     "proposals": {k: ("proposals", k) for k in ("max_range", "min_score", "max_height")},
     "tracking": {k: ("tracking", k) for k in ("history_frames", "revive_frames", "max_refit_shift",
                                                "associate_distance", "new_object_points", "max_speed")},
-    "classes": {"size_priors": ("oneclick", "size_priors"), "attributes": ("labels", "attributes")},
+    "classes": {"size_priors": ("oneclick", "size_priors"), "attributes": ("labels", "attributes"),
+                "point_labels": ("labels", "point_labels"), "class_labels": ("labels", "class_labels"),
+                "ground_label": ("labels", "ground_label")},
 }
 CHOICES = {"traffic_side": ("right", "left")}
 
@@ -99,6 +102,10 @@ class Settings:
                 except ValueError as exc:  # a config's own check (GroundConfig's ring edges)
                     raise SettingsError(f"{source}: {group}.{key}: {exc}") from None
                 changed[f"{group}.{key}"] = source
+        try:
+            configs["labels"].check()
+        except ValueError as exc:
+            raise SettingsError(f"{source}: [classes]: {exc}") from None
         # Tracking's re-fit is a one-click fit: it sees the one-click settings too
         tracking = replace(configs["tracking"], oneclick=configs["oneclick"])
         return Settings(configs["ground"], configs["oneclick"], configs["proposals"], tracking,
@@ -133,7 +140,9 @@ class Settings:
             out[group] = {}
             for key, (target, name) in keys.items():
                 value = getattr(configs[target], name)
-                if isinstance(value, dict):
+                if key == "point_labels":  # id = [name, red, green, blue], as a file gives it
+                    value = {str(k): [n, *c] for k, (n, c) in value.items()}
+                elif isinstance(value, dict):
                     value = {k: list(v) if isinstance(v, tuple) else v for k, v in value.items()}
                 out[group][key] = list(value) if isinstance(value, tuple) else value
         return out
@@ -167,6 +176,12 @@ def _checked(value, current, what: str, source: str):
         if not isinstance(value, list):
             raise SettingsError(f"{source}: {what} must be a list of numbers, got {value!r:.40}")
         return tuple(float(_number(v, what, source)) for v in value)
+    if what == "classes.point_labels":
+        return _label_set_table(value, what, source)
+    if what == "classes.class_labels":
+        if not isinstance(value, dict):
+            raise SettingsError(f"{source}: {what} must be a table (class = label id), got {value!r:.40}")
+        return {**current, **{cls: int(_number(v, f"{what}.{cls}", source, whole=True)) for cls, v in value.items()}}
     if isinstance(current, dict):
         if not isinstance(value, dict):
             raise SettingsError(f"{source}: {what} must be a table (class = value), got {value!r:.40}")
@@ -186,6 +201,22 @@ def _checked(value, current, what: str, source: str):
                 merged[cls] = float(_number(v, f"{what}.{cls}", source))
         return merged
     raise SettingsError(f"{source}: {what} cannot be set from a file")  # pragma: no cover - PUBLIC names none
+
+
+def _label_set_table(value, what: str, source: str) -> dict:
+    """A point label set, ``id = [name, red, green, blue]`` each: it replaces the default set whole."""
+    if not isinstance(value, dict) or not value:
+        raise SettingsError(f"{source}: {what} must be a table of id = [name, red, green, blue], got {value!r:.40}")
+    out = {}
+    for key, entry in value.items():
+        if not str(key).isdigit() or int(key) > 0xFFFF:
+            raise SettingsError(f"{source}: {what}: {key!r:.20} is not a label id (0-65535)")
+        ok = (isinstance(entry, list) and len(entry) == 4 and isinstance(entry[0], str) and 0 < len(entry[0]) <= 40
+              and all(isinstance(c, int) and not isinstance(c, bool) and 0 <= c <= 255 for c in entry[1:]))
+        if not ok:
+            raise SettingsError(f"{source}: {what}.{key} must be [name, red, green, blue] (0-255), got {entry!r:.60}")
+        out[int(key)] = (entry[0], tuple(entry[1:]))
+    return out
 
 
 def _names_table(value: dict, merged: dict, what: str, source: str) -> dict:

@@ -62,7 +62,7 @@ def test_the_first_pass_labels_box_points_by_class_and_track_and_the_ground_as_r
 
 def test_painted_labels_are_checked():
     with pytest.raises(PointLabelError, match="not in the label set"):
-        PaintedLabels([1, 2], [10, 9], [0, 0])
+        PaintedLabels([1, 2], [10, 9], [0, 0], known=frozenset(LABEL_SET))
     with pytest.raises(PointLabelError, match="sorted, unique"):
         PaintedLabels([2, 1], [10, 10], [0, 0])
     with pytest.raises(PointLabelError, match="one of each"):
@@ -196,3 +196,34 @@ def test_a_semantickitti_export_writes_as_it_goes_and_resumes(synthetic_root, tm
     assert "1 frame(s) skipped" in capsys.readouterr().out
     assert labels[frames[0]].stat().st_mtime_ns == stamps[frames[0]]
     assert labels[frames[1]].stat().st_mtime_ns != stamps[frames[1]]
+
+
+def test_a_recording_s_own_label_set_labels_its_points(synthetic_root, tmp_path):
+    """The class configuration names the label set: a recording's latte.toml with three labels of its own."""
+    import shutil
+
+    from app import create_app
+
+    data = tmp_path / "d"
+    shutil.copytree(synthetic_root, data)
+    drive = data / "2000_01_01" / SYN_SEQ
+    (drive / "latte.toml").write_text(
+        '[classes]\npoint_labels = { 0 = ["unlabeled", 0, 0, 0], 1 = ["vehicle", 255, 0, 0], '
+        '2 = ["floor", 0, 0, 255] }\n'
+        'class_labels = { Car = 1, Van = 1, Truck = 1, Tram = 1, Pedestrian = 0, Person_sitting = 0, Cyclist = 0 }\n'
+        'ground_label = 2\n')
+    client = create_app({"DATA_DIR": str(data), "ANNOTATIONS_DIR": str(tmp_path / "a"), "TESTING": True}).test_client()
+    base = f"/api/frames/{SYN_SEQ}/{FRAME}"
+    boxes = [b.to_json() for b in _boxes(_truth(synthetic_root))]
+    body = client.post(f"{base}/point_labels", json={"boxes": boxes}).get_json()
+    assert [entry["name"] for entry in body["label_set"]["labels"]] == ["unlabeled", "vehicle", "floor"]
+    semantic = np.frombuffer(base64.b64decode(body["first_pass"]["semantic"]), "<u2")
+    assert set(np.unique(semantic).tolist()) <= {0, 1, 2} and {1, 2} <= set(np.unique(semantic).tolist())
+    painted = {"indices": _b64([3], "<i4"), "semantic": _b64([10], "<u2"), "instance": _b64([0], "<u2")}
+    r = client.put(f"{base}/annotation", json={"revision": 0, "boxes": boxes, "painted": painted})
+    assert r.status_code == 400 and "not in the label set" in r.get_json()["detail"]  # SemanticKITTI's car is not
+    painted["semantic"] = _b64([2], "<u2")
+    assert client.put(f"{base}/annotation", json={"revision": 0, "boxes": boxes, "painted": painted}).status_code == 200
+    store = AnnotationStore(tmp_path / "a")
+    labels = export_sequence(Dataset.discover(data), store, SYN_SEQ, "semantickitti").files[f"labels/{FRAME}.label"]
+    assert np.array_equal(np.frombuffer(labels, "<u4") & 0xFFFF, np.where(np.arange(len(semantic)) == 3, 2, semantic))

@@ -48,7 +48,7 @@ def put_annotation(seq: str, frame: str):
     deleted = parse_boxes(data["deleted"]) if "deleted" in data else None
     painted = None
     if "painted" in data:
-        painted = PaintedLabels.from_wire(data["painted"])
+        painted = PaintedLabels.from_wire(data["painted"], state.settings_of(seq).labels.label_set)
         painted.check_points(len(state.frames.get(state.dataset.frame(seq, frame)).frame.points))
     if state.dataset.sequence(seq).is_sequence:
         boxes = _tracks_for_new_boxes(state.store, seq, frame, revision, boxes)

@@ -1,7 +1,8 @@
 """Point-wise labels: ``POST /api/frames/<seq>/<frame>/point_labels`` answers a frame's labels as the
-page shows them, the first pass from the boxes it has with the saved painted points; the painted
-points are saved with the boxes (``PUT .../annotation`` ``painted``).  ``GET /api/point_labels`` is the
-label set."""
+page shows them, the first pass from the boxes it has with the saved painted points, and the
+recording's label set; the painted points are saved with the boxes (``PUT .../annotation``
+``painted``).  ``GET /api/point_labels`` is the label set of the settings file (a recording's own
+``latte.toml`` may set another)."""
 
 from __future__ import annotations
 
@@ -12,21 +13,21 @@ from app.api.requests import json_object
 from app.state import get_state
 from latte.annotation import parse_boxes
 from latte.labels.classes import keyword_label
-from latte.point_labels import CLASS_LABELS, LABEL_SET, PAINT_LABELS, MaskLabels, first_pass
+from latte.point_labels import MaskLabels, first_pass
 
 bp = Blueprint("point_labels", __name__, url_prefix="/api")
 
 
 @bp.get("/point_labels")
 def label_set():
-    """``{labels: [{id, name, colour}], paint: [ids the page paints with], classes: {box class: id}}``."""
-    return jsonify({"labels": [{"id": k, "name": n, "colour": list(c)} for k, (n, c) in LABEL_SET.items()],
-                    "paint": list(PAINT_LABELS), "classes": CLASS_LABELS})
+    """``{labels: [{id, name, colour}], paint: [ids the page paints with], classes: {box class: id}, ground}``."""
+    return jsonify(get_state().defaults.labels.label_set.to_json())
 
 
 @bp.post("/frames/<seq>/<frame>/point_labels")
 def frame_labels(seq: str, frame: str):
-    """``{boxes?}`` -> ``{first_pass: {semantic, instance}, painted: {indices, semantic, instance}, revision}``:
+    """``{boxes?}`` -> ``{first_pass: {semantic, instance}, painted: {indices, semantic, instance}, revision,
+    label_set}``:
     the labels the points get from ``boxes`` (the page's; the saved ones without), the frame's masks file
     (the camera's masks on its points, where it has one) and the ground, base64
     of little-endian uint16 (N each), and the saved hand-painted points (those win over the first pass)."""
@@ -42,7 +43,9 @@ def frame_labels(seq: str, frame: str):
     masks = None
     if fusion is not None and fusion.source == "masks":  # the export reads the masks file too: one answer
         masks = MaskLabels(fusion.ids, tuple(keyword_label(i.class_name) for i in fusion.instances))
-    semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks)
+    labels = state.settings_of(seq).labels.label_set
+    semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks, labels)
     wire = {k: base64.b64encode(v.astype("<u2").tobytes()).decode() for k, v in (("semantic", semantic),
                                                                                ("instance", instance))}
-    return jsonify({"first_pass": wire, "painted": state.store.painted(saved).to_wire(), "revision": saved.revision})
+    return jsonify({"first_pass": wire, "painted": state.store.painted(saved).to_wire(), "revision": saved.revision,
+                    "label_set": labels.to_json()})

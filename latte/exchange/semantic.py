@@ -16,7 +16,6 @@ from pathlib import Path
 from latte.dataset import Sequence
 from latte.exchange.common import ExchangeError
 from latte.point_labels import (
-    LABEL_SET,
     MaskLabels,
     PaintedLabels,
     PointLabelError,
@@ -28,11 +27,15 @@ from latte.settings import Settings
 from latte.store import AnnotationStore
 
 
+def _settings(seq: Sequence) -> Settings:
+    return Settings().for_recording(seq.root)
+
+
 def _scan(seq: Sequence, ref):
     """The frame's points and ground as the server reads them (the recording's own settings)."""
     from latte.frame import read_frame
 
-    settings = Settings().for_recording(seq.root)
+    settings = _settings(seq)
     return read_frame(ref.velodyne, settings.ground, settings.oneclick)
 
 
@@ -61,6 +64,7 @@ def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool
                   skip=None) -> None:
     """Add each saved frame's ``labels/<frame>.label`` (and ``velodyne/<frame>.bin``) to ``files``, the
     label file last; a frame ``skip(frame, revision)`` answers True for is left out (written before)."""
+    labels = _settings(seq).labels.label_set
     for k, (ref, ann) in enumerate(saved):
         if skip is not None and skip(ref.frame_id, ann.revision):
             if progress is not None:
@@ -68,7 +72,7 @@ def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool
             continue
         frame = _scan(seq, ref)
         semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann),
-                                       masks_of(seq, ref, frame))
+                                       masks_of(seq, ref, frame), labels)
         if with_scans:
             files[f"velodyne/{ref.frame_id}.bin"] = frame.points[:, :4].astype("<f4").tobytes()
         files[f"labels/{ref.frame_id}.label"] = to_label_file(semantic, instance)
@@ -80,6 +84,7 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
     """Read ``folder/<frame>.label`` for each frame that has one into its painted labels; a frame with
     painted labels is kept unless ``force``; a file of the wrong length is refused with the counts."""
     folder = Path(folder)
+    labels = _settings(seq).labels.label_set
     if not folder.is_dir():
         raise ExchangeError(f"{folder} is no folder of SemanticKITTI .label files")
     for ref in seq.frames:
@@ -92,9 +97,9 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
         except PointLabelError as exc:
             result.notes.append(f"{ref.frame_id}: {exc}: skipped")
             continue
-        unknown = sorted(set(semantic.tolist()) - set(LABEL_SET))
+        unknown = sorted(set(semantic.tolist()) - set(labels.labels))
         if unknown:
-            result.notes.append(f"{ref.frame_id}: {path} has semantic ids {unknown[:5]} SemanticKITTI does not "
+            result.notes.append(f"{ref.frame_id}: {path} has semantic ids {unknown[:5]} the label set does not "
                                 "define: skipped")
             continue
         current = store.load(seq.id, ref.frame_id)
@@ -102,7 +107,7 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
             result.notes.append(f"{ref.frame_id}: has painted point labels already: skipped (--force replaces them)")
             continue
         base_semantic, base_instance = labels_of(frame.points, frame.ground, current.boxes, None,
-                                                 masks_of(seq, ref, frame))
+                                                 masks_of(seq, ref, frame), labels)
         differ = (semantic != base_semantic) | (instance != base_instance)
         idx = differ.nonzero()[0]
         painted = PaintedLabels(idx, semantic[idx], instance[idx])

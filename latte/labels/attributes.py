@@ -11,7 +11,6 @@ Where the annotator set none, the export computes them: truncation from the came
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 OCCLUSION_LEVELS = {0: "fully visible", 1: "partly occluded", 2: "largely occluded", 3: "unknown"}
 MAX_FLAGS, MAX_FLAG_CHARS = 16, 40
@@ -28,13 +27,6 @@ DEFAULT_FLAGS: dict[str, tuple[str, ...]] = {
     "Cyclist": ("motorcycle", "pushing the bicycle", "parked without rider"),
     "Misc": (),
 }
-
-
-@dataclass(frozen=True)
-class LabelConfig:
-    """``attributes``: each class's free flags, as the class configuration names them."""
-
-    attributes: dict[str, tuple[str, ...]] = field(default_factory=lambda: dict(DEFAULT_FLAGS))
 
 
 def check_attributes(attributes: dict) -> str | None:

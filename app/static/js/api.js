@@ -140,11 +140,8 @@ export class Api {
     return this.send('PUT', this.frameUrl(seq, frame, 'annotation'), body);
   }
 
-  // {labels: [{id, name, colour}], paint: [ids], classes: {box class: id}}: the point label set.
-  pointLabelSet() { return this.json('/api/point_labels'); }
-
-  // {firstPass: {semantic, instance} (Uint16Array N), painted: Map}: the labels `boxes` give the points,
-  // and the saved hand-painted ones.
+  // {firstPass: {semantic, instance} (Uint16Array N), painted: Map, labelSet}: the labels `boxes` give the
+  // points, the saved hand-painted ones, and the recording's label set ({labels, paint, classes, ground}).
   async pointLabels(seq, frame, boxes) {
     const answer = await this.send('POST', this.frameUrl(seq, frame, 'point_labels'), { boxes });
     const u16 = (b64) => new Uint16Array(bytesOf(b64).buffer);
@@ -153,7 +150,8 @@ export class Api {
     const instance = u16(answer.painted.instance);
     const painted = new Map();
     indices.forEach((index, k) => painted.set(index, [semantic[k], instance[k]]));
-    return { firstPass: { semantic: u16(answer.first_pass.semantic), instance: u16(answer.first_pass.instance) }, painted };
+    return { firstPass: { semantic: u16(answer.first_pass.semantic), instance: u16(answer.first_pass.instance) }, painted,
+      labelSet: answer.label_set };
   }
 
   // {frames, tracks: [{track_id, label, cells: one of 'vmp-.' a frame}], untracked, unverified: {frame: [box ids]}, counts}

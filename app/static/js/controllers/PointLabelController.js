@@ -56,18 +56,21 @@ export class PointLabelController {
 
   get active() { return this.viewer.painting; }
 
-  async labelSet() {
-    if (this.labels) return;
-    const set = await this.api.pointLabelSet();
+  // The recording's label set (SemanticKITTI's unless its settings name another): the colours and the menu.
+  useLabelSet(set) {
+    const key = JSON.stringify(set);
+    if (key === this.setKey) return;
+    this.setKey = key;
     this.labels = new Map(set.labels.map((l) => [l.id, { name: l.name, colour: l.colour.map((c) => c / 255) }]));
+    const picked = this.picker.value;
     this.picker.replaceChildren(...set.paint.filter((id) => id !== 0).map((id) => new Option(`${id} ${this.labels.get(id).name}`, String(id))),
       new Option('erase (back to the boxes\' labels)', ERASE));
+    if ([...this.picker.options].some((o) => o.value === picked)) this.picker.value = picked;
   }
 
   async toggle(on = !this.active) {
     if (on) {
       try {
-        await this.labelSet();
         await this.refresh();
       } catch (error) {
         this.status(`Point labels unavailable: ${error.message}`, 'error');
@@ -92,6 +95,7 @@ export class PointLabelController {
     const frame = editor.frame;
     const answer = await this.api.pointLabels(seq, frame, editor.boxes);
     if (editor.seq !== seq || editor.frame !== frame) return;
+    this.useLabelSet(answer.labelSet);
     this.firstPass = answer.firstPass;
     if (editor.painted === null) editor.painted = answer.painted; // the saved ones: nothing changed yet
     this.recolour();
