@@ -10,6 +10,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -32,13 +33,11 @@ class ServedFrame:
     fusion: FusionCache = field(default_factory=FusionCache)
     _proposals: dict = field(default_factory=dict, repr=False)  # id(fusion) -> (fusion, settings, proposals)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
-    _rays: list = field(default_factory=list, repr=False)
 
+    @cached_property
     def rays(self) -> RayImage:
         """The scan's returns by direction (:class:`latte.occlusion.RayImage`), made once."""
-        if not self._rays:
-            self._rays.append(RayImage(self.frame.points, self.frame.ground))
-        return self._rays[0]
+        return RayImage(self.frame.points, self.frame.ground)
 
     def proposals(self, fusion, config, compute: Callable[[], list]) -> list:
         """The frame's whole-frame proposals with ``fusion`` (None: the points alone) and ``config`` (the

@@ -205,12 +205,15 @@ def _raw_calib(folder: Path) -> tuple[Path, ...]:
     return paths if all(p.is_file() for p in paths) else ()
 
 
-def _with_cameras(stem: str, cameras: list[tuple[CameraRef, dict[str, Path]]], **fields) -> dict:
-    """A frame's fields with its cameras (those with an image of it), the first one's image and calibration."""
+def _with_cameras(stem: str, cameras: list[tuple[CameraRef, dict[str, Path]]], calib: tuple[Path, ...] | None = None,
+                  **fields) -> dict:
+    """A frame's fields with its cameras (those with an image of it) and the first one's image; ``calib``
+    the frame's calibration (None: its first camera's, where each camera has its own file)."""
     mine = tuple(CameraRef(cam.name, images[stem], cam.calib, cam.calib_format, cam.number)
                  for cam, images in cameras if stem in images)
     first = mine[0] if mine else None
-    calib = first.calib if first else (cameras[0][0].calib if cameras else ())
+    if calib is None:
+        calib = first.calib if first else (cameras[0][0].calib if cameras else ())
     return dict(fields, image=first.image if first else None, calib=calib, cameras=mine,
                 camera_number=first.number if first else 2)
 
@@ -223,10 +226,8 @@ def _object_sequence(folder: Path) -> list[dict]:
     for stem, path in _stems(folder / "velodyne", (".bin",)).items():
         calib = (calibs[stem],) if stem in calibs else ()
         cameras = [(CameraRef(f"image_{n}", None, calib, "object", n), images[n]) for n in (2, 3) if images[n]]
-        frame = _with_cameras(stem, cameras, frame_id=stem, velodyne=path, calib_format="object",
-                              label=labels.get(stem))
-        frame["calib"] = calib  # the calibration is the frame's, with or without an image
-        frames.append(frame)
+        frames.append(_with_cameras(stem, cameras, calib, frame_id=stem, velodyne=path, calib_format="object",
+                                    label=labels.get(stem)))
     return frames
 
 
@@ -235,8 +236,7 @@ def _raw_sequence(folder: Path) -> list[dict]:
     calib = _raw_calib(folder.parent)
     cameras = [(CameraRef(f"image_0{n}", None, calib, "raw", n), images) for n in (2, 3)
                if (images := _stems(folder / f"image_0{n}" / "data", IMAGE_SUFFIXES))]
-    return [_with_cameras(stem, cameras, frame_id=stem, velodyne=path, calib_format="raw", oxts=oxts.get(stem))
-            | {"calib": calib}
+    return [_with_cameras(stem, cameras, calib, frame_id=stem, velodyne=path, calib_format="raw", oxts=oxts.get(stem))
             for stem, path in _stems(folder / "velodyne_points" / "data", (".bin",)).items()]
 
 
@@ -244,7 +244,7 @@ def _latte_sequence(folder: Path) -> list[dict]:
     calib = _raw_calib(folder / "calib") or _raw_calib(folder.parent / "calib") or _raw_calib(folder)
     images = _stems(folder / "image", IMAGE_SUFFIXES)
     cameras = [(CameraRef("image", None, calib, "raw", 2), images)] if images else []
-    return [_with_cameras(stem, cameras, frame_id=stem, velodyne=path, calib_format="raw") | {"calib": calib}
+    return [_with_cameras(stem, cameras, calib, frame_id=stem, velodyne=path, calib_format="raw")
             for stem, path in _stems(folder / "bin_data", (".bin",)).items()]
 
 

@@ -119,8 +119,8 @@ class PaintedLabels:
         return all(np.array_equal(getattr(self, k), getattr(other, k)) for k in ("indices", "semantic", "instance"))
 
     def to_wire(self) -> dict:
-        return {"indices": _b64(self.indices.astype("<i4")), "semantic": _b64(self.semantic.astype("<u2")),
-                "instance": _b64(self.instance.astype("<u2"))}
+        return {"indices": base64_of(self.indices.astype("<i4")), "semantic": base64_of(self.semantic.astype("<u2")),
+                "instance": base64_of(self.instance.astype("<u2"))}
 
     @classmethod
     def from_wire(cls, data, labels: LabelSet | None = None) -> PaintedLabels:
@@ -137,7 +137,8 @@ class PaintedLabels:
         return cls(*arrays, known=frozenset((labels or SEMANTIC_KITTI).labels))
 
 
-def _b64(values: np.ndarray) -> str:
+def base64_of(values: np.ndarray) -> str:
+    """An array's bytes as base64 (the caller picks the little-endian dtype)."""
     return base64.b64encode(np.ascontiguousarray(values).tobytes()).decode()
 
 
@@ -168,6 +169,14 @@ class MaskLabels:
 
     ids: np.ndarray
     classes: tuple[str | None, ...]
+
+    @classmethod
+    def of(cls, fusion) -> MaskLabels:
+        """A camera fusion's masks on the points (:class:`latte.fusion.frame_fusion.FrameFusion`: its ``ids``,
+        its instances' detector words through the keyword table)."""
+        from latte.labels.classes import keyword_label
+
+        return cls(fusion.ids, tuple(keyword_label(i.class_name) for i in fusion.instances))
 
 
 def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels | None = None,

@@ -165,7 +165,7 @@ def visibility(seq: str, frame: str):
     box = BoxAnnotation.from_json(require(json_object(), "box")).box
     ref = state.dataset.frame(seq, frame)
     served = state.frames.get(ref)
-    seen = served.rays().occlusion(box)
+    seen = served.rays.occlusion(box)
     truncated = None
     try:
         calib = load_calibration(ref)

@@ -12,8 +12,7 @@ from app.api.fusion import frame_fusion_or_none
 from app.api.requests import json_object
 from app.state import get_state
 from latte.annotation import parse_boxes
-from latte.labels.classes import keyword_label
-from latte.point_labels import MaskLabels, first_pass
+from latte.point_labels import MaskLabels, base64_of, first_pass
 
 bp = Blueprint("point_labels", __name__, url_prefix="/api")
 
@@ -31,8 +30,6 @@ def frame_labels(seq: str, frame: str):
     the labels the points get from ``boxes`` (the page's; the saved ones without), the frame's masks file
     (the camera's masks on its points, where it has one) and the ground, base64
     of little-endian uint16 (N each), and the saved hand-painted points (those win over the first pass)."""
-    import base64
-
     state = get_state()
     ref = state.dataset.frame(seq, frame)
     data = json_object()
@@ -42,10 +39,9 @@ def frame_labels(seq: str, frame: str):
     fusion = frame_fusion_or_none(seq, frame, run_model=False)  # the masks file's, or masks already computed
     masks = None
     if fusion is not None and fusion.source == "masks":  # the export reads the masks file too: one answer
-        masks = MaskLabels(fusion.ids, tuple(keyword_label(i.class_name) for i in fusion.instances))
+        masks = MaskLabels.of(fusion)
     labels = state.settings_of(seq).labels.label_set
     semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks, labels)
-    wire = {k: base64.b64encode(v.astype("<u2").tobytes()).decode() for k, v in (("semantic", semantic),
-                                                                               ("instance", instance))}
+    wire = {"semantic": base64_of(semantic.astype("<u2")), "instance": base64_of(instance.astype("<u2"))}
     return jsonify({"first_pass": wire, "painted": state.store.painted(saved).to_wire(), "revision": saved.revision,
                     "label_set": labels.to_json()})

@@ -33,6 +33,14 @@ def image_size(ref: FrameRef, calib: Calibration) -> tuple[int, int]:
     return calib.image_size or KITTI_IMAGE_SIZE
 
 
+def read_scan(ref: FrameRef, settings):
+    """A frame's scan as the server reads it (``settings``: the recording's, :meth:`Settings.for_recording`):
+    its points and ground; raises ``DatasetError``."""
+    from latte.frame import read_frame
+
+    return read_frame(ref.velodyne, settings.ground, settings.oneclick)
+
+
 def frame_number(seq: Sequence, ref: FrameRef) -> int:
     """KITTI tracking numbers frames by their file names where those are numbers."""
     return int(ref.frame_id) if all(f.frame_id.isdigit() for f in seq.frames) else ref.index

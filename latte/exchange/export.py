@@ -7,7 +7,7 @@ import json
 from dataclasses import dataclass, field, replace
 
 from latte.dataset import Dataset, Sequence, load_calibration
-from latte.exchange.common import check_format, frame_number, image_size
+from latte.exchange.common import check_format, frame_number, image_size, read_scan
 from latte.exchange.kitti_object import NotWritten, human_fields, to_kitti_object
 from latte.labels.formats import JSON_FORMAT
 from latte.labels.kitti import (
@@ -17,6 +17,7 @@ from latte.labels.kitti import (
 )
 from latte.labels.tracking import TrackedObject, format_tracking_line, truncation_level
 from latte.provenance import checked
+from latte.settings import Settings
 from latte.store import AnnotationStore
 
 
@@ -48,18 +49,18 @@ def _saved_frames(store: AnnotationStore, seq: Sequence):
             yield ref, ann
 
 
-def _occlusion_of(ref):
-    """A frame's occlusion levels from its scan's rays, box by box; the scan read once, when first asked."""
+def _occlusion_of(ref, settings):
+    """A frame's occlusion levels from its scan's rays, box by box; the scan read once, when first asked,
+    as the server reads it (the recording's ``settings``: the page's auto level is the same)."""
     rays = []
 
     def occlusion(box) -> int:
         if not rays:
             from latte.dataset import DatasetError
-            from latte.frame import read_frame
             from latte.occlusion import RayImage
 
             try:
-                frame = read_frame(ref.velodyne)
+                frame = read_scan(ref, settings)
                 rays.append(RayImage(frame.points, frame.ground))
             except DatasetError:
                 rays.append(None)  # an unreadable scan: KITTI's "unknown" (3) for its boxes
@@ -111,10 +112,11 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
     tracks = [b.track_id for _, ann in saved for b in ann.boxes if b.track_id is not None]
     next_track = max(tracks, default=-1) + 1
     tracking_lines: list[str] = []
+    settings = Settings().for_recording(seq.root)
     for ref, ann in saved:
         calib = load_calibration(ref)
         size = image_size(ref, calib)
-        occlusion = _occlusion_of(ref)
+        occlusion = _occlusion_of(ref, settings)
         objects: list[tuple[int, KittiObject]] = []  # (track id, object with truncation as tracking writes it)
         for box in ann.boxes:
             try:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from latte.dataset import Sequence
-from latte.exchange.common import ExchangeError
+from latte.exchange.common import ExchangeError, read_scan
 from latte.point_labels import (
     MaskLabels,
     PaintedLabels,
@@ -27,25 +27,12 @@ from latte.settings import Settings
 from latte.store import AnnotationStore
 
 
-def _settings(seq: Sequence) -> Settings:
-    return Settings().for_recording(seq.root)
-
-
-def _scan(seq: Sequence, ref):
-    """The frame's points and ground as the server reads them (the recording's own settings)."""
-    from latte.frame import read_frame
-
-    settings = _settings(seq)
-    return read_frame(ref.velodyne, settings.ground, settings.oneclick)
-
-
 def masks_of(seq: Sequence, ref, frame) -> MaskLabels | None:
     """The frame's camera masks on its points, from its masks file (``instances/<frame>.json``); None
     without one, or without an image or calibration to put it on the points."""
     from latte.calibration import CalibrationError
     from latte.dataset import load_calibration, load_image
     from latte.fusion.frame_fusion import FrameFusion
-    from latte.labels.classes import keyword_label
     from latte.segmentation.sources import SegmentationUnavailable, segment_frame
 
     if ref.image is None:
@@ -56,21 +43,21 @@ def masks_of(seq: Sequence, ref, frame) -> MaskLabels | None:
         found = segment_frame(seq.root, ref.frame_id, image, "masks")
     except (OSError, CalibrationError, SegmentationUnavailable):
         return None
-    fusion = FrameFusion.compute(frame.points, frame.ground, image, calib, found.instances, found.source)
-    return MaskLabels(fusion.ids, tuple(keyword_label(i.class_name) for i in found.instances))
+    return MaskLabels.of(FrameFusion.compute(frame.points, frame.ground, image, calib, found.instances, found.source))
 
 
 def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool, files, progress=None,
                   skip=None) -> None:
     """Add each saved frame's ``labels/<frame>.label`` (and ``velodyne/<frame>.bin``) to ``files``, the
     label file last; a frame ``skip(frame, revision)`` answers True for is left out (written before)."""
-    labels = _settings(seq).labels.label_set
+    settings = Settings().for_recording(seq.root)
+    labels = settings.labels.label_set
     for k, (ref, ann) in enumerate(saved):
         if skip is not None and skip(ref.frame_id, ann.revision):
             if progress is not None:
                 progress(k + 1, len(saved))
             continue
-        frame = _scan(seq, ref)
+        frame = read_scan(ref, settings)
         semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann),
                                        masks_of(seq, ref, frame), labels)
         if with_scans:
@@ -84,14 +71,15 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
     """Read ``folder/<frame>.label`` for each frame that has one into its painted labels; a frame with
     painted labels is kept unless ``force``; a file of the wrong length is refused with the counts."""
     folder = Path(folder)
-    labels = _settings(seq).labels.label_set
+    settings = Settings().for_recording(seq.root)
+    labels = settings.labels.label_set
     if not folder.is_dir():
         raise ExchangeError(f"{folder} is no folder of SemanticKITTI .label files")
     for ref in seq.frames:
         path = folder / f"{ref.frame_id}.label"
         if not path.is_file():
             continue
-        frame = _scan(seq, ref)
+        frame = read_scan(ref, settings)
         try:
             semantic, instance = from_label_file(path.read_bytes(), len(frame.points), str(path))
         except PointLabelError as exc:

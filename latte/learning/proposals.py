@@ -265,5 +265,3 @@ def trust(x: np.ndarray, y: np.ndarray) -> float:
     """The weight a model of the verdicts ``y`` earns: the share of the rules' mistakes on them it mends,
     cross-validated (the model's probability read at 0.5, the rules' score at the sure score)."""
     return mended(cross_validated(x, y), rules_accuracy(x, y))
-
-

@@ -6,8 +6,6 @@ import { ApiError } from './api.js';
 import { boxAt, drawBoxes } from './ProjectedBoxes.js';
 import { SetBoxCommand } from './commands/SetBoxCommand.js';
 
-export { project } from './ProjectedBoxes.js';
-
 const SOURCE_NAMES = { masks: 'the masks file', maskrcnn: 'Mask R-CNN', classifier: 'the crop classifier' };
 
 export class CameraPanel {

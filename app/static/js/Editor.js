@@ -86,10 +86,7 @@ export class Editor extends EventTarget {
       if (value === null) this.painted.delete(index); else this.painted.set(index, value);
     }
     this.paintedChanged = true;
-    const was = this.dirty;
-    this.dirty = true;
-    this.emit('pointLabelsChanged', { indices: [...changes.keys()] });
-    if (!was) this.emit('dirtyChanged');
+    this.markDirty('pointLabelsChanged', { indices: [...changes.keys()] });
   }
 
   replaceAll(boxes) {
@@ -98,11 +95,12 @@ export class Editor extends EventTarget {
     this.markDirty();
   }
 
-  // One 'boxesChanged' a mutation; 'dirtyChanged' only when the frame turns dirty.
-  markDirty() {
+  // One `changed` event a mutation ('boxesChanged', or 'pointLabelsChanged' for painted points);
+  // 'dirtyChanged' only when the frame turns dirty.
+  markDirty(changed = 'boxesChanged', detail = {}) {
     const was = this.dirty;
     this.dirty = true;
-    this.emit('boxesChanged');
+    this.emit(changed, detail);
     if (!was) this.emit('dirtyChanged');
   }
 

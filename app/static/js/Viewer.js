@@ -15,6 +15,12 @@ function heightColour(t, out, i) {
   out[i + 2] = Math.min(1, Math.max(0, 1.5 - Math.abs(4 * u - 1)));
 }
 
+// A distinct colour per instance id (golden-angle hues), [r, g, b] 0-1: fusion instances, point-label instances.
+export function instanceColour(id) {
+  const c = new THREE.Color().setHSL(((id * 137.508) % 360) / 360, 0.85, 0.55);
+  return [c.r, c.g, c.b];
+}
+
 export class Viewer extends EventTarget {
   constructor(container) {
     super();
@@ -165,10 +171,7 @@ export class Viewer extends EventTarget {
         if (id < 0) {
           colours[i] = colours[i + 1] = colours[i + 2] = 0.35;
         } else {
-          // A distinct hue per instance (golden-angle steps).
-          const hue = (id * 137.508) % 360;
-          const c = new THREE.Color().setHSL(hue / 360, 0.85, 0.55);
-          colours[i] = c.r; colours[i + 1] = c.g; colours[i + 2] = c.b;
+          [colours[i], colours[i + 1], colours[i + 2]] = instanceColour(id);
         }
       } else {
         heightColour((p[4 * k + 2] + 2.5) / 4, colours, i);

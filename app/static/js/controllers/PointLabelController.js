@@ -7,18 +7,11 @@
 
 import { ApiError } from '../api.js';
 import { PaintCommand } from '../commands/PaintCommand.js';
+import { instanceColour } from '../Viewer.js';
 
 const DEPTH_SLACK = 0.6; // m behind the nearest point under the brush that is still its surface
 const ERASE = 'erase';
 const THINGS_BELOW = 40; // SemanticKITTI's ids under 40 are things (cars, people...): a filled cluster is one instance
-
-// A distinct colour per instance (golden-angle hues), RGB 0-1.
-function hue(id) {
-  const h = ((id * 137.508) % 360) / 60;
-  const x = 1 - Math.abs((h % 2) - 1);
-  const [r, g, b] = [[1, x, 0], [x, 1, 0], [0, 1, x], [0, x, 1], [x, 0, 1], [1, 0, x]][Math.floor(h) % 6];
-  return [0.25 + 0.7 * r, 0.25 + 0.7 * g, 0.25 + 0.7 * b];
-}
 
 // Whether (x, y) lies inside the polygon [[x, y], ...] (even-odd rule).
 function inside(polygon, x, y) {
@@ -116,17 +109,9 @@ export class PointLabelController {
     if (!this.firstPass || this.firstPass.semantic.length !== n) return;
     const colours = this.viewer.labelColours?.length === 3 * n ? this.viewer.labelColours : new Float32Array(3 * n);
     const counts = new Map();
-    const byInstance = this.colourBy.value === 'instance';
-    const dim = this.dim.checked;
+    const look = this.look();
     for (let k = 0; k < n; k += 1) {
-      const id = this.label(k);
-      let c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
-      if (byInstance) {
-        const instance = this.editor.painted?.get(k)?.[1] ?? this.firstPass.instance[k];
-        c = instance === 0 ? [0.35, 0.35, 0.35] : hue(instance);
-      }
-      const f = dim && id !== 0 ? 0.15 : 1; // dimmed: the points still unlabelled stand out
-      colours[3 * k] = c[0] * f; colours[3 * k + 1] = c[1] * f; colours[3 * k + 2] = c[2] * f;
+      const id = this.paint(k, colours, look);
       counts.set(id, (counts.get(id) ?? 0) + 1);
     }
     this.viewer.labelColours = colours;
@@ -136,22 +121,28 @@ export class PointLabelController {
     this.summary.textContent = `${painted.toLocaleString('en')} painted · ${this.unlabelled.toLocaleString('en')} unlabelled`;
   }
 
+  // How the points are coloured now: by instance or class, the labelled ones dimmed or not.
+  look() { return { byInstance: this.colourBy.value === 'instance', dim: this.dim.checked }; }
+
+  // Point k's colour into colours (N x 3) as `look` says; returns its label.
+  paint(k, colours, { byInstance, dim }) {
+    const id = this.label(k);
+    let c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
+    if (byInstance) {
+      const instance = this.editor.painted?.get(k)?.[1] ?? this.firstPass.instance[k];
+      c = instance === 0 ? [0.35, 0.35, 0.35] : instanceColour(instance);
+    }
+    const f = dim && id !== 0 ? 0.15 : 1; // dimmed: the points still unlabelled stand out
+    colours[3 * k] = c[0] * f; colours[3 * k + 1] = c[1] * f; colours[3 * k + 2] = c[2] * f;
+    return id;
+  }
+
   // The points a stroke changed only (the whole cloud when the colours are not made yet).
   recolourSome(indices) {
     const colours = this.viewer.labelColours;
     if (!indices || !colours || colours.length !== 3 * this.viewer.count) { this.recolour(); return; }
-    const byInstance = this.colourBy.value === 'instance';
-    const dim = this.dim.checked;
-    for (const k of indices) {
-      const id = this.label(k);
-      let c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
-      if (byInstance) {
-        const instance = this.editor.painted?.get(k)?.[1] ?? this.firstPass.instance[k];
-        c = instance === 0 ? [0.35, 0.35, 0.35] : hue(instance);
-      }
-      const f = dim && id !== 0 ? 0.15 : 1;
-      colours[3 * k] = c[0] * f; colours[3 * k + 1] = c[1] * f; colours[3 * k + 2] = c[2] * f;
-    }
+    const look = this.look();
+    for (const k of indices) this.paint(k, colours, look);
     this.viewer.recolourPoints(indices);
     this.summary.textContent = `${(this.editor.painted?.size ?? 0).toLocaleString('en')} painted`
       + (this.unlabelled === undefined ? '' : ` · ${this.unlabelled.toLocaleString('en')} unlabelled before this stroke`);
