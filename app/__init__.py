@@ -17,6 +17,7 @@ from latte.segmentation.weights import CLASSIFIER_WEIGHTS, MASKRCNN_WEIGHTS, res
 from latte.settings import load_settings
 from latte.store import AnnotationStore
 from latte.tracking.poses import PoseJobs
+from latte.world_labels import WorldLabelStore
 
 
 # torch and torchvision are imported when a model is first loaded, not when the app starts; the weights
@@ -86,8 +87,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     if not app.config.get("DATA_DIR"):
         raise ValueError("DATA_DIR is required: the folder holding the recordings")
 
-    from app import access, errors, frames, jobs, state
-    from app.api import annotations, classes, frame_data, fusion, page, point_labels, sequences, tracks
+    from app import access, errors, frames, jobs, state, worlds
+    from app.api import annotations, classes, frame_data, fusion, page, point_labels, sequences, tracks, world
     from app.api import jobs as job_routes
 
     cfg = app.config
@@ -113,6 +114,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         learner=PriorLearner(store, lambda: list(dataset.sequences)),
         proposal_learner=ProposalLearner(store, lambda: list(dataset.sequences)),
         defaults=base,
+        world_labels=WorldLabelStore(Path(cfg["ANNOTATIONS_DIR"])),
+        worlds=worlds.WorldCache(),
     )
     app.json.sort_keys = False
     errors.init_app(app)
@@ -124,6 +127,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     app.register_blueprint(annotations.bp)
     app.register_blueprint(fusion.bp)
     app.register_blueprint(point_labels.bp)
+    app.register_blueprint(world.bp)
     app.register_blueprint(page.bp)
     app.register_blueprint(job_routes.bp)
     return app

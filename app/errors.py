@@ -14,6 +14,7 @@ from latte.point_labels import PointLabelError
 from latte.store import ConflictError, CorruptAnnotationError, UnknownRevisionError
 from latte.tracking.edits import TrackEditError
 from latte.tracking.sequence import NothingToTrack
+from latte.world import WorldError
 
 
 class ApiError(Exception):
@@ -34,6 +35,7 @@ STATUS: dict[type[Exception], tuple[int, str]] = {
     ConflictError: (409, "conflict"),
     NoObjectError: (422, "no_object"),
     NothingToTrack: (422, "nothing_to_track"),
+    WorldError: (422, "no_world"),
     TrackEditError: (422, "cannot_edit_track"),
     DatasetError: (422, "unreadable_frame"),
     CalibrationError: (422, "no_calibration"),

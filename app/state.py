@@ -9,6 +9,7 @@ from flask import current_app
 
 from app.frames import FrameCache
 from app.jobs import Jobs
+from app.worlds import WorldCache
 from latte.dataset import Dataset, FrameRef
 from latte.learning import PriorLearner
 from latte.learning.proposals import ProposalLearner
@@ -18,6 +19,7 @@ from latte.segmentation.sources import ModelSlot
 from latte.settings import Settings
 from latte.store import AnnotationStore
 from latte.tracking.poses import PoseJobs
+from latte.world_labels import WorldLabelStore
 
 
 @dataclass
@@ -34,6 +36,8 @@ class LatteState:
     settings: dict[str, Settings]  # each recording's: the settings file's, then its own latte.toml's
     learner: PriorLearner  # the size priors learned from the boxes checked in this project
     proposal_learner: ProposalLearner  # which proposals this project's annotator keeps and deletes
+    world_labels: WorldLabelStore | None = None  # the labels painted on the drives' static worlds
+    worlds: WorldCache | None = None  # the stretches of those worlds the page paints
     defaults: Settings = field(default_factory=Settings)  # the settings file's (no recording's own)
     _applied: dict = field(default_factory=dict, repr=False)  # sequence -> (version, base, settings)
 

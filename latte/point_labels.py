@@ -179,13 +179,34 @@ class MaskLabels:
         return cls(fusion.ids, tuple(keyword_label(i.class_name) for i in fusion.instances))
 
 
+def _big_first(boxes) -> list[int]:
+    """The boxes' order by volume, biggest first (so that a smaller box inside a big one wins)."""
+    return sorted(range(len(boxes)), key=lambda k: -float(np.prod(boxes[k].box.size)))
+
+
+def box_members(xyz: np.ndarray, boxes) -> list[np.ndarray]:
+    """For each box (a :class:`BoxAnnotation`), the indices of the (N, 3) points inside it."""
+    xyz = np.asarray(xyz, dtype=np.float64)[:, :3]
+    by_x = np.argsort(xyz[:, 0], kind="stable")  # a box looks only at the points within its reach along x
+    xs = xyz[by_x, 0]
+    out = []
+    for box in boxes:
+        reach = float(np.hypot(box.box.size[0], box.box.size[1])) / 2
+        lo, hi = np.searchsorted(xs, [box.box.center[0] - reach, box.box.center[0] + reach])
+        near = by_x[lo:hi]
+        out.append(near[box.box.contains(xyz[near])])
+    return out
+
+
 def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels | None = None,
-               labels: LabelSet | None = None) -> tuple[np.ndarray, np.ndarray]:
+               labels: LabelSet | None = None, world=None) -> tuple[np.ndarray, np.ndarray]:
     """The labels the frame gets for free: (semantic, instance), each (N,) uint16.  Ground points are
     road; a point of a camera mask takes the mask's class and an instance of its own; a point inside a
     labelled box takes the box's class and instance over that (the smaller box where two hold it: a
     rider's box inside a bus's); the rest are unlabeled.  ``labels``: the set whose ids these are
-    (SemanticKITTI's by default)."""
+    (SemanticKITTI's by default).  ``world``: what the drive's painted static world says of these points,
+    ``(semantic, instance, held)`` (:meth:`latte.world_labels.WorldLabels.of_scan`): it wins over the
+    ground and the masks, the boxes over it."""
     labels = labels or SEMANTIC_KITTI
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
     semantic = np.where(np.asarray(ground, dtype=bool), labels.ground, UNLABELED).astype(np.uint16)
@@ -199,28 +220,25 @@ def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels 
             held = masks.ids == k
             semantic[held] = label
             instance[held] = min(MAX_ID, taken + 1 + k)
-    order = sorted(range(len(boxes)), key=lambda k: -float(np.prod(boxes[k].box.size)))  # big first, small wins
+    if world is not None:
+        world_semantic, world_instance, held = world
+        semantic[held] = world_semantic[held]
+        instance[held] = world_instance[held]
     ids = box_instances(boxes)
-    by_x = np.argsort(xyz[:, 0], kind="stable")  # a box looks only at the points within its reach along x
-    xs = xyz[by_x, 0]
-    for k in order:
-        box = boxes[k]
-        label = labels.classes.get(box.label or "", UNLABELED)
+    for k, inside in zip(_big_first(boxes), box_members(xyz, [boxes[k] for k in _big_first(boxes)]), strict=True):
+        label = labels.classes.get(boxes[k].label or "", UNLABELED)
         if label == UNLABELED:
             continue
-        reach = float(np.hypot(box.box.size[0], box.box.size[1])) / 2
-        lo, hi = np.searchsorted(xs, [box.box.center[0] - reach, box.box.center[0] + reach])
-        near = by_x[lo:hi]
-        inside = near[box.box.contains(xyz[near])]
         semantic[inside] = label
         instance[inside] = ids[k]
     return semantic, instance
 
 
 def labels_of(points: np.ndarray, ground: np.ndarray, boxes, painted: PaintedLabels | None,
-              masks: MaskLabels | None = None, labels: LabelSet | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The frame's labels: the first pass, with the painted points over it."""
-    semantic, instance = first_pass(points, ground, boxes, masks, labels)
+              masks: MaskLabels | None = None, labels: LabelSet | None = None,
+              world=None) -> tuple[np.ndarray, np.ndarray]:
+    """The frame's labels: the first pass (with the painted world's, ``world``), the painted points over it."""
+    semantic, instance = first_pass(points, ground, boxes, masks, labels, world)
     if painted is not None and len(painted):
         painted.check_points(len(semantic))
         semantic[painted.indices] = painted.semantic

@@ -13,6 +13,7 @@ from app.api.requests import json_object
 from app.state import get_state
 from latte.annotation import parse_boxes
 from latte.point_labels import MaskLabels, base64_of, first_pass
+from latte.world_scans import world_of_scan
 
 bp = Blueprint("point_labels", __name__, url_prefix="/api")
 
@@ -28,7 +29,8 @@ def frame_labels(seq: str, frame: str):
     """``{boxes?}`` -> ``{first_pass: {semantic, instance}, painted: {indices, semantic, instance}, revision,
     label_set}``:
     the labels the points get from ``boxes`` (the page's; the saved ones without), the frame's masks file
-    (the camera's masks on its points, where it has one) and the ground, base64
+    (the camera's masks on its points, where it has one), the drive's painted world (``PUT
+    /api/sequences/<seq>/world``) and the ground, base64
     of little-endian uint16 (N each), and the saved hand-painted points (those win over the first pass)."""
     state = get_state()
     ref = state.dataset.frame(seq, frame)
@@ -41,7 +43,11 @@ def frame_labels(seq: str, frame: str):
     if fusion is not None and fusion.source == "masks":  # the export reads the masks file too: one answer
         masks = MaskLabels.of(fusion)
     labels = state.settings_of(seq).labels.label_set
-    semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks, labels)
+    sequence = state.dataset.sequence(seq)
+    poses = state.poses.ready(sequence) if sequence.is_sequence else None  # a painted world had them: not computed
+    world = world_of_scan(state.world_labels.load(seq), served.frame.points, boxes,
+                          poses.poses if poses is not None else None, frame)
+    semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks, labels, world)
     wire = {"semantic": base64_of(semantic.astype("<u2")), "instance": base64_of(instance.astype("<u2"))}
     return jsonify({"first_pass": wire, "painted": state.store.painted(saved).to_wire(), "revision": saved.revision,
                     "label_set": labels.to_json()})

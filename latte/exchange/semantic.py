@@ -4,7 +4,8 @@ and with ``with_scans`` the scans beside them as ``velodyne/<frame>.bin``, the l
 ``sequences/<seq>/`` folders.
 
 A frame's labels on export are its first pass (from its saved boxes, its camera masks file where it has
-one, and its ground) with its painted points over it (:mod:`latte.point_labels`).  On import a file's
+one, the drive's painted static world (:mod:`latte.world_labels`) and its ground) with its painted points
+over it (:mod:`latte.point_labels`).  On import a file's
 labels become the frame's painted points where they differ from that first pass, so that export gives
 the file back bit for bit.
 """
@@ -25,6 +26,7 @@ from latte.point_labels import (
 )
 from latte.settings import Settings
 from latte.store import AnnotationStore
+from latte.world_scans import painted_world, world_of_scan
 
 
 def masks_of(seq: Sequence, ref, frame) -> MaskLabels | None:
@@ -52,6 +54,7 @@ def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool
     label file last; a frame ``skip(frame, revision)`` answers True for is left out (written before)."""
     settings = Settings().for_recording(seq.root)
     labels = settings.labels.label_set
+    world, poses = painted_world(store.root, seq)
     for k, (ref, ann) in enumerate(saved):
         if skip is not None and skip(ref.frame_id, ann.revision):
             if progress is not None:
@@ -59,7 +62,8 @@ def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool
             continue
         frame = read_scan(ref, settings)
         semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann),
-                                       masks_of(seq, ref, frame), labels)
+                                       masks_of(seq, ref, frame), labels,
+                                       world_of_scan(world, frame.points, ann.boxes, poses, ref.frame_id))
         if with_scans:
             files[f"velodyne/{ref.frame_id}.bin"] = frame.points[:, :4].astype("<f4").tobytes()
         files[f"labels/{ref.frame_id}.label"] = to_label_file(semantic, instance)
@@ -75,6 +79,7 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
     labels = settings.labels.label_set
     if not folder.is_dir():
         raise ExchangeError(f"{folder} is no folder of SemanticKITTI .label files")
+    world, poses = painted_world(store.root, seq)
     for ref in seq.frames:
         path = folder / f"{ref.frame_id}.label"
         if not path.is_file():
@@ -95,7 +100,8 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
             result.notes.append(f"{ref.frame_id}: has painted point labels already: skipped (--force replaces them)")
             continue
         base_semantic, base_instance = labels_of(frame.points, frame.ground, current.boxes, None,
-                                                 masks_of(seq, ref, frame), labels)
+                                                 masks_of(seq, ref, frame), labels,
+                                                 world_of_scan(world, frame.points, current.boxes, poses, ref.frame_id))
         differ = (semantic != base_semantic) | (instance != base_instance)
         idx = differ.nonzero()[0]
         painted = PaintedLabels(idx, semantic[idx], instance[idx])
