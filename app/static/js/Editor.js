@@ -49,7 +49,13 @@ export class Editor extends EventTarget {
   get selected() { return this.box(this.selectedId); }
   get sequence() { return this.sequences.find((s) => s.id === this.seq) || null; }
 
-  execute(command) { this.history.execute(command); }
+  // guard(command): false refuses it (the world controller lets only strokes through while the world is
+  // shown); execute answers whether the command ran.
+  execute(command) {
+    if (this.guard && !this.guard(command)) return false;
+    this.history.execute(command);
+    return true;
+  }
   // The commands' own mutations say what changed: nothing is announced twice.
   undo() { this.history.undo(); }
   redo() { this.history.redo(); }

@@ -154,6 +154,27 @@ export class Api {
       labelSet: answer.label_set };
   }
 
+  // The stretch of the drive around `frame`, its static world aggregated through the poses:
+  // {stretch: {index, frames, voxel}, points: Float32Array M x 4 (this frame's coordinates), ground: Uint8Array,
+  // firstPass: {semantic, instance}, painted: Map, revision, token, labelSet}.
+  async world(seq, frame) {
+    const answer = await this.json(this.frameUrl(seq, frame, 'world'));
+    const u16 = (b64) => new Uint16Array(bytesOf(b64).buffer);
+    const indices = new Int32Array(bytesOf(answer.painted.indices).buffer);
+    const semantic = u16(answer.painted.semantic);
+    const instance = u16(answer.painted.instance);
+    const painted = new Map();
+    indices.forEach((index, k) => painted.set(index, [semantic[k], instance[k]]));
+    return { stretch: answer.stretch, points: new Float32Array(bytesOf(answer.points).buffer), ground: bytesOf(answer.ground),
+      firstPass: { semantic: u16(answer.first_pass.semantic), instance: u16(answer.first_pass.instance) }, painted,
+      revision: answer.revision, token: answer.token, labelSet: answer.label_set };
+  }
+
+  // {revision, voxels}: the painted points of the stretch served for `frame` saved (all of them).
+  saveWorld(seq, frame, token, revision, painted) {
+    return this.send('PUT', `/api/sequences/${enc(seq)}/world`, { frame, token, revision, painted: encodePainted(painted) });
+  }
+
   // {frames, tracks: [{track_id, label, cells: one of 'vmp-.' a frame}], untracked, unverified: {frame: [box ids]}, counts}
   review(seq) { return this.json(`/api/sequences/${enc(seq)}/review`); }
 

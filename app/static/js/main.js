@@ -14,6 +14,7 @@ import { PointLabelController } from './controllers/PointLabelController.js';
 import { ReviewController } from './controllers/ReviewController.js';
 import { TrackEditController } from './controllers/TrackEditController.js';
 import { TrackingController } from './controllers/TrackingController.js';
+import { WorldLabelController } from './controllers/WorldLabelController.js';
 import { DrawTool } from './DrawTool.js';
 import { Editor } from './Editor.js';
 import { FrameNavigator } from './controllers/FrameNavigator.js';
@@ -66,12 +67,14 @@ const oneClick = new OneClickController({ editor, viewer, api, status, timings }
 const tracking = new TrackingController({ editor, api, status, proposeNew: $('#propose-new') });
 const clipboard = new ClipboardController({ editor, status });
 const labels = new PointLabelController({ editor, viewer, api, status, element: $('#point-labels') });
+const world = new WorldLabelController({ editor, viewer, api, status, labels, element: $('#point-labels') });
 const nav = new FrameNavigator({ editor, viewer, tracking, status, timings });
 const review = new ReviewController({ editor, viewer, api, status, open: (seq, frame) => nav.open(seq, frame),
   panel, table });
-window.latte = { editor, viewer, sideViews, draw, camera, labels, review: panel, timings };
+window.latte = { editor, viewer, sideViews, draw, camera, labels, world, review: panel, timings };
 
 async function save() {
+  if (world.active) { await world.save(); return; }
   try {
     if (await editor.save()) status(`Saved ${editor.frame} (revision ${editor.revision})`);
   } catch (error) {
@@ -113,6 +116,7 @@ new Keyboard({ // eslint-disable-line no-new
     toggleGround: () => view.toggleGround(),
     enlargeCamera: () => camera.enlarge(),
     paintLabels: () => labels.toggle(),
+    paintWorld: () => world.toggle(),
     toggleColour: () => view.toggleColour(),
     copy: () => clipboard.copy(),
     remove: () => table.remove(),

@@ -83,8 +83,8 @@ export class OneClickController {
       if (editor.dirty && !(await editor.save())) return;
       status('Proposing boxes for the whole frame…', 'info', 0);
       const result = await this.api.propose(editor.seq, editor.frame, editor.boxes);
-      if (result.boxes.length) {
-        editor.execute(new SetBoxesCommand(editor, [...editor.boxes, ...result.boxes], 'Propose all'));
+      if (result.boxes.length && !editor.execute(new SetBoxesCommand(editor, [...editor.boxes, ...result.boxes], 'Propose all'))) {
+        return; // refused: the guard said why
       }
       const unsure = result.boxes.filter((b) => b.attributes.score < editor.sureScore).length;
       const kept = result.deleted_places ? `, ${result.deleted_places} left out where boxes were deleted` : '';

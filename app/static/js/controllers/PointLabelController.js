@@ -3,7 +3,8 @@
 // instance), a left drag paints the class picked under the brush (the front surface only; Shift:
 // through it), Ctrl+drag draws a lasso that paints every point inside it, Alt+click fills one-click's
 // cluster under the pointer, "erase" gives points back to the first pass, "dim labelled" shows what is
-// left.  Each stroke is one undo step; the painted points save with the frame.
+// left.  Each stroke is one undo step; the painted points save with the frame.  The world controller
+// (WorldLabelController.js) points the brush at the aggregated stretch instead (`useTarget`).
 
 import { ApiError } from '../api.js';
 import { PaintCommand } from '../commands/PaintCommand.js';
@@ -38,16 +39,27 @@ export class PointLabelController {
     this.labels = null; // id -> {name, colour: [r, g, b] 0-1}
     this.firstPass = null;
     this.stroke = null;
+    this.target = editor; // what is painted: the frame (the editor), or the aggregated world
     this.button.addEventListener('click', () => this.toggle());
     viewer.addEventListener('paintstart', (e) => this.start(e.detail));
     viewer.addEventListener('paintmove', (e) => this.dab(e.detail));
     viewer.addEventListener('paintend', () => this.end());
     editor.addEventListener('frameLoaded', () => { this.firstPass = null; if (this.active) this.refresh(); });
-    editor.addEventListener('boxesChanged', () => { if (this.active) this.refreshSoon(); });
+    editor.addEventListener('boxesChanged', () => { if (this.active && !this.onWorld) this.refreshSoon(); });
     editor.addEventListener('pointLabelsChanged', (e) => { if (this.firstPass) this.recolourSome(e.detail.indices); });
   }
 
   get active() { return this.viewer.painting; }
+
+  get onWorld() { return this.target !== this.editor; }
+
+  // Paint `target` ({painted: Map, setPainted(changes)}) whose points have the first pass `firstPass`
+  // ({semantic, instance}); the editor (the frame shown) again with `useTarget(editor)`.
+  useTarget(target, firstPass = null) {
+    this.target = target;
+    this.firstPass = firstPass;
+    if (firstPass) this.recolour();
+  }
 
   // The recording's label set (SemanticKITTI's unless its settings name another): the colours and the menu.
   useLabelSet(set) {
@@ -62,6 +74,7 @@ export class PointLabelController {
   }
 
   async toggle(on = !this.active) {
+    if (!on && this.onWorld && this.leaveWorld && !(await this.leaveWorld())) return; // the world unsaved: stay
     if (on) {
       try {
         await this.refresh();
@@ -84,6 +97,7 @@ export class PointLabelController {
 
   async refresh() {
     const { editor } = this;
+    if (this.onWorld) return;
     const seq = editor.seq;
     const frame = editor.frame;
     const answer = await this.api.pointLabels(seq, frame, editor.boxes);
@@ -100,7 +114,7 @@ export class PointLabelController {
   }
 
   label(k) {
-    const painted = this.editor.painted?.get(k);
+    const painted = this.target.painted?.get(k);
     return painted ? painted[0] : this.firstPass.semantic[k];
   }
 
@@ -116,7 +130,7 @@ export class PointLabelController {
     }
     this.viewer.labelColours = colours;
     if (this.viewer.colourMode === 'labels') this.viewer.recolour();
-    const painted = this.editor.painted?.size ?? 0;
+    const painted = this.target.painted?.size ?? 0;
     this.unlabelled = counts.get(0) ?? 0;
     this.summary.textContent = `${painted.toLocaleString('en')} painted · ${this.unlabelled.toLocaleString('en')} unlabelled`;
   }
@@ -129,7 +143,7 @@ export class PointLabelController {
     const id = this.label(k);
     let c = id === 0 ? [0.45, 0.45, 0.45] : (this.labels.get(id)?.colour ?? [1, 1, 1]);
     if (byInstance) {
-      const instance = this.editor.painted?.get(k)?.[1] ?? this.firstPass.instance[k];
+      const instance = this.target.painted?.get(k)?.[1] ?? this.firstPass.instance[k];
       c = instance === 0 ? [0.35, 0.35, 0.35] : instanceColour(instance);
     }
     const f = dim && id !== 0 ? 0.15 : 1; // dimmed: the points still unlabelled stand out
@@ -144,7 +158,7 @@ export class PointLabelController {
     const look = this.look();
     for (const k of indices) this.paint(k, colours, look);
     this.viewer.recolourPoints(indices);
-    this.summary.textContent = `${(this.editor.painted?.size ?? 0).toLocaleString('en')} painted`
+    this.summary.textContent = `${(this.target.painted?.size ?? 0).toLocaleString('en')} painted`
       + (this.unlabelled === undefined ? '' : ` · ${this.unlabelled.toLocaleString('en')} unlabelled before this stroke`);
   }
 
@@ -175,9 +189,9 @@ export class PointLabelController {
     const value = this.value();
     for (let k = 0; k < w.length; k += 1) {
       if (w[k] <= 0 || (hidden && hidden[k]) || !inside(polygon, x[k], y[k])) continue;
-      stroke.changes.set(k, [this.editor.painted?.get(k) ?? null, value]);
+      stroke.changes.set(k, [this.target.painted?.get(k) ?? null, value]);
     }
-    if (stroke.changes.size) this.editor.setPainted(new Map([...stroke.changes].map(([k, [, after]]) => [k, after])));
+    if (stroke.changes.size) this.target.setPainted(new Map([...stroke.changes].map(([k, [, after]]) => [k, after])));
   }
 
   // The points under the brush: within its radius on screen, and (unless through) no deeper than the
@@ -203,23 +217,24 @@ export class PointLabelController {
     const now = new Map();
     for (const k of under) {
       if (!through && w[k] > nearest + DEPTH_SLACK) continue;
-      const before = stroke.changes.has(k) ? stroke.changes.get(k)[0] : (this.editor.painted?.get(k) ?? null);
+      const before = stroke.changes.has(k) ? stroke.changes.get(k)[0] : (this.target.painted?.get(k) ?? null);
       stroke.changes.set(k, [before, value]);
       now.set(k, value);
     }
-    if (now.size) this.editor.setPainted(now);
+    if (now.size) this.target.setPainted(now);
   }
 
   end() {
     const stroke = this.stroke;
     if (stroke?.lasso) this.closeLasso(stroke.lasso);
     this.stroke = null;
-    if (stroke && stroke.changes.size) this.editor.execute(new PaintCommand(this.editor, stroke.changes));
+    if (stroke && stroke.changes.size) this.editor.execute(new PaintCommand(this.target, stroke.changes));
     this.recolour(); // the counts again, once a stroke
   }
 
   // Alt+click: the cluster one-click finds under the pointer, every point of it, as one instance of a thing.
   async fill({ clientX, clientY }) {
+    if (this.onWorld) { this.status('Fill works on one scan: W goes back to it.', 'warn'); return; }
     const picked = this.viewer.pickPoint(clientX, clientY);
     if (!picked) { this.status('Fill: no point under the pointer.', 'warn'); return; }
     let answer;
@@ -234,13 +249,13 @@ export class PointLabelController {
     if (this.picker.value !== ERASE && Number(this.picker.value) < THINGS_BELOW) {
       let most = 0;
       for (const id of this.firstPass.instance) if (id > most) most = id;
-      for (const [, id] of this.editor.painted?.values() ?? []) if (id > most) most = id;
+      for (const [, id] of this.target.painted?.values() ?? []) if (id > most) most = id;
       instance = most + 1;
     }
     const value = this.value(instance);
     const changes = new Map();
-    for (const k of answer.point_indices) changes.set(k, [this.editor.painted?.get(k) ?? null, value]);
-    this.editor.execute(new PaintCommand(this.editor, changes));
+    for (const k of answer.point_indices) changes.set(k, [this.target.painted?.get(k) ?? null, value]);
+    this.editor.execute(new PaintCommand(this.target, changes));
     this.status(`Filled ${changes.size} points of the cluster${value ? ` as ${this.labels.get(value[0]).name}` : ' (erased)'}.`);
   }
 }

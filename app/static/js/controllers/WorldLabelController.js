@@ -1,0 +1,137 @@
+// The static world painted once for a stretch of the drive.  `W` (or "world") swaps the frame's scan
+// for the stretch around it: every scan's static points (inside no saved box) aggregated through the
+// poses, one point a 10 cm voxel, in this frame's coordinates.  The brush, the lasso and the class menu
+// paint it as they paint a scan; its strokes have their own undo steps; Ctrl+S saves it (and leaving it
+// does).  Each scan then takes the label of where its points lie; a box's points keep the box's.
+
+import { ApiError, ConflictError } from '../api.js';
+import { History } from '../History.js';
+import { PaintCommand } from '../commands/PaintCommand.js';
+
+// What the brush paints in the world: the painted display points, and the callback that recolours them.
+class WorldTarget {
+  constructor(painted, changed) {
+    this.painted = painted;
+    this.changed = changed;
+    this.dirty = false;
+  }
+
+  setPainted(changes) {
+    for (const [index, value] of changes) {
+      if (value === null) this.painted.delete(index); else this.painted.set(index, value);
+    }
+    this.dirty = true;
+    this.changed([...changes.keys()]);
+  }
+}
+
+export class WorldLabelController {
+  constructor({ editor, viewer, api, status, labels, element }) {
+    Object.assign(this, { editor, viewer, api, status, labels, element });
+    this.button = element.querySelector('button.world');
+    this.button.addEventListener('click', () => this.toggle());
+    this.active = false;
+    this.busy = false;
+    this.world = null;
+    labels.leaveWorld = () => this.leave(true);
+    // Another frame opened while the world is shown: the world is saved and the new frame painted.
+    editor.addEventListener('frameLoaded', () => { if (this.active) this.leave(false); });
+    window.addEventListener('beforeunload', (event) => {
+      if (this.target?.dirty) { event.preventDefault(); event.returnValue = ''; }
+    });
+  }
+
+  async toggle(on = !this.active) {
+    if (this.busy) return;
+    if (on) await this.enter(); else await this.leave(true);
+  }
+
+  async enter() {
+    const { editor, viewer, api, status, labels } = this;
+    if (this.active) return;
+    if (editor.sequence?.kind !== 'sequence') {
+      status('The static world is painted on a drive; this recording is a set of unrelated frames.', 'warn');
+      return;
+    }
+    this.busy = true;
+    try {
+      if (editor.dirty && !(await editor.save())) { status('Save the frame first: the world is made of saved boxes.', 'warn'); return; }
+      const { seq, frame } = editor;
+      status('Putting the stretch\'s static world together…', 'info', 0);
+      let world;
+      try {
+        world = await api.world(seq, frame);
+      } catch (error) {
+        const why = error instanceof ApiError && error.status === 503 ? `${error.message} (W again in a moment)` : error.message;
+        status(`No world to paint: ${why}`, 'warn', 0);
+        return;
+      }
+      if (editor.seq !== seq || editor.frame !== frame) return;
+      if (!labels.active) await labels.toggle(true);
+      this.world = { ...world, seq, frame };
+      this.scan = { points: viewer.points, ground: viewer.ground };
+      this.frameHistory = editor.history;
+      editor.history = new History(editor); // the world's strokes, undone while it is shown
+      editor.emit('historyChanged');
+      editor.guard = (command) => {
+        if (command instanceof PaintCommand) return true;
+        status('The boxes are edited on the scan: W goes back to it.', 'warn');
+        return false;
+      };
+      this.target = new WorldTarget(world.painted, (indices) => labels.recolourSome(indices));
+      viewer.setPoints(world.points, world.ground);
+      labels.useLabelSet(world.labelSet);
+      labels.useTarget(this.target, world.firstPass);
+      this.setActive(true);
+      const { frames, voxel } = world.stretch;
+      status(`The static world of ${frames.length} scans (${frames[0]} to ${frames[frames.length - 1]}), `
+        + `${viewer.count.toLocaleString('en')} points of ${Math.round(voxel * 100)} cm: paint it; Ctrl+S saves; W goes back to the scan.`, 'info', 0);
+    } finally {
+      this.busy = false;
+    }
+  }
+
+  setActive(on) {
+    const count = document.querySelector('#pointcount');
+    if (count) count.textContent = `${on ? 'world: ' : ''}${this.viewer.count.toLocaleString('en')} points`;
+    this.active = on;
+    this.button.setAttribute('aria-pressed', String(on));
+    this.element.classList.toggle('world', on);
+  }
+
+  // Save the world's painted points; true when saved (or nothing to save).
+  async save() {
+    const { world, target } = this;
+    if (!target?.dirty) return true;
+    try {
+      const saved = await this.api.saveWorld(world.seq, world.frame, world.token, world.revision, target.painted);
+      world.revision = saved.revision;
+      target.dirty = false;
+      this.status(`Saved the static world (revision ${saved.revision}, ${saved.voxels.toLocaleString('en')} voxels of 5 cm painted).`);
+      return true;
+    } catch (error) {
+      const why = error instanceof ConflictError ? `${error.message}` : error.message;
+      this.status(`The world was not saved: ${why}. Your strokes are still here.`, 'error', 0);
+      return false;
+    }
+  }
+
+  // Back to the frame's scan (`restore`: its points again; a frame just opened has its own already).
+  async leave(restore) {
+    if (!this.active) return true;
+    if (!(await this.save()) && restore) return false;
+    const { editor, viewer, labels } = this;
+    editor.history = this.frameHistory;
+    editor.guard = null;
+    editor.emit('historyChanged');
+    labels.useTarget(editor);
+    if (restore) viewer.setPoints(this.scan.points, this.scan.ground);
+    this.setActive(false);
+    this.target = null;
+    this.scan = null;
+    if (labels.active) {
+      try { await labels.refresh(); } catch (error) { this.status(`Point labels unavailable: ${error.message}`, 'error'); }
+    }
+    return true;
+  }
+}
