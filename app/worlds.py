@@ -19,13 +19,13 @@ class WorldCache:
         self._worlds: OrderedDict[tuple, WorldCloud] = OrderedDict()
         self._lock = threading.Lock()  # one stretch put together at a time: the second asker waits for it
 
-    def get(self, seq, frames: tuple[str, ...], store, poses, settings) -> WorldCloud:
+    def get(self, seq, frames: tuple[str, ...], store, poses, settings, factor: int | None = None) -> WorldCloud:
         revisions = store.revisions(seq.id)
-        key = (seq.id, frames, tuple(revisions.get(f, 0) for f in frames), id(poses))
+        key = (seq.id, frames, tuple(revisions.get(f, 0) for f in frames), id(poses), factor)
         with self._lock:
             world = self._worlds.get(key)
             if world is None:
-                world = stretch_world(seq, frames, store, poses, settings)
+                world = stretch_world(seq, frames, store, poses, settings, factor=factor)
                 self._worlds[key] = world
                 while len(self._worlds) > self.capacity:
                     self._worlds.popitem(last=False)

@@ -6,7 +6,8 @@ First pass: each real KITTI object frame with its label_2 boxes (imported), ``la
 timed (median of 5 runs a frame; target <= 50 ms).  On disk: one frame with every non-ground point painted
 by hand (the most a frame can hold), and one with a fifth of them, as the store writes them (target <=
 100 KB).  Painting: a real ~120k-point KITTI raw frame in headless Chromium with software WebGL, the
-brush on (L), strokes of 60 mouse moves across the view; the frame time of each move (pointer event to
+brush on (L), strokes of 60 mouse moves across the view, then the same on the drive's stretch (W: its 30
+scans' static world, about 330k points); the frame time of each move (pointer event to
 the frame drawn, through requestAnimationFrame), median and p95 over the strokes (target >= 30 frames a
 second, i.e. <= 33 ms).
 """
@@ -74,7 +75,7 @@ def _first_pass(tmp: str) -> None:
         figure(f"on disk, {name}", round(size / 1000, 1), "KB", 100)
 
 
-def _painting(tmp: str, strokes: int) -> None:
+def _painting(tmp: str, strokes: int, world: bool = False) -> None:
     from playwright.sync_api import sync_playwright
     from werkzeug.serving import WSGIRequestHandler, make_server
 
@@ -89,7 +90,7 @@ def _painting(tmp: str, strokes: int) -> None:
         print("(no real KITTI raw frames)")
         return
     seq, ref = frames[0]
-    app = create_app({"DATA_DIR": str(seq.root), "ANNOTATIONS_DIR": f"{tmp}/paint"})
+    app = create_app({"DATA_DIR": str(seq.root), "ANNOTATIONS_DIR": f"{tmp}/paint{'-world' if world else ''}"})
     server = make_server("127.0.0.1", 0, app, threaded=True, request_handler=Quiet)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     with sync_playwright() as p:
@@ -102,6 +103,13 @@ def _painting(tmp: str, strokes: int) -> None:
         page.locator("#viewer canvas").focus()
         page.keyboard.press("l")
         page.wait_for_function("window.latte.viewer.painting && window.latte.viewer.labelColours", timeout=30000)
+        for _ in range(60 if world else 0):  # W until the poses are there and the stretch is shown
+            page.keyboard.press("w")
+            try:
+                page.wait_for_function("window.latte.world.active", timeout=5000)
+                break
+            except Exception:  # noqa: BLE001 - the poses still computing: W again
+                page.wait_for_timeout(1000)
         page.evaluate("""() => { window.paintTimes = []; const v = window.latte.viewer;
             v.addEventListener('paintmove', () => { const t = performance.now();
               requestAnimationFrame(() => requestAnimationFrame(
@@ -117,15 +125,17 @@ def _painting(tmp: str, strokes: int) -> None:
         page.wait_for_timeout(300)
         times = page.evaluate("window.paintTimes")
         n = page.evaluate("window.latte.viewer.count")
-        painted = page.evaluate("window.latte.editor.painted.size")
+        painted = page.evaluate("(window.latte.world.target ?? window.latte.editor).painted.size")
         browser.close()
     server.shutdown()
     times.sort()
     median = statistics.median(times)
     p95 = times[int(0.95 * (len(times) - 1))]
-    print(f"painting a {n:,}-point real frame (software WebGL): {median:.1f} ms median a move, {p95:.1f} ms p95 "
+    what = "stretch's static world (30 scans)" if world else "frame"
+    print(f"painting a {n:,}-point real {what} (software WebGL): {median:.1f} ms median a move, {p95:.1f} ms p95 "
           f"({1000 / median:.0f} frames a second; {len(times)} moves, {painted:,} points painted; target 33 ms)")
-    figure("paint frame time", round(median, 1), "ms", 33)
+    figure(f"paint frame time{', world' if world else ''}", round(median, 1), "ms", 33)
+    figure(f"paint frame time p95{', world' if world else ''}", round(p95, 1), "ms")
 
 
 def main() -> None:
@@ -135,6 +145,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         _first_pass(tmp)
         _painting(tmp, args.strokes)
+        _painting(tmp, args.strokes, world=True)
 
 
 if __name__ == "__main__":

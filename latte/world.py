@@ -11,9 +11,10 @@ where its points lie; moving things take theirs per scan.  Here:
 * A scan's **static points** are those inside none of its saved boxes (a box's points take the box's
   label, per scan, moving or not) and within :data:`REACH` of the sensor (farther, a scan has too few
   returns a square metre to paint).
-* The page is served one point a **display voxel** (2 x 2 x 2 fine voxels, 10 cm; coarser, by powers of
-  two, where a stretch would hold more than :data:`MAX_POINTS`): the centroid of its points, their mean
-  reflectance, ground where most of them are.  Painting a display point paints its fine voxels.
+* The page is served one point a **display voxel** (``factor`` fine voxels a side: 2 for 10 cm, or by
+  default the smallest from 2 up that keeps the stretch within :data:`MAX_POINTS`, about a scan's worth:
+  what the page paints at 30 frames a second with software WebGL): the centroid of its points, their
+  mean reflectance, ground where most of them are.  Painting a display point paints its fine voxels.
 * **Stretches**: the drive is cut into runs of frames, a new one where the sensor has travelled
   :data:`STRETCH_METRES` since the run began or the run holds :data:`STRETCH_FRAMES` frames.
 """
@@ -30,7 +31,8 @@ FINE = 0.05  # m: a fine voxel's side, the resolution the world's labels are kep
 REACH = 40.0  # m from the sensor: a scan's points farther away are not part of the world
 STRETCH_METRES = 40.0
 STRETCH_FRAMES = 60
-MAX_POINTS = 400_000  # display points a stretch is served with at most
+MAX_POINTS = 150_000  # display points a stretch is served with at most, unless a finer voxel is asked for
+FACTORS = (2, 3, 4, 6, 8, 12, 16)  # display voxels, in fine voxels a side
 _BITS = 21
 _OFFSET = 1 << (_BITS - 1)  # a fine voxel index is within +-2^20: +-52 km of the world's origin
 _MASK = (1 << _BITS) - 1
@@ -118,7 +120,7 @@ def static_points(points: np.ndarray, boxes) -> np.ndarray:
 class WorldCloud:
     """A stretch's static world: ``points`` (M, 3) world-frame display points, their ``intensity`` (M,)
     and ``ground`` (M,) bool; ``keys`` (F,) the fine voxels it holds (sorted) and ``owner`` (F,) the
-    display point each belongs to; ``level``: a display voxel is 2^level fine voxels a side."""
+    display point each belongs to; ``factor``: a display voxel is that many fine voxels a side."""
 
     frames: tuple[str, ...]
     points: np.ndarray
@@ -126,7 +128,7 @@ class WorldCloud:
     ground: np.ndarray
     keys: np.ndarray
     owner: np.ndarray
-    level: int
+    factor: int
     token: str = field(default="")
 
     def __len__(self) -> int:
@@ -135,7 +137,7 @@ class WorldCloud:
     @property
     def voxel(self) -> float:
         """A display voxel's side, m."""
-        return FINE * (1 << self.level)
+        return FINE * self.factor
 
     def in_frame(self, pose: np.ndarray) -> np.ndarray:
         """(M, 4) float32: the display points in the LiDAR frame of the scan at ``pose``, with their reflectance."""
@@ -153,8 +155,11 @@ class WorldCloud:
         return self.keys[held], pos[held]
 
 
-def aggregate(scans: Iterable[Scan]) -> WorldCloud:
-    """The static world of ``scans`` (a stretch), voxel-thinned for the page (see the module's note)."""
+def aggregate(scans: Iterable[Scan], factor: int | None = None) -> WorldCloud:
+    """The static world of ``scans`` (a stretch), voxel-thinned for the page (see the module's note):
+    ``factor`` fine voxels a display voxel's side (one of :data:`FACTORS`; None: the budget's)."""
+    if factor is not None and factor not in FACTORS:
+        raise WorldError(f"a display voxel is one of {', '.join(f'{f * FINE * 100:.0f} cm' for f in FACTORS)}")
     frames, places, ijk, intensity, ground = [], [], [], [], []
     for scan in scans:
         keep = static_points(scan.points, scan.boxes)
@@ -170,12 +175,10 @@ def aggregate(scans: Iterable[Scan]) -> WorldCloud:
     ijk_all = np.concatenate(ijk)
     keys, fine_of = np.unique(pack(ijk_all), return_inverse=True)
     fine_ijk = unpack(keys)
-    level = 1
-    while True:
-        display, owner = np.unique(pack(fine_ijk >> level), return_inverse=True)
+    for side in (factor,) if factor else FACTORS:
+        display, owner = np.unique(pack(fine_ijk // side), return_inverse=True)  # floor division
         if len(display) <= MAX_POINTS:
             break
-        level += 1
     of_point = owner[fine_of]  # each aggregated point's display voxel
     count = np.bincount(of_point, minlength=len(display)).astype(np.float64)
     place = np.concatenate(places)
@@ -185,4 +188,4 @@ def aggregate(scans: Iterable[Scan]) -> WorldCloud:
     digest = hashlib.sha1(keys.tobytes())
     digest.update(owner.astype(np.int64).tobytes())
     return WorldCloud(tuple(frames), points, mean_intensity.astype(np.float32), ground_share >= 0.5, keys,
-                      owner.astype(np.int64), level, digest.hexdigest()[:16])
+                      owner.astype(np.int64), side, digest.hexdigest()[:16])

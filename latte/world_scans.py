@@ -18,9 +18,10 @@ def stretch_frames(seq: Sequence, poses: dict, frame_id: str) -> tuple[int, tupl
 
 
 def stretch_world(seq: Sequence, frames: tuple[str, ...], store: AnnotationStore, poses: dict, settings,
-                  progress=None) -> WorldCloud:
+                  progress=None, factor: int | None = None) -> WorldCloud:
     """The static world of the stretch ``frames``: each scan read as the server reads it (``settings``,
-    the recording's) with its saved boxes' points left out.  ``progress(done, total)`` after each scan."""
+    the recording's) with its saved boxes' points left out, ``factor`` fine voxels a display voxel
+    (:func:`latte.world.aggregate`).  ``progress(done, total)`` after each scan."""
     from latte.exchange.common import read_scan
 
     def scans():
@@ -30,7 +31,7 @@ def stretch_world(seq: Sequence, frames: tuple[str, ...], store: AnnotationStore
             if progress is not None:
                 progress(k + 1, len(frames))
 
-    return aggregate(scans())
+    return aggregate(scans(), factor)
 
 
 def world_of_scan(labels: WorldLabels, points, boxes, poses: dict | None, frame_id: str):

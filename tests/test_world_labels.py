@@ -73,9 +73,9 @@ def test_a_box_s_points_and_far_points_are_not_part_of_the_world():
 def test_painting_the_aggregated_wall_labels_it_in_every_scan_and_keeps_other_stretches():
     scans = [_wall_scan(f"{k}", _pose(k * 1.5, 0.05 * k)) for k in range(4)]
     world = aggregate(scans)
-    assert world.level == 1 and abs(world.voxel - 2 * FINE) < 1e-12
+    assert world.factor == 2 and abs(world.voxel - 2 * FINE) < 1e-12
     # each fine voxel belongs to the display point it lies in
-    assert np.array_equal(unpack(world.keys) >> world.level,
+    assert np.array_equal(unpack(world.keys) // world.factor,
                           np.floor(world.points[world.owner] / world.voxel).astype(np.int64))
     wall = np.nonzero(~world.ground & (np.abs(world.points[:, 0] - 10.0) < 0.2))[0]
     elsewhere = WorldLabels(np.array([pack(np.array([[-999, 0, 0]]))[0]]), np.array([70]), np.array([0]))
@@ -143,7 +143,7 @@ def test_one_stroke_on_the_aggregated_road_labels_it_in_every_scan_of_the_real_d
         assert world["stretch"]["frames"] == frames and world["revision"] == 0
         points = np.frombuffer(base64.b64decode(world["points"]), dtype="<f4").reshape(-1, 4)
         ground = np.frombuffer(base64.b64decode(world["ground"]), dtype=np.uint8).astype(bool)
-        assert 100_000 < len(points) <= 400_000 and len(ground) == len(points)
+        assert 50_000 < len(points) <= 150_000 and len(ground) == len(points) and world["stretch"]["voxel"] > 0.1
         assert (_u16(world["first_pass"]["semantic"])[ground] == 40).all()
         # the stroke: the road within 3 m of a spot 9 m ahead of the first frame's sensor
         centre = np.array([9.0, 0.0])

@@ -9,13 +9,14 @@ Each scan then takes the label of where its static points lie (``POST .../point_
 from __future__ import annotations
 
 import numpy as np
-from flask import Blueprint, jsonify
+from flask import Blueprint, jsonify, request
 
 from app.api.requests import json_object
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import ValidationError
 from latte.point_labels import PaintedLabels, base64_of
+from latte.world import FACTORS, FINE
 from latte.world_scans import stretch_frames
 
 bp = Blueprint("world", __name__, url_prefix="/api")
@@ -40,25 +41,40 @@ def _poses(sequence) -> dict:
     return poses.poses
 
 
-def _stretch(seq: str, frame: str):
+def _factor(voxel) -> int | None:
+    """The display voxel asked for (metres; None or "auto": as many points as the page paints briskly)."""
+    if voxel in (None, "", "auto"):
+        return None
+    try:
+        factor = round(float(voxel) / FINE)
+    except (TypeError, ValueError):
+        factor = 0
+    if factor not in FACTORS or isinstance(voxel, bool):
+        raise ValidationError(f"voxel must be auto or one of {', '.join(f'{f * FINE:.2f}' for f in FACTORS)} (m), "
+                              f"got {voxel!r:.20}")
+    return factor
+
+
+def _stretch(seq: str, frame: str, voxel=None):
     state = get_state()
     sequence = state.dataset.sequence(seq)
     state.dataset.frame(seq, frame)  # 404 for an unknown frame
     poses = _poses(sequence)
     index, frames = stretch_frames(sequence, poses, frame)
-    world = state.worlds.get(sequence, frames, state.store, poses, state.settings_of(seq))
+    world = state.worlds.get(sequence, frames, state.store, poses, state.settings_of(seq), _factor(voxel))
     return sequence, poses, index, world
 
 
 @bp.get("/frames/<seq>/<frame>/world")
 def get_world(seq: str, frame: str):
-    """``{stretch: {index, frames, voxel}, points, ground, first_pass, painted, revision, token, label_set}``:
+    """``?voxel=auto|0.1|0.15|0.2|...`` (m; auto: the smallest that keeps the stretch within about a scan's
+    points) -> ``{stretch: {index, frames, voxel}, points, ground, first_pass, painted, revision, token, label_set}``:
     ``points`` base64 of little-endian float32 (M x 4: x, y, z in this frame's LiDAR coordinates,
     reflectance), ``ground`` of uint8 (M), ``first_pass`` ``{semantic, instance}`` (uint16: the ground's
     label on the ground), ``painted`` ``{indices, semantic, instance}`` the points painted before (the
     labels most of each point's 5 cm voxels carry).  ``token`` names these points: a save sends it back."""
     state = get_state()
-    _, poses, index, world = _stretch(seq, frame)
+    _, poses, index, world = _stretch(seq, frame, request.args.get("voxel"))
     labels = state.settings_of(seq).labels.label_set
     saved = state.world_labels.load(seq)
     semantic, instance, held = saved.of_cloud(world)
@@ -75,10 +91,11 @@ def get_world(seq: str, frame: str):
 
 @bp.put("/sequences/<seq>/world")
 def put_world(seq: str):
-    """``{frame, token, revision, painted: {indices, semantic, instance}}``: the painted points of the stretch
-    served for ``frame`` (all of them: its points not named are no longer painted) saved as the world's next
-    revision -> ``{revision, voxels}``.  409 when another save came in between (``revision``) or the
-    stretch's points changed since they were served (a box saved in one of its scans: ``token``)."""
+    """``{frame, voxel?, token, revision, painted: {indices, semantic, instance}}``: the painted points of the
+    stretch served for ``frame`` (at ``voxel``, as it was asked for; all of them: its points not named are
+    no longer painted) saved as the world's next revision -> ``{revision, voxels}``.  409 when another save
+    came in between (``revision``) or the stretch's points changed since they were served (a box saved in
+    one of its scans: ``token``)."""
     state = get_state()
     data = json_object()
     missing = [k for k in ("frame", "token", "revision", "painted") if k not in data]
@@ -91,7 +108,7 @@ def put_world(seq: str):
         raise ValidationError("frame and token must be strings")
     labels = state.settings_of(seq).labels.label_set
     painted = PaintedLabels.from_wire(data["painted"], labels)
-    _, _, _, world = _stretch(seq, data["frame"])
+    _, _, _, world = _stretch(seq, data["frame"], data.get("voxel"))
     if data["token"] != world.token:
         raise ApiError(409, "stale_world", "the stretch's points changed since the page was given them (a box was "
                        "saved in one of its scans): load the world again and paint there")

@@ -78,6 +78,10 @@ def test_paint_the_world_once_and_the_next_scan_carries_it(page, server, page_da
     page.screenshot(path=str(ARTIFACTS / "paint_world.png"))
     page.keyboard.press("Control+s")
     page.wait_for_function("document.querySelector('#status').textContent.includes('Saved the static world')")
+    coarse = page.evaluate("window.latte.world.world.stretch.voxel")
+    page.select_option("#point-labels select.world-voxel", "0.1")  # finer: the same stretch, the stroke kept
+    page.wait_for_function("window.latte.world.active && window.latte.world.world.stretch.voxel === 0.1")
+    assert coarse >= 0.1 and len(_world_painted(page)) >= len(painted)
 
     page.keyboard.press("w")  # back to the scan: its points, its labels with the world's
     page.wait_for_function("!window.latte.world.active")

@@ -16,6 +16,9 @@ function heightColour(t, out, i) {
 }
 
 // A distinct colour per instance id (golden-angle hues), [r, g, b] 0-1: fusion instances, point-label instances.
+const RUN_GAP = 256; // points between two changed ones that are uploaded with them rather than apart
+const MAX_RUNS = 256; // uploads a recolouring makes at most (more: one range over them all)
+
 export function instanceColour(id) {
   const c = new THREE.Color().setHSL(((id * 137.508) % 360) / 360, 0.85, 0.55);
   return [c.r, c.g, c.b];
@@ -129,25 +132,32 @@ export class Viewer extends EventTarget {
   setShowGround(show) { this.showGround = show; this.recolour(); }
 
   // The points `indices` only, from labelColours (a brush stroke changes a few hundred points of 120k):
-  // those colours, and only the part of the buffer they lie in, go to the GPU.
+  // those colours, and only the runs of the buffer they lie in, go to the GPU (an aggregated world's
+  // points under the brush are spread over its buffer: one range from the first to the last would be most of it).
   recolourPoints(indices) {
     if (!this.cloud || this.colourMode !== 'labels' || !this.labelColours) { this.recolour(); return; }
     const attribute = this.cloud.geometry.attributes.color;
     const colours = attribute.array;
     const g = this.ground;
-    let lo = Infinity;
-    let hi = -1;
-    for (const k of indices) {
+    const sorted = Int32Array.from(indices).sort();
+    if (!sorted.length) return;
+    for (const k of sorted) {
       const i = 3 * k;
       const f = g && g[k] ? 0.3 : 1;
       colours[i] = this.labelColours[i] * f; colours[i + 1] = this.labelColours[i + 1] * f;
       colours[i + 2] = this.labelColours[i + 2] * f;
-      if (k < lo) lo = k;
-      if (k > hi) hi = k;
     }
-    if (hi < 0) return;
+    const runs = [];
+    let start = sorted[0];
+    let end = sorted[0];
+    for (const k of sorted) {
+      if (k - end > RUN_GAP) { runs.push([start, end]); start = k; }
+      end = k;
+    }
+    runs.push([start, end]);
     attribute.clearUpdateRanges();
-    attribute.addUpdateRange(3 * lo, 3 * (hi - lo + 1));
+    if (runs.length > MAX_RUNS) attribute.addUpdateRange(3 * sorted[0], 3 * (end - sorted[0] + 1));
+    else for (const [lo, hi] of runs) attribute.addUpdateRange(3 * lo, 3 * (hi - lo + 1));
     attribute.needsUpdate = true;
     this.requestRender();
   }

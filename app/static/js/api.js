@@ -157,8 +157,8 @@ export class Api {
   // The stretch of the drive around `frame`, its static world aggregated through the poses:
   // {stretch: {index, frames, voxel}, points: Float32Array M x 4 (this frame's coordinates), ground: Uint8Array,
   // firstPass: {semantic, instance}, painted: Map, revision, token, labelSet}.
-  async world(seq, frame) {
-    const answer = await this.json(this.frameUrl(seq, frame, 'world'));
+  async world(seq, frame, voxel = 'auto') {
+    const answer = await this.json(`${this.frameUrl(seq, frame, 'world')}?voxel=${enc(voxel)}`);
     const u16 = (b64) => new Uint16Array(bytesOf(b64).buffer);
     const indices = new Int32Array(bytesOf(answer.painted.indices).buffer);
     const semantic = u16(answer.painted.semantic);
@@ -170,9 +170,10 @@ export class Api {
       revision: answer.revision, token: answer.token, labelSet: answer.label_set };
   }
 
-  // {revision, voxels}: the painted points of the stretch served for `frame` saved (all of them).
-  saveWorld(seq, frame, token, revision, painted) {
-    return this.send('PUT', `/api/sequences/${enc(seq)}/world`, { frame, token, revision, painted: encodePainted(painted) });
+  // {revision, voxels}: the painted points of the stretch served for `frame` at `voxel` saved (all of them).
+  saveWorld(seq, frame, voxel, token, revision, painted) {
+    return this.send('PUT', `/api/sequences/${enc(seq)}/world`,
+      { frame, voxel, token, revision, painted: encodePainted(painted) });
   }
 
   // {frames, tracks: [{track_id, label, cells: one of 'vmp-.' a frame}], untracked, unverified: {frame: [box ids]}, counts}

@@ -30,6 +30,10 @@ export class WorldLabelController {
     Object.assign(this, { editor, viewer, api, status, labels, element });
     this.button = element.querySelector('button.world');
     this.button.addEventListener('click', () => this.toggle());
+    this.voxel = element.querySelector('select.world-voxel');
+    this.voxel.addEventListener('change', async () => { // the same stretch, finer or coarser
+      if (this.active && !this.busy && (await this.leave(true))) await this.enter();
+    });
     this.active = false;
     this.busy = false;
     this.world = null;
@@ -60,7 +64,7 @@ export class WorldLabelController {
       status('Putting the stretch\'s static world together…', 'info', 0);
       let world;
       try {
-        world = await api.world(seq, frame);
+        world = await api.world(seq, frame, this.voxel.value);
       } catch (error) {
         const why = error instanceof ApiError && error.status === 503 ? `${error.message} (W again in a moment)` : error.message;
         status(`No world to paint: ${why}`, 'warn', 0);
@@ -68,7 +72,7 @@ export class WorldLabelController {
       }
       if (editor.seq !== seq || editor.frame !== frame) return;
       if (!labels.active) await labels.toggle(true);
-      this.world = { ...world, seq, frame };
+      this.world = { ...world, seq, frame, voxel: this.voxel.value };
       this.scan = { points: viewer.points, ground: viewer.ground };
       this.frameHistory = editor.history;
       editor.history = new History(editor); // the world's strokes, undone while it is shown
@@ -104,7 +108,8 @@ export class WorldLabelController {
     const { world, target } = this;
     if (!target?.dirty) return true;
     try {
-      const saved = await this.api.saveWorld(world.seq, world.frame, world.token, world.revision, target.painted);
+      const saved = await this.api.saveWorld(world.seq, world.frame, world.voxel, world.token, world.revision,
+        target.painted);
       world.revision = saved.revision;
       target.dirty = false;
       this.status(`Saved the static world (revision ${saved.revision}, ${saved.voxels.toLocaleString('en')} voxels of 5 cm painted).`);
