@@ -193,3 +193,27 @@ def test_one_stroke_on_the_aggregated_road_labels_it_in_every_scan_of_the_real_d
         assert np.array_equal(exported, served) and (exported == SIDEWALK).sum() > 300
     finally:
         client.close()
+
+
+def test_bad_world_requests_are_refused_and_change_nothing(client, kitti_object, tmp_path):
+    from synthetic_data import SYN_SEQ
+
+    from app import create_app
+
+    frame = client.get("/api/sequences").get_json()["sequences"][0]["frames"][0]
+    world = _world(client, SYN_SEQ, frame)
+    empty = {"indices": "", "semantic": "", "instance": ""}
+    good = {"frame": frame, "token": world["token"], "revision": 0, "painted": empty}
+    for body, status in (({**good, "token": "stale"}, 409), ({**good, "revision": -1}, 400),
+                         ({**good, "voxel": 0.07}, 400), ({k: v for k, v in good.items() if k != "token"}, 400),
+                         ({**good, "painted": {"indices": "AAAAAA==", "semantic": "", "instance": ""}}, 400),
+                         ({**good, "frame": "nope"}, 404)):
+        answer = client.put(f"/api/sequences/{SYN_SEQ}/world", json=body)
+        assert answer.status_code == status, (body, answer.get_json())
+    assert client.get(f"/api/frames/{SYN_SEQ}/{frame}/world?voxel=0.25").status_code == 400
+    assert client.get(f"/api/frames/{SYN_SEQ}/nope/world").status_code == 404
+    assert _world(client, SYN_SEQ, frame)["revision"] == 0  # nothing was saved
+    frames_app = create_app({"DATA_DIR": str(kitti_object), "ANNOTATIONS_DIR": str(tmp_path / "a"), "TESTING": True})
+    listing = frames_app.test_client().get("/api/sequences").get_json()["sequences"][0]
+    answer = frames_app.test_client().get(f"/api/frames/{listing['id']}/{listing['frames'][0]}/world")
+    assert answer.status_code == 422 and answer.get_json()["error"] == "not_a_sequence"
