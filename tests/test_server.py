@@ -57,11 +57,13 @@ def _request(url: str, method: str, path: str, body=None, raw: bytes | None = No
     host = url.removeprefix("http://")
     conn = http.client.HTTPConnection(host, timeout=30)
     data = raw if raw is not None else (json.dumps(body).encode() if body is not None else None)
-    conn.request(method, path, body=data, headers={"Content-Type": "application/json"} if data is not None else {})
-    response = conn.getresponse()
-    payload = response.read()
-    headers = dict(response.getheaders())
-    conn.close()
+    try:  # closed on every way out: a server going away mid-request leaves no socket open
+        conn.request(method, path, body=data, headers={"Content-Type": "application/json"} if data is not None else {})
+        response = conn.getresponse()
+        payload = response.read()
+        headers = dict(response.getheaders())
+    finally:
+        conn.close()
     try:
         return response.status, json.loads(payload) if payload else {}, headers
     except ValueError:
