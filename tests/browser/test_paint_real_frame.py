@@ -90,9 +90,10 @@ def test_paint_a_real_kitti_frame_save_reload_and_export(page, serve, kitti_obje
     page.mouse.click(*_screen(page, xyz[top]))
     page.keyboard.up("Alt")
     page.wait_for_function("document.querySelector('#status').textContent.includes('Filled')")
-    filled = [k for k, v in _painted(page).items() if v[0] == OTHER_VEHICLE]
+    now = _painted(page)
+    filled = [k for k, v in now.items() if v[0] == OTHER_VEHICLE]
     assert len(filled) > 30 and np.mean(inside[filled]) > 0.9
-    assert len({_painted(page)[k][1] for k in filled}) == 1 and _painted(page)[filled[0]][1] > 0
+    assert len({now[k][1] for k in filled}) == 1 and now[filled[0]][1] > 0  # one new instance
 
     page.keyboard.press("Control+s")
     page.wait_for_function("!window.latte.editor.dirty")
