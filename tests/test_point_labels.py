@@ -227,3 +227,49 @@ def test_a_recording_s_own_label_set_labels_its_points(synthetic_root, tmp_path)
     store = AnnotationStore(tmp_path / "a")
     labels = export_sequence(Dataset.discover(data), store, SYN_SEQ, "semantickitti").files[f"labels/{FRAME}.label"]
     assert np.array_equal(np.frombuffer(labels, "<u4") & 0xFFFF, np.where(np.arange(len(semantic)) == 3, 2, semantic))
+
+
+def test_the_json_export_carries_the_point_labels_and_a_pcd_scan_its_label_field(synthetic_root, tmp_path):
+    import io
+
+    from pypcd4 import PointCloud
+
+    from latte.pointfiles import load_pcd
+
+    dataset = Dataset.discover(synthetic_root)
+    store = AnnotationStore(tmp_path / "a")
+    boxes = _boxes(_truth(synthetic_root))
+    painted = PaintedLabels(np.arange(100, 160), np.full(60, 70), np.zeros(60))
+    store.save(SYN_SEQ, FRAME, 0, boxes, painted=painted)
+    frame = read_frame(dataset.frame(SYN_SEQ, FRAME).velodyne)
+    from latte.exchange.semantic import masks_of
+
+    seq = dataset.sequence(SYN_SEQ)  # the recording's masks file takes part, as the export reads it
+    want_sem, want_ins = labels_of(frame.points, frame.ground, store.load(SYN_SEQ, FRAME).boxes, painted,
+                                   masks_of(seq, seq.frame(FRAME), frame))
+
+    doc = json.loads(export_sequence(dataset, store, SYN_SEQ, "json").files[f"{SYN_SEQ}.json"])
+    carried = doc["frames"][FRAME]["point_labels"]
+    assert carried["count"] == len(frame.points)
+    assert np.array_equal(np.frombuffer(base64.b64decode(carried["semantic"]), "<u2"), want_sem)
+    assert np.array_equal(np.frombuffer(base64.b64decode(carried["instance"]), "<u2"), want_ins)
+    path = tmp_path / "export.json"
+    path.write_text(json.dumps(doc))
+    fresh = AnnotationStore(tmp_path / "b")  # imported elsewhere: the painted points come back
+    assert import_sequence(dataset, fresh, SYN_SEQ, "json", path).imported == [FRAME]
+    assert store.painted(store.load(SYN_SEQ, FRAME)).same_as(fresh.painted(fresh.load(SYN_SEQ, FRAME)))
+    doc["frames"][FRAME]["point_labels"]["semantic"] = _b64([1, 2], "<u2")  # two labels for a whole scan
+    path.write_text(json.dumps(doc))
+    other = AnnotationStore(tmp_path / "c")
+    result = import_sequence(dataset, other, SYN_SEQ, "json", path)
+    assert result.imported == [FRAME] and any(f"the scan has {len(frame.points)} points" in n for n in result.notes)
+    assert len(other.load(SYN_SEQ, FRAME).boxes) == len(boxes) and len(other.painted(other.load(SYN_SEQ, FRAME))) == 0
+
+    files = export_sequence(dataset, store, SYN_SEQ, "sustechpoints", with_scans=True).files
+    cloud = PointCloud.from_fileobj(io.BytesIO(files[f"lidar/{FRAME}.pcd"]))
+    assert list(cloud.fields) == ["x", "y", "z", "intensity", "label", "instance"]
+    assert np.array_equal(cloud.numpy(("label",))[:, 0].astype(np.uint16), want_sem)
+    assert np.array_equal(cloud.numpy(("instance",))[:, 0].astype(np.uint16), want_ins)
+    pcd = tmp_path / "scan.pcd"
+    pcd.write_bytes(files[f"lidar/{FRAME}.pcd"])
+    assert np.allclose(load_pcd(pcd), frame.points[:, :4])  # the tool reads its own file back

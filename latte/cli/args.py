@@ -75,7 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="write only checked boxes: verified, drawn by hand or imported (tracked, proposed, "
                              "interpolated and one-clicked boxes nobody verified are left out and counted)")
     export.add_argument("--with-scans", action="store_true",
-                        help="semantickitti: copy each frame's scan beside its labels as velodyne/<frame>.bin")
+                        help="semantickitti: copy each frame's scan beside its labels as velodyne/<frame>.bin; "
+                             "sustechpoints: write each scan as lidar/<frame>.pcd with its points' label and "
+                             "instance fields")
 
     imp = sub.add_parser("import", help="start a sequence's annotations from existing labels",
                          description="Import KITTI label_2 files, a KITTI tracking label_02 file or a json export "

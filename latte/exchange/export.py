@@ -79,7 +79,9 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
     """Export a sequence's saved frames in ``fmt``; frames never saved are left out.  Boxes no person
     made or verified (:func:`checked`) are counted in ``unchecked``; ``verified_only`` leaves them out.
     ``semantickitti``: the point labels (:mod:`latte.exchange.semantic`), with the scans where
-    ``with_scans``; ``progress(done, total)`` is told after each frame.  ``files``: where the files go
+    ``with_scans``; ``json`` carries each frame's point labels (``point_labels``, base64 uint16 arrays);
+    ``sustechpoints`` with ``with_scans`` writes the scans as ``lidar/<frame>.pcd`` with ``label`` and
+    ``instance`` fields; ``progress(done, total)`` is told after each frame.  ``files``: where the files go
     (a mapping: the CLI's writes each to disk as it comes; default a dict in the result);
     ``skip(frame, revision)``: semantickitti leaves out the frames it answers True for (written before)."""
     check_format(fmt)
@@ -92,8 +94,12 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
     if verified_only:
         saved = [(ref, replace(ann, boxes=tuple(b for b in ann.boxes if checked(b)))) for ref, ann in saved]
     if fmt == "json":
+        from latte.exchange.semantic import frames_labelled, labels_wire
+
         frames = {ref.frame_id: {"revision": ann.revision, "boxes": [b.to_json() for b in ann.boxes],
                                  "dontcare": [list(r) for r in ann.dontcare]} for ref, ann in saved}
+        for ref, _, _, semantic, instance in frames_labelled(store, seq, saved, result.notes):
+            frames[ref.frame_id]["point_labels"] = labels_wire(semantic, instance)
         doc = {"format": JSON_FORMAT, "version": 1, "sequence": seq.id, "frames": frames}
         result.files[f"{seq.id}.json"] = json.dumps(doc, indent=1, allow_nan=False).encode()
         return result
@@ -108,6 +114,11 @@ def export_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
         for ref, ann in saved:
             objects = [to_object(b) for b in ann.boxes]
             result.files[f"label/{ref.frame_id}.json"] = json.dumps(objects, indent=1, allow_nan=False).encode()
+        if with_scans:  # the scene's lidar/<frame>.pcd, each point with its label and instance
+            from latte.exchange.semantic import frames_labelled, labelled_pcd
+
+            for ref, _, points, semantic, instance in frames_labelled(store, seq, saved, result.notes):
+                result.files[f"lidar/{ref.frame_id}.pcd"] = labelled_pcd(points, semantic, instance)
         return result
     tracks = [b.track_id for _, ann in saved for b in ann.boxes if b.track_id is not None]
     next_track = max(tracks, default=-1) + 1

@@ -7,9 +7,11 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
 from latte.calibration import Calibration
-from latte.dataset import Dataset, FrameRef, Sequence, load_calibration
+from latte.dataset import Dataset, DatasetError, FrameRef, Sequence, load_calibration
 from latte.exchange.common import ExchangeError, check_format, frame_number, geometry_of
 from latte.labels.classes import class_of
 from latte.labels.formats import JSON_FORMAT
@@ -19,6 +21,7 @@ from latte.labels.kitti import (
     read_label_file,
 )
 from latte.labels.tracking import TrackedObject, read_tracking_file
+from latte.point_labels import PointLabelError
 from latte.store import AnnotationStore
 
 
@@ -78,13 +81,29 @@ def _import_frame(store: AnnotationStore, seq: Sequence, ref: FrameRef, objects:
 
 
 def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: list[BoxAnnotation],
-                   regions: list, force: bool, result: ImportResult) -> None:
+                   regions: list, force: bool, result: ImportResult, point_labels=None) -> None:
     current = store.load(seq.id, frame_id)
     if current.revision > 0 and not force:
         result.notes.append(f"{seq.id}/{frame_id}: has saved work (revision {current.revision}); "
                             "left alone (--force imports over it, keeping it in the history)")
         return
-    store.save(seq.id, frame_id, current.revision, boxes, regions)
+    painted = None
+    if point_labels is not None:  # a JSON export's: painted where they differ from the boxes' first pass
+        from latte.exchange.semantic import RecordingLabels, labels_from_wire, painted_over
+
+        recording = RecordingLabels(store, seq)
+        ref = seq.frame(frame_id)
+        try:
+            frame = recording.scan(ref)
+            semantic, instance = labels_from_wire(point_labels, len(frame.points), f"{seq.id}/{frame_id}")
+            unknown = sorted(set(np.unique(semantic).tolist()) - set(recording.labels.labels))
+            if unknown:
+                raise PointLabelError(f"semantic ids {unknown[:5]} are not in the label set")
+        except (PointLabelError, DatasetError) as exc:
+            result.notes.append(f"{seq.id}/{frame_id}: its point labels were not imported: {exc}")
+        else:
+            painted = painted_over(recording, ref, frame, boxes, semantic, instance)
+    store.save(seq.id, frame_id, current.revision, boxes, regions, painted=painted)
     result.imported.append(frame_id)
 
 
@@ -209,5 +228,5 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
             regions = parse_regions(frame.get("dontcare", []))
         except (ValidationError, AttributeError) as exc:
             raise ExchangeError(f"{source}: frame {frame_id}: {exc}") from None
-        _save_imported(store, seq, frame_id, boxes, regions, force, result)
+        _save_imported(store, seq, frame_id, boxes, regions, force, result, frame.get("point_labels"))
     return result

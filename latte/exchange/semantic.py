@@ -12,7 +12,11 @@ the file back bit for bit.
 
 from __future__ import annotations
 
+import base64
+import io
 from pathlib import Path
+
+import numpy as np
 
 from latte.dataset import Sequence
 from latte.exchange.common import ExchangeError, read_scan
@@ -20,6 +24,7 @@ from latte.point_labels import (
     MaskLabels,
     PaintedLabels,
     PointLabelError,
+    base64_of,
     from_label_file,
     labels_of,
     to_label_file,
@@ -48,22 +53,74 @@ def masks_of(seq: Sequence, ref, frame) -> MaskLabels | None:
     return MaskLabels.of(FrameFusion.compute(frame.points, frame.ground, image, calib, found.instances, found.source))
 
 
+class RecordingLabels:
+    """How a recording's frames are labelled on export and import: its settings and label set read once,
+    its painted world with its poses (:mod:`latte.world_labels`), each frame's scan read as the server
+    reads it."""
+
+    def __init__(self, store: AnnotationStore, seq: Sequence):
+        self.seq = seq
+        self.settings = Settings().for_recording(seq.root)
+        self.labels = self.settings.labels.label_set
+        self.world, self.poses = painted_world(store.root, seq)
+
+    def scan(self, ref):
+        return read_scan(ref, self.settings)
+
+    def first_pass_of(self, ref, frame, boxes, painted=None):
+        """(semantic, instance) of the frame's points with ``boxes`` and ``painted`` (None: none)."""
+        world = world_of_scan(self.world, frame.points, boxes, self.poses, ref.frame_id)
+        return labels_of(frame.points, frame.ground, boxes, painted, masks_of(self.seq, ref, frame), self.labels, world)
+
+
+def labels_wire(semantic, instance) -> dict:
+    """A frame's point labels in the JSON export: ``{count, semantic, instance}``, base64 of little-endian uint16."""
+    return {"count": len(semantic), "semantic": base64_of(np.asarray(semantic).astype("<u2")),
+            "instance": base64_of(np.asarray(instance).astype("<u2"))}
+
+
+def labels_from_wire(data, count: int, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """(semantic, instance) of :func:`labels_wire`'s form for a scan of ``count`` points; PointLabelError
+    (naming ``where`` and both counts) where they do not fit."""
+    if not isinstance(data, dict) or not {"semantic", "instance"} <= set(data):
+        raise PointLabelError(f"{where}: point_labels must be {{count, semantic, instance}}")
+    try:
+        arrays = [np.frombuffer(base64.b64decode(data[k], validate=True), dtype="<u2")
+                  for k in ("semantic", "instance")]
+    except (TypeError, ValueError) as exc:
+        raise PointLabelError(f"{where}: point labels are not base64 of little-endian uint16 ({exc})") from None
+    if not len(arrays[0]) == len(arrays[1]) == count:
+        raise PointLabelError(f"{where} holds {len(arrays[0])} point labels, but the scan has {count} points")
+    return arrays[0].astype(np.uint16), arrays[1].astype(np.uint16)
+
+
+def labelled_pcd(points: np.ndarray, semantic: np.ndarray, instance: np.ndarray) -> bytes:
+    """A scan as a binary PCD file with its labels: fields x y z intensity (float32), label (the semantic
+    id) and instance (uint32), as PCL's PointXYZL reads ``label``."""
+    from pypcd4 import PointCloud
+
+    xyzi = np.asarray(points, dtype=np.float32)[:, :4]
+    columns = [xyzi[:, 0], xyzi[:, 1], xyzi[:, 2], xyzi[:, 3], np.asarray(semantic, dtype=np.uint32),
+               np.asarray(instance, dtype=np.uint32)]
+    cloud = PointCloud.from_points(columns, ("x", "y", "z", "intensity", "label", "instance"),
+                                   (np.float32, np.float32, np.float32, np.float32, np.uint32, np.uint32))
+    buffer = io.BytesIO()
+    cloud.save(buffer)
+    return buffer.getvalue()
+
+
 def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool, files, progress=None,
                   skip=None) -> None:
     """Add each saved frame's ``labels/<frame>.label`` (and ``velodyne/<frame>.bin``) to ``files``, the
     label file last; a frame ``skip(frame, revision)`` answers True for is left out (written before)."""
-    settings = Settings().for_recording(seq.root)
-    labels = settings.labels.label_set
-    world, poses = painted_world(store.root, seq)
+    recording = RecordingLabels(store, seq)
     for k, (ref, ann) in enumerate(saved):
         if skip is not None and skip(ref.frame_id, ann.revision):
             if progress is not None:
                 progress(k + 1, len(saved))
             continue
-        frame = read_scan(ref, settings)
-        semantic, instance = labels_of(frame.points, frame.ground, ann.boxes, store.painted(ann),
-                                       masks_of(seq, ref, frame), labels,
-                                       world_of_scan(world, frame.points, ann.boxes, poses, ref.frame_id))
+        frame = recording.scan(ref)
+        semantic, instance = recording.first_pass_of(ref, frame, ann.boxes, store.painted(ann))
         if with_scans:
             files[f"velodyne/{ref.frame_id}.bin"] = frame.points[:, :4].astype("<f4").tobytes()
         files[f"labels/{ref.frame_id}.label"] = to_label_file(semantic, instance)
@@ -71,26 +128,46 @@ def export_labels(store: AnnotationStore, seq: Sequence, saved, with_scans: bool
             progress(k + 1, len(saved))
 
 
+def frames_labelled(store: AnnotationStore, seq: Sequence, saved, notes: list[str]):
+    """``(ref, ann, points, semantic, instance)`` of each saved frame whose scan reads (a note for each
+    that does not): what the JSON and SUSTechPOINTS exports carry of the point labels."""
+    from latte.dataset import DatasetError
+
+    recording = RecordingLabels(store, seq)
+    for ref, ann in saved:
+        try:
+            frame = recording.scan(ref)
+        except DatasetError as exc:
+            notes.append(f"{seq.id}/{ref.frame_id}: no point labels written: {exc}")
+            continue
+        yield (ref, ann, frame.points, *recording.first_pass_of(ref, frame, ann.boxes, store.painted(ann)))
+
+
+def painted_over(recording: RecordingLabels, ref, frame, boxes, semantic, instance) -> PaintedLabels:
+    """The painted points that make a frame's labels ``semantic``, ``instance`` over its first pass with ``boxes``."""
+    base_semantic, base_instance = recording.first_pass_of(ref, frame, boxes)
+    idx = ((semantic != base_semantic) | (instance != base_instance)).nonzero()[0]
+    return PaintedLabels(idx, semantic[idx], instance[idx])
+
+
 def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bool, result) -> None:
     """Read ``folder/<frame>.label`` for each frame that has one into its painted labels; a frame with
     painted labels is kept unless ``force``; a file of the wrong length is refused with the counts."""
     folder = Path(folder)
-    settings = Settings().for_recording(seq.root)
-    labels = settings.labels.label_set
     if not folder.is_dir():
         raise ExchangeError(f"{folder} is no folder of SemanticKITTI .label files")
-    world, poses = painted_world(store.root, seq)
+    recording = RecordingLabels(store, seq)
     for ref in seq.frames:
         path = folder / f"{ref.frame_id}.label"
         if not path.is_file():
             continue
-        frame = read_scan(ref, settings)
+        frame = recording.scan(ref)
         try:
             semantic, instance = from_label_file(path.read_bytes(), len(frame.points), str(path))
         except PointLabelError as exc:
             result.notes.append(f"{ref.frame_id}: {exc}: skipped")
             continue
-        unknown = sorted(set(semantic.tolist()) - set(labels.labels))
+        unknown = sorted(set(semantic.tolist()) - set(recording.labels.labels))
         if unknown:
             result.notes.append(f"{ref.frame_id}: {path} has semantic ids {unknown[:5]} the label set does not "
                                 "define: skipped")
@@ -99,11 +176,6 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
         if len(store.painted(current)) and not force:
             result.notes.append(f"{ref.frame_id}: has painted point labels already: skipped (--force replaces them)")
             continue
-        base_semantic, base_instance = labels_of(frame.points, frame.ground, current.boxes, None,
-                                                 masks_of(seq, ref, frame), labels,
-                                                 world_of_scan(world, frame.points, current.boxes, poses, ref.frame_id))
-        differ = (semantic != base_semantic) | (instance != base_instance)
-        idx = differ.nonzero()[0]
-        painted = PaintedLabels(idx, semantic[idx], instance[idx])
+        painted = painted_over(recording, ref, frame, current.boxes, semantic, instance)
         store.save(seq.id, ref.frame_id, current.revision, list(current.boxes), painted=painted)
         result.imported.append(ref.frame_id)
