@@ -231,6 +231,7 @@ def test_a_recording_s_own_label_set_labels_its_points(synthetic_root, tmp_path)
 
 def test_the_json_export_carries_the_point_labels_and_a_pcd_scan_its_label_field(synthetic_root, tmp_path):
     import io
+    import zlib
 
     from pypcd4 import PointCloud
 
@@ -250,15 +251,18 @@ def test_the_json_export_carries_the_point_labels_and_a_pcd_scan_its_label_field
 
     doc = json.loads(export_sequence(dataset, store, SYN_SEQ, "json").files[f"{SYN_SEQ}.json"])
     carried = doc["frames"][FRAME]["point_labels"]
-    assert carried["count"] == len(frame.points)
-    assert np.array_equal(np.frombuffer(base64.b64decode(carried["semantic"]), "<u2"), want_sem)
-    assert np.array_equal(np.frombuffer(base64.b64decode(carried["instance"]), "<u2"), want_ins)
+    assert carried["count"] == len(frame.points) and carried["encoding"] == "zlib"
+    unpack = lambda text: np.frombuffer(zlib.decompress(base64.b64decode(text)), "<u2")  # noqa: E731
+    assert np.array_equal(unpack(carried["semantic"]), want_sem)
+    assert np.array_equal(unpack(carried["instance"]), want_ins)
+    assert len(carried["semantic"]) < 0.2 * 2 * len(frame.points)
     path = tmp_path / "export.json"
     path.write_text(json.dumps(doc))
     fresh = AnnotationStore(tmp_path / "b")  # imported elsewhere: the painted points come back
     assert import_sequence(dataset, fresh, SYN_SEQ, "json", path).imported == [FRAME]
     assert store.painted(store.load(SYN_SEQ, FRAME)).same_as(fresh.painted(fresh.load(SYN_SEQ, FRAME)))
-    doc["frames"][FRAME]["point_labels"]["semantic"] = _b64([1, 2], "<u2")  # two labels for a whole scan
+    doc["frames"][FRAME]["point_labels"] = {"count": 2, "semantic": _b64([1, 2], "<u2"),
+                                            "instance": _b64([0, 0], "<u2")}  # two labels for a whole scan
     path.write_text(json.dumps(doc))
     other = AnnotationStore(tmp_path / "c")
     result = import_sequence(dataset, other, SYN_SEQ, "json", path)

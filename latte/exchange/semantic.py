@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import base64
 import io
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,6 @@ from latte.point_labels import (
     MaskLabels,
     PaintedLabels,
     PointLabelError,
-    base64_of,
     from_label_file,
     labels_of,
     to_label_file,
@@ -74,24 +74,42 @@ class RecordingLabels:
 
 
 def labels_wire(semantic, instance) -> dict:
-    """A frame's point labels in the JSON export: ``{count, semantic, instance}``, base64 of little-endian uint16."""
-    return {"count": len(semantic), "semantic": base64_of(np.asarray(semantic).astype("<u2")),
-            "instance": base64_of(np.asarray(instance).astype("<u2"))}
+    """A frame's point labels in the JSON export: ``{count, encoding: "zlib", semantic, instance}``, each
+    base64 of zlib-deflated little-endian uint16 (``numpy.frombuffer(zlib.decompress(base64.b64decode(s)),
+    "<u2")``; a KITTI frame's take about 20 KB, not 600)."""
+    def packed(values) -> str:
+        return base64.b64encode(zlib.compress(np.asarray(values).astype("<u2").tobytes(), 6)).decode()
+
+    return {"count": len(semantic), "encoding": "zlib", "semantic": packed(semantic), "instance": packed(instance)}
 
 
 def labels_from_wire(data, count: int, where: str) -> tuple[np.ndarray, np.ndarray]:
-    """(semantic, instance) of :func:`labels_wire`'s form for a scan of ``count`` points; PointLabelError
-    (naming ``where`` and both counts) where they do not fit."""
+    """(semantic, instance) of :func:`labels_wire`'s form (or without ``encoding``: plain base64) for a scan
+    of ``count`` points; PointLabelError (naming ``where`` and both counts) where they do not fit."""
     if not isinstance(data, dict) or not {"semantic", "instance"} <= set(data):
-        raise PointLabelError(f"{where}: point_labels must be {{count, semantic, instance}}")
+        raise PointLabelError(f"{where}: point_labels must be {{count, encoding, semantic, instance}}")
+    encoding = data.get("encoding")
+    if encoding not in (None, "zlib"):
+        raise PointLabelError(f"{where}: unknown point label encoding {encoding!r:.20} (zlib, or none)")
     try:
-        arrays = [np.frombuffer(base64.b64decode(data[k], validate=True), dtype="<u2")
-                  for k in ("semantic", "instance")]
-    except (TypeError, ValueError) as exc:
+        raw = [base64.b64decode(data[k], validate=True) for k in ("semantic", "instance")]
+        if encoding == "zlib":
+            raw = [_inflate(r, 2 * count + 1) for r in raw]
+        arrays = [np.frombuffer(r, dtype="<u2") for r in raw]
+    except (TypeError, ValueError, zlib.error) as exc:
         raise PointLabelError(f"{where}: point labels are not base64 of little-endian uint16 ({exc})") from None
     if not len(arrays[0]) == len(arrays[1]) == count:
         raise PointLabelError(f"{where} holds {len(arrays[0])} point labels, but the scan has {count} points")
     return arrays[0].astype(np.uint16), arrays[1].astype(np.uint16)
+
+
+def _inflate(data: bytes, most: int) -> bytes:
+    """zlib-inflated ``data``, never more than ``most`` bytes (a small file that inflates to gigabytes is refused)."""
+    inflater = zlib.decompressobj()
+    out = inflater.decompress(data, most)
+    if inflater.unconsumed_tail:
+        raise ValueError(f"it inflates to more than {most} bytes")
+    return out
 
 
 def labelled_pcd(points: np.ndarray, semantic: np.ndarray, instance: np.ndarray) -> bytes:
