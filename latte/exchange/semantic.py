@@ -76,7 +76,7 @@ class RecordingLabels:
 def labels_wire(semantic, instance) -> dict:
     """A frame's point labels in the JSON export: ``{count, encoding: "zlib", semantic, instance}``, each
     base64 of zlib-deflated little-endian uint16 (``numpy.frombuffer(zlib.decompress(base64.b64decode(s)),
-    "<u2")``; a KITTI frame's take about 20 KB, not 600)."""
+    "<u2")``; a KITTI frame labelled by its ground alone takes 3-5 KB, not 600)."""
     def packed(values) -> str:
         return base64.b64encode(zlib.compress(np.asarray(values).astype("<u2").tobytes(), 6)).decode()
 
