@@ -49,7 +49,12 @@ def test_paint_a_real_kitti_frame_save_reload_and_export(page, serve, kitti_obje
     _open(page, server["url"], seq.id)
 
     box = page.locator("#viewer canvas").bounding_box()
-    page.select_option("#point-labels select.paint-class", str(BUILDING))
+    page.keyboard.press("4")
+    page.keyboard.press("8")  # a class picked by its id typed
+    assert page.input_value("#point-labels select.paint-class") == "48"
+    page.keyboard.press("5")
+    page.keyboard.press("0")
+    assert page.input_value("#point-labels select.paint-class") == str(BUILDING)
     y = box["y"] + box["height"] * 0.4
     page.mouse.move(box["x"] + box["width"] * 0.15, y)
     page.mouse.down()

@@ -67,6 +67,7 @@ export class Keyboard {
     const clip = ctrl && !event.shiftKey && !event.altKey && { c: 'copy', v: 'paste' }[key.toLowerCase()];
     if (clip && window.getSelection()?.isCollapsed !== false) { event.preventDefault(); this.actions[clip](); return; }
     if (ctrl) return;
+    if (/^[0-9]$/.test(key) && !event.altKey && this.actions.digit?.(key)) { event.preventDefault(); return; }
     const name = KEY_ACTIONS.get(key) ?? KEY_ACTIONS.get(key.length === 1 ? key.toLowerCase() : key);
     const action = this.actions[name] ?? this.edits(event)[name];
     if (action) { event.preventDefault(); action(); }

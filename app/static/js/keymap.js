@@ -30,6 +30,7 @@ export const SHORTCUTS = [
   { label: 'Home', help: 'the view from straight above the sensor (the wheel zooms from 1 m to 600 m)', keys: { Home: 'topView' } },
   { label: 'K', help: 'show the camera image large over the 3D view, or back in its panel (Escape too); a click on a box in the image selects it', keys: { k: 'enlargeCamera' } },
   { label: 'L', help: 'paint point labels: colour the points by class, drag paints the class picked (the front surface; Shift+drag through), Ctrl+drag a lasso paints all inside it, Alt+click fills a cluster; each stroke one undo step', keys: { l: 'paintLabels' } },
+  { label: '0-9 (painting)', help: 'type a class\'s id to paint with it: 40 road, 48 sidewalk, 50 building, 70 vegetation, 80 pole (the menu lists them)', keys: {} },
   { label: 'W', help: 'paint the static world: the stretch of the drive around this frame, its scans aggregated through the poses (a point a 10 cm voxel; boxes\' points left out); each scan takes the label of where its points lie; Ctrl+S saves it, W goes back to the scan', keys: { w: 'paintWorld' } },
   { label: 'X', help: 'show or hide the ground points', keys: { x: 'toggleGround' } },
   { label: 'C', help: 'colour by height or reflectance (the colour menu has fusion instances too)', keys: { c: 'toggleColour' } },

@@ -117,6 +117,7 @@ new Keyboard({ // eslint-disable-line no-new
     enlargeCamera: () => camera.enlarge(),
     paintLabels: () => labels.toggle(),
     paintWorld: () => world.toggle(),
+    digit: (d) => labels.active && labels.typeClass(d),
     toggleColour: () => view.toggleColour(),
     copy: () => clipboard.copy(),
     remove: () => table.remove(),

@@ -12,7 +12,8 @@ import { instanceColour } from '../Viewer.js';
 
 const DEPTH_SLACK = 0.6; // m behind the nearest point under the brush that is still its surface
 const ERASE = 'erase';
-const THINGS_BELOW = 40; // SemanticKITTI's ids under 40 are things (cars, people...): a filled cluster is one instance
+const THINGS_BELOW = 40;
+const TYPE_MS = 1000; // digits typed closer together than this are one class id // SemanticKITTI's ids under 40 are things (cars, people...): a filled cluster is one instance
 
 // Whether (x, y) lies inside the polygon [[x, y], ...] (even-odd rule).
 function inside(polygon, x, y) {
@@ -160,6 +161,22 @@ export class PointLabelController {
     this.viewer.recolourPoints(indices);
     this.summary.textContent = `${(this.target.painted?.size ?? 0).toLocaleString('en')} painted`
       + (this.unlabelled === undefined ? '' : ` · ${this.unlabelled.toLocaleString('en')} unlabelled before this stroke`);
+  }
+
+  // A digit typed while painting: the digits typed within TYPE_MS make a class id, picked as soon as
+  // the menu has it ("4", "0": road); a digit that starts no id begins again.
+  typeClass(digit) {
+    const now = performance.now();
+    const ids = [...this.picker.options].map((o) => o.value);
+    let typed = (now - (this.typedAt ?? -Infinity) < TYPE_MS ? this.typed ?? '' : '') + digit;
+    if (!ids.some((id) => id.startsWith(typed))) typed = digit;
+    this.typed = typed;
+    this.typedAt = now;
+    if (ids.includes(typed)) {
+      this.picker.value = typed;
+      this.status(`Painting ${this.picker.selectedOptions[0].textContent}.`);
+    }
+    return true;
   }
 
   value(instance = 0) {
