@@ -72,7 +72,6 @@ const nav = new FrameNavigator({ editor, viewer, tracking, status, timings });
 const review = new ReviewController({ editor, viewer, api, status, open: (seq, frame) => nav.open(seq, frame),
   panel, table });
 window.latte = { editor, viewer, sideViews, draw, camera, labels, world, review: panel, timings };
-
 async function save() {
   if (world.active) { await world.save(); return; }
   try {
