@@ -211,6 +211,10 @@ def test_bad_world_requests_are_refused_and_change_nothing(client, kitti_object,
         answer = client.put(f"/api/sequences/{SYN_SEQ}/world", json=body)
         assert answer.status_code == status, (body, answer.get_json())
     assert client.get(f"/api/frames/{SYN_SEQ}/{frame}/world?voxel=0.25").status_code == 400
+    many = base64.b64encode(np.zeros(800_000, "<i4").tobytes()).decode()  # 4 MB: over a frame save's 2 MiB
+    big = {**good, "painted": {"indices": many, "semantic": "", "instance": ""}}
+    answer = client.put(f"/api/sequences/{SYN_SEQ}/world", json=big)
+    assert answer.status_code == 400 and "one of each" in answer.get_json()["detail"]  # read, then refused
     assert client.get(f"/api/frames/{SYN_SEQ}/nope/world").status_code == 404
     assert _world(client, SYN_SEQ, frame)["revision"] == 0  # nothing was saved
     frames_app = create_app({"DATA_DIR": str(kitti_object), "ANNOTATIONS_DIR": str(tmp_path / "a"), "TESTING": True})

@@ -20,6 +20,7 @@ from latte.world import FACTORS, FINE
 from latte.world_scans import stretch_frames
 
 bp = Blueprint("world", __name__, url_prefix="/api")
+WORLD_BODY_LIMIT = 48 * 1024 * 1024  # a world save's body: some 4 million painted points
 
 
 def _poses(sequence) -> dict:
@@ -97,6 +98,8 @@ def put_world(seq: str):
     came in between (``revision``) or the stretch's points changed since they were served (a box saved in
     one of its scans: ``token``)."""
     state = get_state()
+    # A stretch's painted points come whole (about 11 bytes a point): more than a frame's save may carry.
+    request.max_content_length = max(request.max_content_length or 0, WORLD_BODY_LIMIT)
     data = json_object()
     missing = [k for k in ("frame", "token", "revision", "painted") if k not in data]
     if missing:
