@@ -37,7 +37,8 @@ def _poses(sequence) -> dict:
             raise ApiError(422, "odometry_failed", str(exc)) from None
         if isinstance(answer, tuple):
             raise ApiError(503, "poses_computing", f"the sensor's poses are being computed ({answer[0]} of "
-                           f"{answer[1]} frames): ask for the world again in a moment", retry_after=2)
+                           f"{answer[1]} frames): ask for the world again in a moment", retry_after=2,
+                           done=answer[0], total=answer[1])
         poses = answer
     return poses.poses
 

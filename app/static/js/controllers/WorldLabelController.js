@@ -8,6 +8,9 @@ import { ApiError, ConflictError } from '../api.js';
 import { History } from '../History.js';
 import { PaintCommand } from '../commands/PaintCommand.js';
 
+const RETRY_MS = 1500;
+const MAX_TRIES = 400; // ten minutes of odometry
+
 // What the brush paints in the world: the painted display points, and the callback that recolours them.
 class WorldTarget {
   constructor(painted, changed) {
@@ -63,12 +66,19 @@ export class WorldLabelController {
       const { seq, frame } = editor;
       status('Putting the stretch\'s static world together…', 'info', 0);
       let world;
-      try {
-        world = await api.world(seq, frame, this.voxel.value);
-      } catch (error) {
-        const why = error instanceof ApiError && error.status === 503 ? `${error.message} (W again in a moment)` : error.message;
-        status(`No world to paint: ${why}`, 'warn', 0);
-        return;
+      for (let tries = 1; !world; tries += 1) {
+        try {
+          world = await api.world(seq, frame, this.voxel.value);
+        } catch (error) {
+          // The poses come first (odometry, once a recording): asked again until they are there.
+          if (!(error instanceof ApiError && error.status === 503 && error.body.done !== undefined) || tries > MAX_TRIES) {
+            status(`No world to paint: ${error.message}`, 'warn', 0);
+            return;
+          }
+          status(`The world needs the sensor's poses: computing them, ${error.body.done} of ${error.body.total} frames…`, 'info', 0);
+          await new Promise((resolve) => { setTimeout(resolve, RETRY_MS); });
+          if (editor.seq !== seq || editor.frame !== frame) return;
+        }
       }
       if (editor.seq !== seq || editor.frame !== frame) return;
       if (!labels.active) await labels.toggle(true);
