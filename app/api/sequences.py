@@ -55,6 +55,23 @@ def poses(seq: str):
     return jsonify(answer.to_json())
 
 
+def poses_or_wait(sequence, then: str):
+    """The sequence's poses for a request that needs them: a 422 where odometry failed on its data, a 503
+    ``{done, total, retry_after}`` while they are computed (``then``: what to do again in a moment)."""
+    state = get_state()
+    poses = state.poses.ready(sequence)
+    if poses is not None:
+        return poses
+    try:
+        answer = state.poses.get(sequence)
+    except RuntimeError as exc:
+        raise ApiError(422, "odometry_failed", str(exc)) from None
+    if isinstance(answer, tuple):
+        raise ApiError(503, "poses_computing", f"the sensor's poses are being computed ({answer[0]} of "
+                       f"{answer[1]} frames): {then} in a moment", retry_after=2, done=answer[0], total=answer[1])
+    return answer
+
+
 @bp.get("/sequences/<seq>/review")
 def review(seq: str):
     """``{frames, tracks: [{track_id, label, cells}], untracked, unverified: {frame: [box ids]}, counts}``:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from flask import Blueprint, jsonify
 
 from app.api.requests import json_object, request_user, require
+from app.api.sequences import poses_or_wait
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import ValidationError, parse_label, parse_track_id
@@ -41,16 +42,7 @@ def interpolate(seq: str):
     save = data.get("save", False)
     if not isinstance(save, bool):
         raise ValidationError(f"save must be true or false, got {save!r:.20}")
-    poses = state.poses.ready(sequence)
-    if poses is None:
-        try:
-            answer = state.poses.get(sequence)
-        except RuntimeError as exc:
-            raise ApiError(422, "odometry_failed", str(exc)) from None
-        if isinstance(answer, tuple):
-            raise ApiError(503, "poses_computing", f"the sensor's poses are being computed ({answer[0]} of "
-                           f"{answer[1]} frames): interpolate again in a moment", retry_after=2)
-        poses = answer
+    poses = poses_or_wait(sequence, "interpolate again")
     try:
         result = interpolate_track(state.dataset, state.store, state.index_of, seq,
                                    track, poses, state.settings_of(seq).tracking)

@@ -12,6 +12,7 @@ import numpy as np
 from flask import Blueprint, jsonify, request
 
 from app.api.requests import json_object
+from app.api.sequences import poses_or_wait
 from app.errors import ApiError
 from app.state import get_state
 from latte.annotation import ValidationError
@@ -28,19 +29,7 @@ def _poses(sequence) -> dict:
     if not sequence.is_sequence:
         raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: it has no world to "
                        "paint (each frame is painted on its own)")
-    state = get_state()
-    poses = state.poses.ready(sequence)
-    if poses is None:
-        try:
-            answer = state.poses.get(sequence)
-        except RuntimeError as exc:
-            raise ApiError(422, "odometry_failed", str(exc)) from None
-        if isinstance(answer, tuple):
-            raise ApiError(503, "poses_computing", f"the sensor's poses are being computed ({answer[0]} of "
-                           f"{answer[1]} frames): ask for the world again in a moment", retry_after=2,
-                           done=answer[0], total=answer[1])
-        poses = answer
-    return poses.poses
+    return poses_or_wait(sequence, "ask for the world again").poses
 
 
 def _factor(voxel) -> int | None:

@@ -61,3 +61,23 @@ def _open_with_a_box(page, server, page_data):
 
 def _boxes(page):
     return page.evaluate("window.latte.editor.boxes")
+
+
+def _drag(page, start, end, steps: int = 10) -> None:
+    """A left drag with the real mouse from ``start`` to ``end`` (client pixels), ``steps`` moves."""
+    page.mouse.move(*start)
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(start[0] + (end[0] - start[0]) * k / steps, start[1] + (end[1] - start[1]) * k / steps)
+    page.mouse.up()
+
+
+def _lasso(page, x0, y0, x1, y1) -> None:
+    """Ctrl+drag around the rectangle (x0, y0)-(x1, y1): the point-label lasso."""
+    page.keyboard.down("Control")
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for x, y in ((x1, y0), (x1, y1), (x0, y1), (x0, y0 + 1)):
+        page.mouse.move(x, y, steps=4)
+    page.mouse.up()
+    page.keyboard.up("Control")

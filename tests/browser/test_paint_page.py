@@ -9,7 +9,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-from pagehelpers import FRAME0, SEQ, _best_car, _open, _truth
+from pagehelpers import FRAME0, SEQ, _best_car, _drag, _lasso, _open, _truth
 
 from latte.annotation import BoxAnnotation
 from latte.dataset import Dataset
@@ -48,11 +48,7 @@ def test_paint_fill_undo_save_reload_and_export(page, server, page_data):
     page.select_option("#point-labels select.paint-class", "50")  # building
     a, b = mine[np.argmin(mine[:, 1])], mine[np.argmax(mine[:, 1])]
     start, end = _screen(page, (a + b) / 2 * 0.9 + a * 0.1), _screen(page, (a + b) / 2 * 0.9 + b * 0.1)
-    page.mouse.move(*start)
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
-    page.mouse.up()
+    _drag(page, start, end)
     painted = _painted(page)
     assert len(painted) > 20 and all(v == [50, 0] for _, v in painted)
     assert np.all(ids[[k for k, _ in painted]] == wall["id"])  # the wall's own points, nothing behind it
@@ -81,13 +77,7 @@ def test_paint_fill_undo_save_reload_and_export(page, server, page_data):
     (x0, y0), (x1, y1) = seen.min(axis=0) - 6, seen.max(axis=0) + 6
     page.select_option("#point-labels select.paint-class", "70")  # vegetation, to tell it from the rest
     before = len(_painted(page))
-    page.keyboard.down("Control")
-    page.mouse.move(x0, y0)
-    page.mouse.down()
-    for x, y in ((x1, y0), (x1, y1), (x0, y1), (x0, y0 + 1)):
-        page.mouse.move(x, y, steps=4)
-    page.mouse.up()
-    page.keyboard.up("Control")
+    _lasso(page, x0, y0, x1, y1)
     lassoed = [k for k, v in _painted(page) if v[0] == 70]
     assert np.count_nonzero(ids[lassoed] == cyclist["id"]) >= 0.9 * np.count_nonzero(ids == cyclist["id"])
     page.keyboard.press("Control+z")

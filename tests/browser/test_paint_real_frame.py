@@ -10,6 +10,7 @@ import urllib.request
 import zipfile
 
 import numpy as np
+from pagehelpers import _drag, _lasso
 
 from latte.exchange import import_sequence
 from latte.frame import read_frame
@@ -56,24 +57,14 @@ def test_paint_a_real_kitti_frame_save_reload_and_export(page, serve, kitti_obje
     page.keyboard.press("0")
     assert page.input_value("#point-labels select.paint-class") == str(BUILDING)
     y = box["y"] + box["height"] * 0.4
-    page.mouse.move(box["x"] + box["width"] * 0.15, y)
-    page.mouse.down()
-    for k in range(1, 21):
-        page.mouse.move(box["x"] + box["width"] * (0.15 + 0.2 * k / 20), y)
-    page.mouse.up()
+    _drag(page, (box["x"] + box["width"] * 0.15, y), (box["x"] + box["width"] * 0.35, y), steps=20)
     brushed = _painted(page)
     assert len(brushed) > 20 and set(brushed.values()) == {(BUILDING, 0)}
 
     page.select_option("#point-labels select.paint-class", str(VEGETATION))
     x0, y0 = box["x"] + box["width"] * 0.6, box["y"] + box["height"] * 0.55
     x1, y1 = box["x"] + box["width"] * 0.8, box["y"] + box["height"] * 0.75
-    page.keyboard.down("Control")
-    page.mouse.move(x0, y0)
-    page.mouse.down()
-    for x, yy in ((x1, y0), (x1, y1), (x0, y1), (x0, y0 + 1)):
-        page.mouse.move(x, yy, steps=4)
-    page.mouse.up()
-    page.keyboard.up("Control")
+    _lasso(page, x0, y0, x1, y1)
     lassoed = {k for k, v in _painted(page).items() if v[0] == VEGETATION}
     assert len(lassoed) > 20
     seen = np.array([_screen(page, xyz[k]) for k in sorted(lassoed)[:200]])

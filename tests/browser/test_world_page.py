@@ -11,7 +11,7 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
-from pagehelpers import FRAME1, SEQ, _open, _truth
+from pagehelpers import FRAME1, SEQ, _drag, _open, _truth
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 BUILDING = 50
@@ -55,11 +55,7 @@ def test_paint_the_world_once_and_the_next_scan_carries_it(page, server, page_da
     page.select_option("#point-labels select.paint-class", str(BUILDING))
     a, b = mine[np.argmin(mine[:, 1])], mine[np.argmax(mine[:, 1])]
     start, end = _screen(page, (a + b) / 2 * 0.9 + a * 0.1), _screen(page, (a + b) / 2 * 0.9 + b * 0.1)
-    page.mouse.move(*start)
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
-    page.mouse.up()
+    _drag(page, start, end)
     painted = _world_painted(page)
     assert len(painted) > 20 and all(v == [BUILDING, 0] for _, v in painted)
     world_points = np.array(page.evaluate("Array.from(window.latte.viewer.points)"), dtype=np.float32).reshape(-1, 4)

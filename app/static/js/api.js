@@ -39,6 +39,22 @@ export function encodePainted(painted) {
   return { indices: base64Of(indices), semantic: base64Of(semantic), instance: base64Of(instance) };
 }
 
+const u16 = (base64) => new Uint16Array(bytesOf(base64).buffer);
+
+// {semantic, instance} base64 of little-endian uint16 (N each) -> the same as Uint16Arrays.
+function decodeLabels(labels) {
+  return { semantic: u16(labels.semantic), instance: u16(labels.instance) };
+}
+
+// Painted points as the server sends them ({indices, semantic, instance}) -> Map index -> [semantic, instance].
+function decodePainted(wire) {
+  const indices = new Int32Array(bytesOf(wire.indices).buffer);
+  const { semantic, instance } = decodeLabels(wire);
+  const painted = new Map();
+  indices.forEach((index, k) => painted.set(index, [semantic[k], instance[k]]));
+  return painted;
+}
+
 // Per-point ids sent as base64 of little-endian int32 (N) -> Int32Array.
 export function decodeInt32(base64) {
   return new Int32Array(bytesOf(base64).buffer);
@@ -144,14 +160,7 @@ export class Api {
   // points, the saved hand-painted ones, and the recording's label set ({labels, paint, classes, ground}).
   async pointLabels(seq, frame, boxes) {
     const answer = await this.send('POST', this.frameUrl(seq, frame, 'point_labels'), { boxes });
-    const u16 = (b64) => new Uint16Array(bytesOf(b64).buffer);
-    const indices = new Int32Array(bytesOf(answer.painted.indices).buffer);
-    const semantic = u16(answer.painted.semantic);
-    const instance = u16(answer.painted.instance);
-    const painted = new Map();
-    indices.forEach((index, k) => painted.set(index, [semantic[k], instance[k]]));
-    return { firstPass: { semantic: u16(answer.first_pass.semantic), instance: u16(answer.first_pass.instance) }, painted,
-      labelSet: answer.label_set };
+    return { firstPass: decodeLabels(answer.first_pass), painted: decodePainted(answer.painted), labelSet: answer.label_set };
   }
 
   // The stretch of the drive around `frame`, its static world aggregated through the poses:
@@ -159,14 +168,8 @@ export class Api {
   // firstPass: {semantic, instance}, painted: Map, revision, token, labelSet}.
   async world(seq, frame, voxel = 'auto') {
     const answer = await this.json(`${this.frameUrl(seq, frame, 'world')}?voxel=${enc(voxel)}`);
-    const u16 = (b64) => new Uint16Array(bytesOf(b64).buffer);
-    const indices = new Int32Array(bytesOf(answer.painted.indices).buffer);
-    const semantic = u16(answer.painted.semantic);
-    const instance = u16(answer.painted.instance);
-    const painted = new Map();
-    indices.forEach((index, k) => painted.set(index, [semantic[k], instance[k]]));
     return { stretch: answer.stretch, points: new Float32Array(bytesOf(answer.points).buffer), ground: bytesOf(answer.ground),
-      firstPass: { semantic: u16(answer.first_pass.semantic), instance: u16(answer.first_pass.instance) }, painted,
+      firstPass: decodeLabels(answer.first_pass), painted: decodePainted(answer.painted),
       revision: answer.revision, token: answer.token, labelSet: answer.label_set };
   }
 
