@@ -84,6 +84,19 @@ def test_paint_the_world_once_and_the_next_scan_carries_it(page, server, page_da
     assert page.evaluate("window.latte.viewer.count") == scan_count and page.evaluate("window.latte.viewer.painting")
     page.wait_for_function(f"window.latte.labels.firstPass?.semantic.includes({BUILDING})")
 
+    page.keyboard.press("w")  # a stroke left unsaved, then the next frame: the world is saved first
+    page.wait_for_function("window.latte.world.active")
+    page.select_option("#point-labels select.paint-class", "70")
+    box = page.locator("#viewer canvas").bounding_box()
+    _drag(page, (box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.8),
+          (box["x"] + box["width"] * 0.7, box["y"] + box["height"] * 0.8))
+    assert page.evaluate("window.latte.world.target.dirty")
+    page.keyboard.press("n")
+    page.wait_for_function(f"window.latte.editor.frame === '{FRAME1}' && !window.latte.world.active")
+    with urllib.request.urlopen(f"{server['url']}/api/frames/{SEQ}/{FRAME1}/world") as response:
+        assert json.loads(response.read())["revision"] == 2
+    page.wait_for_function("window.latte.labels.firstPass?.semantic.includes(70)")
+
     _, ids1, points1 = _truth(page_data, FRAME1)
     body = json.dumps({}).encode()
     request = urllib.request.Request(f"{server['url']}/api/frames/{SEQ}/{FRAME1}/point_labels", data=body,

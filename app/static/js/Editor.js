@@ -177,6 +177,7 @@ export class Editor extends EventTarget {
 
   async load(seq, frame) {
     if (this.dirty && !(await this.save())) return false;
+    if (this.beforeLeave && !(await this.beforeLeave())) return false; // the world view saves and goes first
     this.emit('loading', { seq, frame });
     const early = this.prefetched;
     this.prefetched = null;

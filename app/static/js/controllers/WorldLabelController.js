@@ -2,7 +2,7 @@
 // for the stretch around it: every scan's static points (inside no saved box) aggregated through the
 // poses, one point a 10 cm voxel, in this frame's coordinates.  The brush, the lasso and the class menu
 // paint it as they paint a scan; its strokes have their own undo steps; Ctrl+S saves it (and leaving it
-// does).  Each scan then takes the label of where its points lie; a box's points keep the box's.
+// does, for another frame too: where that save fails, the world stays).  Each scan then takes the label of where its points lie; a box's points keep the box's.
 
 import { ApiError, ConflictError } from '../api.js';
 import { History } from '../History.js';
@@ -41,8 +41,6 @@ export class WorldLabelController {
     this.busy = false;
     this.world = null;
     labels.leaveWorld = () => this.leave(true);
-    // Another frame opened while the world is shown: the world is saved and the new frame painted.
-    editor.addEventListener('frameLoaded', () => { if (this.active) this.leave(false); });
     window.addEventListener('beforeunload', (event) => {
       if (this.target?.dirty) { event.preventDefault(); event.returnValue = ''; }
     });
@@ -87,6 +85,8 @@ export class WorldLabelController {
       this.frameHistory = editor.history;
       editor.history = new History(editor); // the world's strokes, undone while it is shown
       editor.emit('historyChanged');
+      // Another frame asked for while the world is shown: the world is saved first (not saved: the frame stays).
+      editor.beforeLeave = () => this.leave(false);
       editor.guard = (command) => {
         if (command instanceof PaintCommand) return true;
         status('The boxes are edited on the scan: W goes back to it.', 'warn');
@@ -131,20 +131,22 @@ export class WorldLabelController {
     }
   }
 
-  // Back to the frame's scan (`restore`: its points again; a frame just opened has its own already).
+  // Back to the frame's scan (`restore`: its points again; a frame about to open brings its own).
+  // False, and the world still shown with its strokes, where they could not be saved.
   async leave(restore) {
     if (!this.active) return true;
-    if (!(await this.save()) && restore) return false;
+    if (!(await this.save())) return false;
     const { editor, viewer, labels } = this;
     editor.history = this.frameHistory;
     editor.guard = null;
+    editor.beforeLeave = null;
     editor.emit('historyChanged');
     labels.useTarget(editor);
     if (restore) viewer.setPoints(this.scan.points, this.scan.ground);
     this.setActive(false);
     this.target = null;
     this.scan = null;
-    if (labels.active) {
+    if (restore && labels.active) {
       try { await labels.refresh(); } catch (error) { this.status(`Point labels unavailable: ${error.message}`, 'error'); }
     }
     return true;
