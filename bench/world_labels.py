@@ -37,7 +37,7 @@ from latte.store import AnnotationStore
 from latte.tracking.poses import sequence_poses
 from latte.world import static_points
 from latte.world_labels import WorldLabels, WorldLabelStore
-from latte.world_scans import stretch_frames, stretch_world
+from latte.world_scans import stretch_frames, stretch_world, world_poses
 
 ROAD, SIDEWALK, BUILDING, VEGETATION, POLE = 40, 48, 50, 70, 80
 
@@ -105,7 +105,7 @@ def main() -> None:
     seq = next(iter(dataset.sequences.values()))
     with tempfile.TemporaryDirectory() as tmp:
         store = AnnotationStore(Path(tmp) / "annotations")
-        poses = sequence_poses(seq, Path(tmp) / "cache").poses
+        poses = world_poses(seq, sequence_poses(seq, Path(tmp) / "cache"))
         settings = Settings().for_recording(seq.root)
         _, frames = stretch_frames(seq, poses, seq.frame_ids[0])
         for factor in (None, 2):

@@ -5,7 +5,8 @@ painted once on the scans of a stretch aggregated through the poses, and every s
 where its points lie; moving things take theirs per scan.  Here:
 
 * A point's place is its **fine voxel** (:data:`FINE`, 5 cm a side, in the world frame of the
-  recording's poses), packed into one int64 key (:func:`pack`).  The world's labels are kept per fine
+  recording's poses with its first posed frame as the origin, :func:`anchored`), packed into one int64
+  key (:func:`pack`).  The world's labels are kept per fine
   voxel (:mod:`latte.world_labels`), so a scan's point takes the label of the voxel it lies in: within a
   few centimetres of where it was painted.
 * A scan's **static points** are those inside none of its saved boxes (a box's points take the box's
@@ -67,6 +68,17 @@ def fine_keys(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """The fine voxel key of each of a scan's (N, 3+) LiDAR-frame points, seen from ``pose`` (T_world_velo)."""
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
     return pack(voxel_indices(xyz @ pose[:3, :3].T + pose[:3, 3]))
+
+
+def anchored(poses: Mapping[str, np.ndarray], frame_ids: Iterable[str]) -> dict[str, np.ndarray]:
+    """The poses with the first of ``frame_ids`` that has one as the world's origin (``T0^-1 T``): the
+    voxel keys hold any drive near its start, whatever frame its poses come in (OXTS's lie thousands of
+    kilometres from theirs; odometry's start at the first scan already)."""
+    first = next((f for f in frame_ids if f in poses), None)
+    if first is None:
+        return {}
+    to_origin = np.linalg.inv(np.asarray(poses[first], dtype=np.float64))
+    return {fid: to_origin @ np.asarray(pose, dtype=np.float64) for fid, pose in poses.items()}
 
 
 def stretches(frame_ids: Iterable[str], poses: Mapping[str, np.ndarray]) -> list[tuple[str, ...]]:

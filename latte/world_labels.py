@@ -98,9 +98,11 @@ class WorldLabels:
         return out_sem, out_ins, painted
 
     def painted_on(self, cloud: WorldCloud, indices, semantic, instance) -> WorldLabels:
-        """These labels with the voxels of ``cloud`` painted as its display points ``indices`` say (the whole
-        set of the cloud's painted points: its voxels not among them are no longer painted); the voxels of
-        other stretches are kept."""
+        """These labels with the display points of ``cloud`` painted as ``indices`` say: the whole set of
+        the cloud's painted points, as :meth:`of_cloud` gave them and the page changed them.  A point named
+        with the label it was given keeps its voxels as they are (painted finer, or partly: that stays);
+        one whose label changed, or newly painted, gives it to all of its voxels; a painted point not
+        named is no longer painted.  The voxels of other stretches are kept."""
         indices = np.asarray(indices, dtype=np.int64)
         semantic, instance = np.asarray(semantic), np.asarray(instance)
         if not (len(indices) == len(semantic) == len(instance)):
@@ -108,12 +110,21 @@ class WorldLabels:
                                   f"{len(instance)} instance ids: one of each a point")
         if len(indices) and (indices.min() < 0 or indices.max() >= len(cloud)):
             raise PointLabelError(f"world labels name point {int(indices.max())}, but the stretch has {len(cloud)}")
+        was_sem, was_ins, was_held = self.of_cloud(cloud)
+        same = was_held[indices] & (was_sem[indices] == semantic) & (was_ins[indices] == instance)
+        kept_points = np.zeros(len(cloud), bool)
+        kept_points[indices[same]] = True
+        # Voxels elsewhere, and those of the points named as they were, keep their labels.
         keep = ~np.isin(self.keys, cloud.keys, assume_unique=True)
-        keys, pos = cloud.keys_of(indices)
+        inside = ~keep
+        at = np.searchsorted(cloud.keys, self.keys[inside])
+        keep[np.flatnonzero(inside)] = kept_points[cloud.owner[at]]
+        changed = ~same
+        keys, pos = cloud.keys_of(indices[changed])
         all_keys = np.concatenate([self.keys[keep], keys])
         order = np.argsort(all_keys, kind="stable")
-        return WorldLabels(all_keys[order], np.concatenate([self.semantic[keep], semantic[pos]])[order],
-                           np.concatenate([self.instance[keep], instance[pos]])[order])
+        return WorldLabels(all_keys[order], np.concatenate([self.semantic[keep], semantic[changed][pos]])[order],
+                           np.concatenate([self.instance[keep], instance[changed][pos]])[order])
 
 
 class WorldLabelStore:

@@ -6,8 +6,20 @@ from __future__ import annotations
 
 from latte.dataset import Sequence
 from latte.store import AnnotationStore
-from latte.world import Scan, WorldCloud, aggregate, stretch_of, stretches
+from latte.world import Scan, WorldCloud, aggregate, anchored, stretch_of, stretches
 from latte.world_labels import WorldLabels
+
+_ANCHORED: dict[int, tuple[object, dict]] = {}  # id of a SequencePoses -> (it, its anchored poses)
+
+
+def world_poses(seq: Sequence, poses) -> dict:
+    """The recording's poses (a :class:`latte.tracking.poses.SequencePoses`) as its world uses them
+    (:func:`latte.world.anchored`); one dict a poses object, so that what is kept per poses stays kept."""
+    known = _ANCHORED.get(id(poses))
+    if known is None or known[0] is not poses:
+        known = (poses, anchored(poses.poses, seq.frame_ids))
+        _ANCHORED[id(poses)] = known
+    return known[1]
 
 
 def stretch_frames(seq: Sequence, poses: dict, frame_id: str) -> tuple[int, tuple[str, ...]]:
@@ -54,4 +66,4 @@ def painted_world(root, seq: Sequence, cache_dir=None) -> tuple[WorldLabels, dic
     labels = WorldLabelStore(root).load(seq.id)
     if not len(labels) or not seq.is_sequence:
         return labels, None
-    return labels, sequence_poses(seq, Path(cache_dir) if cache_dir else Path(root) / ".cache").poses
+    return labels, world_poses(seq, sequence_poses(seq, Path(cache_dir) if cache_dir else Path(root) / ".cache"))

@@ -16,7 +16,7 @@ from latte.exchange import export_sequence
 from latte.geometry import Box3D
 from latte.point_labels import from_label_file
 from latte.store import AnnotationStore, ConflictError
-from latte.world import FINE, Scan, aggregate, pack, static_points, stretches, unpack, voxel_indices
+from latte.world import FINE, Scan, aggregate, anchored, pack, static_points, stretches, unpack, voxel_indices
 from latte.world_labels import WorldLabels, WorldLabelStore
 
 SIDEWALK, CAR = 48, 10
@@ -210,7 +210,9 @@ def test_bad_world_requests_are_refused_and_change_nothing(client, kitti_object,
                          ({**good, "frame": "nope"}, 404)):
         answer = client.put(f"/api/sequences/{SYN_SEQ}/world", json=body)
         assert answer.status_code == status, (body, answer.get_json())
-    assert client.get(f"/api/frames/{SYN_SEQ}/{frame}/world?voxel=0.25").status_code == 400
+    for voxel in ("0.25", "0.12", "1e400", "nan"):
+        assert client.get(f"/api/frames/{SYN_SEQ}/{frame}/world?voxel={voxel}").status_code == 400, voxel
+    assert client.put("/api/sequences/nope/world", json=good).status_code == 404
     many = base64.b64encode(np.zeros(800_000, "<i4").tobytes()).decode()  # 4 MB: over a frame save's 2 MiB
     big = {**good, "painted": {"indices": many, "semantic": "", "instance": ""}}
     answer = client.put(f"/api/sequences/{SYN_SEQ}/world", json=big)
@@ -221,3 +223,29 @@ def test_bad_world_requests_are_refused_and_change_nothing(client, kitti_object,
     listing = frames_app.test_client().get("/api/sequences").get_json()["sequences"][0]
     answer = frames_app.test_client().get(f"/api/frames/{listing['id']}/{listing['frames'][0]}/world")
     assert answer.status_code == 422 and answer.get_json()["error"] == "not_a_sequence"
+
+
+def test_a_save_keeps_the_voxels_of_points_it_did_not_change_and_far_poses_are_anchored():
+    scans = [_wall_scan(f"{k}", _pose(k * 1.5)) for k in range(3)]
+    fine = aggregate(scans, 2)  # 10 cm
+    wall = np.nonzero(~fine.ground & (np.abs(fine.points[:, 0] - 10.0) < 0.2))[0]
+    half = wall[: len(wall) // 2]
+    painted = WorldLabels.empty().painted_on(fine, half, np.full(len(half), 50), np.zeros(len(half)))
+    coarse = aggregate(scans, 4)  # the same stretch at 20 cm: some points hold painted and unpainted voxels
+    sem, ins, held = painted.of_cloud(coarse)
+    shown = np.nonzero(held)[0]
+    again = painted.painted_on(coarse, shown, sem[shown], ins[shown])  # saved as served: nothing changes
+    assert np.array_equal(again.keys, painted.keys) and np.array_equal(again.semantic, painted.semantic)
+    changed = again.painted_on(coarse, shown[:1], np.array([70]), np.array([0]))  # one point relabelled
+    owned = coarse.keys[coarse.owner == shown[0]]
+    assert set(changed.keys.tolist()) == set(owned.tolist())  # that point's voxels, all; the others unpainted
+    assert set(changed.semantic.tolist()) == {70}
+
+    far = np.eye(4)
+    far[:3, 3] = (613_000.0, 4_100_000.0, 110.0)  # where OXTS poses lie: Mercator metres
+    moved = [Scan(s.frame_id, s.points, s.ground, (), far @ s.pose) for s in scans]
+    with pytest.raises(ValueError, match="km from the world's origin"):
+        aggregate(moved)
+    poses = anchored({s.frame_id: s.pose for s in moved}, [s.frame_id for s in moved])
+    world = aggregate([Scan(s.frame_id, s.points, s.ground, (), poses[s.frame_id]) for s in moved])
+    assert np.array_equal(world.keys, aggregate(scans).keys)  # the first scan's frame is the origin

@@ -13,7 +13,7 @@ from app.api.requests import json_object
 from app.state import get_state
 from latte.annotation import parse_boxes
 from latte.point_labels import MaskLabels, base64_of, first_pass
-from latte.world_scans import world_of_scan
+from latte.world_scans import world_of_scan, world_poses
 
 bp = Blueprint("point_labels", __name__, url_prefix="/api")
 
@@ -46,7 +46,7 @@ def frame_labels(seq: str, frame: str):
     sequence = state.dataset.sequence(seq)
     poses = state.poses.ready(sequence) if sequence.is_sequence else None  # a painted world had them: not computed
     world = world_of_scan(state.world_labels.load(seq), served.frame.points, boxes,
-                          poses.poses if poses is not None else None, frame)
+                          world_poses(sequence, poses) if poses is not None else None, frame)
     semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks, labels, world)
     wire = {"semantic": base64_of(semantic.astype("<u2")), "instance": base64_of(instance.astype("<u2"))}
     return jsonify({"first_pass": wire, "painted": state.store.painted(saved).to_wire(), "revision": saved.revision,

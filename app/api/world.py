@@ -18,7 +18,7 @@ from app.state import get_state
 from latte.annotation import ValidationError
 from latte.point_labels import PaintedLabels, base64_of
 from latte.world import FACTORS, FINE
-from latte.world_scans import stretch_frames
+from latte.world_scans import stretch_frames, world_poses
 
 bp = Blueprint("world", __name__, url_prefix="/api")
 WORLD_BODY_LIMIT = 48 * 1024 * 1024  # a world save's body: some 4 million painted points
@@ -29,7 +29,7 @@ def _poses(sequence) -> dict:
     if not sequence.is_sequence:
         raise ApiError(422, "not_a_sequence", f"{sequence.id} is a set of unrelated frames: it has no world to "
                        "paint (each frame is painted on its own)")
-    return poses_or_wait(sequence, "ask for the world again").poses
+    return world_poses(sequence, poses_or_wait(sequence, "ask for the world again"))
 
 
 def _factor(voxel) -> int | None:
@@ -38,9 +38,10 @@ def _factor(voxel) -> int | None:
         return None
     try:
         factor = round(float(voxel) / FINE)
-    except (TypeError, ValueError):
-        factor = 0
-    if factor not in FACTORS or isinstance(voxel, bool):
+        exact = abs(factor * FINE - float(voxel)) < 1e-9
+    except (TypeError, ValueError, OverflowError):
+        factor, exact = 0, False
+    if factor not in FACTORS or not exact or isinstance(voxel, bool):
         raise ValidationError(f"voxel must be auto or one of {', '.join(f'{f * FINE:.2f}' for f in FACTORS)} (m), "
                               f"got {voxel!r:.20}")
     return factor
@@ -88,6 +89,7 @@ def put_world(seq: str):
     came in between (``revision``) or the stretch's points changed since they were served (a box saved in
     one of its scans: ``token``)."""
     state = get_state()
+    state.dataset.sequence(seq)  # 404 for an unknown recording, before its settings are asked for
     # A stretch's painted points come whole (about 11 bytes a point): more than a frame's save may carry.
     request.max_content_length = max(request.max_content_length or 0, WORLD_BODY_LIMIT)
     data = json_object()

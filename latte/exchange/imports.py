@@ -23,6 +23,7 @@ from latte.labels.kitti import (
 from latte.labels.tracking import TrackedObject, read_tracking_file
 from latte.point_labels import PointLabelError
 from latte.store import AnnotationStore
+from latte.world import WorldError
 
 
 @dataclass
@@ -81,7 +82,7 @@ def _import_frame(store: AnnotationStore, seq: Sequence, ref: FrameRef, objects:
 
 
 def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: list[BoxAnnotation],
-                   regions: list, force: bool, result: ImportResult, point_labels=None) -> None:
+                   regions: list, force: bool, result: ImportResult, point_labels=None, recording=None) -> None:
     current = store.load(seq.id, frame_id)
     if current.revision > 0 and not force:
         result.notes.append(f"{seq.id}/{frame_id}: has saved work (revision {current.revision}); "
@@ -89,9 +90,8 @@ def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: 
         return
     painted = None
     if point_labels is not None:  # a JSON export's: painted where they differ from the boxes' first pass
-        from latte.exchange.semantic import RecordingLabels, labels_from_wire, painted_over
+        from latte.exchange.semantic import labels_from_wire, painted_over
 
-        recording = RecordingLabels(store, seq)
         ref = seq.frame(frame_id)
         try:
             frame = recording.scan(ref)
@@ -99,7 +99,7 @@ def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: 
             unknown = sorted(set(np.unique(semantic).tolist()) - set(recording.labels.labels))
             if unknown:
                 raise PointLabelError(f"semantic ids {unknown[:5]} are not in the label set")
-        except (PointLabelError, DatasetError) as exc:
+        except (PointLabelError, DatasetError, WorldError) as exc:
             result.notes.append(f"{seq.id}/{frame_id}: its point labels were not imported: {exc}")
         else:
             painted = painted_over(recording, ref, frame, boxes, semantic, instance)
@@ -219,6 +219,11 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
     if not isinstance(doc, dict) or doc.get("format") != JSON_FORMAT or not isinstance(doc.get("frames"), dict):
         raise ExchangeError(f"{source} is not a latte annotations export (format {JSON_FORMAT!r})")
     known = set(seq.frame_ids)
+    recording = None  # how the frames' point labels are read: once, before anything is saved
+    if any(isinstance(f, dict) and "point_labels" in f for f in doc["frames"].values()):
+        from latte.exchange.semantic import RecordingLabels
+
+        recording = RecordingLabels(store, seq)
     for frame_id, frame in sorted(doc["frames"].items()):
         if frame_id not in known:
             result.notes.append(f"frame {frame_id!r} is not in {seq.id}: skipped")
@@ -228,5 +233,5 @@ def import_sequence(dataset: Dataset, store: AnnotationStore, sequence_id: str, 
             regions = parse_regions(frame.get("dontcare", []))
         except (ValidationError, AttributeError) as exc:
             raise ExchangeError(f"{source}: frame {frame_id}: {exc}") from None
-        _save_imported(store, seq, frame_id, boxes, regions, force, result, frame.get("point_labels"))
+        _save_imported(store, seq, frame_id, boxes, regions, force, result, frame.get("point_labels"), recording)
     return result

@@ -62,7 +62,10 @@ class RecordingLabels:
         self.seq = seq
         self.settings = Settings().for_recording(seq.root)
         self.labels = self.settings.labels.label_set
-        self.world, self.poses = painted_world(store.root, seq)
+        try:
+            self.world, self.poses = painted_world(store.root, seq)
+        except (ValueError, RuntimeError, ImportError, OSError) as exc:  # odometry failing, a file unreadable
+            raise ExchangeError(f"{seq.id}: its painted world's labels cannot be put on its scans: {exc}") from None
 
     def scan(self, ref):
         return read_scan(ref, self.settings)

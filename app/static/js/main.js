@@ -97,7 +97,7 @@ new Keyboard({ // eslint-disable-line no-new
   save,
   dialogOpen: () => panel.isOpen || history.isOpen || sizes.isOpen || annotator.asking,
   arm: () => { oneClick.armed = true; },
-  actions: {
+  actions: world.guarded({
     help: () => help.toggle(),
     escape,
     nextUnverified: () => review.inTurn(() => review.nextUnverified()),
@@ -121,7 +121,7 @@ new Keyboard({ // eslint-disable-line no-new
     copy: () => clipboard.copy(),
     remove: () => table.remove(),
     paste: () => clipboard.paste(),
-  },
+  }),
 });
 
 const buttons = {
@@ -141,7 +141,7 @@ const buttons = {
   '#redo': () => editor.redo(),
   '#help-button': () => help.toggle(true),
 };
-for (const [selector, run] of Object.entries(buttons)) $(selector).addEventListener('click', run);
+for (const [selector, run] of Object.entries(world.guarded(buttons))) $(selector).addEventListener('click', run);
 
 (async () => {
   try {

@@ -4,11 +4,15 @@
 // paint it as they paint a scan; its strokes have their own undo steps; Ctrl+S saves it (and leaving it
 // does, for another frame too: where that save fails, the world stays).  Each scan then takes the label of where its points lie; a box's points keep the box's.
 
-import { ApiError, ConflictError } from '../api.js';
+import { ApiError } from '../api.js';
 import { History } from '../History.js';
 import { PaintCommand } from '../commands/PaintCommand.js';
 
 const RETRY_MS = 1500;
+// What the page may do while the world is shown (keys' actions and buttons by the names main.js gives
+// them); the rest edits boxes or tracks, on the scan.
+const ALLOWED = new Set(['help', 'escape', 'paintLabels', 'paintWorld', 'digit', 'frameBox', 'topView', 'toggleGround',
+  'toggleColour', 'enlargeCamera', 'next', 'previous', '#save', '#prev', '#next', '#undo', '#redo', '#help-button']);
 const MAX_TRIES = 400; // ten minutes of odometry
 
 // What the brush paints in the world: the painted display points, and the callback that recolours them.
@@ -40,14 +44,25 @@ export class WorldLabelController {
     this.active = false;
     this.busy = false;
     this.world = null;
+    this.loads = 0; // frames asked for: a world fetched for a frame left meanwhile is not shown
+    editor.addEventListener('loading', () => { this.loads += 1; });
     labels.leaveWorld = () => this.leave(true);
     window.addEventListener('beforeunload', (event) => {
-      if (this.target?.dirty) { event.preventDefault(); event.returnValue = ''; }
+      if (this.target?.dirty || this.unsaved) { event.preventDefault(); event.returnValue = ''; }
     });
   }
 
+  // `actions` (name -> function) refused, with a word, while the world is shown, but for ALLOWED.
+  guarded(actions) {
+    return Object.fromEntries(Object.entries(actions).map(([name, run]) => [name, (...args) => {
+      if (!this.active || ALLOWED.has(name)) return run(...args);
+      this.status('Boxes and tracks are edited on the scan: W goes back to it.', 'warn');
+      return false;
+    }]));
+  }
+
   async toggle(on = !this.active) {
-    if (this.busy) return;
+    if (this.busy) { if (this.waiting) this.cancelled = true; return; } // W again while the poses are computed: stop
     if (on) await this.enter(); else await this.leave(true);
   }
 
@@ -59,28 +74,35 @@ export class WorldLabelController {
       return;
     }
     this.busy = true;
+    this.cancelled = false;
     try {
       if (editor.dirty && !(await editor.save())) { status('Save the frame first: the world is made of saved boxes.', 'warn'); return; }
       const { seq, frame } = editor;
+      const { loads } = this;
+      const voxel = this.voxel.value; // the one asked for: a save names it
+      const left = () => this.loads !== loads || editor.seq !== seq || editor.frame !== frame;
       status('Putting the stretch\'s static world together…', 'info', 0);
       let world;
       for (let tries = 1; !world; tries += 1) {
         try {
-          world = await api.world(seq, frame, this.voxel.value);
+          world = await api.world(seq, frame, voxel);
         } catch (error) {
           // The poses come first (odometry, once a recording): asked again until they are there.
           if (!(error instanceof ApiError && error.status === 503 && error.body.done !== undefined) || tries > MAX_TRIES) {
             status(`No world to paint: ${error.message}`, 'warn', 0);
             return;
           }
-          status(`The world needs the sensor's poses: computing them, ${error.body.done} of ${error.body.total} frames…`, 'info', 0);
+          status(`The world needs the sensor's poses: computing them, ${error.body.done} of ${error.body.total} frames… (W stops)`, 'info', 0);
+          this.waiting = true;
           await new Promise((resolve) => { setTimeout(resolve, RETRY_MS); });
-          if (editor.seq !== seq || editor.frame !== frame) return;
+          this.waiting = false;
+          if (this.cancelled) { status('The world was not opened.'); return; }
+          if (left()) return;
         }
       }
-      if (editor.seq !== seq || editor.frame !== frame) return;
+      if (left()) return;
       if (!labels.active) await labels.toggle(true);
-      this.world = { ...world, seq, frame, voxel: this.voxel.value };
+      this.world = { ...world, seq, frame, voxel };
       this.scan = { points: viewer.points, ground: viewer.ground };
       this.frameHistory = editor.history;
       editor.history = new History(editor); // the world's strokes, undone while it is shown
@@ -97,9 +119,9 @@ export class WorldLabelController {
       labels.useLabelSet(world.labelSet);
       labels.useTarget(this.target, world.firstPass);
       this.setActive(true);
-      const { frames, voxel } = world.stretch;
+      const { frames } = world.stretch;
       status(`The static world of ${frames.length} scans (${frames[0]} to ${frames[frames.length - 1]}), `
-        + `${viewer.count.toLocaleString('en')} points of ${Math.round(voxel * 100)} cm: paint it; Ctrl+S saves; W goes back to the scan.`, 'info', 0);
+        + `${viewer.count.toLocaleString('en')} points of ${Math.round(world.stretch.voxel * 100)} cm: paint it; Ctrl+S saves; W goes back to the scan.`, 'info', 0);
     } finally {
       this.busy = false;
     }
@@ -111,12 +133,14 @@ export class WorldLabelController {
     this.active = on;
     this.button.setAttribute('aria-pressed', String(on));
     this.element.classList.toggle('world', on);
+    document.body.classList.toggle('world-mode', on); // the track edits' panel rests meanwhile
   }
 
   // Save the world's painted points; true when saved (or nothing to save).
   async save() {
     const { world, target } = this;
     if (!target?.dirty) return true;
+    this.unsaved = false;
     try {
       const saved = await this.api.saveWorld(world.seq, world.frame, world.voxel, world.token, world.revision,
         target.painted);
@@ -125,8 +149,9 @@ export class WorldLabelController {
       this.status(`Saved the static world (revision ${saved.revision}, ${saved.voxels.toLocaleString('en')} voxels of 5 cm painted).`);
       return true;
     } catch (error) {
-      const why = error instanceof ConflictError ? `${error.message}` : error.message;
-      this.status(`The world was not saved: ${why}. Your strokes are still here.`, 'error', 0);
+      this.unsaved = true; // leaving again leaves them
+      this.status(`The world was not saved: ${error.message}. Your strokes are still here: Ctrl+S tries again; `
+        + 'leaving the world again (W, L, another frame) leaves them unsaved.', 'error', 0);
       return false;
     }
   }
@@ -134,8 +159,14 @@ export class WorldLabelController {
   // Back to the frame's scan (`restore`: its points again; a frame about to open brings its own).
   // False, and the world still shown with its strokes, where they could not be saved.
   async leave(restore) {
-    if (!this.active) return true;
-    if (!(await this.save())) return false;
+    if (!this.active || this.busy) return !this.active;
+    this.busy = true;
+    try {
+      if (!this.unsaved && !(await this.save())) return false;
+    } finally {
+      this.busy = false;
+    }
+    this.unsaved = false;
     const { editor, viewer, labels } = this;
     editor.history = this.frameHistory;
     editor.guard = null;
