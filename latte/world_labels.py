@@ -38,6 +38,7 @@ class WorldLabels:
     semantic: np.ndarray
     instance: np.ndarray
     revision: int = 0
+    poses: dict | None = None  # frame id -> the (4, 4) world pose it was painted with (None: not known)
 
     def __post_init__(self):
         keys = np.asarray(self.keys, dtype=np.int64).ravel()
@@ -160,23 +161,45 @@ class WorldLabelStore:
         path = self._folder(sequence) / f"{revision}.npz"
         try:
             with np.load(path, allow_pickle=False) as data:
-                labels = WorldLabels(data["keys"], data["semantic"], data["instance"], revision)
+                poses = None
+                if "pose_frames" in data:
+                    poses = dict(zip(data["pose_frames"].tolist(), data["pose_values"], strict=True))
+                labels = WorldLabels(data["keys"], data["semantic"], data["instance"], revision, poses)
             self._loaded[sequence] = labels
             return labels
         except (OSError, KeyError, ValueError) as exc:
             raise CorruptAnnotationError(f"world labels file {path} cannot be read: {exc}") from None
 
-    def save(self, sequence: str, revision: int, labels: WorldLabels) -> WorldLabels:
-        """Save ``labels`` as the revision after ``revision``, which must be the latest (else ConflictError)."""
+    def save(self, sequence: str, revision: int, labels: WorldLabels, poses: dict | None = None) -> WorldLabels:
+        """Save ``labels`` as the revision after ``revision``, which must be the latest (else ConflictError),
+        with the world ``poses`` (frame id -> 4 x 4) they were painted in."""
         with self._lock:
             known = self.revisions(sequence)
             current = known[-1] if known else 0
             if revision != current:
                 raise ConflictError(sequence, "world", revision, current)
             buffer = io.BytesIO()
+            frames = sorted(poses or {})
             np.savez_compressed(buffer, keys=labels.keys.astype("<i8"), semantic=labels.semantic.astype("<u2"),
-                                instance=labels.instance.astype("<u2"))
+                                instance=labels.instance.astype("<u2"), pose_frames=np.array(frames, dtype=str),
+                                pose_values=np.array([poses[f] for f in frames], dtype="<f8").reshape(-1, 4, 4))
             folder = self._folder(sequence)
             folder.mkdir(parents=True, exist_ok=True)
             atomic_write(folder / f"{current + 1}.npz", buffer.getvalue())
-            return WorldLabels(labels.keys, labels.semantic, labels.instance, current + 1)
+            return WorldLabels(labels.keys, labels.semantic, labels.instance, current + 1, poses)
+
+
+def pose_shift(painted_with: dict | None, poses: dict) -> float | None:
+    """How far (m) a point within the world's reach of a sensor moves between the poses the labels were
+    painted with and ``poses`` (the most over the frames both have); None where that is not known."""
+    from latte.world import REACH
+
+    common = sorted(set(painted_with or {}) & set(poses))
+    if not common:
+        return None
+    worst = 0.0
+    for fid in common:
+        a, b = np.asarray(painted_with[fid]), np.asarray(poses[fid])
+        turn = np.arccos(np.clip((np.trace(a[:3, :3].T @ b[:3, :3]) - 1) / 2, -1.0, 1.0))
+        worst = max(worst, float(np.linalg.norm(a[:3, 3] - b[:3, 3]) + REACH * turn))
+    return worst

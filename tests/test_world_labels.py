@@ -17,7 +17,7 @@ from latte.geometry import Box3D
 from latte.point_labels import from_label_file
 from latte.store import AnnotationStore, ConflictError
 from latte.world import FINE, Scan, aggregate, anchored, pack, static_points, stretches, unpack, voxel_indices
-from latte.world_labels import WorldLabels, WorldLabelStore
+from latte.world_labels import WorldLabels, WorldLabelStore, pose_shift
 
 SIDEWALK, CAR = 48, 10
 
@@ -106,6 +106,13 @@ def test_world_labels_are_saved_in_revisions_and_a_stale_save_writes_nothing(tmp
     assert np.array_equal(WorldLabelStore(tmp_path).load("drive", 1).semantic, [40, 40, 50])  # kept
     with pytest.raises(ValueError, match="sorted and unique"):
         WorldLabels(np.array([5, 1]), np.array([0, 0]), np.array([0, 0]))
+    poses = {"a": _pose(0.0), "b": _pose(2.0, 0.01)}
+    store.save("drive", 2, first, poses)
+    back = WorldLabelStore(tmp_path).load("drive")
+    assert back.revision == 3 and set(back.poses) == {"a", "b"} and np.allclose(back.poses["b"], poses["b"])
+    assert pose_shift(back.poses, poses) == pytest.approx(0.0, abs=1e-9)
+    assert pose_shift(back.poses, {"b": _pose(2.1, 0.01)}) == pytest.approx(0.1)  # recomputed 10 cm aside
+    assert pose_shift(back.poses, {"c": _pose(0.0)}) is None and pose_shift(None, poses) is None
 
 
 def _u16(text):
@@ -249,3 +256,21 @@ def test_a_save_keeps_the_voxels_of_points_it_did_not_change_and_far_poses_are_a
     poses = anchored({s.frame_id: s.pose for s in moved}, [s.frame_id for s in moved])
     world = aggregate([Scan(s.frame_id, s.points, s.ground, (), poses[s.frame_id]) for s in moved])
     assert np.array_equal(world.keys, aggregate(scans).keys)  # the first scan's frame is the origin
+
+
+def test_labels_painted_with_other_poses_are_said_so(client, app):
+    from synthetic_data import SYN_SEQ
+
+    frame = client.get("/api/sequences").get_json()["sequences"][0]["frames"][0]
+    world = _world(client, SYN_SEQ, frame)
+    painted = {"indices": base64.b64encode(np.arange(50, dtype="<i4").tobytes()).decode(),
+               "semantic": base64.b64encode(np.full(50, SIDEWALK, "<u2").tobytes()).decode(),
+               "instance": base64.b64encode(np.zeros(50, "<u2").tobytes()).decode()}
+    body = {"frame": frame, "token": world["token"], "revision": 0, "painted": painted}
+    assert client.put(f"/api/sequences/{SYN_SEQ}/world", json=body).status_code == 200
+    assert _world(client, SYN_SEQ, frame)["warning"] is None  # painted with the poses it has
+    store = app.extensions["latte"].world_labels
+    saved = store.load(SYN_SEQ)
+    moved = {f: pose @ _pose(0.3) for f, pose in saved.poses.items()}  # as if the odometry had come out otherwise
+    store.save(SYN_SEQ, saved.revision, saved, moved)
+    assert "painted with other poses" in _world(client, SYN_SEQ, frame)["warning"]

@@ -18,9 +18,11 @@ from app.state import get_state
 from latte.annotation import ValidationError
 from latte.point_labels import PaintedLabels, base64_of
 from latte.world import FACTORS, FINE
+from latte.world_labels import pose_shift
 from latte.world_scans import stretch_frames, world_poses
 
 bp = Blueprint("world", __name__, url_prefix="/api")
+POSE_SLACK = 0.05  # m: poses that moved the world's points more than this since they were painted are said so
 WORLD_BODY_LIMIT = 48 * 1024 * 1024  # a world save's body: some 4 million painted points
 
 
@@ -72,13 +74,17 @@ def get_world(seq: str, frame: str):
     semantic, instance, held = saved.of_cloud(world)
     painted = np.nonzero(held)[0]
     first = np.where(world.ground, labels.ground, 0).astype("<u2")
+    shift = pose_shift(saved.poses, poses) if len(saved) else None
+    warning = (f"the world's labels were painted with other poses (the odometry was computed again, or the "
+               f"drive's OXTS came): they may lie up to {shift:.2f} m off" if shift is not None and shift > POSE_SLACK
+               else None)
     return jsonify({
         "stretch": {"index": index, "frames": list(world.frames), "voxel": world.voxel},
         "points": base64_of(world.in_frame(poses[frame]).astype("<f4")),
         "ground": base64_of(world.ground.astype(np.uint8)),
         "first_pass": {"semantic": base64_of(first), "instance": base64_of(np.zeros(len(world), "<u2"))},
         "painted": PaintedLabels(painted, semantic[painted], instance[painted]).to_wire(),
-        "revision": saved.revision, "token": world.token, "label_set": labels.to_json()})
+        "revision": saved.revision, "token": world.token, "label_set": labels.to_json(), "warning": warning})
 
 
 @bp.put("/sequences/<seq>/world")
@@ -103,11 +109,11 @@ def put_world(seq: str):
         raise ValidationError("frame and token must be strings")
     labels = state.settings_of(seq).labels.label_set
     painted = PaintedLabels.from_wire(data["painted"], labels)
-    _, _, _, world = _stretch(seq, data["frame"], data.get("voxel"))
+    _, poses, _, world = _stretch(seq, data["frame"], data.get("voxel"))
     if data["token"] != world.token:
         raise ApiError(409, "stale_world", "the stretch's points changed since the page was given them (a box was "
                        "saved in one of its scans): load the world again and paint there")
     painted.check_points(len(world))
     updated = state.world_labels.load(seq).painted_on(world, painted.indices, painted.semantic, painted.instance)
-    saved = state.world_labels.save(seq, revision, updated)
+    saved = state.world_labels.save(seq, revision, updated, poses)
     return jsonify({"revision": saved.revision, "voxels": len(saved)})

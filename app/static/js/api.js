@@ -170,7 +170,7 @@ export class Api {
     const answer = await this.json(`${this.frameUrl(seq, frame, 'world')}?voxel=${enc(voxel)}`);
     return { stretch: answer.stretch, points: new Float32Array(bytesOf(answer.points).buffer), ground: bytesOf(answer.ground),
       firstPass: decodeLabels(answer.first_pass), painted: decodePainted(answer.painted),
-      revision: answer.revision, token: answer.token, labelSet: answer.label_set };
+      revision: answer.revision, token: answer.token, labelSet: answer.label_set, warning: answer.warning };
   }
 
   // {revision, voxels}: the painted points of the stretch served for `frame` at `voxel` saved (all of them).

@@ -121,7 +121,8 @@ export class WorldLabelController {
       this.setActive(true);
       const { frames } = world.stretch;
       status(`The static world of ${frames.length} scans (${frames[0]} to ${frames[frames.length - 1]}), `
-        + `${viewer.count.toLocaleString('en')} points of ${Math.round(world.stretch.voxel * 100)} cm: paint it; Ctrl+S saves; W goes back to the scan.`, 'info', 0);
+        + `${viewer.count.toLocaleString('en')} points of ${Math.round(world.stretch.voxel * 100)} cm: paint it; Ctrl+S saves; W goes back to the scan.`
+        + (world.warning ? ` Beware: ${world.warning}.` : ''), world.warning ? 'warn' : 'info', 0);
     } finally {
       this.busy = false;
     }
