@@ -76,7 +76,7 @@ def _measure(seq, frames, store, poses, settings, factor, tmp: Path) -> None:
     for fid in frames:
         scan = read_frame(seq.frame(fid).velodyne, settings.ground, settings.oneclick)
         start = time.perf_counter()
-        semantic, _, held = painted.of_scan(scan.points, poses[fid], ())
+        semantic, _, held = painted.of_scan(scan.points, poses[fid])
         transfer.append(time.perf_counter() - start)
         static = static_points(scan.points, ())
         pose = poses[fid]

@@ -206,7 +206,8 @@ def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels 
     rider's box inside a bus's); the rest are unlabeled.  ``labels``: the set whose ids these are
     (SemanticKITTI's by default).  ``world``: what the drive's painted static world says of these points,
     ``(semantic, instance, held)`` (:meth:`latte.world_labels.WorldLabels.of_scan`): it wins over the
-    ground and the masks, the boxes over it."""
+    ground and the masks on the points inside no box (a box's points are the box's, the static world's
+    are those of no box: :func:`latte.world.static_points`)."""
     labels = labels or SEMANTIC_KITTI
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
     semantic = np.where(np.asarray(ground, dtype=bool), labels.ground, UNLABELED).astype(np.uint16)
@@ -220,12 +221,17 @@ def first_pass(points: np.ndarray, ground: np.ndarray, boxes, masks: MaskLabels 
             held = masks.ids == k
             semantic[held] = label
             instance[held] = min(MAX_ID, taken + 1 + k)
+    order = _big_first(boxes)
+    members = box_members(xyz, [boxes[k] for k in order])  # once: for the world's points and the boxes' labels
     if world is not None:
         world_semantic, world_instance, held = world
+        held = np.array(held, dtype=bool)
+        for inside in members:
+            held[inside] = False
         semantic[held] = world_semantic[held]
         instance[held] = world_instance[held]
     ids = box_instances(boxes)
-    for k, inside in zip(_big_first(boxes), box_members(xyz, [boxes[k] for k in _big_first(boxes)]), strict=True):
+    for k, inside in zip(order, members, strict=True):
         label = labels.classes.get(boxes[k].label or "", UNLABELED)
         if label == UNLABELED:
             continue

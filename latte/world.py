@@ -116,13 +116,19 @@ class Scan:
     pose: np.ndarray
 
 
+def within_reach(points: np.ndarray) -> np.ndarray:
+    """(N,) bool: those of a scan's (N, 3+) points within REACH of the sensor (across the ground)."""
+    xyz = np.asarray(points, dtype=np.float64)[:, :3]
+    return np.einsum("ij,ij->i", xyz[:, :2], xyz[:, :2]) <= REACH * REACH
+
+
 def static_points(points: np.ndarray, boxes) -> np.ndarray:
     """(N,) bool: those of a scan's (N, 3+) points that are part of the world (inside none of its
     ``boxes``, within REACH of the sensor)."""
     from latte.point_labels import box_members
 
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
-    keep = np.einsum("ij,ij->i", xyz[:, :2], xyz[:, :2]) <= REACH * REACH
+    keep = within_reach(xyz)
     for members in box_members(xyz, boxes):
         keep[members] = False
     return keep

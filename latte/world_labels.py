@@ -24,7 +24,7 @@ import numpy as np
 from latte.atomic import atomic_write
 from latte.point_labels import MAX_ID, PointLabelError
 from latte.store import ConflictError, CorruptAnnotationError, UnknownRevisionError, _check_id
-from latte.world import WorldCloud, fine_keys, static_points
+from latte.world import WorldCloud, fine_keys, within_reach
 
 _REVISION = re.compile(r"^([1-9][0-9]*)\.npz$")
 
@@ -73,11 +73,12 @@ class WorldLabels:
         return (np.where(held, self.semantic[at], 0).astype(np.uint16),
                 np.where(held, self.instance[at], 0).astype(np.uint16), held)
 
-    def of_scan(self, points: np.ndarray, pose: np.ndarray, boxes=()):
+    def of_scan(self, points: np.ndarray, pose: np.ndarray):
         """What the world says of a scan's (N, 3+) points at ``pose``: (semantic, instance, held), held only
-        among its static points (:func:`latte.world.static_points`: a box's points are the box's)."""
+        within the world's reach (:func:`latte.world.within_reach`; the points of the scan's boxes are the
+        boxes', which :func:`latte.point_labels.first_pass` leaves out of the world's)."""
         semantic, instance, held = self.lookup(fine_keys(points, pose))
-        held &= static_points(points, boxes)
+        held &= within_reach(points)
         return semantic, instance, held
 
     def of_cloud(self, cloud: WorldCloud) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -46,12 +46,13 @@ def stretch_world(seq: Sequence, frames: tuple[str, ...], store: AnnotationStore
     return aggregate(scans(), factor)
 
 
-def world_of_scan(labels: WorldLabels, points, boxes, poses: dict | None, frame_id: str):
+def world_of_scan(labels: WorldLabels, points, poses: dict | None, frame_id: str):
     """What the painted world says of a scan's points, ``(semantic, instance, held)`` for
-    :func:`latte.point_labels.first_pass`; None where nothing is painted or the frame has no pose."""
+    :func:`latte.point_labels.first_pass` (which leaves the boxes' points out of it); None where nothing
+    is painted or the frame has no pose."""
     if not len(labels) or not poses or frame_id not in poses:
         return None
-    return labels.of_scan(points, poses[frame_id], boxes)
+    return labels.of_scan(points, poses[frame_id])
 
 
 def painted_world(root, seq: Sequence, cache_dir=None) -> tuple[WorldLabels, dict | None]:

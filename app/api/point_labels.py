@@ -45,7 +45,7 @@ def frame_labels(seq: str, frame: str):
     labels = state.settings_of(seq).labels.label_set
     sequence = state.dataset.sequence(seq)
     poses = state.poses.ready(sequence) if sequence.is_sequence else None  # a painted world had them: not computed
-    world = world_of_scan(state.world_labels.load(seq), served.frame.points, boxes,
+    world = world_of_scan(state.world_labels.load(seq), served.frame.points,
                           world_poses(sequence, poses) if poses is not None else None, frame)
     semantic, instance = first_pass(served.frame.points, served.frame.ground, boxes, masks, labels, world)
     wire = {"semantic": base64_of(semantic.astype("<u2")), "instance": base64_of(instance.astype("<u2"))}

@@ -72,7 +72,7 @@ class RecordingLabels:
 
     def first_pass_of(self, ref, frame, boxes, painted=None):
         """(semantic, instance) of the frame's points with ``boxes`` and ``painted`` (None: none)."""
-        world = world_of_scan(self.world, frame.points, boxes, self.poses, ref.frame_id)
+        world = world_of_scan(self.world, frame.points, self.poses, ref.frame_id)
         return labels_of(frame.points, frame.ground, boxes, painted, masks_of(self.seq, ref, frame), self.labels, world)
 
 
