@@ -103,6 +103,13 @@ class FrameAnnotation:
         }
 
 
+def _painted_revision(record: dict, revision: int) -> int | None:
+    """A saved record's ``painted`` (its labels file's revision, 0: none); None for no revision <= ``revision``."""
+    painted = record.get("painted", 0)
+    fits = isinstance(painted, int) and not isinstance(painted, bool) and 0 <= painted <= revision
+    return painted if fits else None
+
+
 def _check_id(value: str, what: str) -> str:
     if not isinstance(value, str) or not _SAFE.match(value) or value in (".", ".."):
         raise StoreError(f"{what} id {value!r} is not a safe name")
@@ -151,9 +158,9 @@ class AnnotationStore:
             boxes = parse_boxes(data.get("boxes"))
             dontcare = parse_regions(data.get("dontcare", []))
             deleted = parse_boxes(data.get("deleted", []))
-            painted = data.get("painted", 0)
-            if isinstance(painted, bool) or not isinstance(painted, int) or not 0 <= painted <= data["revision"]:
-                raise ValidationError(f"'painted' must be a revision up to this one, got {painted!r:.40}")
+            painted = _painted_revision(data, data["revision"])
+            if painted is None:
+                raise ValidationError(f"'painted' must be a revision up to this one, got {data.get('painted')!r:.40}")
         except (ValueError, ValidationError) as exc:
             raise CorruptAnnotationError(
                 f"annotation file {path} is corrupt ({exc}); it was left untouched: "
@@ -379,9 +386,8 @@ class AnnotationStore:
         record = next((r for r in self.history(sequence, frame) if r.get("revision") == old), None)
         if record is None:
             raise UnknownRevisionError(f"{sequence}/{frame} has no revision {old}")
-        painted = record.get("painted", 0)
-        labels = self.painted(FrameAnnotation(sequence, frame, old, (), painted=painted)) if isinstance(
-            painted, int) and not isinstance(painted, bool) and 0 < painted <= old else PaintedLabels.empty()
+        painted = _painted_revision(record, old) or 0  # a history line naming none that fits: none
+        labels = self.painted(FrameAnnotation(sequence, frame, old, (), painted=painted))
         return self.save(sequence, frame, revision, parse_boxes(record.get("boxes")),
                          parse_regions(record.get("dontcare", [])), user=user, painted=labels)
 

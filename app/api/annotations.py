@@ -8,8 +8,7 @@ import dataclasses
 
 from flask import Blueprint, jsonify
 
-from app.api.requests import json_object, request_user, require
-from app.errors import ApiError
+from app.api.requests import json_object, request_user, require, revision_of
 from app.state import get_state
 from latte.annotation import parse_boxes, parse_regions
 from latte.point_labels import PaintedLabels
@@ -40,9 +39,7 @@ def put_annotation(seq: str, frame: str):
     state = get_state()
     state.dataset.frame(seq, frame)
     data = json_object()
-    revision = require(data, "revision")
-    if isinstance(revision, bool) or not isinstance(revision, int) or revision < 0:
-        raise ApiError(400, "bad_request", f"revision must be a non-negative integer, got {revision!r:.40}")
+    revision = revision_of(data)
     boxes = parse_boxes(require(data, "boxes"))
     dontcare = parse_regions(data["dontcare"]) if "dontcare" in data else None
     deleted = parse_boxes(data["deleted"]) if "deleted" in data else None
@@ -74,13 +71,6 @@ def _tracks_for_new_boxes(store, seq: str, frame: str, revision: int, boxes: lis
     return boxes
 
 
-def _revision(data: dict, key: str) -> int:
-    value = require(data, key)
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ApiError(400, "bad_request", f"{key} must be a non-negative integer, got {value!r:.40}")
-    return value
-
-
 @bp.get("/history")
 def history(seq: str, frame: str):
     """``{revisions: [{revision, user, time, boxes}]}``, oldest first (``boxes``: how many)."""
@@ -96,6 +86,6 @@ def restore(seq: str, frame: str):
     state = get_state()
     state.dataset.frame(seq, frame)
     data = json_object()
-    saved = state.store.restore(seq, frame, _revision(data, "revision"), _revision(data, "restore"),
+    saved = state.store.restore(seq, frame, revision_of(data), revision_of(data, "restore"),
                                 user=request_user())
     return jsonify(saved.to_json())

@@ -63,6 +63,14 @@ def require(data: dict[str, Any], key: str) -> Any:
     return data[key]
 
 
+def revision_of(data: dict[str, Any], key: str = "revision") -> int:
+    """The revision a request names under ``key`` (a whole number >= 0; 400 otherwise or where it is missing)."""
+    value = require(data, key)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ApiError(400, "bad_request", f"{key} must be a non-negative integer, got {value!r:.40}")
+    return value
+
+
 def int32_base64(values: np.ndarray) -> str:
     """Per-point ids as base64 of little-endian int32 (N): 4 bytes a point instead of a JSON list."""
     return base64.b64encode(np.ascontiguousarray(values, dtype="<i4").tobytes()).decode()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from flask import Blueprint, jsonify, request
 
-from app.api.requests import json_object
+from app.api.requests import json_object, revision_of
 from app.api.sequences import poses_or_wait
 from app.errors import ApiError
 from app.state import get_state
@@ -102,9 +102,7 @@ def put_world(seq: str):
     missing = [k for k in ("frame", "token", "revision", "painted") if k not in data]
     if missing:
         raise ValidationError(f"a world save needs {', '.join(missing)}")
-    revision = data["revision"]
-    if isinstance(revision, bool) or not isinstance(revision, int) or revision < 0:
-        raise ValidationError(f"revision must be a whole number >= 0, got {revision!r:.20}")
+    revision = revision_of(data)
     if not isinstance(data["frame"], str) or not isinstance(data["token"], str):
         raise ValidationError("frame and token must be strings")
     labels = state.settings_of(seq).labels.label_set

@@ -7,8 +7,6 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from latte.annotation import BoxAnnotation, ValidationError, parse_boxes, parse_regions
 from latte.calibration import Calibration
 from latte.dataset import Dataset, DatasetError, FrameRef, Sequence, load_calibration
@@ -96,13 +94,9 @@ def _save_imported(store: AnnotationStore, seq: Sequence, frame_id: str, boxes: 
         try:
             frame = recording.scan(ref)
             semantic, instance = labels_from_wire(point_labels, len(frame.points), f"{seq.id}/{frame_id}")
-            unknown = sorted(set(np.unique(semantic).tolist()) - set(recording.labels.labels))
-            if unknown:
-                raise PointLabelError(f"semantic ids {unknown[:5]} are not in the label set")
+            painted = painted_over(recording, ref, frame, boxes, semantic, instance)
         except (PointLabelError, DatasetError, WorldError) as exc:
             result.notes.append(f"{seq.id}/{frame_id}: its point labels were not imported: {exc}")
-        else:
-            painted = painted_over(recording, ref, frame, boxes, semantic, instance)
     store.save(seq.id, frame_id, current.revision, boxes, regions, painted=painted)
     result.imported.append(frame_id)
 

@@ -165,10 +165,12 @@ def frames_labelled(store: AnnotationStore, seq: Sequence, saved, notes: list[st
 
 
 def painted_over(recording: RecordingLabels, ref, frame, boxes, semantic, instance) -> PaintedLabels:
-    """The painted points that make a frame's labels ``semantic``, ``instance`` over its first pass with ``boxes``."""
+    """The painted points that make a frame's labels ``semantic``, ``instance`` over its first pass with ``boxes``;
+    PointLabelError where they name ids outside the recording's label set."""
     base_semantic, base_instance = recording.first_pass_of(ref, frame, boxes)
     idx = ((semantic != base_semantic) | (instance != base_instance)).nonzero()[0]
-    return PaintedLabels(idx, semantic[idx], instance[idx])
+    # The first pass's ids are the set's: where those differ, an id outside it is refused (PointLabelError).
+    return PaintedLabels(idx, semantic[idx], instance[idx], known=frozenset(recording.labels.labels))
 
 
 def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bool, result) -> None:
@@ -188,15 +190,14 @@ def import_labels(store: AnnotationStore, seq: Sequence, folder: Path, force: bo
         except PointLabelError as exc:
             result.notes.append(f"{ref.frame_id}: {exc}: skipped")
             continue
-        unknown = sorted(set(semantic.tolist()) - set(recording.labels.labels))
-        if unknown:
-            result.notes.append(f"{ref.frame_id}: {path} has semantic ids {unknown[:5]} the label set does not "
-                                "define: skipped")
-            continue
         current = store.load(seq.id, ref.frame_id)
         if len(store.painted(current)) and not force:
             result.notes.append(f"{ref.frame_id}: has painted point labels already: skipped (--force replaces them)")
             continue
-        painted = painted_over(recording, ref, frame, current.boxes, semantic, instance)
+        try:
+            painted = painted_over(recording, ref, frame, current.boxes, semantic, instance)
+        except PointLabelError as exc:
+            result.notes.append(f"{ref.frame_id}: {path}: {exc}: skipped")
+            continue
         store.save(seq.id, ref.frame_id, current.revision, list(current.boxes), painted=painted)
         result.imported.append(ref.frame_id)
