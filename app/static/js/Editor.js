@@ -3,6 +3,7 @@
 
 import { ConflictError } from './api.js';
 import { History } from './History.js';
+import { applyPainted } from './commands/PaintCommand.js';
 
 // Every event the editor sends, declared once: sending or listening for another name is a mistake
 // that fails at once (a listener for a misspelt event would never run).
@@ -88,9 +89,7 @@ export class Editor extends EventTarget {
   // Paint points (PaintCommand): index -> [semantic, instance], or null to give it back to the first pass.
   setPainted(changes) {
     if (!this.painted) this.painted = new Map();
-    for (const [index, value] of changes) {
-      if (value === null) this.painted.delete(index); else this.painted.set(index, value);
-    }
+    applyPainted(this.painted, changes);
     this.paintedChanged = true;
     this.markDirty('pointLabelsChanged', { indices: [...changes.keys()] });
   }

@@ -15,10 +15,10 @@ function heightColour(t, out, i) {
   out[i + 2] = Math.min(1, Math.max(0, 1.5 - Math.abs(4 * u - 1)));
 }
 
-// A distinct colour per instance id (golden-angle hues), [r, g, b] 0-1: fusion instances, point-label instances.
 const RUN_GAP = 256; // points between two changed ones that are uploaded with them rather than apart
 const MAX_RUNS = 256; // uploads a recolouring makes at most (more: one range over them all)
 
+// A distinct colour per instance id (golden-angle hues), [r, g, b] 0-1: fusion instances, point-label instances.
 export function instanceColour(id) {
   const c = new THREE.Color().setHSL(((id * 137.508) % 360) / 360, 0.85, 0.55);
   return [c.r, c.g, c.b];
@@ -286,22 +286,14 @@ export class Viewer extends EventTarget {
   // The point under the cursor: nearest on screen within a few pixels, nearest the camera first.
   pickPoint(clientX, clientY) {
     if (!this.points) return null;
-    const rect = this.renderer.domElement.getBoundingClientRect();
-    const m = new THREE.Matrix4().multiplyMatrices(this.camera.projectionMatrix, this.camera.matrixWorldInverse).elements;
     const p = this.points;
-    const px = clientX - rect.left;
-    const py = clientY - rect.top;
+    const { x, y, w } = this.screenPoints();
     let best = -1;
     let bestDepth = Infinity;
     for (let k = 0, n = this.count; k < n; k += 1) {
       if (!this.showGround && this.ground && this.ground[k]) continue;
-      const x = p[4 * k]; const y = p[4 * k + 1]; const z = p[4 * k + 2];
-      const w = m[3] * x + m[7] * y + m[11] * z + m[15];
-      if (w <= 0) continue;
-      const sx = ((m[0] * x + m[4] * y + m[8] * z + m[12]) / w + 1) * 0.5 * rect.width;
-      const sy = (1 - (m[1] * x + m[5] * y + m[9] * z + m[13]) / w) * 0.5 * rect.height;
-      if (Math.abs(sx - px) > PICK_PIXELS || Math.abs(sy - py) > PICK_PIXELS) continue;
-      if (w < bestDepth) { bestDepth = w; best = k; }
+      if (w[k] <= 0 || Math.abs(x[k] - clientX) > PICK_PIXELS || Math.abs(y[k] - clientY) > PICK_PIXELS) continue;
+      if (w[k] < bestDepth) { bestDepth = w[k]; best = k; }
     }
     if (best < 0) return null;
     return { index: best, point: [p[4 * best], p[4 * best + 1], p[4 * best + 2]] };

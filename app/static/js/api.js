@@ -48,7 +48,7 @@ function decodeLabels(labels) {
 
 // Painted points as the server sends them ({indices, semantic, instance}) -> Map index -> [semantic, instance].
 function decodePainted(wire) {
-  const indices = new Int32Array(bytesOf(wire.indices).buffer);
+  const indices = decodeInt32(wire.indices);
   const { semantic, instance } = decodeLabels(wire);
   const painted = new Map();
   indices.forEach((index, k) => painted.set(index, [semantic[k], instance[k]]));

@@ -6,7 +6,7 @@
 
 import { ApiError } from '../api.js';
 import { History } from '../History.js';
-import { PaintCommand } from '../commands/PaintCommand.js';
+import { PaintCommand, applyPainted } from '../commands/PaintCommand.js';
 
 const RETRY_MS = 1500;
 // What the page may do while the world is shown (keys' actions and buttons by the names main.js gives
@@ -24,9 +24,7 @@ class WorldTarget {
   }
 
   setPainted(changes) {
-    for (const [index, value] of changes) {
-      if (value === null) this.painted.delete(index); else this.painted.set(index, value);
-    }
+    applyPainted(this.painted, changes);
     this.dirty = true;
     this.changed([...changes.keys()]);
   }
