@@ -47,6 +47,11 @@ GROUPS = {"Car": "vehicle", "Van": "vehicle", "Truck": "vehicle", "Pedestrian": 
 SETS = {"object-training": "KITTI", "argoverse-training": "Argoverse", "2011_09_26_drive_unknown_sync": "raw reference"}
 MIN_POINTS = 30
 TARGETS = {"KITTI / report": 3.0, "Argoverse / report": 2.5}  # issue 32's
+# The Argoverse sweeps' labels in the KITTI layout give the box's centre where KITTI gives its bottom:
+# their boxes float half their height over their points (car boxes from 0.2-0.6 m up, their points'
+# lowest 2 % at -0.4 to -0.7 m; ``label_lift`` prints it), so they are lowered by half their height
+# here.  Bird's-eye figures do not change; which labels hold 30 points does.
+CENTRE_AS_BOTTOM = {"argoverse-training"}
 VERBOSE = False
 
 
@@ -78,6 +83,8 @@ def frames(limit):
                 if o.is_dontcare:
                     continue
                 box = object_to_box(o, calib)
+                if seq_id in CENTRE_AS_BOTTOM:
+                    box = Box3D((box.center[0], box.center[1], box.center[2] - box.size[2] / 2), box.size, box.yaw)
                 label = class_of(o.type)
                 labels.append(Label(GROUPS.get(label), o.type, box, int(np.count_nonzero(box.contains(points)))))
             dontcare = [o.bbox for o in objects if o.is_dontcare]
@@ -142,6 +149,7 @@ def _on_something(box: Box3D, labels: list[Label]) -> bool:
 def measure(limit=None) -> dict:
     stats = defaultdict(lambda: defaultdict(float))
     misses = defaultdict(list)
+    lifts = defaultdict(list)
     for name, part, frame_id, points, labels, in_scope in frames(limit):
         key = (name, part)
         s = stats[key]
@@ -152,6 +160,7 @@ def measure(limit=None) -> dict:
         counted = [lab for lab in labels if lab.counts and in_scope(lab.box)[0]]
         s["frames"] += 1
         s["objects"] += len(counted)
+        lifts[key] += [label_lift(points, lab.box) for lab in counted if lab.group == "vehicle"]
         # one to one: the right sure proposals for the counted labels
         pairs = paired(sure, counted)
         used = {i for i, _ in pairs}
@@ -201,7 +210,18 @@ def measure(limit=None) -> dict:
             if bev_iou(box, lab.box) >= 0.5:
                 s["one-click vehicles"] += 1
                 s["one-click vehicles facing right"] += facing_error(box.yaw, lab.box.yaw) <= 30
+    for key, found in lifts.items():
+        stats[key]["label lift"] = float(np.median(found)) if found else 0.0
     return {f"{name} / {part}": {k: v for k, v in sorted(s.items())} for (name, part), s in stats.items()}, misses
+
+
+def label_lift(points: np.ndarray, box: Box3D) -> float:
+    """How far (m) a label box's bottom lies over the lowest of the points in its footprint (their 2nd
+    percentile: the ground under it): a few centimetres for labels whose bottom is the object's.  Measured
+    on vehicles, whose footprint shows the ground around them (a pedestrian behind a parked car shows
+    its waist down to nothing)."""
+    column = Box3D(box.center, (box.size[0], box.size[1], 40.0), box.yaw).contains(points)
+    return float(box.bottom_z - np.percentile(points[column, 2], 2)) if column.any() else 0.0
 
 
 def _why(best, lab: Label) -> str:
@@ -242,13 +262,14 @@ def main() -> None:
         print(f"    vehicles facing within 30 deg, direction included: proposals "
               f"{_share(s.get('vehicle proposals facing right', 0), s.get('vehicle proposals', 0))}, one-click "
               f"{_share(s.get('one-click vehicles facing right', 0), s.get('one-click vehicles', 0))}")
+        print(f"    vehicle labels' bottoms over their footprints' lowest points: median {s['label lift']:.2f} m")
         kinds = {k: int(v) for k, v in s.items() if k.startswith("miss") or k == "false sure"}
         print(f"    actions: {kinds}")
         if VERBOSE:
             for line in misses[tuple(key.split(" / "))]:
                 print(f"      {line}")
         figure(f"{key}: objects per action", round(s["objects"] / actions, 3), target=TARGETS.get(key))
-        figure(f"{key}: counts", {k: int(v) for k, v in s.items()})
+        figure(f"{key}: counts", {k: round(v, 3) for k, v in s.items()})
 
 
 if __name__ == "__main__":
