@@ -818,3 +818,30 @@ def test_one_click_and_proposals_face_the_raw_references_vehicles_their_way(kitt
                 proposed.append(facing_error(max(near, key=lambda p: bev_iou(p.box, box)).box.yaw, box.yaw))
     assert len(clicked) >= 20 and len(proposed) >= 20
     assert max(clicked) <= 30 and max(proposed) <= 30, (clicked, proposed)
+
+
+
+def test_a_shape_hanging_over_the_ground_is_no_proposal(kitti_data):
+    """Objects stand on the ground: on Argoverse's first sweep (the tuning part) a tree's canopy 22 m
+    to the right, its lowest points 1.3 m over the ground it shows under it, was a sure car (0.82).
+    With nothing nearer hiding what is under it, such a shape is no proposal; the parked cars are."""
+    from dataclasses import replace
+
+    from latte.oneclick.boxfit import stood_on_ground
+    from latte.proposals import ProposalConfig, propose
+
+    seq = Dataset.discover(kitti_data).sequences["argoverse-training"]
+    index = _index(load_points(seq.frame("000000").velodyne))
+    canopy = Box3D((-0.84, -21.97, 2.97), (3.9, 1.6, 1.63), 0.0)
+
+    def hanging(p):
+        inside = index.object_xyz[p.box.contains(index.object_xyz)]
+        return not stood_on_ground(inside, p.box, index.config) and \
+            p.box.bottom_z - index.ground_under(np.asarray(p.box.center[:2])) > 1.0
+
+    without = propose(index, config=replace(ProposalConfig(), max_float=float("inf")))
+    assert any(bev_iou(p.box, canopy) >= 0.5 and p.score >= 0.5 and hanging(p) for p in without)  # it was
+    proposals = propose(index)
+    assert not any(hanging(p) for p in proposals if p.source == "shape")
+    assert not any(bev_iou(p.box, canopy) > 0.1 for p in proposals)
+    assert sum(p.label == "Car" and p.score >= 0.5 for p in proposals) >= 4  # the cars parked left of the road

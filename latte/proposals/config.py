@@ -23,6 +23,9 @@ class ProposalConfig:
     min_points: int = 12  # smaller groups are noise
     min_mask_points: int = 8  # an instance with fewer points proposes no box
     max_extent: float = 20.0  # groups longer than this are buildings or hedges
+    # Objects stand on the ground: a shape whose lowest point lies this far (m) over the ground under
+    # it, with nothing nearer hiding what is below, hangs over it (a canopy, an awning, a sign)
+    max_float: float = 1.0
     # Far away the beams spread and a vehicle's points come apart (a car's bumper and its boot lid 0.4 m
     # apart at 35 m): groups from join_from m out whose gap along the line of sight is at most join_per_metre
     # of their range (and at most a cell across it) are one where together they are no bigger than

@@ -142,6 +142,8 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = DEFAULT_PRO
         smooth_solid = label in config.smooth_is_solid
         smooth = smoothness(xyz[positions], config) if smooth_solid else 1.0
         hidden = stood_on_ground(xyz[positions], box, index.config)  # its lower part hidden by something nearer
+        if not hidden and box.bottom_z - index.ground_under(np.asarray(box.center[:2])) > config.max_float:
+            return None  # hangs over the ground: no object
         score = shape_score(box, xyz[positions], label, priors, config, smooth if smooth_solid else 0.0, hidden) \
             * (config.sparse_floor + (1 - config.sparse_floor) * confidence) \
             * free_space(index, box, xyz[positions], config) \
