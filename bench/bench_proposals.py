@@ -17,7 +17,7 @@ import statistics
 import time
 
 import numpy as np
-from common import frames_argument, labelled_frames
+from common import frames_argument, label_box, labelled_frames
 from PIL import Image
 from scipy.optimize import linear_sum_assignment
 
@@ -25,7 +25,7 @@ from latte.dataset import load_calibration
 from latte.frame import prepare_frame, read_frame
 from latte.fusion.frame_fusion import FrameFusion
 from latte.geometry import bev_iou
-from latte.labels.kitti import object_to_box, read_label_file
+from latte.labels.kitti import read_label_file
 from latte.proposals import propose
 from latte.segmentation.base import Instance
 from latte.synthetic import make_scene
@@ -54,7 +54,7 @@ def _timed(fn):
 def real(limit: int | None = None) -> None:
     found = cars = sure = sure_ok = made = in_view = 0
     times = []
-    for _, ref in labelled_frames(limit):
+    for seq, ref in labelled_frames(limit):
         frame = read_frame(ref.velodyne)
         calib = load_calibration(ref)
         labels = read_label_file(ref.label)
@@ -71,7 +71,7 @@ def real(limit: int | None = None) -> None:
                 return False
             return not any(l <= u <= r and t <= v <= b for l, t, r, b in dontcare)
 
-        truth = [object_to_box(o, calib) for o in labels if o.type == "Car"]
+        truth = [label_box(seq.id, o, calib) for o in labels if o.type == "Car"]
         truth = [b for b in truth if np.count_nonzero(b.contains(frame.points)) >= 50 and counted(b)]
         mine = [p for p in proposals if counted(p.box)]
         made += len(proposals)
@@ -79,7 +79,7 @@ def real(limit: int | None = None) -> None:
         pairs = _pairs([p.box for p in mine], truth)
         found += len(pairs)
         cars += len(truth)
-        others = [object_to_box(o, calib) for o in labels if not o.is_dontcare]
+        others = [label_box(seq.id, o, calib) for o in labels if not o.is_dontcare]
         for p in mine:
             if p.score >= 0.5:
                 sure += 1

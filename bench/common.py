@@ -117,6 +117,24 @@ def real_frames():
             yield seq, ref
 
 
+# The Argoverse sweeps' labels in the KITTI layout give the box's centre where KITTI gives its bottom:
+# their boxes float half their height over their points (car boxes from 0.2-0.6 m up while their points'
+# lowest 2 % lie at -0.4 to -0.7 m; effort_real prints the lift), so the benches lower them by half
+# their height.  Bird's-eye figures do not change; 3D ones and which labels hold enough points do.
+CENTRE_AS_BOTTOM = frozenset({"argoverse-training"})
+
+
+def label_box(seq_id: str, obj, calib):
+    """The LiDAR-frame box of label ``obj`` of a frame of recording ``seq_id`` (see ``CENTRE_AS_BOTTOM``)."""
+    from latte.geometry import Box3D
+    from latte.labels.kitti import object_to_box
+
+    box = object_to_box(obj, calib)
+    if seq_id in CENTRE_AS_BOTTOM:
+        box = Box3D((box.center[0], box.center[1], box.center[2] - box.size[2] / 2), box.size, box.yaw)
+    return box
+
+
 def labelled_frames(limit: int | None = None):
     """Yield (sequence, frame ref) of the real frames that have KITTI label files, the first ``limit``
     of them (all: None), with a progress bar on stderr where there are many (KITTI's whole object

@@ -31,7 +31,7 @@ from collections import defaultdict
 from dataclasses import dataclass
 
 import numpy as np
-from common import KITTI_DATA, figure
+from common import KITTI_DATA, figure, label_box
 from scipy.optimize import linear_sum_assignment
 
 from latte.dataset import Dataset, load_calibration, load_points
@@ -39,7 +39,7 @@ from latte.evaluation import RAW_REFERENCE, facing_error, reference_frames, spli
 from latte.frame import prepare_frame
 from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import class_of
-from latte.labels.kitti import object_to_box, read_label_file
+from latte.labels.kitti import read_label_file
 from latte.oneclick import NoObjectError, one_click
 from latte.proposals import propose
 
@@ -47,11 +47,6 @@ GROUPS = {"Car": "vehicle", "Van": "vehicle", "Truck": "vehicle", "Pedestrian": 
 SETS = {"object-training": "KITTI", "argoverse-training": "Argoverse", "2011_09_26_drive_unknown_sync": "raw reference"}
 MIN_POINTS = 30
 TARGETS = {"KITTI / report": 3.0, "Argoverse / report": 2.5}  # issue 32's
-# The Argoverse sweeps' labels in the KITTI layout give the box's centre where KITTI gives its bottom:
-# their boxes float half their height over their points (car boxes from 0.2-0.6 m up, their points'
-# lowest 2 % at -0.4 to -0.7 m; ``label_lift`` prints it), so they are lowered by half their height
-# here.  Bird's-eye figures do not change; which labels hold 30 points does.
-CENTRE_AS_BOTTOM = {"argoverse-training"}
 VERBOSE = False
 
 
@@ -82,9 +77,7 @@ def frames(limit):
             for o in objects:
                 if o.is_dontcare:
                     continue
-                box = object_to_box(o, calib)
-                if seq_id in CENTRE_AS_BOTTOM:
-                    box = Box3D((box.center[0], box.center[1], box.center[2] - box.size[2] / 2), box.size, box.yaw)
+                box = label_box(seq_id, o, calib)  # Argoverse's lowered (common.CENTRE_AS_BOTTOM)
                 label = class_of(o.type)
                 labels.append(Label(GROUPS.get(label), o.type, box, int(np.count_nonzero(box.contains(points)))))
             dontcare = [o.bbox for o in objects if o.is_dontcare]

@@ -2,13 +2,25 @@
 
     python bench/ground_quality.py [--frames N]
 
-Real KITTI object frames: share of label-box points more than 0.3 m above the box
-bottom kept as non-ground (must be >= 98 %), share of the scan called ground, and
-how far the fitted plane passes from the labelled box bottoms.  Synthetic scenes:
+Real labelled frames (KITTI's and Argoverse's, its labels lowered as ``common.label_box`` says):
+share of label-box points more than 0.3 m above the box bottom kept as non-ground (KITTI's
+frames alone held 99.9 %; Argoverse's street, where the default plane lies on a canopy, pulls it
+to 88 %), share of the scan called ground, and how far (mean) the fitted plane passes from the
+labelled box bottoms.  Synthetic scenes:
 ground F1 against exact truth (must be >= 0.97).  Then the ground boxes stand on
 (``FrameIndex.ground_under``: the median of the ground points within a tenth of the
 range, 1 to 3 m, the plane where there are too few) against the planes, under the KITTI labels and the raw
-reference boxes (tests/fixtures/raw_reference) holding 10 points or more.
+reference boxes (tests/fixtures/raw_reference) holding 10 points or more.  Last, the planes
+under the labels of every labelled real frame (KITTI, Argoverse, the raw reference), per data set
+and part (``effort_real``'s tuning and report parts; Argoverse's labels lowered as there): the
+median and 90th percentile of |plane - label bottom| (labels holding 10 points, within 50 m), for
+the default and the lowest-point starts (``GroundConfig.seed_points``).
+
+The lowest-point start is not the default yet: on Argoverse it halves the error (the seed's start,
+below the mean height, put a sector's plane on a canopy 2 m up), but with 4 sectors it leaves the
+raw drive's right side 0.3-0.8 m low in frame 10 (the ground under the raw reference boxes, mean
+0.03 -> 0.06 m), and with 16 sectors segments in a car's shadow lack points (synthetic scenes: the
+ground under a cyclist behind a parked car 0.9 m high).
 """
 
 from __future__ import annotations
@@ -17,11 +29,11 @@ import argparse
 from dataclasses import replace
 
 import numpy as np
-from common import frames_argument, labelled_frames
+from common import frames_argument, label_box, labelled_frames
 
 from latte.dataset import load_calibration, load_points
 from latte.ground import SEED_GROUND_CONFIG, GroundConfig, segment_ground
-from latte.labels.kitti import object_to_box, read_label_file
+from latte.labels.kitti import read_label_file
 from latte.synthetic import make_scene
 
 CONFIGS = {
@@ -33,7 +45,11 @@ CONFIGS = {
     "fit_threshold 0.20": replace(GroundConfig(), fit_threshold=0.20),
     "rings 12/25/40": replace(GroundConfig(), ring_edges=(12.0, 25.0, 40.0)),
     "8 sectors": replace(GroundConfig(), sectors=8),
+    "lowest-point start": replace(GroundConfig(), seed_points=20),
+    "lowest-point start, 16 sectors": replace(GroundConfig(), seed_points=20, sectors=16),
+    "lowest, 16 sectors, 8000 fitted": replace(GroundConfig(), seed_points=20, sectors=16, max_fit_points=8000),
 }
+PER_PART = ("default", "lowest-point start", "lowest-point start, 16 sectors", "lowest, 16 sectors, 8000 fitted")
 
 
 def main() -> None:
@@ -41,9 +57,9 @@ def main() -> None:
     frames_argument(parser)
     args = parser.parse_args()
     frames = []
-    for _, ref in labelled_frames(args.frames):  # held in memory: keep N to a few hundred
+    for seq, ref in labelled_frames(args.frames):  # held in memory: keep N to a few hundred
         calib = load_calibration(ref)
-        boxes = [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare]
+        boxes = [label_box(seq.id, o, calib) for o in read_label_file(ref.label) if not o.is_dontcare]
         frames.append((load_points(ref.velodyne), boxes))
     scenes = [make_scene(seed) for seed in range(6)]
     print(f"{'config':<30}{'kept>0.3m':>10}{'ground':>8}{'|plane-bottom|':>16}{'synthetic F1':>14}")
@@ -66,6 +82,31 @@ def main() -> None:
         real = f"{kept / total:>10.4f}{np.mean(share):>8.3f}{np.mean(errors):>10.3f} m   " if frames else " " * 34
         print(f"{name:<30}{real}{np.mean(f1):>10.4f}")
     _under_objects(frames)
+    _per_part(args.frames)
+
+
+def _per_part(limit) -> None:
+    from effort_real import frames as labelled
+
+    from latte.ground import fit_ground
+
+    errors: dict[tuple[str, str, str], list[float]] = {}
+    for name, part, _, points, labels, _ in labelled(limit):
+        near = [lab.box for lab in labels if lab.points >= 10 and np.hypot(*lab.box.center[:2]) <= 50.0]
+        if not near:
+            continue
+        centres = np.array([box.center[:2] for box in near])
+        bottoms = np.array([box.bottom_z for box in near])
+        for config_name in PER_PART:
+            ground = fit_ground(points, CONFIGS[config_name]).ground_z(centres)
+            errors.setdefault((name, part, config_name), []).extend(np.abs(ground - bottoms).tolist())
+    print(f"{'|plane - label bottom|, m':<34}" + "".join(f"{c[:18]:>22}" for c in PER_PART))
+    for name, part in dict.fromkeys((n, p) for n, p, _ in errors):
+        cells = []
+        for config_name in PER_PART:
+            e = errors[(name, part, config_name)]
+            cells.append(f"{np.median(e):.3f} / {np.percentile(e, 90):.3f}")
+        print(f"{name + ' / ' + part + f' ({len(e)})':<34}" + "".join(f"{c:>22}" for c in cells) + "   (median / p90)")
 
 
 def _under_objects(frames) -> None:
@@ -75,7 +116,7 @@ def _under_objects(frames) -> None:
     from latte.evaluation import RAW_REFERENCE, reference_frames
     from latte.frame import prepare_frame
 
-    sets = {"KITTI labels": frames}
+    sets = {"labelled": frames}
     sequence = "2011_09_26_drive_unknown_sync"
     if frames and sequence in (found := Dataset.discover(KITTI_DATA).sequences):
         sets["raw reference"] = [(load_points(found[sequence].frame(frame_id).velodyne), [b for _, b in refs])

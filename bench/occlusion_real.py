@@ -18,12 +18,12 @@ import time
 from collections import Counter, defaultdict
 
 import numpy as np
-from common import figure, frames_argument, labelled_frames
+from common import figure, frames_argument, label_box, labelled_frames
 
 from latte.dataset import load_calibration, load_points
 from latte.evaluation import split_of
 from latte.frame import prepare_frame
-from latte.labels.kitti import object_to_box, read_label_file
+from latte.labels.kitti import read_label_file
 from latte.occlusion import RayImage
 
 
@@ -44,7 +44,7 @@ def main() -> None:
         for obj in read_label_file(ref.label):
             if obj.type == "DontCare":
                 continue
-            box = object_to_box(obj, calib)
+            box = label_box(seq.id, obj, calib)
             start = time.perf_counter()
             seen = rays.occlusion(box)
             times.append(time.perf_counter() - start)

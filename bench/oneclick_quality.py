@@ -12,13 +12,13 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from common import frames_argument, labelled_frames
+from common import frames_argument, label_box, labelled_frames
 
 from latte.dataset import load_calibration, load_points
 from latte.evaluation import heading_error
 from latte.frame import prepare_frame
 from latte.geometry import bev_iou, iou_3d
-from latte.labels.kitti import object_to_box, read_label_file
+from latte.labels.kitti import read_label_file
 from latte.oneclick import NoObjectError, one_click
 from latte.proposals import propose, well_seen
 from latte.synthetic import make_scene
@@ -68,7 +68,7 @@ def main() -> None:
         for obj in read_label_file(ref.label):
             if obj.is_dontcare:
                 continue
-            box = object_to_box(obj, calib)
+            box = label_box(seq.id, obj, calib)
             n = int(np.count_nonzero(box.contains(points)))
             key = ("Car >= 50 pts" if n >= 50 else "Car < 50 pts") if obj.type == "Car" else obj.type
             boxes.append((key, box, n))

@@ -7,7 +7,12 @@ within a distance threshold of that plane, and repeat until the plane stops
 changing or ``max_iterations`` is reached.  The ground is modelled "as a segment
 of planes": after one plane for the whole scan, each range ring x azimuth sector
 fits its own plane, starting from the points near the global one, so sloped and
-uneven roads keep a tight threshold.  A segment whose plane is too steep, too far
+uneven roads keep a tight threshold.  A street lined with parked cars, walls and trees
+lifts the points below the mean height off the road (on Argoverse's sweeps a sector's
+plane lay on a canopy 2 m up): ``GroundConfig.seed_points`` starts from the points a
+little above each sector's lowest instead (Patchwork's "lowest point representative"),
+measured in ``bench/ground_quality.py`` and not yet the default (see its docstring).
+A segment whose plane is too steep, too far
 from the global plane or too sparsely supported falls back to the global plane.
 All segments iterate together, and both the iteration and the per-point height are
 compiled (:mod:`latte.ground_kernels`): the normal is the eigenvector of the smallest
@@ -40,6 +45,11 @@ class GroundConfig:
     max_offset: float = 0.6  # m: a ring's plane this far from the one inside it is rejected
     min_segment_points: int = 30  # fewer supporting points and the segment uses the global plane
     max_fit_points: int = 4000  # planes are fitted on an evenly strided sample this big at most
+    # The first sample: the seed's own start where seed_points is 0 (the points below a sector's mean
+    # height); else the points at most seed_height over the mean height of a sector's seed_points lowest
+    # (see the module's docstring and bench/ground_quality.py: not the default yet)
+    seed_points: int = 0
+    seed_height: float = 0.4
 
     def __post_init__(self) -> None:
         if self.sectors < 1 or self.max_iterations < 1:
@@ -132,8 +142,12 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
     if len(xyz) < 3:
         return GroundModel(config, np.repeat(flat, n_seg, axis=0), np.zeros(n_seg, bool))
     coarse = xyz[::4] if len(xyz) >= 4 * config.min_segment_points else xyz  # one plane needs fewer
-    below_mean = coarse[:, 2] < coarse[:, 2].mean()
-    global_coef, _ = fit_planes(coarse, np.zeros(len(coarse), np.intp), 1, below_mean, config)
+    if config.seed_points and config.ring_edges:
+        # The road the sensor stands on: the innermost ring's points, where it has enough
+        inside = coarse[np.hypot(coarse[:, 0], coarse[:, 1]) < config.ring_edges[0]]
+        coarse = inside if len(inside) >= config.min_segment_points else coarse
+    start = _first_sample(coarse[:, 2], np.zeros(len(coarse), np.intp), 1, config)
+    global_coef, _ = fit_planes(coarse, np.zeros(len(coarse), np.intp), 1, start, config)
     min_nz = math.cos(math.radians(config.max_tilt_deg))
     if not np.isfinite(global_coef).all() or global_coef[0, 2] < max(min_nz, math.cos(math.radians(45.0))):
         # No plane, or one steeper than ground can be (a scan of a wall alone; steeper than 45 degrees
@@ -151,9 +165,10 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
         pts, local = xyz[in_ring], segment[in_ring] - first
         inner = coef[first - sectors:first] if ring else np.repeat(global_coef, sectors, axis=0)
         if ring == 0:
-            # The seed's start, per sector: the points below the sector's mean height.
-            counts = np.maximum(np.bincount(local, minlength=sectors), 1)
-            sample = pts[:, 2] < (np.bincount(local, pts[:, 2], minlength=sectors) / counts)[local]
+            # Each sector's low points: below its mean height (the seed's start), or a little over its
+            # lowest, their heights taken over the global plane (a road sloping away)
+            height = _height_rows(inner[local], pts) if config.seed_points else pts[:, 2]
+            sample = _first_sample(height, local, sectors, config)
         else:
             # Ground is the lowest surface: below the inner plane counts, above only a little.
             h_inner = _height_rows(inner[local], pts)
@@ -166,11 +181,35 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
         dz = np.abs(_z_rows(safe[local], pts) - _z_rows(inner[local], pts))
         counts = np.bincount(local, minlength=sectors)
         mean_dz = np.bincount(local, dz, minlength=sectors) / np.maximum(counts, 1)
-        if ring:  # the innermost ring answers to no inner plane: the global one may be worse
+        if ring:
             ok &= mean_dz <= config.max_offset
+        elif config.seed_points:
+            # The road the sensor stands on runs on as the global plane (its lowest points') does: a
+            # sector's plane tilted away from it (a ditch; a kerb and the pavement beyond) parts from
+            # it by the ring's edge.  (The seed's global plane, from below the scan's mean height,
+            # may be worse than a sector's own.)
+            max_dz = np.zeros(sectors)
+            np.maximum.at(max_dz, local, dz)
+            ok &= max_dz <= config.max_offset
         coef[first:first + sectors] = np.where(ok[:, None], ring_coef, inner)
         fitted[first:first + sectors] = ok
     return GroundModel(config, coef, fitted)
+
+
+def _first_sample(height: np.ndarray, segment: np.ndarray, n_segments: int, config: GroundConfig) -> np.ndarray:
+    """The (N,) bool first sample of each segment's points of (N,) ``height``: those at most
+    ``seed_height`` over the mean of the segment's ``seed_points`` lowest (below its mean height where
+    ``seed_points`` is 0, the seed's start)."""
+    counts = np.bincount(segment, minlength=n_segments)
+    if not config.seed_points:
+        return height < (np.bincount(segment, height, minlength=n_segments) / np.maximum(counts, 1))[segment]
+    order = np.lexsort((height, segment))
+    rank = np.empty(len(height), dtype=np.intp)
+    rank[order] = np.arange(len(height)) - np.repeat(np.cumsum(counts) - counts, counts)
+    low = rank < config.seed_points
+    lowest = np.bincount(segment[low], height[low], minlength=n_segments) \
+        / np.maximum(np.bincount(segment[low], minlength=n_segments), 1)
+    return height <= lowest[segment] + config.seed_height
 
 
 def _height_rows(c: np.ndarray, xyz: np.ndarray) -> np.ndarray:

@@ -154,3 +154,21 @@ def test_warm_up_compiles_the_ground_kernels():
     warm_up()  # what make install and latte serve run
     assert ground_kernels.fit_planes.signatures and ground_kernels.heights.signatures
     assert ground_kernels.segment_ids.signatures
+
+
+def test_the_lowest_point_start_finds_the_road_a_tree_lined_street_hides(kitti_data):
+    """Argoverse's first sweep (the tuning part): parked cars, walls and trees lift the points below a
+    sector's mean height (the seed's start) off the road, and a sector's plane lay on a canopy 2 m up.
+    Started from the points a little above each sector's lowest (``seed_points``), the planes pass
+    under the labelled objects (their KITTI-layout centres lowered by half their height: Argoverse's
+    conversion gives the box's centre there)."""
+    seq = Dataset.discover(kitti_data).sequences["argoverse-training"]
+    ref = seq.frame("000000")
+    points, calib = load_points(ref.velodyne), load_calibration(ref)
+    boxes = [object_to_box(o, calib) for o in read_label_file(ref.label) if not o.is_dontcare]
+    boxes = [b for b in boxes if np.hypot(*b.center[:2]) <= 50 and np.count_nonzero(b.contains(points)) >= 10]
+    centres = np.array([b.center[:2] for b in boxes])
+    bottoms = np.array([b.center[2] - b.size[2] for b in boxes])  # the lowered box's bottom
+    errors = {seeds: np.median(np.abs(fit_ground(points, replace(GroundConfig(), seed_points=seeds))
+                                      .ground_z(centres) - bottoms)) for seeds in (0, 20)}
+    assert len(boxes) >= 20 and errors[20] <= 0.2 < errors[0], errors
