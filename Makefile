@@ -11,7 +11,7 @@ NODE_STAMP := node_modules/.installed
 HOST ?= 127.0.0.1
 PORT ?= 5000
 
-.PHONY: install demo serve test bench lint clean
+.PHONY: install demo serve test bench scorer lint clean
 
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,11 @@ test: install $(CHROMIUM)
 
 bench: install $(CHROMIUM)
 	$(BIN)/python bench/run_all.py
+
+# The proposals' learned scorer (latte/proposals/scorer.json), fitted again on the real frames'
+# tuning part ($$LATTE_KITTI_DATA, else ../shared/data): after changing the proposal rules.
+scorer: install
+	cd bench && ../$(BIN)/python train_scorer.py --check
 
 lint: install
 	$(BIN)/ruff check latte app tests bench tools

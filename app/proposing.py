@@ -9,9 +9,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from latte.learning.features import proposal_features
 from latte.learning.proposals import ProposalLearner
 from latte.proposals import Proposal, propose
+from latte.proposals.features import proposal_features
 
 
 def frame_proposals(state, seq: str, ref, fusion) -> list[tuple[Proposal, np.ndarray, float]]:

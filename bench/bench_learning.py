@@ -47,10 +47,10 @@ from latte.frame import prepare_frame
 from latte.geometry import bev_iou
 from latte.labels.classes import class_of
 from latte.learning import learn_priors, measurements
-from latte.learning.features import proposal_features
 from latte.learning.proposals import ProposalLearner
 from latte.oneclick import SIZE_PRIORS, NoObjectError, one_click
 from latte.proposals import propose
+from latte.proposals.features import proposal_features
 from latte.store import AnnotationStore
 from latte.synthetic import make_scene
 

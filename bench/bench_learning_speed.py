@@ -23,9 +23,9 @@ from common import figure, median_ms, real_frames
 
 from latte.dataset import load_points
 from latte.frame import prepare_frame
-from latte.learning.features import proposal_features
 from latte.learning.proposals import fit, predict, trust
 from latte.proposals import propose
+from latte.proposals.features import proposal_features
 
 
 def main() -> None:

@@ -1,11 +1,12 @@
 """What an annotator saves on real labelled frames: objects per action, per data set and part.
 
-    python bench/effort_real.py [--verbose] [--frames N]
+    python bench/effort_real.py [--verbose] [--frames N] [--rules]
 
 Every labelled real frame there is: KITTI object frames, the Argoverse sweeps (another sensor),
 the raw drive's hand-checked reference frames (tests/fixtures/raw_reference), each in its part
 (``latte.evaluation.split_of``: the tuning part is what rules may be tuned on, the report part is
-measured only).  Whole-frame proposals from the points alone, as "propose all" gives them.
+measured only).  Whole-frame proposals from the points alone, as "propose all" gives them (their
+scores learned from the tuning part, ``latte.proposals.learned``; ``--rules``: the rules' alone).
 
 Protocol (issue 32).  A labelled Car, Van, Truck, Pedestrian or Cyclist with 30 points or more
 counts; it costs one action unless a sure proposal (score >= 0.5) is right for it: the same
@@ -28,7 +29,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from common import KITTI_DATA, figure, label_box
@@ -41,7 +42,8 @@ from latte.geometry import Box3D, bev_iou
 from latte.labels.classes import class_of
 from latte.labels.kitti import read_label_file
 from latte.oneclick import NoObjectError, one_click
-from latte.proposals import propose
+from latte.proposals import ProposalConfig, propose
+from latte.proposals.config import DEFAULT_PROPOSALS
 
 GROUPS = {"Car": "vehicle", "Van": "vehicle", "Truck": "vehicle", "Pedestrian": "pedestrian", "Cyclist": "cyclist"}
 SETS = {"object-training": "KITTI", "argoverse-training": "Argoverse", "2011_09_26_drive_unknown_sync": "raw reference"}
@@ -139,7 +141,7 @@ def _on_something(box: Box3D, labels: list[Label]) -> bool:
                for lab in labels)
 
 
-def measure(limit=None) -> dict:
+def measure(limit=None, config: ProposalConfig = DEFAULT_PROPOSALS) -> dict:
     stats = defaultdict(lambda: defaultdict(float))
     misses = defaultdict(list)
     lifts = defaultdict(list)
@@ -147,7 +149,7 @@ def measure(limit=None) -> dict:
         key = (name, part)
         s = stats[key]
         index = prepare_frame(points).index
-        proposals = propose(index)
+        proposals = propose(index, config=config)
         scoped = [(p, *in_scope(p.box)) for p in proposals]
         sure = [p for p, inside, _ in scoped if inside and p.score >= 0.5]
         counted = [lab for lab in labels if lab.counts and in_scope(lab.box)[0]]
@@ -239,12 +241,14 @@ def main() -> None:
     parser.add_argument("--verbose", action="store_true", help="list every miss")
     parser.add_argument("--frames", type=int, default=None, metavar="N",
                         help="the first N frames of each labelled set only (default: all)")
+    parser.add_argument("--rules", action="store_true", help="score proposals by the rules alone (no learned score)")
     args = parser.parse_args()
     VERBOSE = args.verbose
     if not KITTI_DATA.is_dir():
         print(f"(real data not found at {KITTI_DATA}; set LATTE_KITTI_DATA)")
         return
-    figures, misses = measure(args.frames)
+    config = replace(DEFAULT_PROPOSALS, learned_score=not args.rules)
+    figures, misses = measure(args.frames, config)
     for key, s in figures.items():
         actions = max(s.get("actions", 0), 1)
         print(f"{key}: {int(s['frames'])} frames, {int(s['objects'])} objects, {int(s.get('actions', 0))} actions: "

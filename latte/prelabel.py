@@ -22,9 +22,9 @@ from latte.dataset import Dataset, DatasetError, load_calibration, load_image
 from latte.frame import SensorCache
 from latte.fusion.camera import NoImageError, frame_image
 from latte.fusion.frame_fusion import FrameFusion
-from latte.learning.features import proposal_features
 from latte.learning.proposals import ProposalLearner
 from latte.proposals import propose
+from latte.proposals.features import proposal_features
 from latte.segmentation.base import Segmenter
 from latte.segmentation.coco import write_instances
 from latte.segmentation.precomputed import instances_from_document, instances_path, load_instances

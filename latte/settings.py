@@ -7,7 +7,7 @@ each with the config field it sets:
     [sensor]     traffic_side, frame_period
     [ground]     ground_threshold, fit_threshold, max_tilt_deg, ring_edges
     [oneclick]   pick_radius, snap_radius, eps, eps_per_metre, max_points, max_extent, min_object_top
-    [proposals]  max_range, min_score, max_height
+    [proposals]  max_range, min_score, max_height, learned_score
     [tracking]   history_frames, revive_frames, max_refit_shift, associate_distance, new_object_points,
                  max_speed (a table: class = m/s)
     [classes]    size_priors (a table: class = [length, width, height] in metres),
@@ -43,7 +43,8 @@ PUBLIC: dict[str, dict[str, tuple[str, str]]] = {
     "ground": {k: ("ground", k) for k in ("ground_threshold", "fit_threshold", "max_tilt_deg", "ring_edges")},
     "oneclick": {k: ("oneclick", k) for k in ("pick_radius", "snap_radius", "eps", "eps_per_metre", "max_points",
                                                "max_extent", "min_object_top")},
-    "proposals": {k: ("proposals", k) for k in ("max_range", "min_score", "max_height")},
+    "proposals": {k: ("proposals", k) for k in ("max_range", "min_score", "max_height",
+                                                                 "learned_score")},
     "tracking": {k: ("tracking", k) for k in ("history_frames", "revive_frames", "max_refit_shift",
                                                "associate_distance", "new_object_points", "max_speed")},
     "classes": {"size_priors": ("oneclick", "size_priors"), "attributes": ("labels", "attributes"),

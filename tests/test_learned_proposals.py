@@ -10,8 +10,8 @@ from synthetic_data import SYN_SEQ
 
 from latte.annotation import BoxAnnotation
 from latte.geometry import Box3D
-from latte.learning.features import NAMES
 from latte.learning.proposals import MIN_EXAMPLES, ProposalLearner, cross_validated, fit, predict, trust, verdicts
+from latte.proposals.features import NAMES
 from latte.store import AnnotationStore, FrameAnnotation
 
 CROWD = NAMES.index("crowd")

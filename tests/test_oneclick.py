@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -418,12 +420,14 @@ def test_people_keep_their_own_heading_among_traffic(x):
 
 def test_a_person_shaped_post_taller_than_people_are_is_no_sure_pedestrian():
     """People's heights vary little: a 0.6 x 0.55 m thing 2.2 m tall (a post, a tree trunk; KITTI 000006's
-    trunk scored 0.63 as a pedestrian) is proposed as one with a score under 0.5, a 1.75 m pedestrian
-    beside it over 0.5."""
+    trunk scored 0.63 as a pedestrian) is proposed as one with a rules' score under 0.5, a 1.75 m
+    pedestrian beside it over 0.5.  (The rules alone: what the real frames taught says few pedestrian
+    shapes there were people, and scores both lower; see test_proposal_scorer.)"""
     from latte.proposals import propose
+    from latte.proposals.config import DEFAULT_PROPOSALS
 
     scene = _scene(("Pedestrian", 12.0, 3.0, 0.3, (0.6, 0.55, 1.75)), ("Pedestrian", 12.0, -3.0, 0.3, (0.6, 0.55, 2.2)))
-    proposals = propose(_index(scene.points))
+    proposals = propose(_index(scene.points), config=replace(DEFAULT_PROPOSALS, learned_score=False))
     score = {k: max((p.score for p in proposals if p.label == "Pedestrian"
                      and bev_iou(p.box, scene.objects[k].box) > 0.5), default=0.0) for k in (0, 1)}
     assert score[0] >= 0.5 > score[1] > 0.0, score

@@ -1,6 +1,6 @@
 """Proposals rescored by what the annotator of this project kept and deleted.
 
-Every proposal the tool offers is remembered with its features (:mod:`latte.learning.features`)
+Every proposal the tool offers is remembered with its features (:mod:`latte.proposals.features`)
 under ``<annotations>/learned/proposed/<sequence>/<frame>.json``.  Once the frame is saved, the
 annotator's verdict on each is read from it: a proposal saved verified, or kept with its class and
 moved or resized by under :data:`KEPT_SHIFT` m (saved as proposed, too), is a positive; one the
@@ -29,8 +29,9 @@ import numpy as np
 from latte.annotation import BoxAnnotation
 from latte.atomic import atomic_write
 from latte.jsonfile import read_json
-from latte.learning.features import NAMES
 from latte.proposals.config import SURE_SCORE
+from latte.proposals.features import NAMES
+from latte.proposals.logistic import fit, predict
 from latte.store import AnnotationStore, FrameAnnotation
 
 KEPT_SHIFT = 0.3  # m: a kept proposal moved or resized less than this was right as proposed
@@ -215,24 +216,6 @@ class ProposalLearner:
         if model is None or weight == 0.0 or not len(rule):
             return rule, 0.0
         return weight * predict(model, features) + (1.0 - weight) * rule, weight
-
-
-def fit(x: np.ndarray, y: np.ndarray):
-    """A logistic regression over the standardised features, as plain arrays (no pickled object)."""
-    from sklearn.linear_model import LogisticRegression
-
-    mean = x.mean(axis=0)
-    scale = np.where(x.std(axis=0) > 1e-9, x.std(axis=0), 1.0)
-    model = LogisticRegression(C=1.0, class_weight="balanced", max_iter=2000)
-    model.fit((x - mean) / scale, y)
-    return mean, scale, model.coef_[0].copy(), float(model.intercept_[0])
-
-
-def predict(model, x: np.ndarray) -> np.ndarray:
-    """The probability (K,) that the annotator keeps each proposal with features ``x`` (K, F)."""
-    mean, scale, coef, intercept = model
-    z = ((np.atleast_2d(x) - mean) / scale) @ coef + intercept
-    return 1.0 / (1.0 + np.exp(-np.clip(z, -30.0, 30.0)))
 
 
 def cross_validated(x: np.ndarray, y: np.ndarray, folds: int = 5) -> float | None:

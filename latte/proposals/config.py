@@ -39,6 +39,9 @@ class ProposalConfig:
     # A proposal scored lower is no object (a bush, a kerb stone, a piece of a wall: 70 of the 105
     # false proposals in the real frames' camera view, against 2 of the 34 right ones, cars of 16-18 points)
     min_score: float = 0.02
+    # Shape proposals' scores blended with a model fitted on labelled real frames (latte.proposals.learned);
+    # off: the rules' scores alone
+    learned_score: bool = True
     known_score: float = SURE_SCORE  # well-seen vehicles scored this much tell sparse groups the traffic's way
     overlap_iou: float = 0.3  # a shape proposal overlapping a mask proposal this much (BEV) is the same object,
     #                           and so is one overlapping a bigger group's (more points) shape proposal,

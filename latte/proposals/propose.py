@@ -22,6 +22,7 @@ from latte.oneclick.policy import VEHICLE_CLASSES, fit_on_index, one_click
 from latte.oneclick.shape import reaches_top_beam
 from latte.proposals.config import DEFAULT_PROPOSALS, Proposal, ProposalConfig
 from latte.proposals.grouping import grid_groups, joined
+from latte.proposals.learned import load_scorer
 from latte.proposals.scoring import free_space, shape_class, shape_score, smoothness
 
 
@@ -45,7 +46,9 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = DEFAULT_PRO
     frame's camera fusion where it has masks (``latte.fusion.frame_fusion.FrameFusion``: ``instances``,
     each frame point's instance ``ids`` (N,) and ``in_view`` (N,)); then the camera has the say in
     its view (groups of points it sees but no mask took are not proposed) and shape alone
-    proposes outside it.  Returns proposals, best score first.
+    proposes outside it.  Shape proposals are scored by the rules and, where ``config.learned_score``,
+    by what labelled real frames taught (:mod:`latte.proposals.learned`).  Returns proposals, best
+    score first.
     """
     from latte.labels.classes import keyword_label
 
@@ -177,7 +180,10 @@ def propose(index: FrameIndex, fusion=None, config: ProposalConfig = DEFAULT_PRO
         if not any(bev_iou(proposal.box, p.box) > config.overlap_iou
                    or np.mean(p.box.contains(own, config.part_margin)) >= config.part_share for p in near):
             out.append(proposal)
-    return sorted((p for p in out if p.score >= config.min_score), key=lambda p: -p.score)  # masks' too
+    out = [p for p in out if p.score >= config.min_score]  # masks' too
+    if config.learned_score and (scorer := load_scorer()) is not None:
+        out = scorer.rescore(index, out)  # what labelled real frames taught, the rules' score one input
+    return sorted(out, key=lambda p: -p.score)
 
 
 def _classed(index: FrameIndex, positions: np.ndarray, config: ProposalConfig,
