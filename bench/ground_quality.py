@@ -4,9 +4,9 @@
 
 Real labelled frames (KITTI's and Argoverse's, its labels lowered as ``common.label_box`` says):
 share of label-box points more than 0.3 m above the box bottom kept as non-ground (KITTI's
-frames alone held 99.9 %; Argoverse's street, where the default plane lies on a canopy, pulls it
-to 88 %), share of the scan called ground, and how far (mean) the fitted plane passes from the
-labelled box bottoms.  Synthetic scenes:
+frames alone held 99.9 %; Argoverse's street, where the seed's start put the plane on a canopy,
+pulled it to 88 % before the default checked that start), share of the scan called ground, and
+how far (mean) the fitted plane passes from the labelled box bottoms.  Synthetic scenes:
 ground F1 against exact truth (must be >= 0.97).  Then the ground boxes stand on
 (``FrameIndex.ground_under``: the median of the ground points within a tenth of the
 range, 1 to 3 m, the plane where there are too few) against the planes, under the KITTI labels and the raw
@@ -14,13 +14,19 @@ reference boxes (tests/fixtures/raw_reference) holding 10 points or more.  Last,
 under the labels of every labelled real frame (KITTI, Argoverse, the raw reference), per data set
 and part (``effort_real``'s tuning and report parts; Argoverse's labels lowered as there): the
 median and 90th percentile of |plane - label bottom| (labels holding 10 points, within 50 m), for
-the default and the lowest-point starts (``GroundConfig.seed_points``).
+the default and the lowest-point starts (``GroundConfig.seed_points``).  Last, one-click on those
+labels (effort_real's counted ones) on the seed's ground unchecked and on the default.
 
-The lowest-point start is not the default yet: on Argoverse it halves the error (the seed's start,
-below the mean height, put a sector's plane on a canopy 2 m up), but with 4 sectors it leaves the
-raw drive's right side 0.3-0.8 m low in frame 10 (the ground under the raw reference boxes, mean
-0.03 -> 0.06 m), and with 16 sectors segments in a car's shadow lack points (synthetic scenes: the
-ground under a cyclist behind a parked car 0.9 m high).
+The default starts as the seed does, but where its global plane lies more than 0.6 m over
+the one the innermost ring's lowest points give, from the lowest points (on Argoverse's sweeps
+it lay 1.1-1.2 m up, on parked cars and canopies; every KITTI scan, raw or object, and every
+synthetic scene within 5 cm, so they are fitted as before); "seed's start, unchecked" is the
+seed's start everywhere.  The lowest-point start is not the default everywhere: with 4 sectors
+it leaves the raw drive's right side 0.3-0.8 m low in frame 10 (the ground under the raw
+reference boxes, mean 0.03 -> 0.06 m), with 16 sectors segments in a car's shadow lack points
+(synthetic scenes: the ground under a cyclist behind a parked car 0.9 m high), and one-click's
+boxes on the raw drive do not survive its few centimetres of difference (a car at 9.5 m in
+frame 10 grows 36 points, a pedestrian).
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ from latte.synthetic import make_scene
 
 CONFIGS = {
     "default": GroundConfig(),
+    "seed's start, unchecked": replace(GroundConfig(), lowest_points=0),
     "seed (1 plane, 0.5 m)": SEED_GROUND_CONFIG,
     "1 plane, default thresholds": replace(GroundConfig(), ring_edges=(), sectors=1),
     "ground_threshold 0.20": replace(GroundConfig(), ground_threshold=0.20),
@@ -49,7 +56,8 @@ CONFIGS = {
     "lowest-point start, 16 sectors": replace(GroundConfig(), seed_points=20, sectors=16),
     "lowest, 16 sectors, 8000 fitted": replace(GroundConfig(), seed_points=20, sectors=16, max_fit_points=8000),
 }
-PER_PART = ("default", "lowest-point start", "lowest-point start, 16 sectors", "lowest, 16 sectors, 8000 fitted")
+PER_PART = ("default", "seed's start, unchecked", "lowest-point start", "lowest-point start, 16 sectors",
+            "lowest, 16 sectors, 8000 fitted")
 
 
 def main() -> None:
@@ -83,6 +91,7 @@ def main() -> None:
         print(f"{name:<30}{real}{np.mean(f1):>10.4f}")
     _under_objects(frames)
     _per_part(args.frames)
+    _oneclick_per_part(args.frames)
 
 
 def _per_part(limit) -> None:
@@ -107,6 +116,33 @@ def _per_part(limit) -> None:
             e = errors[(name, part, config_name)]
             cells.append(f"{np.median(e):.3f} / {np.percentile(e, 90):.3f}")
         print(f"{name + ' / ' + part + f' ({len(e)})':<34}" + "".join(f"{c:>22}" for c in cells) + "   (median / p90)")
+
+
+def _oneclick_per_part(limit) -> None:
+    """One-click (``latte.evaluation.click_each``: the non-ground point nearest the label's centre, no
+    class given) on effort_real's counted labels, on the seed's ground unchecked and on the default."""
+    from collections import defaultdict
+
+    from effort_real import GROUPS
+    from effort_real import frames as labelled
+
+    from latte.evaluation import click_each
+    from latte.frame import prepare_frame
+
+    grounds = {"seed's start, unchecked": CONFIGS["seed's start, unchecked"], "default": CONFIGS["default"]}
+    bev = defaultdict(list)
+    for name, part, _, points, labels, in_scope in labelled(limit):
+        counted = [lab for lab in labels if lab.counts and in_scope(lab.box)[0]]
+        refs = [(lab.kind if lab.kind in GROUPS else lab.group.capitalize(), lab.box) for lab in counted]
+        for ground_name, config in grounds.items():
+            for lab, outcome in zip(counted, click_each(prepare_frame(points, config).index, points, refs),
+                                    strict=True):
+                bev[(name, part, lab.group, ground_name)].append(outcome.bev)
+    print("one-click BEV IoU, mean (share >= 0.7):  " + "   ".join(f"{g:>26}" for g in grounds))
+    for key in dict.fromkeys(k[:3] for k in bev):
+        cells = [f"{np.mean(v):.3f} ({np.mean(np.array(v) >= 0.7):.2f})" for v in (bev[(*key, g)] for g in grounds)]
+        row = f"{' / '.join(key)} ({len(bev[(*key, 'default')])})"
+        print(f"{row:<40}" + "   ".join(f"{c:>26}" for c in cells))
 
 
 def _under_objects(frames) -> None:

@@ -12,10 +12,11 @@ KITTI object frames, Argoverse sweep 0, the raw drive's reference frames) the ru
             when it is sure);
   neither   otherwise (on a DontCare region, a Misc, a label of another group): left out.
 The report part is never read.  The features are ``latte.proposals.features.NAMES`` (the rules' score
-one of them); the model is scikit-learn's logistic regression on standardised features, C = 3, and the
-score blends rules and model half and half: of the settings tried (C 0.1-3, blend 0 or 0.5, all
-features or a smaller set), the one that made the fewest mistakes at the sure score when each tuning
-frame was left out in turn (``--check`` prints that count for the settings chosen, and the rules').
+one of them); the model is scikit-learn's logistic regression on standardised features, C = 3, each
+verdict weighed as a whole, and the score blends rules and model half and half: of the settings tried
+(C 0.03-10, weighed or not, blend 0-0.75), the one that made the fewest mistakes at the sure score
+when each tuning frame was left out in turn (17 of 125, the rules 24; ``--check`` prints that count
+for the settings chosen, and the rules').
 Rebuild after changing the proposal rules: the model is fitted to their scores.
 """
 
@@ -44,6 +45,7 @@ from latte.proposals.learned import MODEL, LearnedScorer
 from latte.proposals.logistic import fit as fit_logistic
 
 C = 3.0
+BALANCED = True  # each verdict weighs as a whole (48 positives, 77 negatives)
 BLEND = 0.5
 RULES = replace(DEFAULT_PROPOSALS, learned_score=False)
 
@@ -72,7 +74,7 @@ def examples():
 
 
 def fit(features: np.ndarray, verdicts: np.ndarray, about: dict) -> LearnedScorer:
-    return LearnedScorer(fit_logistic(features, verdicts, c=C, balanced=False), BLEND, about)
+    return LearnedScorer(fit_logistic(features, verdicts, c=C, balanced=BALANCED), BLEND, about)
 
 
 def mistakes(scores: np.ndarray, verdicts: np.ndarray) -> int:
@@ -95,7 +97,7 @@ def main() -> None:
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
                             text=True).stdout.strip()
     about = {"data": "the real frames' tuning part (latte.evaluation.TUNING_FRAMES and the raw drive's "
-                     "reference frames)", "examples": counts, "C": C, "commit": commit,
+                     "reference frames)", "examples": counts, "C": C, "balanced": BALANCED, "commit": commit,
              "date": datetime.date.today().isoformat()}
     scorer = fit(features, verdicts, about)
     print(f"{len(verdicts)} examples from {len(set(keys.tolist()))} frames: {counts}")

@@ -8,10 +8,15 @@ changing or ``max_iterations`` is reached.  The ground is modelled "as a segment
 of planes": after one plane for the whole scan, each range ring x azimuth sector
 fits its own plane, starting from the points near the global one, so sloped and
 uneven roads keep a tight threshold.  A street lined with parked cars, walls and trees
-lifts the points below the mean height off the road (on Argoverse's sweeps a sector's
-plane lay on a canopy 2 m up): ``GroundConfig.seed_points`` starts from the points a
-little above each sector's lowest instead (Patchwork's "lowest point representative"),
-measured in ``bench/ground_quality.py`` and not yet the default (see its docstring).
+lifts the points below the mean height off the road (on Argoverse's sweeps the global
+plane lay 1.1-1.2 m up, a sector's on a canopy 2 m up): where the seed's global plane lies
+more than ``max_offset`` over the one a plane through the innermost ring's lowest points
+gives, the ground starts from the points a little above each sector's lowest instead
+(Patchwork's "lowest point representative"), in 16 sectors a ring (``GroundConfig.seed_points``
+forces the lowest start).  The
+seed's start stays the rule elsewhere: on KITTI's scans the two agree within 5 cm, and
+one-click's boxes on the raw drive do not survive the lowest start's few centimetres of
+difference (measured in ``bench/ground_quality.py``, see its docstring).
 A segment whose plane is too steep, too far
 from the global plane or too sparsely supported falls back to the global plane.
 All segments iterate together, and both the iteration and the per-point height are
@@ -23,7 +28,7 @@ the same vector the seed's SVD gives).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -47,9 +52,15 @@ class GroundConfig:
     max_fit_points: int = 4000  # planes are fitted on an evenly strided sample this big at most
     # The first sample: the seed's own start where seed_points is 0 (the points below a sector's mean
     # height); else the points at most seed_height over the mean height of a sector's seed_points lowest
-    # (see the module's docstring and bench/ground_quality.py: not the default yet)
+    # (see the module's docstring and bench/ground_quality.py).  The seed's start is checked against
+    # lowest_points' (0: not checked) and gives way to it where its plane lies on the street's sides.
     seed_points: int = 0
     seed_height: float = 0.4
+    lowest_points: int = 20  # Patchwork's number of lowest points
+    # ...and where it gives way, the sectors a ring has (a street's sides are seldom alike all round:
+    # on Argoverse's tuning sweep |plane - label bottom| median / p90 0.145 / 0.376 m with 4, 0.076 /
+    # 0.140 with 16)
+    lowest_sectors: int = 16
 
     def __post_init__(self) -> None:
         if self.sectors < 1 or self.max_iterations < 1:
@@ -142,12 +153,16 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
     if len(xyz) < 3:
         return GroundModel(config, np.repeat(flat, n_seg, axis=0), np.zeros(n_seg, bool))
     coarse = xyz[::4] if len(xyz) >= 4 * config.min_segment_points else xyz  # one plane needs fewer
-    if config.seed_points and config.ring_edges:
-        # The road the sensor stands on: the innermost ring's points, where it has enough
-        inside = coarse[np.hypot(coarse[:, 0], coarse[:, 1]) < config.ring_edges[0]]
-        coarse = inside if len(inside) >= config.min_segment_points else coarse
-    start = _first_sample(coarse[:, 2], np.zeros(len(coarse), np.intp), 1, config)
-    global_coef, _ = fit_planes(coarse, np.zeros(len(coarse), np.intp), 1, start, config)
+    global_coef = _global_plane(coarse, config)
+    if not config.seed_points and config.lowest_points and config.ring_edges:
+        # Ground is the lowest surface: where the seed's plane lies more than max_offset over the one
+        # the lowest points around the sensor give, it rests on what lines the street (Argoverse's
+        # sweeps: 1.1-1.2 m up, on parked cars and canopies; every KITTI scan and synthetic scene
+        # within 5 cm), and the whole ground starts from the lowest points instead.
+        lowest = _global_plane(coarse, replace(config, seed_points=config.lowest_points))
+        if _z_at_sensor(global_coef) - _z_at_sensor(lowest) > config.max_offset:
+            return fit_ground(points, replace(config, seed_points=config.lowest_points,
+                                              sectors=config.lowest_sectors))
     min_nz = math.cos(math.radians(config.max_tilt_deg))
     if not np.isfinite(global_coef).all() or global_coef[0, 2] < max(min_nz, math.cos(math.radians(45.0))):
         # No plane, or one steeper than ground can be (a scan of a wall alone; steeper than 45 degrees
@@ -194,6 +209,22 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
         coef[first:first + sectors] = np.where(ok[:, None], ring_coef, inner)
         fitted[first:first + sectors] = ok
     return GroundModel(config, coef, fitted)
+
+
+def _global_plane(coarse: np.ndarray, config: GroundConfig) -> np.ndarray:
+    """The (1, 4) plane of the seed's iteration over (K, 3) points, from the first sample
+    :func:`_first_sample` takes (from the lowest points: of the innermost ring, the road the sensor
+    stands on, where it has enough); NaN where it found none."""
+    if config.seed_points and config.ring_edges:
+        inside = coarse[np.hypot(coarse[:, 0], coarse[:, 1]) < config.ring_edges[0]]
+        coarse = inside if len(inside) >= config.min_segment_points else coarse
+    start = _first_sample(coarse[:, 2], np.zeros(len(coarse), np.intp), 1, config)
+    return fit_planes(coarse, np.zeros(len(coarse), np.intp), 1, start, config)[0]
+
+
+def _z_at_sensor(coef: np.ndarray) -> float:
+    """The z of (1, 4) plane ``coef`` under the sensor (NaN where there is none: no comparison holds)."""
+    return float(-coef[0, 3] / coef[0, 2]) if np.isfinite(coef).all() and coef[0, 2] > 0 else math.nan
 
 
 def _first_sample(height: np.ndarray, segment: np.ndarray, n_segments: int, config: GroundConfig) -> np.ndarray:

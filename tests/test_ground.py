@@ -157,11 +157,11 @@ def test_warm_up_compiles_the_ground_kernels():
 
 
 def test_the_lowest_point_start_finds_the_road_a_tree_lined_street_hides(kitti_data):
-    """Argoverse's first sweep (the tuning part): parked cars, walls and trees lift the points below a
-    sector's mean height (the seed's start) off the road, and a sector's plane lay on a canopy 2 m up.
-    Started from the points a little above each sector's lowest (``seed_points``), the planes pass
-    under the labelled objects (their KITTI-layout centres lowered by half their height: Argoverse's
-    conversion gives the box's centre there)."""
+    """Argoverse's first sweep (the tuning part): parked cars, walls and trees lift the points below the
+    mean height (the seed's start) off the road, and the global plane lay 1.2 m up, a sector's on a
+    canopy 2 m up.  The default sees the seed's plane far over the one the innermost ring's lowest
+    points give and starts from the lowest points: the planes pass under the labelled objects (their
+    KITTI-layout centres lowered by half their height: Argoverse's conversion gives the box's centre)."""
     seq = Dataset.discover(kitti_data).sequences["argoverse-training"]
     ref = seq.frame("000000")
     points, calib = load_points(ref.velodyne), load_calibration(ref)
@@ -169,6 +169,19 @@ def test_the_lowest_point_start_finds_the_road_a_tree_lined_street_hides(kitti_d
     boxes = [b for b in boxes if np.hypot(*b.center[:2]) <= 50 and np.count_nonzero(b.contains(points)) >= 10]
     centres = np.array([b.center[:2] for b in boxes])
     bottoms = np.array([b.center[2] - b.size[2] for b in boxes])  # the lowered box's bottom
-    errors = {seeds: np.median(np.abs(fit_ground(points, replace(GroundConfig(), seed_points=seeds))
-                                      .ground_z(centres) - bottoms)) for seeds in (0, 20)}
-    assert len(boxes) >= 20 and errors[20] <= 0.2 < errors[0], errors
+    configs = {"default": GroundConfig(), "unchecked": replace(GroundConfig(), lowest_points=0),
+               "lowest": replace(GroundConfig(), seed_points=20, sectors=16)}
+    errors = {k: np.median(np.abs(fit_ground(points, c).ground_z(centres) - bottoms)) for k, c in configs.items()}
+    assert len(boxes) >= 20 and errors["default"] <= 0.1 < 0.2 < errors["unchecked"], errors
+    assert errors["default"] == errors["lowest"]  # it gave way to the lowest start, 16 sectors a ring
+
+
+def test_where_the_seed_s_start_finds_the_road_it_stays(kitti_data):
+    """On KITTI's scans the seed's plane and the lowest points' agree (within 5 cm): the planes are the
+    seed's start's, bit for bit (one-click's boxes on the raw drive depend on them)."""
+    seq = Dataset.discover(kitti_data).sequences["object-training"]
+    for frame_id in ("000000", "000010", "001545"):
+        points = load_points(seq.frame(frame_id).velodyne)
+        checked, unchecked = fit_ground(points), fit_ground(points, replace(GroundConfig(), lowest_points=0))
+        assert np.array_equal(checked.coefficients, unchecked.coefficients), frame_id
+        assert checked.config.seed_points == 0

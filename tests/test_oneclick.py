@@ -828,14 +828,15 @@ def test_one_click_and_proposals_face_the_raw_references_vehicles_their_way(kitt
 def test_a_shape_hanging_over_the_ground_is_no_proposal(kitti_data):
     """Objects stand on the ground: on Argoverse's first sweep (the tuning part) a tree's canopy 22 m
     to the right, its lowest points 1.3 m over the ground it shows under it, was a sure car (0.82).
-    With nothing nearer hiding what is under it, such a shape is no proposal; the parked cars are."""
-    from dataclasses import replace
-
+    With nothing nearer hiding what is under it, such a shape is no proposal; the parked cars are.
+    (On the seed's ground, unchecked, whose plane there lay on the canopy's lower edge: on the default
+    ground the canopy's points join what stands under them, two tall vans scored 0.14 and 0.15.)"""
+    from latte.ground import GroundConfig
     from latte.oneclick.boxfit import stood_on_ground
     from latte.proposals import ProposalConfig, propose
 
     seq = Dataset.discover(kitti_data).sequences["argoverse-training"]
-    index = _index(load_points(seq.frame("000000").velodyne))
+    index = prepare_frame(load_points(seq.frame("000000").velodyne), replace(GroundConfig(), lowest_points=0)).index
     canopy = Box3D((-0.84, -21.97, 2.97), (3.9, 1.6, 1.63), 0.0)
 
     def hanging(p):

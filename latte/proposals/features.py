@@ -4,10 +4,11 @@ The rules score a proposal by its size against the class prior, its solidity and
 around it; what they cannot know is what this project's false boxes look like (its shop
 windows, fences and cranes).  The features here describe any proposed box on its frame's index,
 whichever part of the tool proposed it, from the points alone: where it is (range, height of
-its bottom above the ground plane), how big it is against its class's prior, how many points it holds
-for its range and how they fill it (the share of its footprint's cells holding points, how high
-they reach, how spread over its height they are), what crowds it (the points in a band around
-it, per point of its own) and the rules' own verdict (score, class, source).
+its bottom above the ground plane), how big it is against its class's prior, how many points it
+holds for its range (counted as the reference sensor would see them: a 32-beam sensor's are
+fewer) and how they fill it (the share of its footprint's cells holding points, how high they
+reach, how spread over its height they are), what crowds it (the points in a band around it,
+per point of its own) and the rules' own verdict (score, class, source).
 """
 
 from __future__ import annotations
@@ -52,9 +53,10 @@ def proposal_features(index: FrameIndex, box: Box3D, label: str, score: float, s
     else:
         fill = top_share = z_spread = 0.0
     classes = [1.0 if label == c else 0.0 for c in CLASSES]
+    seen = n / index.sensor.raw_density  # as many as the reference sensor (an HDL-64E) puts there
     return np.array([
         score, 1.0 if source == "masks" else 0.0, r, box.bottom_z - ground,
         *(math.log(max(s, 0.05) / max(p, 0.05)) for s, p in zip(box.size, prior, strict=True)),
-        *box.size, math.log1p(n), math.log1p(n * (r / 10.0) ** 2), fill, top_share, z_spread,
+        *box.size, math.log1p(seen), math.log1p(seen * (r / 10.0) ** 2), fill, top_share, z_spread,
         around / max(n, 1), *classes,
     ], dtype=np.float64)
