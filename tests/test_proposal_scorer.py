@@ -49,6 +49,7 @@ def test_a_shape_proposal_scores_the_rules_and_the_model_blended():
         f = proposal_features(index, p.box, p.label, p.score, p.source)
         expected = scorer.blend * p.score + (1 - scorer.blend) * float(scorer.probability(f[None])[0])
         assert q.score == pytest.approx(expected, abs=1e-9)
+        assert q.rule_score == p.score and p.rule_score is None  # the rules' own, kept
     assert any(abs(q.score - p.score) > 0.01 for p, q in zip(rules, learned, strict=True))  # it has a say
 
 
@@ -59,6 +60,7 @@ def test_proposals_from_the_camera_keep_their_own_scores():
     camera = replace(shape, source="masks", score=0.42)
     out = load_scorer().rescore(index, [camera, shape])
     assert next(p for p in out if p.source == "masks").score == 0.42
+    assert next(p for p in out if p.source == "masks").rule_score is None
     assert next(p for p in out if p.source == "shape").score != shape.score
 
 
@@ -110,3 +112,19 @@ def test_train_scorer_rebuilds_a_loadable_model_from_the_tuning_part(kitti_data,
     rebuilt = LearnedScorer.from_json(json.loads(out.read_text()))
     assert rebuilt.about["examples"] == load_scorer(MODEL).about["examples"]  # the shipped one is of today's rules
     assert "wrote" in run.stdout
+
+
+def test_the_propose_route_says_the_rules_own_score_beside_the_learned_one(app):
+    """A shape proposal's ``attributes.rules`` is the rules' score its ``score`` was blended from; a camera
+    proposal's score is its own (no ``rules``)."""
+    from synthetic_data import SYN_SEQ
+
+    client = app.test_client()
+    boxes = client.post(f"/api/frames/{SYN_SEQ}/0000000000/propose", json={}).get_json()["boxes"]
+    kinds = {b["attributes"]["proposal"] for b in boxes}
+    assert kinds == {"masks", "shape"}, kinds  # the camera's instances, and shapes outside its view
+    for b in boxes:
+        a = b["attributes"]
+        assert ("rules" in a) == (a["proposal"] == "shape"), a
+        if "rules" in a:
+            assert 0.0 <= a["rules"] <= 1.0

@@ -237,6 +237,8 @@ def propose_all(seq: str, frame: str):
             refused += 1
         elif find_duplicate(existing, p.box, PROPOSAL_OVERLAP) is None:
             attributes = {"score": round(p.score, 3), "proposal": p.source}
+            if p.rule_score is not None:  # blended with what labelled real frames taught: the rules' own
+                attributes["rules"] = round(p.rule_score, 3)
             if learned:  # the score is partly what the project learned: the rules' own beside it
                 attributes.update(learned=round(learned, 2), rule_score=round(float(features[0]), 3))
             boxes.append(_new_box(seq, p.box, p.label, "auto", attributes))

@@ -103,13 +103,15 @@ PROPOSAL_POINT_COUNTS = ("min_points", "min_mask_points", "full_points")
 @dataclass(frozen=True)
 class Proposal:
     """A proposed ``box`` of class ``label`` with ``score`` in [0, 1], from ``source`` ("masks" or "shape"),
-    fitted to ``points`` frame points."""
+    fitted to ``points`` frame points; ``rule_score``: the rules' own score where the score was
+    learned (latte.proposals.learned), else None (the score is the rules')."""
 
     box: Box3D
     label: str
     score: float
     source: str
     points: int
+    rule_score: float | None = None
 
 
 DEFAULT_PROPOSALS = ProposalConfig()  # frozen: one shared default

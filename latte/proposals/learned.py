@@ -61,7 +61,7 @@ class LearnedScorer:
         out = list(proposals)
         for i, q in zip(shaped, p, strict=True):
             rule = out[i].score
-            out[i] = replace(out[i], score=float(self.blend * rule + (1.0 - self.blend) * q))
+            out[i] = replace(out[i], score=float(self.blend * rule + (1.0 - self.blend) * q), rule_score=rule)
         return sorted(out, key=lambda x: -x.score)
 
     def to_json(self) -> dict:

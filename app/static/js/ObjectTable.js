@@ -142,9 +142,12 @@ export class ObjectTable {
     label.title = box.attributes?.proposal === 'size' ? 'proposed from the box size: check it' : '';
     const learned = box.attributes?.learned;
     source.textContent = learned ? `${box.source} · learned` : box.source;
-    source.title = (SOURCE_TITLES[box.source] ?? box.source) + (learned
-      ? `; scored ${box.attributes.score} with what this project's saves taught (${Math.round(learned * 100)} %; `
-        + `without it: ${box.attributes.rule_score})` : '');
+    const rules = box.attributes?.rules;
+    source.title = (SOURCE_TITLES[box.source] ?? box.source)
+      + (rules !== undefined ? `; the rules scored it ${rules}, labelled real frames taught the rest` : '')
+      + (learned
+        ? `; scored ${box.attributes.score} with what this project's saves taught (${Math.round(learned * 100)} %; `
+          + `without it: ${box.attributes.rule_score})` : '');
     distance.textContent = range(box).toFixed(range(box) < 100 ? 1 : 0); // 104 m, not 104.2: it fits the column
     const s = score(box);
     scoreCell.textContent = s === null ? '' : s.toFixed(2).replace(/^0\./, '.'); // .80: it fits the column
