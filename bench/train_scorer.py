@@ -94,8 +94,11 @@ def main() -> None:
     keys, sets, features, verdicts = examples()
     counts = {f"{name} {'positive' if v else 'negative'}": n
               for (name, v), n in sorted(Counter(zip(sets.tolist(), verdicts.tolist(), strict=True)).items())}
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
-                            text=True).stdout.strip()
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
+                                text=True).stdout.strip() or "unknown"
+    except OSError:  # no git: not a checkout's commit to name
+        commit = "unknown"
     about = {"data": "the real frames' tuning part (latte.evaluation.TUNING_FRAMES and the raw drive's "
                      "reference frames)", "examples": counts, "C": C, "balanced": BALANCED, "commit": commit,
              "date": datetime.date.today().isoformat()}
