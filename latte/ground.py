@@ -13,11 +13,10 @@ plane lay 1.1-1.2 m up, a sector's on a canopy 2 m up): where the seed's global 
 more than ``max_offset`` over the one a plane through the innermost ring's lowest points
 gives, the ground starts from the points a little above each sector's lowest instead
 (Patchwork's "lowest point representative"), in 16 sectors a ring (``GroundConfig.seed_points``
-forces the lowest start).  The
-seed's start stays the rule elsewhere: on KITTI's scans the two agree within 5 cm, and
-one-click's boxes on the raw drive do not survive the lowest start's few centimetres of
-difference (measured in ``bench/ground_quality.py``, see its docstring).
-A segment whose plane is too steep, too far
+forces the lowest start).  The seed's start stays the rule elsewhere: on KITTI's scans the two
+agree within 5 cm, and one-click's boxes on the raw drive do not survive the lowest start's few
+centimetres of difference (measured in ``bench/ground_quality.py``, see its docstring).  A
+segment whose plane is too steep, too far
 from the global plane or too sparsely supported falls back to the global plane.
 All segments iterate together, and both the iteration and the per-point height are
 compiled (:mod:`latte.ground_kernels`): the normal is the eigenvector of the smallest
@@ -139,7 +138,9 @@ def fit_planes(
 def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> GroundModel:
     """Fit the ground planes of an (N, 3+) LiDAR-frame scan.
 
-    The global plane comes from the seed's iteration on the whole scan; it is the
+    The global plane comes from the seed's iteration on the whole scan (or, where that plane
+    floats over the innermost ring's lowest points' by more than ``max_offset``, from those:
+    then every sector starts from its lowest points, ``lowest_sectors`` a ring); it is the
     fallback of the innermost ring, whose sectors start as the seed does (points
     below their mean height).  Rings are then fitted from the sensor outward,
     every sector starting from the points near the plane of the same sector one
@@ -161,8 +162,8 @@ def fit_ground(points: np.ndarray, config: GroundConfig = GroundConfig()) -> Gro
         # within 5 cm), and the whole ground starts from the lowest points instead.
         lowest = _global_plane(coarse, replace(config, seed_points=config.lowest_points))
         if _z_at_sensor(global_coef) - _z_at_sensor(lowest) > config.max_offset:
-            return fit_ground(points, replace(config, seed_points=config.lowest_points,
-                                              sectors=config.lowest_sectors))
+            config = replace(config, seed_points=config.lowest_points, sectors=config.lowest_sectors)
+            global_coef, n_seg = lowest, config.n_segments
     min_nz = math.cos(math.radians(config.max_tilt_deg))
     if not np.isfinite(global_coef).all() or global_coef[0, 2] < max(min_nz, math.cos(math.radians(45.0))):
         # No plane, or one steeper than ground can be (a scan of a wall alone; steeper than 45 degrees

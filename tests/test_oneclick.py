@@ -824,7 +824,6 @@ def test_one_click_and_proposals_face_the_raw_references_vehicles_their_way(kitt
     assert max(clicked) <= 30 and max(proposed) <= 30, (clicked, proposed)
 
 
-
 def test_a_shape_hanging_over_the_ground_is_no_proposal(kitti_data):
     """Objects stand on the ground: on Argoverse's first sweep (the tuning part) a tree's canopy 22 m
     to the right, its lowest points 1.3 m over the ground it shows under it, was a sure car (0.82).
