@@ -17,6 +17,10 @@ verdict weighed as a whole, and the score blends rules and model half and half: 
 (C 0.03-10, weighed or not, blend 0-0.75), the one that made the fewest mistakes at the sure score
 when each tuning frame was left out in turn (17 of 125, the rules 24; ``--check`` prints that count
 for the settings chosen, and the rules').
+The floor (shape proposals scored under it are not offered) is measured the same way: with each tuning
+frame left out of the fit in turn, the score under which hiding the proposals costs the fewest actions,
+a negative shown costing one (a deletion) and a positive hidden one (a click), of 0, 0.05, ... up to the
+sure score (ties: the lowest).
 Rebuild after changing the proposal rules: the model is fitted to their scores.
 """
 
@@ -77,6 +81,26 @@ def fit(features: np.ndarray, verdicts: np.ndarray, about: dict) -> LearnedScore
     return LearnedScorer(fit_logistic(features, verdicts, c=C, balanced=BALANCED), BLEND, about)
 
 
+def left_out(keys: np.ndarray, features: np.ndarray, verdicts: np.ndarray) -> np.ndarray:
+    """(N,) each example's model probability from a model fitted with its frame left out."""
+    held = np.zeros(len(verdicts))
+    for key in np.unique(keys):
+        out = keys == key
+        held[out] = fit(features[~out], verdicts[~out], {}).probability(features[out])
+    return held
+
+
+def choose_floor(scores: np.ndarray, verdicts: np.ndarray) -> tuple[float, int]:
+    """The floor (see the module's text) for the (N,) ``scores`` of examples with ``verdicts``, and its cost."""
+    costs = []
+    for floor in np.round(np.arange(0.0, SURE_SCORE + 1e-9, 0.05), 2):
+        shown = scores >= floor
+        costs.append((int(np.count_nonzero(shown & (verdicts == 0)) + np.count_nonzero(~shown & (verdicts == 1))),
+                      float(floor)))
+    cost, floor = min(costs)
+    return floor, cost
+
+
 def mistakes(scores: np.ndarray, verdicts: np.ndarray) -> int:
     """Negatives scored sure and positives scored unsure."""
     sure = scores >= SURE_SCORE
@@ -102,19 +126,20 @@ def main() -> None:
     about = {"data": "the real frames' tuning part (latte.evaluation.TUNING_FRAMES and the raw drive's "
                      "reference frames)", "examples": counts, "C": C, "balanced": BALANCED, "commit": commit,
              "date": datetime.date.today().isoformat()}
-    scorer = fit(features, verdicts, about)
-    print(f"{len(verdicts)} examples from {len(set(keys.tolist()))} frames: {counts}")
     rules = features[:, NAMES.index("rule_score")]
+    held = BLEND * rules + (1 - BLEND) * left_out(keys, features, verdicts)
+    floor, cost = choose_floor(held, verdicts)
+    scorer = replace(fit(features, verdicts, about), floor=floor)
+    print(f"{len(verdicts)} examples from {len(set(keys.tolist()))} frames: {counts}")
     print(f"mistakes at the sure score on the examples: rules {mistakes(rules, verdicts)}, "
           f"learned {mistakes(BLEND * rules + (1 - BLEND) * scorer.probability(features), verdicts)} "
           f"(of {len(verdicts)}; fitted on them)")
+    shown_all = int(np.count_nonzero(verdicts == 0))
+    print(f"floor {floor:.2f}: with each frame left out, {cost} actions for the examples' boxes "
+          f"({shown_all} with every proposal offered)")
     if args.check:
-        held = np.zeros(len(verdicts))
-        for key in np.unique(keys):
-            out = keys == key
-            held[out] = fit(features[~out], verdicts[~out], {}).probability(features[out])
         print(f"each frame left out in turn: rules {mistakes(rules, verdicts)}, "
-              f"learned {mistakes(BLEND * rules + (1 - BLEND) * held, verdicts)}")
+              f"learned {mistakes(held, verdicts)}")
     for name, weight in sorted(zip(NAMES, scorer.model[2], strict=True), key=lambda t: -abs(t[1]))[:8]:
         print(f"    {name:22s} {weight:+.2f}")
     atomic_write(Path(args.out), (json.dumps(scorer.to_json(), indent=1) + "\n").encode())

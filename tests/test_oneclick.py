@@ -638,9 +638,11 @@ def test_far_pieces_of_one_car_are_one_group_and_what_is_not_one_car_is_not():
 def test_a_far_car_whose_beams_came_apart_is_proposed_and_clutter_is_left_out(kitti_object):
     """Object frame 000002's car at 35 m (seen from behind, a fence 0.5 m beyond its side) was two
     22-point groups, its bumper and its boot lid, and its proposal scored 0 (the bumper and the fence
-    crowded its free-space band); joined and with the fence a backdrop, it is found.  Proposals
-    scored under ``min_score`` are left out (bushes, kerb stones, pieces of walls: 13 of 000002's 30)."""
+    crowded its free-space band); joined and with the fence a backdrop, it is found.  Proposals the
+    rules score under ``min_score`` are left out (bushes, kerb stones, pieces of walls: 13 of 000002's
+    30), and with the learned score those it scores under the learned floor."""
     from latte.proposals import ProposalConfig, propose
+    from latte.proposals.learned import load_scorer
 
     ref = next(iter(Dataset.discover(kitti_object).sequences.values())).frame("000002")
     calib = load_calibration(ref)
@@ -650,8 +652,11 @@ def test_a_far_car_whose_beams_came_apart_is_proposed_and_clutter_is_left_out(ki
     proposals = propose(index)
     best = max(proposals, key=lambda p: bev_iou(p.box, car))
     assert best.label == "Car" and bev_iou(best.box, car) >= 0.7 and best.score >= 0.3, best
-    assert min(p.score for p in proposals) >= ProposalConfig().min_score
-    assert len(propose(index, config=ProposalConfig(min_score=0.0))) >= len(proposals) + 10
+    assert min(p.score for p in proposals) >= max(ProposalConfig().min_score, load_scorer().floor)
+    rules = propose(index, config=ProposalConfig(learned_score=False))
+    assert min(p.score for p in rules) >= ProposalConfig().min_score
+    assert len(propose(index, config=ProposalConfig(min_score=0.0, learned_score=False))) >= len(rules) + 10
+    assert len(proposals) <= len(rules)
 
 
 @pytest.mark.parametrize("frame_id", ["000002", "000004"])

@@ -36,21 +36,49 @@ def test_the_shipped_scorer_loads_and_says_what_it_was_fitted_on():
 
 
 def test_a_shape_proposal_scores_the_rules_and_the_model_blended():
-    """The same boxes as the rules propose, each shape proposal's score blend * rule + (1 - blend) * p,
-    p the model's probability from the proposal's features on the frame's index."""
+    """The boxes the rules propose, each shape proposal's score blend * rule + (1 - blend) * p, p the
+    model's probability from the proposal's features on the frame's index; those it scores under the
+    model's floor are not offered."""
     index = prepare_frame(make_scene(3).points).index
     scorer = load_scorer()
     rules = propose(index, config=RULES)
     learned = propose(index)
-    assert len(learned) == len(rules) >= 5
+    assert len(rules) >= 5 and learned
     assert sorted(p.score for p in learned) == [p.score for p in reversed(learned)]  # best first
+    offered = changed = 0
     for p in rules:
-        q = next(q for q in learned if bev_iou(q.box, p.box) > 0.999 and q.label == p.label)
         f = proposal_features(index, p.box, p.label, p.score, p.source)
         expected = scorer.blend * p.score + (1 - scorer.blend) * float(scorer.probability(f[None])[0])
+        q = next((q for q in learned if bev_iou(q.box, p.box) > 0.999 and q.label == p.label), None)
+        if expected < scorer.floor:
+            assert q is None
+            continue
+        offered += 1
         assert q.score == pytest.approx(expected, abs=1e-9)
         assert q.rule_score == p.score and p.rule_score is None  # the rules' own, kept
-    assert any(abs(q.score - p.score) > 0.01 for p, q in zip(rules, learned, strict=True))  # it has a say
+        changed += abs(q.score - p.score) > 0.01
+    assert offered == len(learned) and changed  # nothing else offered; the model has a say
+
+
+def test_shape_proposals_under_the_floor_are_not_offered_and_the_floor_is_the_file_s():
+    """Rescoring leaves out the shape proposals it scores under the floor (not the camera's); a file
+    without a floor (an older one) offers every proposal, one with a floor out of [0, 1] is refused."""
+    index = prepare_frame(make_scene(3).points).index
+    rules = propose(index, config=RULES)
+    shape = [p for p in rules if p.source == "shape"]
+    camera = replace(shape[-1], source="masks", score=0.05)
+    open_door = LearnedScorer.from_json({k: v for k, v in load_scorer().to_json().items() if k != "floor"})
+    assert open_door.floor == 0.0
+    everything = open_door.rescore(index, [camera, *shape])
+    assert len(everything) == len(shape) + 1
+    middle = sorted(p.score for p in everything if p.source == "shape")[len(shape) // 2]
+    strict = replace(open_door, floor=middle)
+    kept = strict.rescore(index, [camera, *shape])
+    assert camera in kept  # the camera's proposals keep their own scores, floor or none
+    assert sorted(p.score for p in kept if p.source == "shape") == sorted(
+        p.score for p in everything if p.source == "shape" and p.score >= middle)
+    with pytest.raises(ValueError, match="floor"):
+        LearnedScorer.from_json(_doc(floor=1.5))
 
 
 def test_proposals_from_the_camera_keep_their_own_scores():
@@ -111,6 +139,7 @@ def test_train_scorer_rebuilds_a_loadable_model_from_the_tuning_part(kitti_data,
     assert run.returncode == 0, run.stderr
     rebuilt = LearnedScorer.from_json(json.loads(out.read_text()))
     assert rebuilt.about["examples"] == load_scorer(MODEL).about["examples"]  # the shipped one is of today's rules
+    assert rebuilt.floor == load_scorer(MODEL).floor
     assert "wrote" in run.stdout
 
 

@@ -13,6 +13,11 @@ is scored no worse than by a coin.  Proposals from the camera's masks keep their
 training frames had no masks).  Where the model file is missing, was fitted on other features, or
 is switched off (``ProposalConfig.learned_score``), the rules' scores stand.
 
+A shape proposal the blend scores under the model's ``floor`` is not offered at all: every box "propose
+all" adds is one the annotator keeps or deletes, and on the tuning part (each frame left out of the fit in
+turn) the unsure ones below it were so rarely objects that showing them cost more deletions than the
+clicks they saved (``bench/train_scorer.py`` measures the floor with the model).
+
 The model is fitted to the rules as they scored when it was made: after changing the rules, rebuild
 it (its file names the commit it was made at).
 """
@@ -45,13 +50,15 @@ class LearnedScorer:
     model: Model
     blend: float  # the rules' share of the score
     about: dict  # where it was fitted: data, examples, commit
+    floor: float = 0.0  # shape proposals scored lower are not offered
 
     def probability(self, features: np.ndarray) -> np.ndarray:
         """(N,) the model's probability that each of (N, F) ``features``' proposals is an object of its class."""
         return predict(self.model, features)
 
     def rescore(self, index: FrameIndex, proposals: list[Proposal]) -> list[Proposal]:
-        """``proposals`` with their shape proposals' scores blended with the model's, best score first."""
+        """``proposals`` with their shape proposals' scores blended with the model's, best score first;
+        the shape proposals scored under ``floor`` left out."""
         shaped = [i for i, p in enumerate(proposals) if p.source == "shape"]
         if not shaped:
             return list(proposals)
@@ -62,12 +69,14 @@ class LearnedScorer:
         for i, q in zip(shaped, p, strict=True):
             rule = out[i].score
             out[i] = replace(out[i], score=float(self.blend * rule + (1.0 - self.blend) * q), rule_score=rule)
+        out = [p for p in out if p.source != "shape" or p.score >= self.floor]
         return sorted(out, key=lambda x: -x.score)
 
     def to_json(self) -> dict:
         mean, scale, coef, intercept = self.model
         return {"format": FORMAT, "features": list(NAMES), "mean": mean.tolist(), "scale": scale.tolist(),
-                "coef": coef.tolist(), "intercept": intercept, "blend": self.blend, "about": self.about}
+                "coef": coef.tolist(), "intercept": intercept, "blend": self.blend, "floor": self.floor,
+                "about": self.about}
 
     @classmethod
     def from_json(cls, doc: dict) -> LearnedScorer:
@@ -80,10 +89,12 @@ class LearnedScorer:
         arrays = [np.asarray(doc[k], dtype=np.float64) for k in ("mean", "scale", "coef")]
         if any(a.shape != (len(NAMES),) or not np.all(np.isfinite(a)) for a in arrays) or np.any(arrays[1] <= 0):
             raise ValueError("its mean, scale and coef are not one finite number per feature (scale > 0)")
-        blend, intercept = float(doc["blend"]), float(doc["intercept"])
+        blend, intercept, floor = float(doc["blend"]), float(doc["intercept"]), float(doc.get("floor", 0.0))
         if not (0.0 <= blend <= 1.0 and np.isfinite(intercept)):
             raise ValueError("its blend is not in [0, 1] or its intercept is not finite")
-        return cls((*arrays, intercept), blend, dict(doc.get("about", {})))
+        if not 0.0 <= floor <= 1.0:
+            raise ValueError("its floor is not in [0, 1]")
+        return cls((*arrays, intercept), blend, dict(doc.get("about", {})), floor)
 
 
 @lru_cache(maxsize=4)
