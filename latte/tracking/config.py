@@ -8,6 +8,7 @@ from latte.oneclick import OneClickConfig
 from latte.proposals.config import SURE_SCORE
 from latte.tracking.kalman import KalmanConfig
 from latte.tracking.register import RegisterConfig
+from latte.tracking.slide import SlideConfig
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,10 @@ class TrackingConfig:
     motion_distance: float = 0.4
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
     register: RegisterConfig = field(default_factory=RegisterConfig)
+    # A track without a velocity whose points do not plainly find their place where it was has them
+    # slid over its reach (at most slide_reach m along its heading, lateral_reach across) before a re-fit
+    slide: SlideConfig = field(default_factory=SlideConfig)
+    slide_reach: float = 3.0
     oneclick: OneClickConfig = field(default_factory=OneClickConfig)
 
 

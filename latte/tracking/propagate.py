@@ -4,6 +4,9 @@ For each track: its filter is built from the track's saved boxes (so the state
 survives restarts and jumps), then predicted to the target frame's time.  A box
 already in the target frame that is the track's object takes the track instead of
 being duplicated (:mod:`latte.tracking.associate`).
+A rigid object whose points the frame before holds is followed by them: registered from the
+prediction (:mod:`latte.tracking.register`), or, for a track seen once whose points do not plainly
+find their place where it was, slid over its reach first (:mod:`latte.tracking.slide`).
 Otherwise the object is re-found as LATTE does: the non-ground points in and near
 the predicted box seed a one-click re-fit sized to the track's box; the fit must
 stay near the prediction.  A track whose object cannot be re-found keeps its
@@ -30,6 +33,7 @@ from latte.tracking.config import DEFAULT_TRACKING, TrackingConfig
 from latte.tracking.kalman import BoxTrack, align_yaw
 from latte.tracking.refit import points_in, refit
 from latte.tracking.register import register
+from latte.tracking.slide import slide
 
 
 @dataclass
@@ -89,8 +93,9 @@ def propagate(
     target frame's LiDAR frame).  ``existing``: boxes already in the target frame.  ``world``:
     the histories were moved through the frames' poses (ego motion compensated), so a track's
     velocity is its own: a moving person or cyclist heads where it goes (``motion_heading``).
-    ``shapes``: track id -> (its latest box, the (K, 3) points that box held), both in the target
-    frame's coordinates where they were: such a track is followed by registering its points
+    ``shapes``: track id -> (its latest box, the (K, 3) points that box held[, the (M, 3) points
+    beside it]), all in the target frame's coordinates where they were: such a track is followed by
+    registering its points
     (:mod:`latte.tracking.register`: the box keeps its size, its place on its points and its
     direction), and re-fitted only where they do not find their place.  ``verified``: track id -> the
     verified box the track goes on from (its latest box where that is verified, by default).
@@ -107,6 +112,7 @@ def propagate(
     # Tracks with a velocity first (they know where to look), then by distance: two tracks never
     # take the same points.
     held: list[Box3D] = []
+    refine = replace(config.register, start_radius=config.slide.refine_radius)  # from a slide's best shift
     done: set[int] = set()  # tracks refitted already (their boxes are in held where re-found)
     order = sorted((t for t in predicted if t not in taken),
                    key=lambda t: (len(tracks[t][1]) < 2, float(np.hypot(*predicted[t].center[:2]))))
@@ -132,8 +138,19 @@ def propagate(
         registered = fitted = None
         if shape is not None:  # follow its points from the prediction
             registered = register(shape[1], shape[0], predicted[tid], index, held + others, config=config.register)
-            if reach is not None and registered is not None and not registered.plainly_there(config.register):
+            around = shape[2] if len(shape) > 2 else None
+            if reach is not None and registered is not None and not registered.plainly_there(config.register, around):
                 registered = None  # without a velocity: it stands only where the object plainly is
+        if registered is None and shape is not None and reach is not None:
+            # Seen once (or not for a while): where its points slid over its reach fit best and clear
+            # of all other places, it went; registered from there, it stands where its points found
+            # their place.  Else the re-fit searches the reach.
+            start = slide(shape[1], shape[0], predicted[tid], index, min(reach, config.slide_reach),
+                          min(reach, config.lateral_reach), config.register.low_cut, held + others, config.slide)
+            if start is not None:
+                registered = register(shape[1], shape[0], start, index, held + others, config=refine)
+                if registered is not None and registered.inliers < config.register.still_inliers:
+                    registered = None
         if registered is None:
             fitted = refit(index, predicted[tid], ann.label, config, reach, held + others)
             # Found: its points say where its box sits.  Not so for a track without a velocity that

@@ -32,6 +32,7 @@ class RegisterConfig:
     low_cut: float = 0.2  # m above the box's bottom: lower points (ground residue, kerbs) take no part
     max_shape_points: int = 200  # the object's points, evenly thinned to at most this many
     gate: float = 0.8  # m: the next frame's points in the prediction grown by this take part
+    max_target_points: int = 1000  # ...evenly thinned to at most this many for the correspondences
     start_radius: float = 0.8  # m: correspondences are looked for this far at first...
     end_radius: float = 0.2  # ...shrinking to this
     shrink: float = 0.7
@@ -58,12 +59,20 @@ class Registration:
     inliers: float  # share of the object's points that found their place
     held: int  # the frame's points the box holds (grown by inlier_radius)
     beside: int  # the frame's points within gate of the box but not in it: something else, or more of it
+    beside_xyz: np.ndarray | None = None  # (beside, 3) those points
 
-    def plainly_there(self, config: RegisterConfig) -> bool:
+    def plainly_there(self, config: RegisterConfig, around: np.ndarray | None = None) -> bool:
         """Whether the object plainly is where its box went: its points found their place, and no
         more of the frame's points lie beside the box (an object that moved along a face of its own,
-        seen from where it was, finds its place as well: only the points it moved onto tell)."""
-        return self.inliers >= config.still_inliers and self.beside <= max(
+        seen from where it was, finds its place as well: only the points it moved onto tell).
+        ``around``: the (M, 3) points that stood beside the object's box in the frame its points
+        are from, moved here: beside points within ``inlier_radius`` of those were there before
+        (a wall, a hedge, a car parked in the row), no place the object moved onto."""
+        beside = self.beside
+        if around is not None and len(around) and beside and self.beside_xyz is not None:
+            dist, _ = cKDTree(around).query(self.beside_xyz, distance_upper_bound=config.inlier_radius)
+            beside = int(np.count_nonzero(~np.isfinite(dist)))
+        return self.inliers >= config.still_inliers and beside <= max(
             config.beside_points, config.beside_share * self.held)
 
 
@@ -75,19 +84,15 @@ def object_points(index: FrameIndex, box: Box3D, config: RegisterConfig) -> np.n
     return xyz[:: max(1, -(-len(xyz) // config.max_shape_points))]
 
 
-def _rotation(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
-
-
-def _moved(local: np.ndarray, angle: float, centre: np.ndarray) -> np.ndarray:
-    """The (K, 3) ``local`` points (about the pivot) turned by ``angle`` about z, then put at ``centre``."""
-    c, s = math.cos(angle), math.sin(angle)
-    out = np.empty_like(local)
-    out[:, 0] = c * local[:, 0] - s * local[:, 1] + centre[0]
-    out[:, 1] = s * local[:, 0] + c * local[:, 1] + centre[1]
-    out[:, 2] = local[:, 2] + centre[2]
-    return out
+def points_around(index: FrameIndex, box: Box3D, config: RegisterConfig) -> np.ndarray:
+    """The (M, 3) non-ground points of ``index`` that :class:`Registration` counts as beside ``box``
+    (within ``gate`` of it, not in it grown by ``inlier_radius``)."""
+    xyz = index.object_xyz[index.in_box(box, config.gate)]
+    local = box.to_local(xyz)
+    half = np.asarray(box.size) / 2
+    held = np.all(np.abs(local) <= half + config.inlier_radius, axis=1)
+    near = np.all(np.abs(local[:, :2]) <= half[:2] + config.gate, axis=1) & (np.abs(local[:, 2]) <= half[2])
+    return xyz[near & ~held]
 
 
 def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex,
@@ -111,42 +116,56 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
     if len(target) < config.min_shape_points:
         return None
     weight = np.array([1.0, 1.0, config.z_weight])
-    tree = cKDTree(target * weight, balanced_tree=False, compact_nodes=False)  # quicker to build, as quick to ask
-    # The motion is kept as a turn about the last box's centre, then a shift.
-    pivot = np.asarray(last.center)
-    local = shape - pivot
+    # A near object's thousands of returns say no more of where it went than a thousand do; the
+    # correspondences are looked for among those (what the box holds is counted on them all).
+    matched_to = target[:: max(1, -(-len(target) // config.max_target_points))]
+    tree = cKDTree(matched_to * weight, balanced_tree=False, compact_nodes=False)  # quicker to build, as quick to ask
+    # The motion is kept as a turn about the last box's centre, then a shift.  (All in the tree's
+    # coordinates, heights weighed: one product a step moves the points.)
+    pivot = np.asarray(last.center, dtype=np.float64)
+    local = (shape - pivot) * weight
     angle = wrap_angle(predicted.yaw - last.yaw) if turns else 0.0
     shift = np.asarray(predicted.center) - pivot
     radius = config.start_radius
-    weighted = target * weight  # the tree's points, as it holds them
+    weighted = matched_to * weight  # the tree's points, as it holds them
+    turned = np.eye(3)
+
+    def moved_by(angle: float, centre: np.ndarray) -> np.ndarray:
+        c, s = math.cos(angle), math.sin(angle)
+        turned[0, 0], turned[0, 1], turned[1, 0], turned[1, 1] = c, s, -s, c  # its transpose
+        out = local @ turned
+        out += centre * weight
+        return out
+
     for _ in range(config.iterations):
-        moved = _moved(local, angle, pivot + shift)
-        dist, j = tree.query(moved * weight, distance_upper_bound=radius)
-        ok = np.isfinite(dist)
-        if np.count_nonzero(ok) < config.min_shape_points:
+        centre = pivot + shift
+        moved = moved_by(angle, centre)
+        dist, j = tree.query(moved, distance_upper_bound=radius)
+        ok = dist < np.inf
+        count = int(np.count_nonzero(ok))
+        if count < config.min_shape_points:
             return None
         a, b = moved[ok], weighted[j[ok]]
-        count = len(a)
-        ca, cb = a[:, :2].sum(axis=0) / count, b[:, :2].sum(axis=0) / count
+        ca, cb = a.sum(axis=0) / count, b.sum(axis=0) / count
         turn = 0.0
         if turns:
-            h = (a[:, :2] - ca).T @ (b[:, :2] - cb)
+            h = a[:, :2].T @ b[:, :2] - count * np.outer(ca[:2], cb[:2])
             turn = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
         # Turn about the matched points' centre, then move them onto theirs.
-        step = cb - _rotation(turn) @ ca
-        new_xy = _rotation(turn) @ (pivot[:2] + shift[:2]) + step
-        climb = float(b[:, 2].sum() / config.z_weight - a[:, 2].sum()) / count
-        moved_by = float(np.hypot(*(new_xy - pivot[:2] - shift[:2])))
+        ct, st = math.cos(turn), math.sin(turn)
+        dx, dy = centre[0] - ca[0], centre[1] - ca[1]
+        new_x, new_y = ct * dx - st * dy + cb[0], st * dx + ct * dy + cb[1]
+        climb = float(cb[2] - ca[2]) / config.z_weight
+        step = math.hypot(new_x - centre[0], new_y - centre[1])
         angle = wrap_angle(angle + turn)
-        shift = np.array([new_xy[0] - pivot[0], new_xy[1] - pivot[1], shift[2] + climb])
-        if moved_by < 0.005 and abs(turn) < 0.001 and abs(climb) < 0.005 and radius <= config.end_radius:
+        shift = np.array([new_x - pivot[0], new_y - pivot[1], shift[2] + climb])
+        if step < 0.005 and abs(turn) < 0.001 and abs(climb) < 0.005 and radius <= config.end_radius:
             break
         radius = max(config.end_radius, radius * config.shrink)
     if abs(wrap_angle(angle)) > config.max_turn or abs(shift[2]) > config.max_climb:
         return None
-    moved = _moved(local, angle, pivot + shift)
-    dist, _ = tree.query(moved * weight, distance_upper_bound=config.inlier_radius)
-    found = float(np.mean(np.isfinite(dist)))
+    dist, _ = tree.query(moved_by(angle, pivot + shift), distance_upper_bound=config.inlier_radius)
+    found = float(np.mean(dist < np.inf))
     if found < config.min_inliers:
         return None
     centre = pivot + shift
@@ -156,4 +175,5 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
     held = np.all(np.abs(local_target) <= half + config.inlier_radius, axis=1)
     near = np.all(np.abs(local_target[:, :2]) <= half[:2] + config.gate, axis=1) & (
         np.abs(local_target[:, 2]) <= half[2])
-    return Registration(box, found, int(np.count_nonzero(held)), int(np.count_nonzero(near & ~held)))
+    beside = near & ~held
+    return Registration(box, found, int(np.count_nonzero(held)), int(np.count_nonzero(beside)), target[beside])

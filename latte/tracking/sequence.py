@@ -20,7 +20,7 @@ from latte.tracking.ego import transform_box
 from latte.tracking.poses import SequencePoses, ego_poses
 from latte.tracking.propagate import PropagationResult, build_track, propagate, registers
 from latte.tracking.refit import points_in
-from latte.tracking.register import object_points
+from latte.tracking.register import object_points, points_around
 
 
 def propagate_frames(
@@ -140,8 +140,9 @@ def propagate_frames(
 def _shapes(tracks, anchors: dict[int, tuple[BoxAnnotation, FrameRef]], source_ids: set[str], src: FrameRef,
             index_of: Callable[[FrameRef], FrameIndex], to_dst: Callable[[FrameRef], np.ndarray],
             config: TrackingConfig) -> dict[int, tuple]:
-    """What each track is followed by (see :func:`latte.tracking.propagate.propagate`): a box and the
-    points it holds in its frame, both moved to the target frame (``to_dst(frame)``: 4 x 4).  The
+    """What each track is followed by (see :func:`latte.tracking.propagate.propagate`): a box, the
+    points it holds in its frame and those beside it there, all moved to the target frame
+    (``to_dst(frame)``: 4 x 4).  The
     track's newest verified box (``anchors``) where its box in ``src`` is only tracked from it: its
     points, registered afresh each frame, keep the annotator's placement with no drift piling up
     frame on frame; else its box in ``src`` (``source_ids``), re-found there (not predicted)."""
@@ -153,9 +154,12 @@ def _shapes(tracks, anchors: dict[int, tuple[BoxAnnotation, FrameRef]], source_i
         box, ref = ann, src
         if not ann.verified and ann.source == "tracked" and tid in anchors:
             box, ref = anchors[tid]
-        xyz = object_points(index_of(ref), box.box, config.register)
+        index = index_of(ref)
+        xyz = object_points(index, box.box, config.register)
+        around = points_around(index, box.box, config.register)
         move = to_dst(ref)
-        out[tid] = (transform_box(box.box, move), xyz @ move[:3, :3].T + move[:3, 3])
+        out[tid] = (transform_box(box.box, move), xyz @ move[:3, :3].T + move[:3, 3],
+                    around @ move[:3, :3].T + move[:3, 3])
     return out
 
 
