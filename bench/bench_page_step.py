@@ -17,6 +17,7 @@ import argparse
 import statistics
 import tempfile
 import threading
+from dataclasses import replace
 from pathlib import Path
 
 from bench_page import ARGS, QuietHandler
@@ -29,6 +30,7 @@ from latte.evaluation import RAW_REFERENCE, reference_frames
 from latte.frame import SensorCache
 from latte.geometry import bev_iou
 from latte.proposals import propose
+from latte.proposals.config import DEFAULT_PROPOSALS
 from latte.store import AnnotationStore
 
 SEQUENCE = "2011_09_26_drive_unknown_sync"
@@ -40,11 +42,15 @@ def _frame0_boxes(seq) -> list[BoxAnnotation]:
     boxes = [BoxAnnotation(f"r{k}", box, label, track_id=k, source="manual", verified=True)
              for k, (label, box) in enumerate(refs)]
     index = SensorCache().read(frame0).index
-    extra = sorted((p for p in propose(index) if all(bev_iou(p.box, b.box) == 0 for b in boxes)),
+    # The rules' proposals, every one of them (the learned score's floor would leave too few to fill 20).
+    rules = propose(index, config=replace(DEFAULT_PROPOSALS, learned_score=False))
+    extra = sorted((p for p in rules if all(bev_iou(p.box, b.box) == 0 for b in boxes)),
                    key=lambda p: float(sum(c * c for c in p.box.center[:2])))
     for p in extra[: 20 - len(boxes)]:
         boxes.append(BoxAnnotation(f"p{len(boxes)}", p.box, p.label or "Misc", track_id=len(boxes), source="manual",
                                    verified=True))
+    if len(boxes) != 20:
+        raise SystemExit(f"frame 0 gives {len(boxes)} boxes, not 20: nothing measured")
     return boxes
 
 
