@@ -84,7 +84,7 @@ def propagate(
     existing: list[BoxAnnotation],
     config: TrackingConfig = DEFAULT_TRACKING,
     world: bool = False,
-    shapes: dict[int, tuple[Box3D, np.ndarray]] | None = None,
+    shapes: dict[int, tuple[Box3D, np.ndarray, np.ndarray]] | None = None,
     verified: dict[int, BoxAnnotation] | None = None,
 ) -> PropagationResult:
     """Carry tracks into the target frame.
@@ -93,8 +93,8 @@ def propagate(
     target frame's LiDAR frame).  ``existing``: boxes already in the target frame.  ``world``:
     the histories were moved through the frames' poses (ego motion compensated), so a track's
     velocity is its own: a moving person or cyclist heads where it goes (``motion_heading``).
-    ``shapes``: track id -> (its latest box, the (K, 3) points that box held[, the (M, 3) points
-    beside it]), all in the target frame's coordinates where they were: such a track is followed by
+    ``shapes``: track id -> (its latest box, the (K, 3) points that box held, the (M, 3) points
+    beside it), all in the target frame's coordinates where they were: such a track is followed by
     registering its points
     (:mod:`latte.tracking.register`: the box keeps its size, its place on its points and its
     direction), and re-fitted only where they do not find their place.  ``verified``: track id -> the
@@ -138,8 +138,8 @@ def propagate(
         registered = fitted = None
         if shape is not None:  # follow its points from the prediction
             registered = register(shape[1], shape[0], predicted[tid], index, held + others, config=config.register)
-            around = shape[2] if len(shape) > 2 else None
-            if reach is not None and registered is not None and not registered.plainly_there(config.register, around):
+            if reach is not None and registered is not None and not registered.plainly_there(config.register,
+                                                                                                 shape[2]):
                 registered = None  # without a velocity: it stands only where the object plainly is
         if registered is None and shape is not None and reach is not None:
             # Seen once (or not for a while): where its points slid over its reach fit best and clear

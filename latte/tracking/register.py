@@ -58,8 +58,12 @@ class Registration:
     box: Box3D
     inliers: float  # share of the object's points that found their place
     held: int  # the frame's points the box holds (grown by inlier_radius)
-    beside: int  # the frame's points within gate of the box but not in it: something else, or more of it
-    beside_xyz: np.ndarray | None = None  # (beside, 3) those points
+    beside_xyz: np.ndarray  # (M, 3) the frame's points within gate of the box but not in it: something else,
+    #                         or more of it
+
+    @property
+    def beside(self) -> int:
+        return len(self.beside_xyz)
 
     def plainly_there(self, config: RegisterConfig, around: np.ndarray | None = None) -> bool:
         """Whether the object plainly is where its box went: its points found their place, and no
@@ -69,11 +73,21 @@ class Registration:
         are from, moved here: beside points within ``inlier_radius`` of those were there before
         (a wall, a hedge, a car parked in the row), no place the object moved onto."""
         beside = self.beside
-        if around is not None and len(around) and beside and self.beside_xyz is not None:
+        if around is not None and len(around) and beside:
             dist, _ = cKDTree(around).query(self.beside_xyz, distance_upper_bound=config.inlier_radius)
             beside = int(np.count_nonzero(~np.isfinite(dist)))
         return self.inliers >= config.still_inliers and beside <= max(
             config.beside_points, config.beside_share * self.held)
+
+
+def _held_and_beside(box: Box3D, xyz: np.ndarray, config: RegisterConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) bool each: the (N, 3) ``xyz`` that ``box`` holds (grown by ``inlier_radius``), and those
+    beside it (within ``gate`` of it across its footprint, within its height, not held)."""
+    local = box.to_local(xyz)
+    half = np.asarray(box.size) / 2
+    held = np.all(np.abs(local) <= half + config.inlier_radius, axis=1)
+    near = np.all(np.abs(local[:, :2]) <= half[:2] + config.gate, axis=1) & (np.abs(local[:, 2]) <= half[2])
+    return held, near & ~held
 
 
 def object_points(index: FrameIndex, box: Box3D, config: RegisterConfig) -> np.ndarray:
@@ -88,11 +102,7 @@ def points_around(index: FrameIndex, box: Box3D, config: RegisterConfig) -> np.n
     """The (M, 3) non-ground points of ``index`` that :class:`Registration` counts as beside ``box``
     (within ``gate`` of it, not in it grown by ``inlier_radius``)."""
     xyz = index.object_xyz[index.in_box(box, config.gate)]
-    local = box.to_local(xyz)
-    half = np.asarray(box.size) / 2
-    held = np.all(np.abs(local) <= half + config.inlier_radius, axis=1)
-    near = np.all(np.abs(local[:, :2]) <= half[:2] + config.gate, axis=1) & (np.abs(local[:, 2]) <= half[2])
-    return xyz[near & ~held]
+    return xyz[_held_and_beside(box, xyz, config)[1]]
 
 
 def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex,
@@ -170,10 +180,5 @@ def register(shape: np.ndarray, last: Box3D, predicted: Box3D, index: FrameIndex
         return None
     centre = pivot + shift
     box = Box3D(tuple(float(v) for v in centre), last.size, wrap_angle(last.yaw + angle))
-    local_target = box.to_local(target)
-    half = np.asarray(box.size) / 2
-    held = np.all(np.abs(local_target) <= half + config.inlier_radius, axis=1)
-    near = np.all(np.abs(local_target[:, :2]) <= half[:2] + config.gate, axis=1) & (
-        np.abs(local_target[:, 2]) <= half[2])
-    beside = near & ~held
-    return Registration(box, found, int(np.count_nonzero(held)), int(np.count_nonzero(beside)), target[beside])
+    held, beside = _held_and_beside(box, target, config)
+    return Registration(box, found, int(np.count_nonzero(held)), target[beside])
